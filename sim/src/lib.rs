@@ -1,0 +1,6 @@
+//! kinkseg-sim: the plate drive, and (as it lands) the DEM engine, observables and renderer.
+//!
+//! Units: SI at every boundary of this crate (the drive works in SI because the lab's shaker
+//! obeys it too); inside the DEM, reduced units (σ, m, τ = √(σ/g)) with one `Scales` type.
+
+pub mod drive;

@@ -1,0 +1,1 @@
+//! kinkseg-tracking: frame input, locate, link, kink lines (pixels and frames only).
