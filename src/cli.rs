@@ -1,0 +1,39 @@
+//! The command line (clap derive): one subcommand per job, each handled by its own module.
+
+use clap::{Parser, Subcommand};
+
+/// kinkseg: kinks, convection rolls and trapped large grains in vertically oscillated granular
+/// layers. SI units on the command line and in files.
+#[derive(Debug, Parser)]
+#[command(name = "kinkseg", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands (DESIGN §4).
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Write plate-drive files (WAV, CSV, Keysight .arb) from f and one of A, a_max, V_max,
+    /// with a Δφ(t) program.
+    Drive(crate::drive_cmd::DriveArgs),
+}
+
+/// Runs one parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Drive(args) => crate::drive_cmd::run(&args),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_is_consistent() {
+        Cli::command().debug_assert();
+    }
+}
