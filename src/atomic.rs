@@ -40,7 +40,7 @@ where
 }
 
 /// Renames an already written temporary file into place (for writers that need a path, such as
-/// hound's WAV writer), removing the temporary on error.
+/// the `image` crate's encoders), removing the temporary on error.
 pub fn finish_atomic(tmp: &Path, path: &Path) -> anyhow::Result<()> {
     std::fs::rename(tmp, path).with_context(|| {
         let _ = std::fs::remove_file(tmp);

@@ -16,6 +16,7 @@ use crate::drive_files::{
 
 /// Arguments of `kinkseg drive` (SI units).
 #[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
 #[command(group(clap::ArgGroup::new("strength").required(true).args(["amp", "a_max_g", "a_max", "v_max"])))]
 #[command(group(clap::ArgGroup::new("length").required(true).args(["duration", "loop_"])))]
 pub struct DriveArgs {

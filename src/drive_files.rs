@@ -10,9 +10,9 @@ use anyhow::{Context, bail};
 use kinkseg_sim::drive::PlateDrive;
 use serde::Serialize;
 
-use crate::atomic::{finish_atomic, temp_path, write_atomic};
+use crate::atomic::write_atomic;
 
-/// The drive sampled at `rate_hz`: times (s), the fundamental and subharmonic parts of z (m),
+/// The drive sampled at `rate_hz`: times (s), z and its fundamental part (m),
 /// v (m/s), a (m/s²), Δφ (rad) and the subharmonic's phase θ (rad).
 #[derive(Debug, Clone, Default)]
 pub struct Samples {
@@ -20,10 +20,10 @@ pub struct Samples {
     pub rate_hz: f64,
     /// Sample instants n / rate (s).
     pub t_s: Vec<f64>,
-    /// Fundamental part A sin(2πft) of z (m).
+    /// Plate height z (m), exactly [`PlateDrive::z`].
+    pub z_m: Vec<f64>,
+    /// Fundamental part A sin(2πft) of z (m); the subharmonic part is z − this.
     pub z_fund_m: Vec<f64>,
-    /// Subharmonic part rA sin θ of z (m).
-    pub z_sub_m: Vec<f64>,
     /// Plate velocity (m/s).
     pub v_m_s: Vec<f64>,
     /// Plate acceleration (m/s²).
@@ -45,11 +45,10 @@ impl Samples {
                 let t = n as f64 / rate_hz;
                 let theta = drive.sub_phase(t).phi;
                 let fund = drive.amplitude_m * (drive.omega() * t).sin();
-                let sub = drive.sub_ratio * drive.amplitude_m * theta.sin();
                 [
                     t,
+                    drive.z(t),
                     fund,
-                    sub,
                     drive.v(t),
                     drive.a(t),
                     drive.dphi.phi(t),
@@ -61,8 +60,8 @@ impl Samples {
         Self {
             rate_hz,
             t_s: col(0),
-            z_fund_m: col(1),
-            z_sub_m: col(2),
+            z_m: col(1),
+            z_fund_m: col(2),
             v_m_s: col(3),
             a_m_s2: col(4),
             dphi_rad: col(5),
@@ -80,9 +79,9 @@ impl Samples {
         self.t_s.is_empty()
     }
 
-    /// z = fundamental + subharmonic (m) of sample `n`.
+    /// z (m) of sample `n`.
     pub fn z(&self, n: usize) -> f64 {
-        self.z_fund_m[n] + self.z_sub_m[n]
+        self.z_m[n]
     }
 
     /// Largest |z| over the samples (m).
@@ -129,7 +128,8 @@ pub fn signal(samples: &Samples, scaling: Scaling) -> anyhow::Result<Vec<f64>> {
             full_scale_v,
         } => (0..samples.len())
             .map(|n| {
-                (volts_per_m * samples.z_fund_m[n] + volts_per_m_sub * samples.z_sub_m[n])
+                (volts_per_m * samples.z_fund_m[n]
+                    + volts_per_m_sub * (samples.z_m[n] - samples.z_fund_m[n]))
                     / full_scale_v
             })
             .collect(),
@@ -201,45 +201,63 @@ impl WavFormat {
 }
 
 /// Writes channels (in units of full scale) to a WAV file at an integer rate, atomically.
+///
+/// A canonical RIFF header (format tag 1 for PCM, 3 with a `fact` chunk for float, no
+/// WAVE_FORMAT_EXTENSIBLE) so that sox, Python's `wave` (PCM), scipy and every player read it
+/// without warnings.
 pub fn write_wav(
     path: &Path,
     rate_hz: u32,
     format: WavFormat,
     channels: &[Vec<f64>],
 ) -> anyhow::Result<()> {
-    let spec = hound::WavSpec {
-        channels: channels.len() as u16,
-        sample_rate: rate_hz,
-        bits_per_sample: format.bits(),
-        sample_format: match format {
-            WavFormat::Float32 => hound::SampleFormat::Float,
-            _ => hound::SampleFormat::Int,
-        },
-    };
-    let tmp = temp_path(path);
-    let result = (|| -> anyhow::Result<()> {
-        let mut w = hound::WavWriter::create(&tmp, spec)?;
-        let full = match format {
-            WavFormat::Pcm16 => f64::from(i16::MAX),
-            WavFormat::Pcm24 => 8_388_607.0,
-            WavFormat::Float32 => 1.0,
-        };
-        for n in 0..channels[0].len() {
+    let n_ch = channels.len() as u16;
+    let frames = channels[0].len() as u32;
+    let bytes_per_sample = u32::from(format.bits() / 8);
+    let data_len = frames * u32::from(n_ch) * bytes_per_sample;
+    let float = format == WavFormat::Float32;
+    let fmt_len: u32 = if float { 18 } else { 16 };
+    let fact_len: u32 = if float { 12 } else { 0 };
+    let riff_len = 4 + (8 + fmt_len) + fact_len + (8 + data_len) + (data_len & 1);
+    write_atomic(path, |w| {
+        w.write_all(b"RIFF")?;
+        w.write_all(&riff_len.to_le_bytes())?;
+        w.write_all(b"WAVEfmt ")?;
+        w.write_all(&fmt_len.to_le_bytes())?;
+        w.write_all(&(if float { 3u16 } else { 1u16 }).to_le_bytes())?;
+        w.write_all(&n_ch.to_le_bytes())?;
+        w.write_all(&rate_hz.to_le_bytes())?;
+        w.write_all(&(rate_hz * u32::from(n_ch) * bytes_per_sample).to_le_bytes())?;
+        w.write_all(&((u32::from(n_ch) * bytes_per_sample) as u16).to_le_bytes())?;
+        w.write_all(&format.bits().to_le_bytes())?;
+        if float {
+            w.write_all(&0u16.to_le_bytes())?; // cbSize
+            w.write_all(b"fact")?;
+            w.write_all(&4u32.to_le_bytes())?;
+            w.write_all(&frames.to_le_bytes())?;
+        }
+        w.write_all(b"data")?;
+        w.write_all(&data_len.to_le_bytes())?;
+        for n in 0..frames as usize {
             for ch in channels {
+                let s = ch[n];
                 match format {
-                    WavFormat::Float32 => w.write_sample(ch[n] as f32)?,
-                    _ => w.write_sample((ch[n] * full).round() as i32)?,
+                    WavFormat::Float32 => w.write_all(&(s as f32).to_le_bytes())?,
+                    WavFormat::Pcm16 => {
+                        w.write_all(&((s * f64::from(i16::MAX)).round() as i16).to_le_bytes())?
+                    }
+                    WavFormat::Pcm24 => {
+                        let v = (s * 8_388_607.0).round() as i32;
+                        w.write_all(&v.to_le_bytes()[..3])?
+                    }
                 }
             }
         }
-        w.finalize()?;
+        if data_len & 1 == 1 {
+            w.write_all(&[0])?;
+        }
         Ok(())
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e.context(format!("writing {}", path.display())));
-    }
-    finish_atomic(&tmp, path)
+    })
 }
 
 /// Writes `t_s,z_m,v_m_s,a_m_s2,dphi_rad` (shortest round-trip decimal of each f64).

@@ -1,1 +1,5 @@
-//! End-to-end CLI tests.
+//! End-to-end tests of the `kinkseg` command line: one integration-test binary, one module per
+//! subcommand.
+
+mod common;
+mod drive;

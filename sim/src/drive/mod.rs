@@ -68,7 +68,9 @@ pub enum DriveError {
         reason: String,
     },
     /// A program has no jump that `--continuous-step` could move.
-    #[error("--continuous-step needs a step program with a jump (step:T0,TO with RAMP 0); `{0}` has none")]
+    #[error(
+        "--continuous-step needs a step program with a jump (step:T0,TO with RAMP 0); `{0}` has none"
+    )]
     NoJumpToPlace(String),
     /// No loop length fits the sample rate and the periods.
     #[error("cannot loop: {0}")]
@@ -111,7 +113,11 @@ impl Strength {
                 given: "none".into(),
             }),
             many => Err(DriveError::AmplitudeChoice {
-                given: many.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(" and "),
+                given: many
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(" and "),
             }),
         }
     }
@@ -223,8 +229,7 @@ impl PlateDrive {
         let w = self.omega();
         let (s, c) = th.phi.sin_cos();
         self.amplitude_m
-            * (-w * w * (w * t_s).sin()
-                + self.sub_ratio * (th.accel * c - th.rate * th.rate * s))
+            * (-w * w * (w * t_s).sin() + self.sub_ratio * (th.accel * c - th.rate * th.rate * s))
     }
 
     /// Height, velocity and acceleration at once (m, m/s, m/s²).

@@ -73,9 +73,9 @@ pub fn parse_phase(text: &str) -> Result<f64, String> {
         Some(n) => (n.trim(), PI / 180.0),
         None => (text.strip_suffix("rad").unwrap_or(text).trim(), 1.0),
     };
-    let value: f64 = number
-        .parse()
-        .map_err(|_| format!("`{text}` is not a phase (a number in rad, or with a `deg` suffix)"))?;
+    let value: f64 = number.parse().map_err(|_| {
+        format!("`{text}` is not a phase (a number in rad, or with a `deg` suffix)")
+    })?;
     if !value.is_finite() {
         return Err(format!("phase `{text}` is not finite"));
     }
@@ -207,7 +207,9 @@ impl DphiProgram {
                     accel: -2.0 * PI * fms_hz * w * s,
                 }
             }
-            Self::Table { t_s: ts, dphi_rad, .. } => table_state(ts, dphi_rad, t_s),
+            Self::Table {
+                t_s: ts, dphi_rad, ..
+            } => table_state(ts, dphi_rad, t_s),
         }
     }
 
@@ -366,7 +368,11 @@ mod tests {
 
     #[test]
     fn phases_parse_in_rad_and_deg() {
-        assert_relative_eq!(parse_phase("120deg").unwrap(), 2.0 * PI / 3.0, epsilon = 1e-15);
+        assert_relative_eq!(
+            parse_phase("120deg").unwrap(),
+            2.0 * PI / 3.0,
+            epsilon = 1e-15
+        );
         assert_eq!(parse_phase("1.5").unwrap(), 1.5);
         assert!(parse_phase("abc").is_err());
         assert!(parse_phase("inf").is_err());

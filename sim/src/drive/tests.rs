@@ -29,8 +29,24 @@ fn strength_conversions() {
         Err(DriveError::AmplitudeChoice { .. })
     ));
     assert!(Strength::choose(None, None, None, None).is_err());
-    assert!(PlateDrive::new(0.0, Strength::AMaxG(5.0), 0.01, DphiProgram::Const { phi_rad: 0.0 }).is_err());
-    assert!(PlateDrive::new(f64::NAN, Strength::AMaxG(5.0), 0.01, DphiProgram::Const { phi_rad: 0.0 }).is_err());
+    assert!(
+        PlateDrive::new(
+            0.0,
+            Strength::AMaxG(5.0),
+            0.01,
+            DphiProgram::Const { phi_rad: 0.0 }
+        )
+        .is_err()
+    );
+    assert!(
+        PlateDrive::new(
+            f64::NAN,
+            Strength::AMaxG(5.0),
+            0.01,
+            DphiProgram::Const { phi_rad: 0.0 }
+        )
+        .is_err()
+    );
     assert!(Strength::AMaxG(-1.0).amplitude_m(50.0).is_err());
 }
 
@@ -40,8 +56,18 @@ fn closed_form_const_phase() {
     let (a, w, r) = (d.amplitude_m, d.omega(), d.sub_ratio);
     for t in [0.0, 0.0013, 0.01, 0.3] {
         let th = w / 2.0 * t + 0.7;
-        assert_relative_eq!(d.z(t), a * ((w * t).sin() + r * th.sin()), max_relative = 1e-12, epsilon = 1e-18);
-        assert_relative_eq!(d.v(t), a * (w * (w * t).cos() + r * w / 2.0 * th.cos()), max_relative = 1e-12, epsilon = 1e-15);
+        assert_relative_eq!(
+            d.z(t),
+            a * ((w * t).sin() + r * th.sin()),
+            max_relative = 1e-12,
+            epsilon = 1e-18
+        );
+        assert_relative_eq!(
+            d.v(t),
+            a * (w * (w * t).cos() + r * w / 2.0 * th.cos()),
+            max_relative = 1e-12,
+            epsilon = 1e-15
+        );
         assert_relative_eq!(
             d.a(t),
             -a * (w * w * (w * t).sin() + r * w * w / 4.0 * th.sin()),
@@ -59,7 +85,11 @@ fn derivatives_match_finite_differences() {
     std::fs::create_dir_all(&dir).unwrap();
     let table = dir.join("t.csv");
     std::fs::write(&table, "0,0\n0.5,40\n").unwrap(); // a steep 80 rad/s slope
-    for program in ["sine:20,3", "step:0.02,2.5,0.01", &format!("table:{}", table.display())] {
+    for program in [
+        "sine:20,3",
+        "step:0.02,2.5,0.01",
+        &format!("table:{}", table.display()),
+    ] {
         let d = paper_drive(program);
         let h = 1e-7;
         for t in [0.0211, 0.0253, 0.1, 0.137] {
@@ -73,7 +103,10 @@ fn derivatives_match_finite_differences() {
         // The subharmonic part of v depends on dΔφ/dt: dropping it would fail the check above
         // by r·A·Δφ' ≫ 1e-6 V_max for these programs.
         let t = 0.0253;
-        assert!(d.dphi.state(t).rate.abs() * d.sub_ratio * d.amplitude_m > 1e-5 * d.v_max_m_s() || program.starts_with("table"));
+        assert!(
+            d.dphi.state(t).rate.abs() * d.sub_ratio * d.amplitude_m > 1e-5 * d.v_max_m_s()
+                || program.starts_with("table")
+        );
     }
 }
 
@@ -101,10 +134,27 @@ fn continuous_step_keeps_z_continuous() {
     let rate = 1_000_000.0;
     let mut visible_unplaced = 0;
     for to in [2.0 * PI / 3.0, -1.0, 3.0, PI] {
-        let raw = PlateDrive::new(92.0, Strength::AMaxG(5.0), 0.01, DphiProgram::Step { t0_s: 0.5013, to_rad: to, ramp_s: 0.0 }).unwrap();
-        assert_eq!(raw.unplaced_jumps().len(), 1, "an arbitrary instant moves z");
+        let raw = PlateDrive::new(
+            92.0,
+            Strength::AMaxG(5.0),
+            0.01,
+            DphiProgram::Step {
+                t0_s: 0.5013,
+                to_rad: to,
+                ramp_s: 0.0,
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            raw.unplaced_jumps().len(),
+            1,
+            "an arbitrary instant moves z"
+        );
         let (d, t_new) = raw.with_continuous_step().unwrap();
-        assert!((t_new - 0.5013).abs() <= 1.0 / 92.0 / 2.0 + 1e-12, "moved by at most T/2: {t_new}");
+        assert!(
+            (t_new - 0.5013).abs() <= 1.0 / 92.0 / 2.0 + 1e-12,
+            "moved by at most T/2: {t_new}"
+        );
         assert!(d.unplaced_jumps().is_empty());
         let theta = PI * 92.0 * t_new;
         let target = PI / 2.0 - to / 2.0;
@@ -122,13 +172,21 @@ fn continuous_step_keeps_z_continuous() {
         let n = (0.5013 * rate).ceil() as i64;
         let jump = (raw.z(n as f64 * dt) - raw.z((n - 1) as f64 * dt)).abs();
         let dz = raw.unplaced_jumps()[0].1.abs();
-        assert!((jump - dz).abs() <= max_step, "unplaced jump {jump} vs predicted {dz}");
+        assert!(
+            (jump - dz).abs() <= max_step,
+            "unplaced jump {jump} vs predicted {dz}"
+        );
         if dz > 2.0 * max_step {
             visible_unplaced += 1;
         }
     }
-    assert!(visible_unplaced >= 2, "the check must see unplaced jumps larger than a sample's change");
-    let e = paper_drive("step:1,2,0.5").with_continuous_step().unwrap_err();
+    assert!(
+        visible_unplaced >= 2,
+        "the check must see unplaced jumps larger than a sample's change"
+    );
+    let e = paper_drive("step:1,2,0.5")
+        .with_continuous_step()
+        .unwrap_err();
     assert!(matches!(e, DriveError::NoJumpToPlace(_)));
 }
 
@@ -141,15 +199,31 @@ fn loop_seam_is_seamless() {
         (30.0, 48_000.0, "const:0", 1),
         (92.0, 48_000.0, "sine:0.17,0.1", 460),
     ] {
-        let d = PlateDrive::new(f, Strength::AMaxG(5.0), 0.01, DphiProgram::parse(program, None).unwrap()).unwrap();
+        let d = PlateDrive::new(
+            f,
+            Strength::AMaxG(5.0),
+            0.01,
+            DphiProgram::parse(program, None).unwrap(),
+        )
+        .unwrap();
         let l = loop_length(&d, rate).unwrap();
-        assert_eq!(l.double_periods, periods, "f = {f}, rate = {rate}, {program}");
+        assert_eq!(
+            l.double_periods, periods,
+            "f = {f}, rate = {rate}, {program}"
+        );
         let end = l.samples as f64 / rate;
-        assert_relative_eq!(d.z(end), d.z(0.0), epsilon = 1e-12 * d.amplitude_m.max(1e-300) + 1e-15);
+        assert_relative_eq!(
+            d.z(end),
+            d.z(0.0),
+            epsilon = 1e-12 * d.amplitude_m.max(1e-300) + 1e-15
+        );
         assert_relative_eq!(d.v(end), d.v(0.0), epsilon = 1e-9 * d.v_max_m_s());
     }
     let step = paper_drive("step:1,2");
-    assert!(matches!(loop_length(&step, 48_000.0), Err(DriveError::Incommensurate(_))));
+    assert!(matches!(
+        loop_length(&step, 48_000.0),
+        Err(DriveError::Incommensurate(_))
+    ));
     // 2T = 2/92 s and a modulation period of 1/0.0917 s share no whole multiple up to the limit.
     let odd = paper_drive("sine:0.17,0.0917131");
     let e = loop_length(&odd, 48_000.0).unwrap_err();
