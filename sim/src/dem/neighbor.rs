@@ -1,0 +1,477 @@
+//! Neighbour search: a cell list, periodic in y, giving a Verlet list (CSR, rows sorted by j)
+//! of all pairs closer than a_i + a_j + skin, rebuilt when grains have moved far enough, with
+//! every contact's history carried across the rebuild. Reduced units (σ).
+//!
+//! Never missing a contact: a pair that touches now was, at the last build, at most
+//! d_i + d_j farther apart than now (d = displacement since the build). The list is rebuilt
+//! as soon as the two largest displacements add up to more than the skin, so every touching
+//! pair is in the list ([`needs_rebuild`]; tested against brute force).
+//!
+//! Determinism: rows are built in parallel in fixed blocks and concatenated in block order;
+//! each row is sorted by j; the transposed index is filled in entry order. Nothing depends on
+//! the thread count.
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use super::state::Particles;
+
+/// The history of one contact (or of one listed pair not touching yet).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactHistory {
+    /// The tangential spring's extension ξ (σ), seen from the row's grain.
+    pub xi: Vector3<f64>,
+    /// γ_n (1/τ), fixed at first touch.
+    pub gamma_n: f64,
+    /// Whether the pair touched at the last force evaluation.
+    pub active: bool,
+}
+
+/// Half (j > i) or full (j ≠ i) list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ListKind {
+    /// Each pair once, in the row of its smaller index.
+    Half,
+    /// Each pair twice, once in each grain's row.
+    Full,
+}
+
+/// The Verlet list in CSR form, with the contacts' histories and (half lists) the transposed
+/// index: for grain j, the entries (i, j) with i < j.
+#[derive(Debug, Clone)]
+pub struct NeighborList {
+    /// Half or full.
+    pub kind: ListKind,
+    /// Skin (σ).
+    pub skin: f64,
+    /// Row offsets, one more than grains.
+    pub start: Vec<u32>,
+    /// The other grain of each entry.
+    pub j: Vec<u32>,
+    /// Periodic image of each entry: dy = y_i − y_j − shift·Ly.
+    pub shift: Vec<i8>,
+    /// History of each entry.
+    pub contacts: Vec<ContactHistory>,
+    /// Transposed index offsets (half lists; empty for full).
+    pub t_start: Vec<u32>,
+    /// Entries where the grain is the `j` (half lists).
+    pub t_entry: Vec<u32>,
+    /// Positions at the last build (σ).
+    pub pos_at_build: Vec<Vector3<f64>>,
+    /// How many builds so far.
+    pub builds: u64,
+}
+
+/// Rows built per parallel task.
+const BLOCK: usize = 256;
+
+impl NeighborList {
+    /// An empty list that [`rebuild`] fills.
+    pub fn new(kind: ListKind, skin: f64) -> Self {
+        Self {
+            kind,
+            skin,
+            start: vec![0],
+            j: Vec::new(),
+            shift: Vec::new(),
+            contacts: Vec::new(),
+            t_start: Vec::new(),
+            t_entry: Vec::new(),
+            pos_at_build: Vec::new(),
+            builds: 0,
+        }
+    }
+
+    /// Number of entries.
+    pub fn len(&self) -> usize {
+        self.j.len()
+    }
+
+    /// True with no entry.
+    pub fn is_empty(&self) -> bool {
+        self.j.is_empty()
+    }
+
+    /// Bytes held (capacities).
+    pub fn heap_bytes(&self) -> usize {
+        self.start.capacity() * 4
+            + self.j.capacity() * 4
+            + self.shift.capacity()
+            + self.contacts.capacity() * std::mem::size_of::<ContactHistory>()
+            + self.t_start.capacity() * 4
+            + self.t_entry.capacity() * 4
+            + self.pos_at_build.capacity() * 24
+    }
+}
+
+/// True when the two largest displacements since the last build add up to more than the skin
+/// (or the grain count changed): a touching pair could then be missing from the list.
+pub fn needs_rebuild(list: &NeighborList, p: &Particles) -> bool {
+    if list.pos_at_build.len() != p.len() || list.builds == 0 {
+        return true;
+    }
+    let (d1, d2) = p
+        .pos
+        .par_iter()
+        .zip(list.pos_at_build.par_iter())
+        .with_min_len(1024)
+        .map(|(x, x0)| ((x - x0).norm_squared(), 0.0))
+        .reduce(|| (0.0, 0.0), top_two);
+    d1.sqrt() + d2.sqrt() > list.skin
+}
+
+/// Merges two (largest, second largest) pairs; order-independent, so deterministic.
+fn top_two(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let mut v = [a.0, a.1, b.0, b.1];
+    v.sort_by(|x, y| y.total_cmp(x));
+    (v[0], v[1])
+}
+
+/// The cell grid of one build.
+struct Grid {
+    lo: [f64; 3],
+    inv: [f64; 3],
+    n: [usize; 3],
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Grid {
+    fn cell_of(&self, x: &Vector3<f64>) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let f = ((x[k] - self.lo[k]) * self.inv[k]).floor();
+            c[k] = (f.max(0.0) as usize).min(self.n[k] - 1);
+        }
+        c
+    }
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
+    }
+}
+
+fn build_grid(p: &Particles, ly: f64, cell: f64) -> Grid {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for x in &p.pos {
+        for k in [0, 2] {
+            lo[k] = lo[k].min(x[k]);
+            hi[k] = hi[k].max(x[k]);
+        }
+    }
+    lo[1] = 0.0;
+    hi[1] = ly;
+    let mut n = [1usize; 3];
+    let mut inv = [0.0; 3];
+    for k in 0..3 {
+        let span = (hi[k] - lo[k]).max(0.0);
+        n[k] = ((span / cell).floor() as usize).max(1);
+        inv[k] = n[k] as f64 / span.max(f64::MIN_POSITIVE);
+    }
+    // In y the cells tile the period exactly; at least 3 so that −1, 0, +1 are distinct.
+    n[1] = ((ly / cell).floor() as usize).max(3);
+    inv[1] = n[1] as f64 / ly;
+    let ncell = n[0] * n[1] * n[2];
+    let mut g = Grid {
+        lo,
+        inv,
+        n,
+        start: vec![0; ncell + 1],
+        items: vec![0; p.len()],
+    };
+    let cells: Vec<usize> = p.pos.iter().map(|x| g.index(g.cell_of(x))).collect();
+    for &c in &cells {
+        g.start[c + 1] += 1;
+    }
+    for c in 0..ncell {
+        g.start[c + 1] += g.start[c];
+    }
+    let mut fill = g.start.clone();
+    for (i, &c) in cells.iter().enumerate() {
+        g.items[fill[c] as usize] = i as u32;
+        fill[c] += 1;
+    }
+    g
+}
+
+/// Rebuilds the list: wraps y into [0, Ly), bins grains into cells of side ≥ largest diameter +
+/// skin, lists every pair closer than a_i + a_j + skin, and carries the histories over.
+/// Needs Ly > 2 (largest diameter + skin), checked by the world.
+pub fn rebuild(list: &mut NeighborList, p: &mut Particles, ly: f64) {
+    for i in 0..p.len() {
+        let w = (p.pos[i].y / ly).floor();
+        if w != 0.0 {
+            p.pos[i].y -= w * ly;
+            if p.pos[i].y >= ly {
+                p.pos[i].y -= ly; // rounding at the edge
+            }
+            p.image_y[i] += w as i32;
+        }
+    }
+    let max_d = p.radius.iter().fold(0.0f64, |m, &r| m.max(2.0 * r));
+    let grid = build_grid(p, ly, max_d + list.skin);
+    let skin = list.skin;
+    let full = list.kind == ListKind::Full;
+    let n = p.len();
+    let pp: &Particles = p;
+    let blocks: Vec<(Vec<u32>, Vec<u32>, Vec<i8>)> = (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let (mut lens, mut js, mut sh) = (Vec::new(), Vec::new(), Vec::new());
+            let mut row: Vec<(u32, i8)> = Vec::new();
+            for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
+                row.clear();
+                collect_row(pp, &grid, ly, skin, full, i, &mut row);
+                row.sort_unstable_by_key(|e| e.0);
+                lens.push(row.len() as u32);
+                js.extend(row.iter().map(|e| e.0));
+                sh.extend(row.iter().map(|e| e.1));
+            }
+            (lens, js, sh)
+        })
+        .collect();
+    let mut start = Vec::with_capacity(n + 1);
+    start.push(0u32);
+    let total: usize = blocks.iter().map(|b| b.1.len()).sum();
+    let (mut js, mut shift) = (Vec::with_capacity(total), Vec::with_capacity(total));
+    for (lens, bj, bs) in blocks {
+        for l in lens {
+            start.push(start.last().unwrap() + l);
+        }
+        js.extend(bj);
+        shift.extend(bs);
+    }
+    let contacts = carry_history(list, &start, &js);
+    list.start = start;
+    list.j = js;
+    list.shift = shift;
+    list.contacts = contacts;
+    if full {
+        list.t_start.clear();
+        list.t_entry.clear();
+    } else {
+        transpose(list, n);
+    }
+    list.pos_at_build.clone_from(&p.pos);
+    list.builds += 1;
+}
+
+fn collect_row(
+    p: &Particles,
+    g: &Grid,
+    ly: f64,
+    skin: f64,
+    full: bool,
+    i: usize,
+    row: &mut Vec<(u32, i8)>,
+) {
+    let xi = p.pos[i];
+    let c = g.cell_of(&xi);
+    let range =
+        |k: usize| -> (usize, usize) { (c[k].saturating_sub(1), (c[k] + 1).min(g.n[k] - 1)) };
+    let (x0, x1) = range(0);
+    let (z0, z1) = range(2);
+    let ny = g.n[1];
+    for cz in z0..=z1 {
+        for dy in [ny - 1, 0, 1] {
+            let cy = (c[1] + dy) % ny;
+            for cx in x0..=x1 {
+                let ci = g.index([cx, cy, cz]);
+                for &j in &g.items[g.start[ci] as usize..g.start[ci + 1] as usize] {
+                    let j = j as usize;
+                    if j == i || (!full && j < i) {
+                        continue;
+                    }
+                    let mut d = xi - p.pos[j];
+                    let s = (d.y / ly).round();
+                    d.y -= s * ly;
+                    let cut = p.radius[i] + p.radius[j] + skin;
+                    if d.norm_squared() < cut * cut {
+                        row.push((j as u32, s as i8));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// New histories: each entry takes its old history if the pair was listed before (rows are
+/// sorted by j, so a merge per row).
+fn carry_history(old: &NeighborList, start: &[u32], js: &[u32]) -> Vec<ContactHistory> {
+    let mut out = vec![ContactHistory::default(); js.len()];
+    let old_rows = old.start.len() - 1;
+    for i in 0..start.len() - 1 {
+        if i >= old_rows {
+            break;
+        }
+        let (a, b) = (start[i] as usize, start[i + 1] as usize);
+        let (mut k, ke) = (old.start[i] as usize, old.start[i + 1] as usize);
+        for e in a..b {
+            while k < ke && old.j[k] < js[e] {
+                k += 1;
+            }
+            if k < ke && old.j[k] == js[e] {
+                out[e] = old.contacts[k];
+            }
+        }
+    }
+    out
+}
+
+fn transpose(list: &mut NeighborList, n: usize) {
+    let mut t_start = vec![0u32; n + 1];
+    for &j in &list.j {
+        t_start[j as usize + 1] += 1;
+    }
+    for k in 0..n {
+        t_start[k + 1] += t_start[k];
+    }
+    let mut fill = t_start.clone();
+    let mut t_entry = vec![0u32; list.j.len()];
+    for (e, &j) in list.j.iter().enumerate() {
+        t_entry[fill[j as usize] as usize] = e as u32;
+        fill[j as usize] += 1;
+    }
+    list.t_start = t_start;
+    list.t_entry = t_entry;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::state::Species;
+    use rand::{RngExt, SeedableRng};
+
+    fn gas(n: usize, lx: f64, ly: f64, lz: f64, seed: u64) -> Particles {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut p = Particles::new();
+        let big = Species {
+            diameter: 1.6,
+            density: 1.0,
+        };
+        for k in 0..n {
+            let s = if k % 5 == 0 { big } else { Species::UNIT };
+            let x = Vector3::new(
+                rng.random_range(0.0..lx),
+                rng.random_range(0.0..ly),
+                rng.random_range(0.0..lz),
+            );
+            let v = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            p.push(&s, (k % 5 == 0) as u16, x, v);
+        }
+        p
+    }
+
+    /// All pairs closer than a_i + a_j + extra, brute force, min image in y.
+    fn brute(p: &Particles, ly: f64, extra: f64) -> Vec<(u32, u32)> {
+        let mut v = Vec::new();
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                let mut d = p.pos[i] - p.pos[j];
+                d.y -= (d.y / ly).round() * ly;
+                if d.norm() < p.radius[i] + p.radius[j] + extra {
+                    v.push((i as u32, j as u32));
+                }
+            }
+        }
+        v
+    }
+
+    fn listed(l: &NeighborList) -> Vec<(u32, u32)> {
+        let mut v = Vec::new();
+        for i in 0..l.start.len() - 1 {
+            for e in l.start[i] as usize..l.start[i + 1] as usize {
+                let j = l.j[e];
+                if l.kind == ListKind::Half || j > i as u32 {
+                    v.push((i as u32, j));
+                }
+            }
+        }
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn list_equals_brute_force_half_and_full() {
+        let ly = 6.0;
+        for kind in [ListKind::Half, ListKind::Full] {
+            let mut p = gas(400, 12.0, ly, 8.0, 3);
+            let mut l = NeighborList::new(kind, 0.2);
+            rebuild(&mut l, &mut p, ly);
+            assert_eq!(listed(&l), brute(&p, ly, 0.2), "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn displacement_criterion_never_misses_a_touching_pair() {
+        // Grains drift with random velocities (no forces); at every step each touching pair
+        // (brute force) must be in the list, rebuilt only by the criterion.
+        let ly = 5.0;
+        let mut p = gas(300, 10.0, ly, 6.0, 11);
+        let mut l = NeighborList::new(ListKind::Half, 0.15);
+        let dt = 0.01;
+        let mut rebuilds = 0;
+        for _ in 0..300 {
+            if needs_rebuild(&l, &p) {
+                rebuild(&mut l, &mut p, ly);
+                rebuilds += 1;
+            }
+            let have = listed(&l);
+            for pair in brute(&p, ly, 0.0) {
+                assert!(have.binary_search(&pair).is_ok(), "missed {pair:?}");
+            }
+            for i in 0..p.len() {
+                let v = p.vel[i];
+                p.pos[i] += v * dt;
+            }
+        }
+        // The criterion did its job with far fewer rebuilds than steps.
+        assert!(rebuilds > 3 && rebuilds < 150, "{rebuilds} rebuilds");
+    }
+
+    #[test]
+    fn history_survives_rebuild_and_y_wrap() {
+        let ly = 5.0;
+        let mut p = Particles::new();
+        p.push(
+            &Species::UNIT,
+            0,
+            Vector3::new(1.0, 4.8, 1.0),
+            Vector3::zeros(),
+        );
+        p.push(
+            &Species::UNIT,
+            0,
+            Vector3::new(1.0, 0.6, 1.0),
+            Vector3::zeros(),
+        );
+        p.push(
+            &Species::UNIT,
+            0,
+            Vector3::new(3.0, 2.0, 1.0),
+            Vector3::zeros(),
+        );
+        let mut l = NeighborList::new(ListKind::Half, 0.2);
+        rebuild(&mut l, &mut p, ly);
+        assert_eq!(l.j, vec![1]); // 0–1 across the periodic boundary
+        assert_eq!(l.shift, vec![1]);
+        l.contacts[0].xi = Vector3::new(1e-3, 0.0, 0.0);
+        l.contacts[0].active = true;
+        // Grain 0 crosses y = Ly: wrapped to 0.1 with one image count, history kept.
+        p.pos[0].y = 5.1;
+        rebuild(&mut l, &mut p, ly);
+        assert!((p.pos[0].y - 0.1).abs() < 1e-12 && p.image_y[0] == 1);
+        assert_eq!(l.j, vec![1]);
+        assert_eq!(l.shift, vec![0]);
+        assert_eq!(l.contacts[0].xi.x, 1e-3);
+        assert!(l.contacts[0].active);
+        // Transposed index: grain 1 is the j of entry 0.
+        assert_eq!(
+            &l.t_entry[l.t_start[1] as usize..l.t_start[2] as usize],
+            &[0]
+        );
+    }
+}

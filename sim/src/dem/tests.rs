@@ -1,0 +1,165 @@
+//! Engine-level tests: thread-count determinism (bitwise, both schemes), the two schemes
+//! agreeing, the guards (non-finite, overlap, dt), and the memory bound per grain.
+
+use nalgebra::Vector3;
+
+use super::scenes::{LayerScene, builtin};
+use super::*;
+
+fn mini() -> LayerScene {
+    builtin("bench-mini").unwrap()
+}
+
+/// A small driven layer, `steps` steps on a pool of `threads`; returns the digest.
+fn run_on(threads: usize, scheme: ForceScheme, steps: u64) -> (u64, World) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let scene = mini();
+        // The packed (unsettled) lattice is enough: grains fall and collide.
+        let p = scene.pack(0.0);
+        let mut w = scene.driven_world(p, scheme).unwrap();
+        w.run_steps(steps).unwrap();
+        (w.digest(), w)
+    })
+}
+
+#[test]
+fn bit_identical_for_1_2_3_threads_and_reruns() {
+    for scheme in [ForceScheme::HalfList, ForceScheme::Gather] {
+        let (d1, w1) = run_on(1, scheme, 3000);
+        let (d2, _) = run_on(2, scheme, 3000);
+        let (d3, w3) = run_on(3, scheme, 3000);
+        let (d1b, _) = run_on(1, scheme, 3000);
+        assert!(w1.neighbors.builds > 1, "the run must rebuild its list");
+        assert_eq!(d1, d2, "{scheme:?}: 1 vs 2 threads");
+        assert_eq!(d1, d3, "{scheme:?}: 1 vs 3 threads");
+        assert_eq!(d1, d1b, "{scheme:?}: rerun");
+        assert_eq!(w1.particles.pos, w3.particles.pos);
+    }
+}
+
+#[test]
+fn half_list_and_gather_agree_to_rounding() {
+    // Different summation orders: not bitwise, but chaos needs many steps to amplify rounding.
+    let (_, a) = run_on(2, ForceScheme::HalfList, 300);
+    let (_, b) = run_on(2, ForceScheme::Gather, 300);
+    for i in 0..a.particles.len() {
+        assert!(
+            (a.particles.pos[i] - b.particles.pos[i]).norm() < 1e-9,
+            "grain {i}"
+        );
+    }
+}
+
+#[test]
+fn dt_above_tc_over_10_is_refused_unless_forced() {
+    let species = vec![Species::UNIT];
+    let coeffs = CoeffTable::uniform(&species, &Material::PAPER);
+    let mut p = Particles::new();
+    p.push(
+        &Species::UNIT,
+        0,
+        Vector3::new(1.0, 1.0, 1.0),
+        Vector3::zeros(),
+    );
+    let config = WorldConfig {
+        dt: 6e-4,
+        ..WorldConfig::DEFAULT
+    };
+    let err = World::new(
+        p.clone(),
+        species.clone(),
+        coeffs.clone(),
+        config,
+        Plate::None,
+    )
+    .unwrap_err();
+    assert_eq!(
+        err,
+        DemError::TimeStepTooLarge {
+            dt: 6e-4,
+            t_c: 5e-3
+        }
+    );
+    assert!(err.to_string().contains("t_c/10"));
+    let forced = WorldConfig {
+        force_dt: true,
+        ..config
+    };
+    assert!(World::new(p, species, coeffs, forced, Plate::None).is_ok());
+}
+
+#[test]
+fn overlap_past_the_limit_stops_with_advice() {
+    // A grain hitting the plate at 40 √(gσ) with t_c = 0.005: δ_max ≈ v t_c/π ≈ 0.06 > 0.05.
+    let species = vec![Species::UNIT];
+    let coeffs = CoeffTable::uniform(&species, &Material::PAPER);
+    let mut p = Particles::new();
+    p.push(
+        &Species::UNIT,
+        0,
+        Vector3::new(1.0, 1.0, 0.52),
+        Vector3::new(0.0, 0.0, -40.0),
+    );
+    let mut w = World::new(
+        p,
+        species,
+        coeffs,
+        WorldConfig::DEFAULT,
+        Plate::Static { z: 0.0 },
+    )
+    .unwrap();
+    let err = w.run_steps(200).unwrap_err();
+    match &err {
+        DemError::Overlap {
+            particle, other, ..
+        } => assert_eq!((*particle, *other), (0, None)),
+        e => panic!("{e}"),
+    }
+    assert!(err.to_string().contains("lower dt or stiffen"));
+}
+
+#[test]
+fn non_finite_stops_naming_step_particle_field() {
+    let species = vec![Species::UNIT];
+    let coeffs = CoeffTable::uniform(&species, &Material::PAPER);
+    let mut p = Particles::new();
+    p.push(
+        &Species::UNIT,
+        0,
+        Vector3::new(1.0, 1.0, 3.0),
+        Vector3::zeros(),
+    );
+    p.push(
+        &Species::UNIT,
+        0,
+        Vector3::new(5.0, 1.0, 3.0),
+        Vector3::zeros(),
+    );
+    let mut w = World::new(p, species, coeffs, WorldConfig::DEFAULT, Plate::None).unwrap();
+    w.run_steps(3).unwrap();
+    w.particles.vel[1].x = f64::NAN;
+    let err = w.step().unwrap_err();
+    assert!(
+        matches!(
+            err,
+            DemError::NonFinite {
+                step: 4,
+                particle: 1,
+                field: "position",
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn memory_per_grain_is_under_1_kb() {
+    let (_, w) = run_on(1, ForceScheme::HalfList, 200);
+    let per = w.heap_bytes() as f64 / w.particles.len() as f64;
+    assert!(per < 1024.0, "{per} bytes per grain");
+}

@@ -1,0 +1,387 @@
+//! The world: grains, coefficients, container, neighbour list, clock, and [`World::step`], the
+//! time step as a list of timed stages. Reduced units (σ, m, τ); the plate's SI drive is
+//! converted here, once per step, with [`Scales`].
+
+use std::time::Instant;
+
+use nalgebra::Vector3;
+
+use super::DemError;
+use super::forces::{
+    CoeffTable, ForceEnv, ForceScheme, GrainOut, MaxOverlap, PairForce, gather_pass, pair_pass_half,
+};
+use super::integrate::{kick, kick_drift};
+use super::neighbor::{ContactHistory, NeighborList, needs_rebuild, rebuild};
+use super::state::{Particles, Species};
+use super::walls::WallsNow;
+use crate::drive::PlateDrive;
+use crate::units::Scales;
+
+/// The bottom of the container.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Plate {
+    /// No plate (free collisions).
+    None,
+    /// A plate at rest at height z (σ).
+    Static {
+        /// Height (σ).
+        z: f64,
+    },
+    /// A plate moving with a drive: z_p(t) = z(t τ)/σ, v_p(t) = v(t τ)/√(gσ), exact.
+    Driven {
+        /// The drive (SI).
+        drive: PlateDrive,
+        /// The unit conversion.
+        scales: Scales,
+    },
+}
+
+impl Plate {
+    /// Height (σ) and velocity (√(gσ)) at reduced time `t`, or `None` without a plate.
+    pub fn at(&self, t: f64) -> Option<(f64, f64)> {
+        match self {
+            Plate::None => None,
+            Plate::Static { z } => Some((*z, 0.0)),
+            Plate::Driven { drive, scales } => {
+                let ts = scales.time_to_si(t);
+                Some((
+                    scales.length_to_red(drive.z(ts)),
+                    scales.velocity_to_red(drive.v(ts)),
+                ))
+            }
+        }
+    }
+}
+
+/// Settings of a world (reduced units). [`WorldConfig::DEFAULT`] holds the defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldConfig {
+    /// Time step (τ).
+    pub dt: f64,
+    /// Gravity along −z (g): 1, or 0 for free collisions.
+    pub gravity: f64,
+    /// Neighbour skin (σ).
+    pub skin: f64,
+    /// Largest overlap allowed (σ) before the run stops.
+    pub overlap_limit: f64,
+    /// Accept dt > t_c/10 (otherwise refused).
+    pub force_dt: bool,
+    /// Pair-force scheme.
+    pub scheme: ForceScheme,
+    /// Period in y (σ).
+    pub ly: f64,
+    /// Lx (σ) with sidewalls at x = 0 and Lx, or `None`.
+    pub sidewalls: Option<f64>,
+}
+
+impl WorldConfig {
+    /// Defaults: dt = t_c/50 for DESIGN's t_c = 0.005 τ, g = 1, skin 0.1 σ, overlap limit
+    /// 5 % σ, half-list scheme, Ly = 10 σ, no sidewalls.
+    pub const DEFAULT: WorldConfig = WorldConfig {
+        dt: 1e-4,
+        gravity: 1.0,
+        skin: 0.1,
+        overlap_limit: 0.05,
+        force_dt: false,
+        scheme: ForceScheme::HalfList,
+        ly: 10.0,
+        sidewalls: None,
+    };
+}
+
+/// The stages of [`World::step`], in order.
+pub const STAGES: [&str; 6] = [
+    "kick+drift",
+    "plate",
+    "neighbours",
+    "pair forces",
+    "gather+walls",
+    "kick+guards",
+];
+
+/// Wall-clock seconds spent in each stage of [`STAGES`] since the last reset.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    /// Seconds per stage.
+    pub seconds: [f64; 6],
+    /// Steps timed.
+    pub steps: u64,
+}
+
+impl StageTimes {
+    /// Total seconds.
+    pub fn total(&self) -> f64 {
+        self.seconds.iter().sum()
+    }
+}
+
+/// A DEM world.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// The grains.
+    pub particles: Particles,
+    /// The species, indexed by `particles.species`.
+    pub species: Vec<Species>,
+    /// Contact coefficients.
+    pub coeffs: CoeffTable,
+    /// Settings.
+    pub config: WorldConfig,
+    /// The plate.
+    pub plate: Plate,
+    /// Verlet list and pair histories.
+    pub neighbors: NeighborList,
+    /// Per-grain wall histories [plate, left, right].
+    pub wall_hist: Vec<[ContactHistory; 3]>,
+    /// Per-entry pair forces of the half-list scheme.
+    pub slots: Vec<PairForce>,
+    /// Time (τ).
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Plate height and velocity now (σ, √(gσ)), if any.
+    pub plate_now: Option<(f64, f64)>,
+    /// Largest overlap of the last evaluation.
+    pub overlap_now: MaxOverlap,
+    /// Largest overlap since the start (σ).
+    pub overlap_max: f64,
+    /// Stage timings.
+    pub timings: StageTimes,
+}
+
+impl World {
+    /// A world at time `t0` (τ): checks dt against t_c/10 and Ly against the cells, builds the
+    /// neighbour list and evaluates the forces once (velocity Verlet's first half kick).
+    pub fn new(
+        particles: Particles,
+        species: Vec<Species>,
+        coeffs: CoeffTable,
+        config: WorldConfig,
+        plate: Plate,
+    ) -> Result<Self, DemError> {
+        Self::new_at(particles, species, coeffs, config, plate, 0.0)
+    }
+
+    /// As [`World::new`], with the clock starting at `t0` (τ).
+    pub fn new_at(
+        particles: Particles,
+        species: Vec<Species>,
+        coeffs: CoeffTable,
+        config: WorldConfig,
+        plate: Plate,
+        t0: f64,
+    ) -> Result<Self, DemError> {
+        let t_c = coeffs.min_t_c;
+        if !(config.dt > 0.0 && config.dt.is_finite()) {
+            return Err(DemError::BadTimeStep { dt: config.dt });
+        }
+        if config.dt > t_c / 10.0 && !config.force_dt {
+            return Err(DemError::TimeStepTooLarge { dt: config.dt, t_c });
+        }
+        let max_d = particles.radius.iter().fold(0.0f64, |m, &r| m.max(2.0 * r));
+        let needed = 3.0 * (max_d + config.skin);
+        if config.ly < needed {
+            return Err(DemError::BoxTooNarrow {
+                ly: config.ly,
+                needed,
+            });
+        }
+        let n = particles.len();
+        let mut w = World {
+            particles,
+            species,
+            coeffs,
+            neighbors: NeighborList::new(config.scheme.list_kind(), config.skin),
+            config,
+            plate_now: plate.at(t0),
+            plate,
+            wall_hist: vec![[ContactHistory::default(); 3]; n],
+            slots: Vec::new(),
+            time: t0,
+            steps: 0,
+            overlap_now: MaxOverlap::default(),
+            overlap_max: 0.0,
+            timings: StageTimes::default(),
+        };
+        rebuild(&mut w.neighbors, &mut w.particles, w.config.ly);
+        w.forces();
+        w.timings = StageTimes::default();
+        Ok(w)
+    }
+
+    fn env(&self) -> ForceEnv<'_> {
+        ForceEnv {
+            coeffs: &self.coeffs,
+            ly: self.config.ly,
+            dt: self.config.dt,
+            gravity: self.config.gravity,
+            walls: WallsNow {
+                plate: self.plate_now,
+                sidewalls: self.config.sidewalls,
+            },
+        }
+    }
+
+    /// Stages 4 and 5: pair forces, then gather + walls + gravity; returns their durations.
+    fn forces(&mut self) -> (f64, f64) {
+        let t0 = Instant::now();
+        let env = ForceEnv {
+            coeffs: &self.coeffs,
+            ly: self.config.ly,
+            dt: self.config.dt,
+            gravity: self.config.gravity,
+            walls: WallsNow {
+                plate: self.plate_now,
+                sidewalls: self.config.sidewalls,
+            },
+        };
+        let p = &mut self.particles;
+        let m1 = match self.config.scheme {
+            ForceScheme::HalfList => pair_pass_half(p, &mut self.neighbors, &env, &mut self.slots),
+            ForceScheme::Gather => MaxOverlap::default(),
+        };
+        let t1 = Instant::now();
+        let mut force = std::mem::take(&mut p.force);
+        let mut torque = std::mem::take(&mut p.torque);
+        let m2 = gather_pass(
+            p,
+            &mut self.neighbors,
+            &env,
+            &self.slots,
+            GrainOut {
+                force: &mut force,
+                torque: &mut torque,
+                walls: &mut self.wall_hist,
+            },
+        );
+        p.force = force;
+        p.torque = torque;
+        let m = if m2.overlap > m1.overlap
+            || (m2.overlap == m1.overlap && (m2.i, m2.j) < (m1.i, m1.j))
+        {
+            m2
+        } else {
+            m1
+        };
+        self.overlap_now = m;
+        self.overlap_max = self.overlap_max.max(m.overlap);
+        let t2 = Instant::now();
+        ((t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64())
+    }
+
+    /// One time step of dt. The stages, in order (each timed into [`World::timings`]):
+    ///
+    /// 1. **kick+drift**: v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v.
+    /// 2. **plate**: t += dt; the plate's height and exact velocity at the new time.
+    /// 3. **neighbours**: rebuild the Verlet list if the two largest displacements since the
+    ///    last build exceed the skin (histories carried over).
+    /// 4. **pair forces**: the pair kernel on every listed pair (half-list scheme; the gather
+    ///    scheme does this in stage 5).
+    /// 5. **gather+walls**: each grain's force and torque from its pairs, its wall and plate
+    ///    contacts, and gravity.
+    /// 6. **kick+guards**: v += (dt/2) F/m, ω += (dt/2) T/I; stop on a non-finite value or an
+    ///    overlap past the limit.
+    pub fn step(&mut self) -> Result<(), DemError> {
+        let dt = self.config.dt;
+        let t0 = Instant::now();
+        kick_drift(&mut self.particles, dt);
+        let t1 = Instant::now();
+        self.steps += 1;
+        self.time = self.time + dt;
+        self.plate_now = self.plate.at(self.time);
+        let t2 = Instant::now();
+        if needs_rebuild(&self.neighbors, &self.particles) {
+            rebuild(&mut self.neighbors, &mut self.particles, self.config.ly);
+        }
+        let t3 = Instant::now();
+        let (s4, s5) = self.forces();
+        let t4 = Instant::now();
+        let bad = kick(&mut self.particles, dt);
+        let result = self.guard(bad);
+        let t5 = Instant::now();
+        let s = &mut self.timings.seconds;
+        s[0] += (t1 - t0).as_secs_f64();
+        s[1] += (t2 - t1).as_secs_f64();
+        s[2] += (t3 - t2).as_secs_f64();
+        s[3] += s4;
+        s[4] += s5;
+        s[5] += (t5 - t4).as_secs_f64();
+        self.timings.steps += 1;
+        result
+    }
+
+    fn guard(&self, bad: Option<super::integrate::NonFiniteAt>) -> Result<(), DemError> {
+        if let Some(b) = bad {
+            return Err(DemError::NonFinite {
+                step: self.steps,
+                particle: b.particle,
+                field: b.field,
+                value: b.value,
+            });
+        }
+        let o = self.overlap_now;
+        if o.overlap > self.config.overlap_limit {
+            return Err(DemError::Overlap {
+                step: self.steps,
+                particle: o.i,
+                other: o.j,
+                overlap: o.overlap,
+                limit: self.config.overlap_limit,
+            });
+        }
+        Ok(())
+    }
+
+    /// Runs `n` steps.
+    pub fn run_steps(&mut self, n: u64) -> Result<(), DemError> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Total energy (mgσ): kinetic + gravitational (m g z) + elastic in contacts.
+    pub fn total_energy(&self) -> f64 {
+        let p = &self.particles;
+        let mut pot = 0.0;
+        for i in 0..p.len() {
+            pot += self.config.gravity * p.mass[i] * p.pos[i].z;
+        }
+        p.kinetic_energy()
+            + pot
+            + super::forces::elastic_energy(p, &self.neighbors, &self.wall_hist, &self.env())
+    }
+
+    /// Unwrapped y of grain `i` (σ).
+    pub fn unwrapped_y(&self, i: usize) -> f64 {
+        self.particles.pos[i].y + self.particles.image_y[i] as f64 * self.config.ly
+    }
+
+    /// Heap bytes held by the particles, the neighbour list, histories and slots.
+    pub fn heap_bytes(&self) -> usize {
+        self.particles.heap_bytes()
+            + self.neighbors.heap_bytes()
+            + self.wall_hist.capacity() * std::mem::size_of::<[ContactHistory; 3]>()
+            + self.slots.capacity() * std::mem::size_of::<PairForce>()
+    }
+
+    /// A digest of positions, velocities and angular velocities (bitwise), for determinism
+    /// checks: FNV-1a over the f64 bits in id order.
+    pub fn digest(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let p = &self.particles;
+        let mut eat = |v: &Vector3<f64>| {
+            for c in v.iter() {
+                for b in c.to_bits().to_le_bytes() {
+                    h ^= b as u64;
+                    h = h.wrapping_mul(0x0000_0100_0000_01b3);
+                }
+            }
+        };
+        for i in 0..p.len() {
+            eat(&p.pos[i]);
+            eat(&p.vel[i]);
+            eat(&p.omega[i]);
+        }
+        h
+    }
+}
