@@ -1,0 +1,422 @@
+//! Kinks: the boundaries between the two f/2 domains of the layer, as polylines x(y) in px.
+//!
+//! In an f/2 state the two sides of a kink land in alternate periods, so a strobed frame shows
+//! them with different brightness (and a frame one period T later shows them swapped). Per
+//! frame:
+//! 1. [`profile`]: the frame is averaged in blocks of `block_x` × `block_y` px, and each row of
+//!    blocks becomes a profile across x by the median of `window` block rows around it (robust
+//!    to large grains that cover part of the window), smoothed along x by a Gaussian of
+//!    `smooth_px`;
+//! 2. with `period_frames` = N > 0 the profile used is this frame's minus the one N frames
+//!    earlier (the sign of the change tells the domains apart, independent of illumination);
+//! 3. [`detect`]: the profile values split into two classes by Otsu's threshold; the split is
+//!    accepted as two domains only when the class means differ by more than `min_contrast`
+//!    within-class standard deviations. Each profile row is scanned for crossings of the
+//!    threshold with hysteresis (a quarter of the class difference), located to sub-pixel by
+//!    linear interpolation;
+//! 4. crossings are chained from row to row (optimal assignment, steps < `max_step_px`, same
+//!    direction of crossing); chains spanning at least `min_length_frac` of the frame height are
+//!    kinks, smoothed by a running median of 5 along y;
+//! 5. [`KinkTracker`] gives each kink an id that persists from frame to frame (optimal
+//!    assignment on the mean |Δx| over common rows, up to `search_px`).
+//!
+//! Points are written every `block_y` px of y (4 by default), at row centres.
+
+use crate::frame::Frame;
+use crate::link::assign::hungarian;
+
+/// Kink detection parameters (px, frames).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct KinkParams {
+    /// Block width, px.
+    pub block_x: usize,
+    /// Block height = spacing of kink points along y, px.
+    pub block_y: usize,
+    /// Block rows in the median window.
+    pub window: usize,
+    /// Gaussian smoothing of the profile along x, px.
+    pub smooth_px: f64,
+    /// Least domain contrast, in within-domain standard deviations of the profile.
+    pub min_contrast: f64,
+    /// Least kink length, as a fraction of the frame height.
+    pub min_length_frac: f64,
+    /// Largest x step between successive kink points, px.
+    pub max_step_px: f64,
+    /// Largest mean |Δx| of one kink between frames, px.
+    pub search_px: f64,
+    /// Frames per drive period T for the difference method (0: brightness only).
+    pub period_frames: usize,
+    /// Detect kinks at all.
+    pub enabled: bool,
+}
+
+impl Default for KinkParams {
+    fn default() -> Self {
+        KinkParams {
+            block_x: 2,
+            block_y: 4,
+            window: 5,
+            smooth_px: 4.0,
+            min_contrast: 5.0,
+            min_length_frac: 0.5,
+            max_step_px: 8.0,
+            search_px: 40.0,
+            period_frames: 0,
+            enabled: true,
+        }
+    }
+}
+
+/// A profile grid: one smoothed row across x per block row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    /// Block rows.
+    pub rows: usize,
+    /// Block columns.
+    pub cols: usize,
+    /// Values, `rows × cols`.
+    pub v: Vec<f32>,
+    /// Block width, px.
+    pub block_x: usize,
+    /// Block height, px.
+    pub block_y: usize,
+}
+
+impl Profile {
+    /// `self − earlier`, element-wise.
+    pub fn minus(&self, earlier: &Profile) -> Profile {
+        let mut p = self.clone();
+        for (a, b) in p.v.iter_mut().zip(&earlier.v) {
+            *a -= b;
+        }
+        p
+    }
+    /// x (px) of the centre of block column `c` (fractional allowed).
+    fn x_of(&self, c: f64) -> f64 {
+        c * self.block_x as f64 + 0.5 * (self.block_x as f64 - 1.0)
+    }
+    /// y (px) of the centre of block row `r`.
+    fn y_of(&self, r: usize) -> f64 {
+        r as f64 * self.block_y as f64 + 0.5 * (self.block_y as f64 - 1.0)
+    }
+}
+
+/// One kink line: points (y, x), px, ordered by y.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct KinkLine {
+    /// Rows, px.
+    pub y: Vec<f64>,
+    /// Columns, px.
+    pub x: Vec<f64>,
+}
+
+/// Step 1: the block-median profile of a frame.
+pub fn profile(frame: &Frame, p: &KinkParams) -> Profile {
+    let (w, h) = (frame.width, frame.height);
+    let (bx, by) = (p.block_x.max(1), p.block_y.max(1));
+    let (cols, rows) = (w / bx, h / by);
+    let mut blocks = vec![0.0f32; rows * cols];
+    for r in 0..rows {
+        for yy in r * by..(r + 1) * by {
+            let line = &frame.pixels[yy * w..yy * w + cols * bx];
+            for (c, chunk) in line.chunks_exact(bx).enumerate() {
+                blocks[r * cols + c] += chunk.iter().sum::<f32>();
+            }
+        }
+    }
+    let inv = 1.0 / (bx * by) as f32;
+    blocks.iter_mut().for_each(|v| *v *= inv);
+    let half = p.window / 2;
+    let mut med = vec![0.0f32; rows * cols];
+    let mut buf = Vec::with_capacity(p.window);
+    for r in 0..rows {
+        let (lo, hi) = (
+            r.saturating_sub(half),
+            (r + half).min(rows.saturating_sub(1)),
+        );
+        for c in 0..cols {
+            buf.clear();
+            buf.extend((lo..=hi).map(|rr| blocks[rr * cols + c]));
+            let m = buf.len() / 2;
+            buf.select_nth_unstable_by(m, |a, b| a.total_cmp(b));
+            med[r * cols + c] = buf[m];
+        }
+    }
+    // Smooth along x.
+    let sigma = p.smooth_px / bx as f64;
+    if sigma > 0.3 {
+        let k = crate::locate::preprocess::gaussian_kernel(sigma);
+        let kr = k.len() / 2;
+        let mut out = vec![0.0f32; rows * cols];
+        for r in 0..rows {
+            for c in 0..cols {
+                let (mut s, mut ws) = (0.0f32, 0.0f32);
+                for (i, &kv) in k.iter().enumerate() {
+                    let cc = c as isize + i as isize - kr as isize;
+                    if cc >= 0 && (cc as usize) < cols {
+                        s += kv * med[r * cols + cc as usize];
+                        ws += kv;
+                    }
+                }
+                out[r * cols + c] = s / ws;
+            }
+        }
+        med = out;
+    }
+    Profile {
+        rows,
+        cols,
+        v: med,
+        block_x: bx,
+        block_y: by,
+    }
+}
+
+/// Otsu's two-class split of `v`: (threshold, low mean, high mean, within-class σ).
+fn otsu(v: &[f32]) -> Option<(f64, f64, f64, f64)> {
+    if v.len() < 4 {
+        return None;
+    }
+    let (mn, mx) = v
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    if mx <= mn {
+        return None;
+    }
+    const BINS: usize = 256;
+    let mut hist = vec![0f64; BINS];
+    let scale = (BINS - 1) as f64 / (mx - mn) as f64;
+    for &x in v {
+        hist[((x - mn) as f64 * scale) as usize] += 1.0;
+    }
+    let centre = |i: usize| mn as f64 + i as f64 / scale;
+    let n: f64 = hist.iter().sum();
+    let total: f64 = hist.iter().enumerate().map(|(i, c)| c * centre(i)).sum();
+    let (mut best, mut split, mut n0, mut s0) = (-1.0, 0, 0.0, 0.0);
+    for i in 0..BINS - 1 {
+        n0 += hist[i];
+        s0 += hist[i] * centre(i);
+        if n0 == 0.0 || n0 == n {
+            continue;
+        }
+        let (m0, m1) = (s0 / n0, (total - s0) / (n - n0));
+        let between = n0 * (n - n0) * (m0 - m1).powi(2);
+        if between > best {
+            best = between;
+            split = i;
+        }
+    }
+    let t = centre(split) + 0.5 / scale;
+    let (mut a, mut na, mut b, mut nb) = (0.0, 0.0, 0.0, 0.0);
+    for &x in v {
+        if (x as f64) < t {
+            a += x as f64;
+            na += 1.0;
+        } else {
+            b += x as f64;
+            nb += 1.0;
+        }
+    }
+    if na == 0.0 || nb == 0.0 {
+        return None;
+    }
+    let (ma, mb) = (a / na, b / nb);
+    let mut var = 0.0;
+    for &x in v {
+        let m = if (x as f64) < t { ma } else { mb };
+        var += (x as f64 - m).powi(2);
+    }
+    Some((t, ma, mb, (var / n).sqrt()))
+}
+
+/// A threshold crossing in one profile row.
+#[derive(Debug, Clone, Copy)]
+struct Crossing {
+    x: f64,
+    rising: bool,
+}
+
+fn row_crossings(row: &[f32], prof: &Profile, t: f64, hyst: f64) -> Vec<Crossing> {
+    let mut out = Vec::new();
+    let mut state: Option<bool> = None; // Some(true) = high
+    let mut last_cross: Option<f64> = None;
+    for c in 0..row.len() {
+        let v = row[c] as f64;
+        if c > 0 {
+            let u = row[c - 1] as f64;
+            if (u - t) * (v - t) <= 0.0 && u != v {
+                last_cross = Some(prof.x_of(c as f64 - 1.0 + (t - u) / (v - u)));
+            }
+        }
+        let now = if v > t + hyst {
+            Some(true)
+        } else if v < t - hyst {
+            Some(false)
+        } else {
+            None
+        };
+        if let Some(s) = now {
+            if let (Some(prev), Some(x)) = (state, last_cross)
+                && prev != s
+            {
+                out.push(Crossing { x, rising: s });
+            }
+            state = Some(s);
+            last_cross = None;
+        }
+    }
+    out
+}
+
+/// Steps 3–4: the kinks of one profile (a frame's, or a difference of two).
+pub fn detect(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
+    let Some((t, lo, hi, sw)) = otsu(&prof.v) else {
+        return Vec::new();
+    };
+    if hi - lo < p.min_contrast * sw.max(1e-12) {
+        return Vec::new();
+    }
+    let hyst = 0.25 * (hi - lo);
+    let rows: Vec<Vec<Crossing>> = (0..prof.rows)
+        .map(|r| row_crossings(&prof.v[r * prof.cols..(r + 1) * prof.cols], prof, t, hyst))
+        .collect();
+    // Chain crossings row by row.
+    struct Chain {
+        pts: Vec<(usize, f64)>,
+        rising: bool,
+    }
+    let mut chains: Vec<Chain> = Vec::new();
+    let mut open: Vec<usize> = Vec::new(); // indices of chains still growing
+    let max_gap = 3usize;
+    for (r, cs) in rows.iter().enumerate() {
+        open.retain(|&k| r - chains[k].pts.last().unwrap().0 <= max_gap);
+        let (no, nc) = (open.len(), cs.len());
+        let mut taken = vec![false; nc];
+        if no > 0 && nc > 0 {
+            let cols = nc + no;
+            let miss = p.max_step_px.powi(2);
+            let mut cost = vec![1e12; no * cols];
+            for (i, &k) in open.iter().enumerate() {
+                let (lr, lx) = *chains[k].pts.last().unwrap();
+                let allowed = p.max_step_px * (r - lr) as f64;
+                for (j, c) in cs.iter().enumerate() {
+                    let d = (c.x - lx).abs();
+                    if c.rising == chains[k].rising && d <= allowed {
+                        cost[i * cols + j] = (d / (r - lr) as f64).powi(2);
+                    }
+                }
+                for j in nc..cols {
+                    cost[i * cols + j] = miss;
+                }
+            }
+            let (rr, cc) = if no <= cols {
+                (no, cols)
+            } else {
+                unreachable!()
+            };
+            let col = hungarian(&cost, rr, cc);
+            for (i, &j) in col.iter().enumerate() {
+                if j < nc && cost[i * cols + j] < 1e11 {
+                    chains[open[i]].pts.push((r, cs[j].x));
+                    taken[j] = true;
+                }
+            }
+        }
+        for (j, c) in cs.iter().enumerate() {
+            if !taken[j] {
+                chains.push(Chain {
+                    pts: vec![(r, c.x)],
+                    rising: c.rising,
+                });
+                open.push(chains.len() - 1);
+            }
+        }
+    }
+    let min_rows = (p.min_length_frac * prof.rows as f64).ceil() as usize;
+    let mut lines: Vec<KinkLine> = chains
+        .into_iter()
+        .filter(|c| c.pts.len() >= min_rows.max(2))
+        .map(|c| {
+            let xs: Vec<f64> = c.pts.iter().map(|q| q.1).collect();
+            let sm: Vec<f64> = (0..xs.len())
+                .map(|i| {
+                    let (a, b) = (i.saturating_sub(2), (i + 2).min(xs.len() - 1));
+                    let mut v: Vec<f64> = xs[a..=b].to_vec();
+                    v.sort_by(|p, q| p.total_cmp(q));
+                    v[v.len() / 2]
+                })
+                .collect();
+            KinkLine {
+                y: c.pts.iter().map(|q| prof.y_of(q.0)).collect(),
+                x: sm,
+            }
+        })
+        .collect();
+    lines.sort_by(|a, b| mean(&a.x).total_cmp(&mean(&b.x)));
+    lines
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Gives kinks ids that persist between frames.
+#[derive(Debug, Clone, Default)]
+pub struct KinkTracker {
+    prev: Vec<(usize, KinkLine)>,
+    next_id: usize,
+}
+
+impl KinkTracker {
+    /// Ids for this frame's `lines`; a line within `search_px` (mean |Δx| over the rows both
+    /// have) of one in the previous frame keeps its id.
+    pub fn push(&mut self, lines: &[KinkLine], search_px: f64) -> Vec<usize> {
+        let (np, nl) = (self.prev.len(), lines.len());
+        let mut ids = vec![usize::MAX; nl];
+        if np > 0 && nl > 0 {
+            let cols = np + nl;
+            let mut cost = vec![1e12; nl * cols];
+            for (i, l) in lines.iter().enumerate() {
+                for (j, (_, q)) in self.prev.iter().enumerate() {
+                    if let Some(d) = mean_dx(l, q)
+                        && d < search_px
+                    {
+                        cost[i * cols + j] = d * d;
+                    }
+                }
+                for j in np..cols {
+                    cost[i * cols + j] = search_px * search_px;
+                }
+            }
+            let col = hungarian(&cost, nl, cols);
+            for (i, &j) in col.iter().enumerate() {
+                if j < np && cost[i * cols + j] < 1e11 {
+                    ids[i] = self.prev[j].0;
+                }
+            }
+        }
+        for id in ids.iter_mut() {
+            if *id == usize::MAX {
+                *id = self.next_id;
+                self.next_id += 1;
+            }
+        }
+        self.prev = ids.iter().copied().zip(lines.iter().cloned()).collect();
+        ids
+    }
+}
+
+fn mean_dx(a: &KinkLine, b: &KinkLine) -> Option<f64> {
+    let (mut s, mut n) = (0.0, 0);
+    let mut j = 0;
+    for i in 0..a.y.len() {
+        while j < b.y.len() && b.y[j] < a.y[i] - 1e-9 {
+            j += 1;
+        }
+        if j < b.y.len() && (b.y[j] - a.y[i]).abs() < 1e-9 {
+            s += (a.x[i] - b.x[j]).abs();
+            n += 1;
+        }
+    }
+    if n == 0 { None } else { Some(s / n as f64) }
+}

@@ -1,0 +1,298 @@
+//! Link: features of successive frames joined into trajectories, as trackpy's `link` does,
+//! streaming one frame at a time.
+//!
+//! Per frame ([`Linker::push`]):
+//! 1. sources are the tracks seen within the last `memory + 1` frames, at their predicted
+//!    positions (last position, plus with `predict` the track's own last velocity times the
+//!    frames elapsed; a young track borrows the velocity of the nearest track that has one —
+//!    grains ride the surface flow and follow a moving kink together);
+//! 2. every source–feature pair closer than `search_range` is a candidate; candidates form
+//!    connected subnetworks;
+//! 3. each subnetwork is solved exactly: minimum Σ d² with an unlinked source costing
+//!    `search_range²` (trackpy's cost), by the Hungarian method ([`assign::hungarian`]); never
+//!    greedy. A subnetwork with more than `max_subnet` sources is split by shrinking the search
+//!    range inside it by 10 % steps (as trackpy's adaptive search) and counted in
+//!    [`LinkStats::oversize_subnets`], so the run says so instead of failing;
+//! 4. unmatched features start new tracks (ids 0, 1, … in order of appearance).
+//!
+//! [`filter_stubs`] then keeps trajectories with at least `min_length` points.
+
+pub mod assign;
+
+use std::collections::BTreeMap;
+
+/// Linking parameters (px, frames).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LinkParams {
+    /// Largest displacement between linked features, px (after prediction).
+    pub search_range: f64,
+    /// Frames a grain may vanish and keep its id.
+    pub memory: usize,
+    /// Velocity predictor on (off = trackpy's default, no prediction).
+    pub predict: bool,
+    /// Largest subnetwork solved at full search range (sources).
+    pub max_subnet: usize,
+}
+
+/// What the linker did, for the log and `track.toml`.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct LinkStats {
+    /// Subnetworks with at least two sources or two features.
+    pub subnets: usize,
+    /// Sources in the largest subnetwork met.
+    pub largest_subnet: usize,
+    /// Subnetworks that had to be split with a shrunk search range.
+    pub oversize_subnets: usize,
+}
+
+#[derive(Debug, Clone)]
+struct Track {
+    id: usize,
+    y: f64,
+    x: f64,
+    slot: usize,
+    vel: Option<(f64, f64)>,
+}
+
+/// The streaming linker.
+#[derive(Debug, Clone)]
+pub struct Linker {
+    /// Parameters.
+    pub params: LinkParams,
+    /// Counters.
+    pub stats: LinkStats,
+    tracks: Vec<Track>,
+    next_id: usize,
+}
+
+struct Union {
+    parent: Vec<usize>,
+}
+impl Union {
+    fn find(&mut self, mut i: usize) -> usize {
+        while self.parent[i] != i {
+            self.parent[i] = self.parent[self.parent[i]];
+            i = self.parent[i];
+        }
+        i
+    }
+    fn join(&mut self, a: usize, b: usize) {
+        let (a, b) = (self.find(a), self.find(b));
+        if a != b {
+            self.parent[a.max(b)] = a.min(b);
+        }
+    }
+}
+
+impl Linker {
+    /// A linker with no tracks.
+    pub fn new(params: LinkParams) -> Linker {
+        Linker {
+            params,
+            stats: LinkStats::default(),
+            tracks: Vec::new(),
+            next_id: 0,
+        }
+    }
+
+    /// Links the features (`y`, `x`, px) of slot `slot` (the frame's position in the selected
+    /// sequence, so a skipped bad frame counts against `memory`); returns a particle id for
+    /// each feature.
+    pub fn push(&mut self, slot: usize, y: &[f64], x: &[f64]) -> Vec<usize> {
+        let n = y.len();
+        let sr = self.params.search_range;
+        let memory = self.params.memory;
+        self.tracks
+            .retain(|t| slot > t.slot && slot - t.slot <= memory + 1);
+        // 1. Predicted source positions.
+        let preds: Vec<(f64, f64)> = (0..self.tracks.len())
+            .map(|i| {
+                let t = &self.tracks[i];
+                let dt = (slot - t.slot) as f64;
+                match (
+                    self.params.predict,
+                    t.vel.or_else(|| self.borrowed_velocity(i)),
+                ) {
+                    (true, Some((vy, vx))) => (t.y + vy * dt, t.x + vx * dt),
+                    _ => (t.y, t.x),
+                }
+            })
+            .collect();
+        // 2. Candidate pairs via a cell grid on the features.
+        let cell = sr.max(1e-9);
+        let key = |y: f64, x: f64| ((y / cell).floor() as i64, (x / cell).floor() as i64);
+        let mut grid: BTreeMap<(i64, i64), Vec<usize>> = BTreeMap::new();
+        for j in 0..n {
+            grid.entry(key(y[j], x[j])).or_default().push(j);
+        }
+        let ns = self.tracks.len();
+        let mut edges: Vec<(usize, usize, f64)> = Vec::new();
+        for (s, &(py, px)) in preds.iter().enumerate() {
+            let (ky, kx) = key(py, px);
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if let Some(list) = grid.get(&(ky + dy, kx + dx)) {
+                        for &j in list {
+                            let d2 = (y[j] - py).powi(2) + (x[j] - px).powi(2);
+                            if d2 < sr * sr {
+                                edges.push((s, j, d2));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        edges.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        let mut dest_of: Vec<Option<usize>> = vec![None; ns];
+        self.solve(&edges, ns, sr, &mut dest_of);
+        // 4. Update tracks and ids.
+        let mut ids = vec![usize::MAX; n];
+        for (s, d) in dest_of.iter().enumerate() {
+            if let Some(j) = *d {
+                let t = &mut self.tracks[s];
+                let dt = (slot - t.slot) as f64;
+                t.vel = Some(((y[j] - t.y) / dt, (x[j] - t.x) / dt));
+                t.y = y[j];
+                t.x = x[j];
+                t.slot = slot;
+                ids[j] = t.id;
+            }
+        }
+        for j in 0..n {
+            if ids[j] == usize::MAX {
+                ids[j] = self.next_id;
+                self.tracks.push(Track {
+                    id: self.next_id,
+                    y: y[j],
+                    x: x[j],
+                    slot,
+                    vel: None,
+                });
+                self.next_id += 1;
+            }
+        }
+        ids
+    }
+
+    /// Velocity of the nearest other track that has one and was seen in the latest slot.
+    fn borrowed_velocity(&self, i: usize) -> Option<(f64, f64)> {
+        let t = &self.tracks[i];
+        let reach = (3.0 * self.params.search_range).powi(2);
+        self.tracks
+            .iter()
+            .filter(|o| o.id != t.id && o.vel.is_some())
+            .map(|o| ((o.y - t.y).powi(2) + (o.x - t.x).powi(2), o))
+            .filter(|(d2, _)| *d2 < reach)
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)))
+            .and_then(|(_, o)| o.vel)
+    }
+
+    /// Step 3: split `edges` into subnetworks and assign each optimally.
+    fn solve(
+        &mut self,
+        edges: &[(usize, usize, f64)],
+        ns: usize,
+        sr: f64,
+        dest_of: &mut [Option<usize>],
+    ) {
+        if edges.is_empty() {
+            return;
+        }
+        // Nodes: sources 0..ns, features ns.. (only those touched by an edge).
+        let max_d = edges.iter().map(|e| e.1).max().unwrap_or(0) + 1;
+        let mut uf = Union {
+            parent: (0..ns + max_d).collect(),
+        };
+        for &(s, d, _) in edges {
+            uf.join(s, ns + d);
+        }
+        let mut comps: BTreeMap<usize, Vec<(usize, usize, f64)>> = BTreeMap::new();
+        for &e in edges {
+            let r = uf.find(e.0);
+            comps.entry(r).or_default().push(e);
+        }
+        for (_, comp) in comps {
+            self.solve_component(&comp, sr, sr, dest_of);
+        }
+    }
+
+    fn solve_component(
+        &mut self,
+        comp: &[(usize, usize, f64)],
+        sr: f64,
+        range: f64,
+        dest_of: &mut [Option<usize>],
+    ) {
+        let mut srcs: Vec<usize> = comp.iter().map(|e| e.0).collect();
+        srcs.sort_unstable();
+        srcs.dedup();
+        let mut dsts: Vec<usize> = comp.iter().map(|e| e.1).collect();
+        dsts.sort_unstable();
+        dsts.dedup();
+        if srcs.len() > 1 || dsts.len() > 1 {
+            self.stats.subnets += 1;
+        }
+        self.stats.largest_subnet = self.stats.largest_subnet.max(srcs.len());
+        if srcs.len() > self.params.max_subnet && range > 0.05 * sr {
+            // Degrade gracefully: shrink the range inside this subnetwork and split it again.
+            self.stats.oversize_subnets += 1;
+            let shrunk = 0.9 * range;
+            let kept: Vec<(usize, usize, f64)> = comp
+                .iter()
+                .copied()
+                .filter(|e| e.2 < shrunk * shrunk)
+                .collect();
+            let ns = srcs.iter().max().unwrap() + 1;
+            let nd = dsts.iter().max().unwrap() + 1;
+            let mut uf = Union {
+                parent: (0..ns + nd).collect(),
+            };
+            for &(s, d, _) in &kept {
+                uf.join(s, ns + d);
+            }
+            let mut comps: BTreeMap<usize, Vec<(usize, usize, f64)>> = BTreeMap::new();
+            for &e in &kept {
+                let r = uf.find(e.0);
+                comps.entry(r).or_default().push(e);
+            }
+            for (_, c) in comps {
+                self.solve_component(&c, sr, shrunk, dest_of);
+            }
+            return;
+        }
+        let (r, c) = (srcs.len(), dsts.len());
+        if r == 1 && c == 1 {
+            dest_of[srcs[0]] = Some(dsts[0]);
+            return;
+        }
+        let cols = c + r;
+        let big = 1e6 * sr * sr + 1.0;
+        let mut cost = vec![big; r * cols];
+        for i in 0..r {
+            for k in 0..r {
+                cost[i * cols + c + k] = sr * sr;
+            }
+        }
+        for &(s, d, d2) in comp {
+            let i = srcs.binary_search(&s).unwrap();
+            let j = dsts.binary_search(&d).unwrap();
+            cost[i * cols + j] = d2;
+        }
+        let col = assign::hungarian(&cost, r, cols);
+        for (i, &j) in col.iter().enumerate() {
+            if j < c && cost[i * cols + j] < big {
+                dest_of[srcs[i]] = Some(dsts[j]);
+            }
+        }
+    }
+}
+
+/// Keeps trajectories with at least `min_length` points (trackpy's `filter_stubs`): a mask
+/// over `particle`.
+pub fn filter_stubs(particle: &[usize], min_length: usize) -> Vec<bool> {
+    let mut count: BTreeMap<usize, usize> = BTreeMap::new();
+    for &p in particle {
+        *count.entry(p).or_default() += 1;
+    }
+    particle.iter().map(|p| count[p] >= min_length).collect()
+}

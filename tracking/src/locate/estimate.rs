@@ -1,0 +1,148 @@
+//! Automatic choices made once, on the first frame of a run, and written to `track.toml`:
+//!
+//! - **diameter** ([`estimate_diameter`]): the characteristic scale of the strongest blobs. A
+//!   disk of radius R answers the scale-normalised Laplacian of Gaussian most strongly at
+//!   σ = R/√2, so we take differences of Gaussians at σ = 1.0·1.19ⁱ, score each scale by the mean
+//!   of its 10 strongest local responses (of the feature polarity), interpolate the best scale
+//!   in log σ, and report d = 2√2·σ. Frames wider than 640 px are box-averaged down first.
+//! - **invert** ([`dark_features`]): dark grains on a bright layer give a negative skew of the
+//!   background-subtracted, lightly smoothed frame.
+//! - **minmass** ([`auto_minmass`]): Otsu's split of log(mass) over the first frame's candidate
+//!   maxima, used only when the two classes' mean masses differ by more than a factor 3 (a
+//!   clearly bimodal distribution of noise peaks and grains); otherwise 0 (keep all).
+
+use super::preprocess::{feature_skew, gaussian_blur};
+use crate::frame::Frame;
+
+/// Whether features are darker than the background.
+pub fn dark_features(frame: &Frame, diameter: f64) -> bool {
+    feature_skew(&frame.pixels, frame.width, frame.height, diameter) < 0.0
+}
+
+fn downsample(p: &[f32], w: usize, h: usize) -> (Vec<f32>, usize, usize) {
+    let (nw, nh) = (w / 2, h / 2);
+    let mut out = vec![0.0f32; nw * nh];
+    for y in 0..nh {
+        for x in 0..nw {
+            let s = p[2 * y * w + 2 * x]
+                + p[2 * y * w + 2 * x + 1]
+                + p[(2 * y + 1) * w + 2 * x]
+                + p[(2 * y + 1) * w + 2 * x + 1];
+            out[y * nw + x] = 0.25 * s;
+        }
+    }
+    (out, nw, nh)
+}
+
+/// Estimates the grain diameter, px, from the frame; `dark` gives the polarity.
+pub fn estimate_diameter(frame: &Frame, dark: bool) -> f64 {
+    let (mut p, mut w, mut h) = (frame.pixels.clone(), frame.width, frame.height);
+    if dark {
+        p.iter_mut().for_each(|v| *v = frame.max_value - *v);
+    }
+    let mut factor = 1.0;
+    while w.min(h) > 640 {
+        let (q, nw, nh) = downsample(&p, w, h);
+        p = q;
+        w = nw;
+        h = nh;
+        factor *= 2.0;
+    }
+    let ratio: f64 = 1.19;
+    let max_sigma = (w.min(h) as f64 / 12.0).max(2.0);
+    let mut sigmas = vec![0.8];
+    while *sigmas.last().unwrap() < max_sigma {
+        let s = sigmas.last().unwrap() * ratio;
+        sigmas.push(s);
+    }
+    let blurred: Vec<Vec<f32>> = sigmas.iter().map(|&s| gaussian_blur(&p, w, h, s)).collect();
+    let mut scores = Vec::new();
+    for i in 0..sigmas.len() - 1 {
+        // −DoG is positive at the centre of a bright blob of the matching scale.
+        let d: Vec<f32> = blurred[i]
+            .iter()
+            .zip(&blurred[i + 1])
+            .map(|(a, b)| a - b)
+            .collect();
+        let mut peaks: Vec<f32> = Vec::new();
+        let m = ((sigmas[i] * 2.0) as usize).max(1);
+        for y in m..h.saturating_sub(m) {
+            for x in m..w.saturating_sub(m) {
+                let v = d[y * w + x];
+                if v <= 0.0 {
+                    continue;
+                }
+                let mut is_max = true;
+                'n: for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        if (dy, dx) != (0, 0)
+                            && d[(y as i64 + dy) as usize * w + (x as i64 + dx) as usize] > v
+                        {
+                            is_max = false;
+                            break 'n;
+                        }
+                    }
+                }
+                if is_max {
+                    peaks.push(v);
+                }
+            }
+        }
+        peaks.sort_by(|a, b| b.total_cmp(a));
+        let k = peaks.len().min(10);
+        let score = if k == 0 {
+            0.0
+        } else {
+            peaks[..k].iter().map(|&v| v as f64).sum::<f64>() / k as f64
+        };
+        scores.push(score);
+    }
+    let (best, _) =
+        scores.iter().enumerate().fold(
+            (0, f64::MIN),
+            |acc, (i, &s)| if s > acc.1 { (i, s) } else { acc },
+        );
+    let mid = |i: usize| (sigmas[i] * sigmas[i + 1]).sqrt().ln();
+    let mut ls = mid(best);
+    if best > 0 && best + 1 < scores.len() {
+        let (a, b, c) = (scores[best - 1], scores[best], scores[best + 1]);
+        let den = a - 2.0 * b + c;
+        if den < 0.0 {
+            ls += 0.5 * (a - c) / den * ratio.ln();
+        }
+    }
+    2.0 * std::f64::consts::SQRT_2 * ls.exp() * factor
+}
+
+/// The automatic `minmass` from candidate masses (see the module docs).
+pub fn auto_minmass(masses: &[f64]) -> f64 {
+    let mut l: Vec<f64> = masses
+        .iter()
+        .filter(|&&m| m > 0.0)
+        .map(|m| m.ln())
+        .collect();
+    if l.len() < 4 {
+        return 0.0;
+    }
+    l.sort_by(|a, b| a.total_cmp(b));
+    let n = l.len() as f64;
+    let total: f64 = l.iter().sum();
+    let (mut best, mut split, mut sum) = (f64::MIN, 0, 0.0);
+    for i in 0..l.len() - 1 {
+        sum += l[i];
+        let n0 = (i + 1) as f64;
+        let (m0, m1) = (sum / n0, (total - sum) / (n - n0));
+        let between = n0 * (n - n0) * (m0 - m1).powi(2);
+        if between > best {
+            best = between;
+            split = i;
+        }
+    }
+    let m0 = l[..=split].iter().sum::<f64>() / (split + 1) as f64;
+    let m1 = l[split + 1..].iter().sum::<f64>() / (l.len() - split - 1) as f64;
+    if m1 - m0 > 3f64.ln() {
+        (0.5 * (l[split] + l[split + 1])).exp()
+    } else {
+        0.0
+    }
+}

@@ -1,0 +1,362 @@
+//! Locate: grains in one frame, in trackpy's stages ([`preprocess`] → [`find`] → [`refine`] →
+//! [`characterize`]), with trackpy's parameter names and meanings.
+//!
+//! `locate` runs, per frame:
+//! 1. invert (dark grains) and bandpass ([`preprocess::prepare`]);
+//! 2. local maxima at least `separation` apart above the 64th percentile ([`find::local_maxima`]);
+//! 3. trackpy's iterative centroid from each maximum ([`refine::centroid`]) and characterize;
+//! 4. drop the dimmer of features closer than `separation` ([`find::where_close`]), then those
+//!    with `mass ≤ minmass`;
+//! 5. for `radial` and `fit`, refine again from the centroid on the raw (inverted) counts, drop
+//!    duplicates that converged together and characterize at the new centres.
+//!
+//! Positions in px (x = column, y = row down, origin at the centre of pixel (0, 0)); masses in
+//! input counts (trackpy's).
+
+pub mod characterize;
+pub mod estimate;
+pub mod find;
+pub mod preprocess;
+pub mod refine;
+
+use crate::error::{Result, TrackError};
+use crate::frame::Frame;
+use characterize::{Character, Mask, characterize};
+use preprocess::BandpassParams;
+use refine::FitSettings;
+
+/// How the sub-pixel centre is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RefineMethod {
+    /// trackpy's iterative centre of brightness on the bandpassed image.
+    Centroid,
+    /// Radial symmetry (Parthasarathy 2012) on the raw counts.
+    Radial,
+    /// Robust least-squares fit of a soft-edged disk on the raw counts (the default: see the
+    /// crate docs for the measurements that chose it).
+    Fit,
+}
+
+impl std::str::FromStr for RefineMethod {
+    type Err = TrackError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "centroid" => Ok(RefineMethod::Centroid),
+            "radial" => Ok(RefineMethod::Radial),
+            "fit" => Ok(RefineMethod::Fit),
+            _ => Err(TrackError::InvalidParameter {
+                name: "--refine",
+                value: s.into(),
+                reason: "one of centroid, radial, fit".into(),
+            }),
+        }
+    }
+}
+
+/// Resolved locate parameters for every frame of a run (all px).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LocateParams {
+    /// Feature diameter, px; the characterization mask has radius ⌊diameter/2⌋.
+    pub diameter: f64,
+    /// Features are dark on a bright background (the image is inverted first).
+    pub invert: bool,
+    /// Minimum centre separation, px (trackpy default diameter + 1).
+    pub separation: f64,
+    /// Features need `mass > minmass` (input counts).
+    pub minmass: f64,
+    /// Gaussian σ of the bandpass, px.
+    pub noise_size: f64,
+    /// Boxcar side of the bandpass background, px (odd).
+    pub smoothing_size: usize,
+    /// Bandpass clip threshold, input counts.
+    pub threshold: f64,
+    /// Maxima must exceed this percentile of the non-zero bandpassed pixels.
+    pub percentile: f64,
+    /// Centroid iterations (trackpy's `max_iterations`).
+    pub max_iterations: usize,
+    /// Sub-pixel method.
+    pub refine: RefineMethod,
+    /// Keep grains at and over the edge (partial masks); trackpy drops those within a margin.
+    pub edges: bool,
+}
+
+impl LocateParams {
+    /// trackpy's `locate(image, diameter, minmass, invert=...)` defaults: separation d + 1,
+    /// noise_size 1, smoothing_size d, threshold 1, percentile 64, 10 iterations, centroid,
+    /// edge margin.
+    pub fn trackpy(diameter: f64, minmass: f64, invert: bool) -> LocateParams {
+        LocateParams {
+            diameter,
+            invert,
+            separation: diameter + 1.0,
+            minmass,
+            noise_size: 1.0,
+            smoothing_size: (diameter.round() as usize) | 1,
+            threshold: 1.0,
+            percentile: 64.0,
+            max_iterations: 10,
+            refine: RefineMethod::Centroid,
+            edges: false,
+        }
+    }
+
+    /// kinkseg's defaults for granular frames: separation 0.7 d (touching grains in a raft are
+    /// one diameter apart), a background box of 2d + 1 so a grain stands out of it, σ = d/8 to
+    /// calm the small grains' texture, edge grains kept, and `refine`.
+    pub fn granular(
+        diameter: f64,
+        minmass: f64,
+        invert: bool,
+        refine: RefineMethod,
+    ) -> LocateParams {
+        LocateParams {
+            separation: 0.7 * diameter,
+            noise_size: (diameter / 8.0).max(1.0),
+            smoothing_size: ((2.0 * diameter).round() as usize) | 1,
+            edges: true,
+            refine,
+            ..LocateParams::trackpy(diameter, minmass, invert)
+        }
+    }
+
+    /// Checks ranges; the error names the parameter.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &'static str, value: String, reason: &str| {
+            Err(TrackError::InvalidParameter {
+                name,
+                value,
+                reason: reason.into(),
+            })
+        };
+        if !(self.diameter >= 3.0 && self.diameter.is_finite()) {
+            return bad("--diameter", self.diameter.to_string(), "at least 3 px");
+        }
+        if !(self.separation >= 0.0) {
+            return bad("--separation", self.separation.to_string(), "non-negative");
+        }
+        if self.smoothing_size % 2 == 0 || (self.smoothing_size as f64) <= self.noise_size {
+            return bad(
+                "smoothing_size",
+                self.smoothing_size.to_string(),
+                "odd and larger than noise_size",
+            );
+        }
+        if !(0.0..100.0).contains(&self.percentile) {
+            return bad("percentile", self.percentile.to_string(), "0 ≤ p < 100");
+        }
+        Ok(())
+    }
+}
+
+/// Features of one frame, one entry per grain, columns as trackpy's (and `features.csv`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Features {
+    /// Column, px.
+    pub x: Vec<f64>,
+    /// Row, px.
+    pub y: Vec<f64>,
+    /// Integrated bandpassed brightness, input counts.
+    pub mass: Vec<f64>,
+    /// Radius of gyration, px.
+    pub size: Vec<f64>,
+    /// Eccentricity (0 round).
+    pub ecc: Vec<f64>,
+    /// Peak bandpassed brightness, input counts.
+    pub signal: Vec<f64>,
+    /// Integrated raw (inverted) counts.
+    pub raw_mass: Vec<f64>,
+}
+
+impl Features {
+    /// Number of features.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    /// Whether there is none.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+    fn push(&mut self, y: f64, x: f64, c: &Character, scale: f64) {
+        self.y.push(y);
+        self.x.push(x);
+        self.mass.push(c.mass / scale);
+        self.size.push(c.size);
+        self.ecc.push(c.ecc);
+        self.signal.push(c.signal / scale);
+        self.raw_mass.push(c.raw_mass);
+    }
+}
+
+/// The features of one frame, before the `minmass` cut (used by the automatic choice).
+pub fn candidates(frame: &Frame, p: &LocateParams) -> (Features, preprocess::Prepared) {
+    let (w, h) = (frame.width, frame.height);
+    let bp = BandpassParams {
+        noise_size: p.noise_size,
+        smoothing_size: p.smoothing_size,
+        threshold: p.threshold,
+    };
+    let prep = preprocess::prepare(&frame.pixels, w, h, frame.max_value, p.invert, &bp);
+    let radius = (p.diameter / 2.0).floor() as i64;
+    let mask = Mask::new(radius);
+    let margin = if p.edges {
+        0
+    } else {
+        let sep = p.separation.floor() as i64;
+        radius
+            .max(sep / 2 - 1)
+            .max(p.smoothing_size as i64 / 2)
+            .max(0) as usize
+    };
+    let maxima = find::local_maxima(
+        &prep.image,
+        w,
+        h,
+        prep.gamut,
+        p.separation,
+        p.percentile,
+        margin,
+    );
+    let mut refined = Vec::with_capacity(maxima.len());
+    for &(y, x) in &maxima {
+        if let Some(r) = refine::centroid(
+            &prep.image,
+            w,
+            h,
+            (y as i64, x as i64),
+            &mask,
+            p.max_iterations,
+            !p.edges,
+        ) {
+            let c = characterize(&prep.raw, &prep.image, w, h, r.iy, r.ix, &mask);
+            refined.push((r, c));
+        }
+    }
+    let ys: Vec<f64> = refined.iter().map(|(r, _)| r.y).collect();
+    let xs: Vec<f64> = refined.iter().map(|(r, _)| r.x).collect();
+    let ms: Vec<f64> = refined.iter().map(|(_, c)| c.mass).collect();
+    let drop = find::where_close(&ys, &xs, p.separation, &ms);
+    let mut f = Features::default();
+    let mut di = drop.iter().peekable();
+    for (i, (r, c)) in refined.iter().enumerate() {
+        if di.peek() == Some(&&i) {
+            di.next();
+            continue;
+        }
+        f.push(r.y, r.x, c, prep.scale);
+    }
+    (f, prep)
+}
+
+/// Locates the grains of one frame.
+pub fn locate(frame: &Frame, p: &LocateParams) -> Features {
+    let (all, prep) = candidates(frame, p);
+    let mut f = Features::default();
+    for i in 0..all.len() {
+        if all.mass[i] > p.minmass {
+            f.y.push(all.y[i]);
+            f.x.push(all.x[i]);
+            f.mass.push(all.mass[i]);
+            f.size.push(all.size[i]);
+            f.ecc.push(all.ecc[i]);
+            f.signal.push(all.signal[i]);
+            f.raw_mass.push(all.raw_mass[i]);
+        }
+    }
+    if p.refine == RefineMethod::Centroid || f.is_empty() {
+        return f;
+    }
+    refine_again(frame, &prep, &f, p)
+}
+
+/// Stage 5: radial or fit refinement from the centroids, duplicates merged, recharacterized.
+fn refine_again(
+    frame: &Frame,
+    prep: &preprocess::Prepared,
+    f: &Features,
+    p: &LocateParams,
+) -> Features {
+    let (w, h) = (frame.width, frame.height);
+    let radius = p.diameter / 2.0;
+    let mask = Mask::new(radius.floor() as i64);
+    // Cell list for neighbours within two diameters.
+    let cell = 2.0 * p.diameter;
+    let mut grid: std::collections::BTreeMap<(i64, i64), Vec<usize>> =
+        std::collections::BTreeMap::new();
+    let key = |y: f64, x: f64| ((y / cell).floor() as i64, (x / cell).floor() as i64);
+    for i in 0..f.len() {
+        grid.entry(key(f.y[i], f.x[i])).or_default().push(i);
+    }
+    let settings = FitSettings {
+        radius,
+        iterations: 8,
+    };
+    let mut pos: Vec<(f64, f64)> = Vec::with_capacity(f.len());
+    let mut nb = Vec::new();
+    for i in 0..f.len() {
+        let (y0, x0) = (f.y[i], f.x[i]);
+        let r = match p.refine {
+            RefineMethod::Radial => {
+                refine::radial(&prep.raw, w, h, (y0, x0), (radius.ceil() as i64) + 2)
+            }
+            _ => {
+                nb.clear();
+                let (ky, kx) = key(y0, x0);
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        if let Some(list) = grid.get(&(ky + dy, kx + dx)) {
+                            for &j in list {
+                                if j != i
+                                    && (f.y[j] - y0).powi(2) + (f.x[j] - x0).powi(2)
+                                        < (2.0 * p.diameter).powi(2)
+                                {
+                                    nb.push((f.y[j], f.x[j]));
+                                }
+                            }
+                        }
+                    }
+                }
+                refine::fit(&prep.raw, w, h, (y0, x0), &nb, &settings).map(|d| (d.y, d.x))
+            }
+        };
+        let r = r.filter(|&(y, x)| (y - y0).powi(2) + (x - x0).powi(2) <= radius * radius);
+        pos.push(r.unwrap_or((y0, x0)));
+    }
+    let mut chars: Vec<Character> = pos
+        .iter()
+        .map(|&(y, x)| {
+            characterize(
+                &prep.raw,
+                &prep.image,
+                w,
+                h,
+                y.round() as i64,
+                x.round() as i64,
+                &mask,
+            )
+        })
+        .collect();
+    // Duplicates: two maxima on one grain that converged together.
+    let ys: Vec<f64> = pos.iter().map(|q| q.0).collect();
+    let xs: Vec<f64> = pos.iter().map(|q| q.1).collect();
+    let ms: Vec<f64> = chars.iter().map(|c| c.mass).collect();
+    let drop = find::where_close(&ys, &xs, 0.5 * p.diameter, &ms);
+    let mut out = Features::default();
+    let mut di = drop.iter().peekable();
+    for (i, &(y, x)) in pos.iter().enumerate() {
+        if di.peek() == Some(&&i) {
+            di.next();
+            continue;
+        }
+        // A centre outside the frame is not a grain "at least half visible".
+        if y < -0.5 || x < -0.5 || y > h as f64 - 0.5 || x > w as f64 - 0.5 {
+            continue;
+        }
+        let c = &mut chars[i];
+        if !c.size.is_finite() {
+            c.size = 0.0;
+        }
+        out.push(y, x, c, prep.scale);
+    }
+    out
+}

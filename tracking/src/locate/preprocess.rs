@@ -1,0 +1,232 @@
+//! Preprocess (stage 1 of locate): invert, bandpass, and rescale to an integer gamut, the way
+//! trackpy 0.7 does it (`preprocessing.py`), with separable filters:
+//!
+//! 1. invert: `v → max − v` for dark features (`max` the container's full scale);
+//! 2. lowpass: a Gaussian of σ = `noise_size` px, truncated at 4σ, zero outside the image
+//!    (scipy `correlate1d`, mode `constant`), rows then columns;
+//! 3. background: a boxcar of side `smoothing_size` px (odd), edge values repeated (mode
+//!    `nearest`), computed with running sums; on integer input each pass truncates to an
+//!    integer, as scipy does on trackpy's integer arrays;
+//! 4. bandpass = lowpass − background, zeroed below `threshold` (1 count on integer input);
+//! 5. rescale so the maximum is the integer full scale (255 for 8-bit input, 65535 otherwise)
+//!    and truncate, remembering `scale` so masses can be given back in input counts.
+//!
+//! Everything is f32 on one frame; no allocation beyond two frame-sized buffers.
+
+/// A preprocessed frame: the bandpassed image on the integer gamut.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    /// Width, px.
+    pub width: usize,
+    /// Height, px.
+    pub height: usize,
+    /// Raw counts after inversion (for `raw_mass` and model fits).
+    pub raw: Vec<f32>,
+    /// Bandpassed, rescaled, truncated to integers (stored as f32).
+    pub image: Vec<f32>,
+    /// `image = scale × bandpass`; masses divide by it.
+    pub scale: f64,
+    /// The integer full scale used (255 or 65535).
+    pub gamut: f32,
+}
+
+/// Parameters of the bandpass (trackpy's names).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BandpassParams {
+    /// Gaussian σ, px (trackpy `noise_size`).
+    pub noise_size: f64,
+    /// Boxcar side, px, odd (trackpy `smoothing_size`, default the diameter).
+    pub smoothing_size: usize,
+    /// Values below this (in input counts) become 0 (trackpy `threshold`; 1 for integer input).
+    pub threshold: f64,
+}
+
+/// The 1-D Gaussian kernel trackpy uses (`masks.gaussian_kernel`): half-width ⌊4σ + ½⌋.
+pub fn gaussian_kernel(sigma: f64) -> Vec<f32> {
+    let lw = (4.0 * sigma + 0.5) as i64;
+    let k: Vec<f64> = (-lw..=lw)
+        .map(|x| (-(x * x) as f64 / (2.0 * sigma * sigma)).exp())
+        .collect();
+    let s: f64 = k.iter().sum();
+    k.iter().map(|v| (v / s) as f32).collect()
+}
+
+/// Raw counts, inverted when the features are dark.
+pub fn invert(pixels: &[f32], max_value: f32, invert: bool) -> Vec<f32> {
+    if invert {
+        pixels.iter().map(|&v| max_value - v).collect()
+    } else {
+        pixels.to_vec()
+    }
+}
+
+/// Correlates rows (`along_x`) or columns with `k`, zero outside the image.
+fn correlate(src: &[f32], dst: &mut [f32], w: usize, h: usize, k: &[f32], along_x: bool) {
+    let r = (k.len() / 2) as isize;
+    if along_x {
+        for y in 0..h {
+            let row = &src[y * w..(y + 1) * w];
+            let out = &mut dst[y * w..(y + 1) * w];
+            for (x, o) in out.iter_mut().enumerate() {
+                let x = x as isize;
+                let (lo, hi) = ((x - r).max(0), (x + r).min(w as isize - 1));
+                let mut acc = 0.0f32;
+                for xx in lo..=hi {
+                    acc += row[xx as usize] * k[(xx - x + r) as usize];
+                }
+                *o = acc;
+            }
+        }
+    } else {
+        dst.iter_mut().for_each(|v| *v = 0.0);
+        for y in 0..h {
+            let out = &mut dst[y * w..(y + 1) * w];
+            let lo = (y as isize - r).max(0) as usize;
+            let hi = (y as isize + r).min(h as isize - 1) as usize;
+            for yy in lo..=hi {
+                let kv = k[(yy as isize - y as isize + r) as usize];
+                let row = &src[yy * w..(yy + 1) * w];
+                for (o, &s) in out.iter_mut().zip(row) {
+                    *o += kv * s;
+                }
+            }
+        }
+    }
+}
+
+/// Running mean of side `size` (odd) along rows or columns, edges repeated; `trunc` truncates
+/// each output to an integer (scipy on an integer array).
+fn boxcar_pass(
+    src: &[f32],
+    dst: &mut [f32],
+    w: usize,
+    h: usize,
+    size: usize,
+    along_x: bool,
+    trunc: bool,
+) {
+    let r = (size / 2) as isize;
+    let size_f = size as f64;
+    let (n, lines) = if along_x { (w, h) } else { (h, w) };
+    let (step, line_step) = if along_x { (1, w) } else { (w, 1) };
+    let mut buf = vec![0.0f64; n];
+    for l in 0..lines {
+        let base = l * line_step;
+        for (i, b) in buf.iter_mut().enumerate() {
+            *b = src[base + i * step] as f64;
+        }
+        let at = |i: isize| buf[i.clamp(0, n as isize - 1) as usize];
+        // A running sum (exact on integer counts) divided by the size at each output, then
+        // truncated on integer input, as scipy's `uniform_filter1d` does on trackpy's arrays.
+        let mut acc: f64 = (-r..=r).map(at).sum::<f64>();
+        for i in 0..n as isize {
+            let mean = acc / size_f;
+            let v = if trunc { mean.trunc() } else { mean };
+            dst[base + i as usize * step] = v as f32;
+            acc += at(i + r + 1) - at(i - r);
+        }
+    }
+}
+
+/// The bandpassed image in input counts (float), trackpy's `bandpass`.
+pub fn bandpass(
+    raw: &[f32],
+    w: usize,
+    h: usize,
+    p: &BandpassParams,
+    integer_input: bool,
+) -> Vec<f32> {
+    let mut tmp = vec![0.0f32; w * h];
+    let mut low = vec![0.0f32; w * h];
+    if p.noise_size > 0.0 {
+        let k = gaussian_kernel(p.noise_size);
+        // scipy filters axis 0 (columns, along y) first, then axis 1.
+        correlate(raw, &mut tmp, w, h, &k, false);
+        correlate(&tmp, &mut low, w, h, &k, true);
+    } else {
+        low.copy_from_slice(raw);
+    }
+    let mut bg = vec![0.0f32; w * h];
+    if p.smoothing_size > 1 {
+        boxcar_pass(raw, &mut tmp, w, h, p.smoothing_size, false, integer_input);
+        boxcar_pass(&tmp, &mut bg, w, h, p.smoothing_size, true, integer_input);
+    } else {
+        bg.copy_from_slice(raw);
+    }
+    let t = p.threshold as f32;
+    for (l, b) in low.iter_mut().zip(&bg) {
+        let v = *l - *b;
+        *l = if v >= t { v } else { 0.0 };
+    }
+    low
+}
+
+/// Rescales so the maximum maps to `gamut` and truncates (trackpy's `convert_to_int`).
+pub fn to_gamut(image: &mut [f32], gamut: f32) -> f64 {
+    let max = image.iter().cloned().fold(0.0f32, f32::max) as f64;
+    let scale = if max == 0.0 { 1.0 } else { gamut as f64 / max };
+    for v in image.iter_mut() {
+        *v = ((*v as f64).max(0.0) * scale) as i64 as f32;
+    }
+    scale
+}
+
+/// Runs the whole stage on one frame.
+pub fn prepare(
+    pixels: &[f32],
+    w: usize,
+    h: usize,
+    max_value: f32,
+    inverted: bool,
+    p: &BandpassParams,
+) -> Prepared {
+    let raw = invert(pixels, max_value, inverted);
+    let integer_input = raw.iter().all(|v| v.fract() == 0.0);
+    let mut image = bandpass(&raw, w, h, p, integer_input);
+    let gamut = if max_value <= 255.0 { 255.0 } else { 65535.0 };
+    let scale = to_gamut(&mut image, gamut);
+    Prepared {
+        width: w,
+        height: h,
+        raw,
+        image,
+        scale,
+        gamut,
+    }
+}
+
+/// Skewness of the frame after removing a boxcar background: dark features give a negative
+/// tail, bright ones a positive tail. Used by `--invert auto`.
+pub fn feature_skew(pixels: &[f32], w: usize, h: usize, diameter: f64) -> f64 {
+    let size = (2.0 * diameter).round() as usize | 1;
+    let mut tmp = vec![0.0f32; w * h];
+    let mut bg = vec![0.0f32; w * h];
+    boxcar_pass(pixels, &mut tmp, w, h, size, false, false);
+    boxcar_pass(&tmp, &mut bg, w, h, size, true, false);
+    // Smooth at a quarter diameter so the texture of small grains averages out.
+    let k = gaussian_kernel((diameter / 4.0).max(1.0));
+    let mut d: Vec<f32> = pixels.iter().zip(&bg).map(|(p, b)| p - b).collect();
+    correlate(&d, &mut tmp, w, h, &k, false);
+    correlate(&tmp, &mut d, w, h, &k, true);
+    let n = d.len() as f64;
+    let mean = d.iter().map(|&v| v as f64).sum::<f64>() / n;
+    let (mut m2, mut m3) = (0.0, 0.0);
+    for &v in &d {
+        let e = v as f64 - mean;
+        m2 += e * e;
+        m3 += e * e * e;
+    }
+    m2 /= n;
+    m3 /= n;
+    if m2 <= 0.0 { 0.0 } else { m3 / m2.powf(1.5) }
+}
+
+/// Gaussian smoothing of a frame (used by diameter estimation and kinks).
+pub fn gaussian_blur(pixels: &[f32], w: usize, h: usize, sigma: f64) -> Vec<f32> {
+    let k = gaussian_kernel(sigma);
+    let mut tmp = vec![0.0f32; w * h];
+    let mut out = vec![0.0f32; w * h];
+    correlate(pixels, &mut tmp, w, h, &k, false);
+    correlate(&tmp, &mut out, w, h, &k, true);
+    out
+}

@@ -1,0 +1,382 @@
+//! The whole tracker on a stream of frames: the function the CLI calls.
+//!
+//! [`track`] is a list of stages, each timed ([`Timings`]):
+//! 1. **read**: the next batch of frames (decoded in parallel where the input allows);
+//! 2. on the first good frame only, **resolve** the automatic parameters (diameter, invert,
+//!    minmass; [`crate::locate::estimate`]) so that every frame uses the same, reported ones;
+//! 3. **locate** + kink **profile**, in parallel over the batch's frames (rayon; results kept in
+//!    frame order, so the output is identical for any thread count);
+//! 4. **link** the batch's features in frame order (streaming [`Linker`]);
+//! 5. **kinks**: detect (optionally on the difference with the frame `period_frames` earlier)
+//!    and give ids ([`KinkTracker`]);
+//! 6. after the last batch, mark trajectories shorter than `min_length` ([`filter_stubs`]).
+//!
+//! Memory holds one batch of frames, the kink profiles of the last `period_frames` frames, and
+//! the feature table.
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::error::{Result, TrackError};
+use crate::frame::Frame;
+use crate::frame_input::FrameReader;
+use crate::kinks::{KinkParams, KinkTracker, Profile, detect, profile};
+use crate::link::{LinkParams, LinkStats, Linker, filter_stubs};
+use crate::locate::estimate::{auto_minmass, dark_features, estimate_diameter};
+use crate::locate::{Features, LocateParams, RefineMethod, candidates, locate};
+
+/// `--invert`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Invert {
+    /// Decide from the first frame (skew of the background-subtracted frame).
+    Auto,
+    /// Dark grains on a bright layer.
+    Yes,
+    /// Bright grains.
+    No,
+}
+
+/// Locate options as given: `None` means the default (or automatic choice) below.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LocateOptions {
+    /// Grain diameter, px; `None`: estimated from the first frame.
+    pub diameter: Option<f64>,
+    /// Dark or bright grains.
+    pub invert: Invert,
+    /// Minimum separation, px; default d + 1 for `centroid` (trackpy), 0.7 d otherwise.
+    pub separation: Option<f64>,
+    /// Minimum mass; `None`: automatic (Otsu on the first frame, see `estimate`).
+    pub minmass: Option<f64>,
+    /// Sub-pixel method.
+    pub refine: RefineMethod,
+    /// Bandpass Gaussian σ, px; default 1 (centroid) or d/8.
+    pub noise_size: Option<f64>,
+    /// Bandpass boxcar side, px; default d (centroid) or 2d + 1.
+    pub smoothing_size: Option<usize>,
+    /// Keep grains at the edge; default false (centroid, as trackpy) or true.
+    pub edges: Option<bool>,
+}
+
+impl Default for LocateOptions {
+    fn default() -> Self {
+        LocateOptions {
+            diameter: None,
+            invert: Invert::Auto,
+            separation: None,
+            minmass: None,
+            refine: RefineMethod::Fit,
+            noise_size: None,
+            smoothing_size: None,
+            edges: None,
+        }
+    }
+}
+
+/// Everything a run needs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TrackConfig {
+    /// Locate options.
+    pub locate: LocateOptions,
+    /// Linking.
+    pub link: LinkParams,
+    /// Shortest trajectory kept in `tracks`, points (trackpy `filter_stubs`).
+    pub min_length: usize,
+    /// Kink detection.
+    pub kinks: KinkParams,
+    /// Unreadable frames become gaps with a warning instead of ending the run.
+    pub skip_bad: bool,
+    /// Frames decoded and located per parallel batch.
+    pub batch: usize,
+}
+
+impl Default for TrackConfig {
+    fn default() -> Self {
+        TrackConfig {
+            locate: LocateOptions::default(),
+            link: LinkParams {
+                search_range: 0.0,
+                memory: 3,
+                predict: true,
+                max_subnet: 300,
+            },
+            min_length: 1,
+            kinks: KinkParams::default(),
+            skip_bad: false,
+            batch: 16,
+        }
+    }
+}
+
+/// All located features of a run with their trajectories (`tracks.csv` = rows with `keep`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FeatureTable {
+    /// Frame number.
+    pub frame: Vec<usize>,
+    /// Trajectory id.
+    pub particle: Vec<usize>,
+    /// In a trajectory of at least `min_length` points.
+    pub keep: Vec<bool>,
+    /// Features (x, y, mass, size, ecc, signal, raw_mass).
+    pub f: Features,
+}
+
+/// Kink points of a run (`kinks.csv`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct KinkTable {
+    /// Frame number.
+    pub frame: Vec<usize>,
+    /// Kink id, persistent across frames.
+    pub kink: Vec<usize>,
+    /// Row, px.
+    pub y: Vec<f64>,
+    /// Column, px.
+    pub x: Vec<f64>,
+}
+
+/// Seconds spent per stage (wall clock).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Timings {
+    /// Reading and decoding frames.
+    pub read_s: f64,
+    /// Resolving automatic parameters.
+    pub resolve_s: f64,
+    /// Locate and kink profiles (parallel).
+    pub locate_s: f64,
+    /// Linking.
+    pub link_s: f64,
+    /// Kink detection and ids.
+    pub kinks_s: f64,
+}
+
+/// Progress of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Frames done.
+    pub done: usize,
+    /// Frames selected, when known.
+    pub total: Option<usize>,
+}
+
+/// What a run gives.
+#[derive(Debug, Clone, Default)]
+pub struct TrackOutput {
+    /// The locate parameters used for every frame.
+    pub params: Option<LocateParams>,
+    /// Whether the diameter was estimated (else given).
+    pub diameter_estimated: bool,
+    /// Whether minmass was chosen automatically.
+    pub minmass_auto: bool,
+    /// Whether invert was decided automatically.
+    pub invert_auto: bool,
+    /// Features and trajectories.
+    pub features: FeatureTable,
+    /// Kink points.
+    pub kinks: KinkTable,
+    /// Frames tracked.
+    pub frames: Vec<usize>,
+    /// Frame time stamps, s, where the input has them (`.cine`), per tracked frame.
+    pub times_s: Vec<Option<f64>>,
+    /// Frames skipped with `--skip-bad`: number and reason.
+    pub bad_frames: Vec<(usize, String)>,
+    /// Linker counters.
+    pub link_stats: LinkStats,
+    /// Stage timings.
+    pub timings: Timings,
+    /// Width, height of the frames, px.
+    pub size: (usize, usize),
+    /// The first tracked frame (for overlays).
+    pub first_frame: Option<Frame>,
+}
+
+/// Resolves automatic locate options on `frame`.
+pub fn resolve(frame: &Frame, o: &LocateOptions) -> Result<(LocateParams, bool, bool, bool)> {
+    let provisional = o.diameter.unwrap_or(11.0);
+    let invert_auto = o.invert == Invert::Auto;
+    let mut invert = match o.invert {
+        Invert::Yes => true,
+        Invert::No => false,
+        Invert::Auto => dark_features(frame, provisional),
+    };
+    let diameter = match o.diameter {
+        Some(d) => d,
+        None => {
+            let d = estimate_diameter(frame, invert);
+            if invert_auto {
+                invert = dark_features(frame, d);
+            }
+            d
+        }
+    };
+    let mut p = match o.refine {
+        RefineMethod::Centroid => LocateParams::trackpy(diameter, 0.0, invert),
+        m => LocateParams::granular(diameter, 0.0, invert, m),
+    };
+    if let Some(s) = o.separation {
+        p.separation = s;
+    }
+    if let Some(s) = o.noise_size {
+        p.noise_size = s;
+    }
+    if let Some(s) = o.smoothing_size {
+        p.smoothing_size = s;
+    }
+    if let Some(e) = o.edges {
+        p.edges = e;
+    }
+    p.validate()?;
+    let minmass_auto = o.minmass.is_none();
+    p.minmass = match o.minmass {
+        Some(m) => m,
+        None => auto_minmass(&candidates(frame, &p).0.mass),
+    };
+    Ok((p, o.diameter.is_none(), minmass_auto, invert_auto))
+}
+
+/// Runs the tracker over every selected frame of `reader`, calling `progress` after each
+/// batch and `warn` for every skipped frame.
+pub fn track(
+    reader: &mut FrameReader,
+    cfg: &TrackConfig,
+    progress: &mut dyn FnMut(Progress),
+    warn: &mut dyn FnMut(&str),
+) -> Result<TrackOutput> {
+    let mut out = TrackOutput::default();
+    let mut link: Option<Linker> = None;
+    let mut ktrack = KinkTracker::default();
+    let mut history: VecDeque<Option<Profile>> = VecDeque::new();
+    let mut slot = 0usize;
+    let total = reader.total();
+    loop {
+        let t0 = Instant::now();
+        let batch = reader.next_batch(cfg.batch);
+        out.timings.read_s += t0.elapsed().as_secs_f64();
+        if batch.is_empty() {
+            break;
+        }
+        let mut frames: Vec<Option<Frame>> = Vec::with_capacity(batch.len());
+        let mut numbers = Vec::with_capacity(batch.len());
+        for fr in batch {
+            numbers.push(fr.number);
+            match fr.result {
+                Ok(f) => frames.push(Some(f)),
+                Err(e) if cfg.skip_bad => {
+                    warn(&format!("skipping {e}"));
+                    out.bad_frames.push((fr.number, e.to_string()));
+                    frames.push(None);
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        if out.params.is_none()
+            && let Some(first) = frames.iter().flatten().next()
+        {
+            let t = Instant::now();
+            let (p, de, ma, ia) = resolve(first, &cfg.locate)?;
+            out.params = Some(p);
+            out.diameter_estimated = de;
+            out.minmass_auto = ma;
+            out.invert_auto = ia;
+            out.size = (first.width, first.height);
+            out.first_frame = Some(first.clone());
+            let mut lp = cfg.link.clone();
+            if lp.search_range <= 0.0 {
+                lp.search_range = 0.5 * p_diameter(&out);
+            }
+            link = Some(Linker::new(lp));
+            out.timings.resolve_s += t.elapsed().as_secs_f64();
+        }
+        let Some(params) = out.params.clone() else {
+            // Only bad frames so far: they are gaps too.
+            slot += frames.len();
+            continue;
+        };
+        let t = Instant::now();
+        let kp = &cfg.kinks;
+        let located: Vec<Option<(Features, Option<Profile>)>> = frames
+            .par_iter()
+            .map(|f| {
+                f.as_ref()
+                    .map(|f| (locate(f, &params), kp.enabled.then(|| profile(f, kp))))
+            })
+            .collect();
+        out.timings.locate_s += t.elapsed().as_secs_f64();
+        for ((number, frame), loc) in numbers.iter().zip(&frames).zip(located) {
+            let this_slot = slot;
+            slot += 1;
+            let Some((feat, prof)) = loc else {
+                history.push_back(None);
+                if history.len() > kp.period_frames {
+                    history.pop_front();
+                }
+                continue;
+            };
+            let t = Instant::now();
+            let ids = link
+                .as_mut()
+                .expect("linker set with params")
+                .push(this_slot, &feat.y, &feat.x);
+            out.timings.link_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            if let Some(prof) = prof {
+                let used = if kp.period_frames > 0 {
+                    if history.len() == kp.period_frames {
+                        history.front().cloned().flatten().map(|e| prof.minus(&e))
+                    } else {
+                        None
+                    }
+                } else {
+                    Some(prof.clone())
+                };
+                history.push_back(Some(prof));
+                if history.len() > kp.period_frames {
+                    history.pop_front();
+                }
+                if let Some(used) = used {
+                    let lines = detect(&used, kp);
+                    let kid = ktrack.push(&lines, kp.search_px);
+                    for (l, id) in lines.iter().zip(kid) {
+                        for (y, x) in l.y.iter().zip(&l.x) {
+                            out.kinks.frame.push(*number);
+                            out.kinks.kink.push(id);
+                            out.kinks.y.push(*y);
+                            out.kinks.x.push(*x);
+                        }
+                    }
+                }
+            }
+            out.timings.kinks_s += t.elapsed().as_secs_f64();
+            let ft = &mut out.features;
+            ft.frame.extend(std::iter::repeat_n(*number, feat.len()));
+            ft.particle.extend(ids);
+            append(&mut ft.f, feat);
+            out.frames.push(*number);
+            out.times_s.push(frame.as_ref().and_then(|f| f.time_s));
+        }
+        progress(Progress { done: slot, total });
+    }
+    if out.params.is_none() {
+        return Err(TrackError::NoFrames {
+            input: format!("{reader:?}: no readable frame"),
+        });
+    }
+    out.features.keep = filter_stubs(&out.features.particle, cfg.min_length);
+    out.link_stats = link.map(|l| l.stats).unwrap_or_default();
+    Ok(out)
+}
+
+fn p_diameter(out: &TrackOutput) -> f64 {
+    out.params.as_ref().map_or(10.0, |p| p.diameter)
+}
+
+fn append(dst: &mut Features, src: Features) {
+    dst.x.extend(src.x);
+    dst.y.extend(src.y);
+    dst.mass.extend(src.mass);
+    dst.size.extend(src.size);
+    dst.ecc.extend(src.ecc);
+    dst.signal.extend(src.signal);
+    dst.raw_mass.extend(src.raw_mass);
+}
