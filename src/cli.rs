@@ -18,12 +18,18 @@ pub enum Command {
     /// Write plate-drive files (WAV, CSV, Keysight .arb) from f and one of A, a_max, V_max,
     /// with a Δφ(t) program.
     Drive(crate::drive_cmd::DriveArgs),
+    /// Run the DEM's known-answer physics checks and print them as a table (DESIGN §6).
+    Validate(crate::validate_cmd::ValidateArgs),
+    /// Throughput on fixed scenes; the last line is machine-readable.
+    Bench(crate::bench_cmd::BenchArgs),
 }
 
 /// Runs one parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Drive(args) => crate::drive_cmd::run(&args),
+        Command::Validate(args) => crate::validate_cmd::run(&args),
+        Command::Bench(args) => crate::bench_cmd::run(&args),
     }
 }
 

@@ -8,10 +8,14 @@
 //! | [`drive_cmd`] | `kinkseg drive`: sample [`kinkseg_sim::drive`] into files |
 //! | [`drive_files`] | the WAV, CSV and Keysight .arb writers and the `<stem>.toml` sidecar |
 //! | [`plot`] | PNG plots with an embedded font |
+//! | [`validate_cmd`] | `kinkseg validate`: the DEM's known-answer checks as a table |
+//! | [`bench_cmd`] | `kinkseg bench dem`: DEM throughput on built-in scenes |
 //! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
 
 pub mod atomic;
+pub mod bench_cmd;
 pub mod cli;
 pub mod drive_cmd;
 pub mod drive_files;
 pub mod plot;
+pub mod validate_cmd;

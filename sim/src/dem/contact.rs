@@ -10,7 +10,10 @@
 //!   exact solution for that k_n ([`damping_for_restitution`]), and e is capped at `e_cap` so
 //!   that enduring contacts (touching at ~zero speed) stay damped.
 //! - Tangential: Cundall-Strack spring with history ξ, k_t = (2/7) k_n, dashpot m_eff γ_t,
-//!   capped at μ|F_n| (LAMMPS `gran/hooke/history`'s rule for the history at the cap).
+//!   capped at μ max(F_n, 0) (LAMMPS `gran/hooke/history`'s rule for the history at the cap).
+//!   Decision: no friction while the contact is in tension. LAMMPS caps at μ|F_n|, which lets
+//!   the cap act on ∫|F_n| dt ≈ 1.02 J_n and puts Walton's sliding Δv_t = μ(1+e)v_n 2.2 % high
+//!   (measured); with max(F_n, 0) it is 1.3 % high (`kinkseg validate`, oblique impact).
 //! - Torque on each grain: −a n × F_t; no rolling or twisting resistance.
 //! - Walls and the plate: the same laws with m_eff = m_i (infinite mass), so k_wall = m_i ω0² is
 //!   twice a pair's k_n for equal masses and e, t_c come out the same as grain-grain.
@@ -184,7 +187,7 @@ pub struct TangentialArgs {
     pub k_t: f64,
     /// m_eff γ_t (m/τ).
     pub damping: f64,
-    /// The Coulomb cap μ|F_n| (mg).
+    /// The Coulomb cap μ max(F_n, 0) (mg).
     pub cap: f64,
 }
 

@@ -105,7 +105,7 @@ pub fn plane_contact(
         dt,
         k_t: c.k_t,
         damping: c.m_eff * c.gamma_t_ratio * hist.gamma_n,
-        cap: c.mu * fn_mag.abs(),
+        cap: c.mu * fn_mag.max(0.0),
     });
     hist.xi = xi;
     Some(WallOut {

@@ -1,0 +1,64 @@
+//! Thread-count determinism (DESIGN §6, issue 3): the same driven layer stepped on rayon pools
+//! of 1 and 3 threads, and again on 1, must give bit-identical positions, velocities and spins
+//! (FNV digest of the f64 bits), for both force schemes.
+
+use super::{Row, on_threads};
+use crate::dem::ForceScheme;
+use crate::dem::scenes::builtin;
+
+fn digest(threads: usize, scheme: ForceScheme, steps: u64) -> Result<u64, crate::dem::DemError> {
+    on_threads(threads, || {
+        let scene = builtin("bench-mini").expect("built-in");
+        let mut w = scene.driven_world(scene.pack(0.0), scheme)?;
+        w.run_steps(steps)?;
+        Ok(w.digest())
+    })
+}
+
+/// Rows: 1 vs 3 threads and 1 vs 1 (rerun), per scheme, after 4,000 steps (20,000 in full).
+pub fn thread_count(quick: bool) -> Vec<Row> {
+    let steps = if quick { 4_000 } else { 20_000 };
+    let mut rows = Vec::new();
+    for scheme in [ForceScheme::HalfList, ForceScheme::Gather] {
+        let name = format!("determinism {scheme:?}, 96 grains, {steps} steps");
+        let r = (|| {
+            Ok::<_, crate::dem::DemError>((
+                digest(1, scheme, steps)?,
+                digest(3, scheme, steps)?,
+                digest(1, scheme, steps)?,
+            ))
+        })();
+        match r {
+            Ok((a, b, c)) => {
+                rows.push(Row::text(
+                    &format!("{name}: 1 vs 3 threads"),
+                    "bit-identical",
+                    format!("{a:016x} vs {b:016x}"),
+                    "exact",
+                    a == b,
+                ));
+                rows.push(Row::text(
+                    &format!("{name}: rerun"),
+                    "bit-identical",
+                    format!("{a:016x} vs {c:016x}"),
+                    "exact",
+                    a == c,
+                ));
+            }
+            Err(e) => rows.push(Row::error(&name, &e)),
+        }
+    }
+    rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn determinism_quick() {
+        for r in thread_count(true) {
+            assert_eq!(r.verdict, super::super::Verdict::Pass, "{r:?}");
+        }
+    }
+}

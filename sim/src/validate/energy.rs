@@ -1,0 +1,116 @@
+//! Energy conservation (DESIGN §6): elastic (e = 1), frictionless (μ = 0) grains in a box
+//! closed by gravity (plate at rest below, sidewalls, periodic y; a finite energy keeps every
+//! grain below E/(mg)). Velocity Verlet is symplectic: the total energy (kinetic + m g z +
+//! ½ k δ²) oscillates by O(dt²) during contacts and does not drift. Reduced units.
+
+use nalgebra::Vector3;
+use rand::{RngExt, SeedableRng};
+
+use super::{Lab, Row};
+use crate::dem::{DemError, Material, Plate, Restitution};
+
+/// (largest |E − E0|/E0, |E_end − E0|/E0) over `steps` steps at dt = t_c/`div`.
+fn run(steps: u64, div: f64) -> Result<(f64, f64), DemError> {
+    let m = Material {
+        restitution: Restitution::Constant(1.0),
+        mu: 0.0,
+        ..Material::PAPER
+    };
+    let lab = Lab {
+        dt: m.t_c / div,
+        gravity: 1.0,
+        plate: Plate::Static { z: 0.0 },
+        sidewalls: Some(6.0),
+        ly: 4.0,
+        ..Lab::free(m)
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut grains = Vec::new();
+    for iz in 0..3 {
+        for iy in 0..3 {
+            for ix in 0..4 {
+                let x = Vector3::new(
+                    1.0 + 1.2 * ix as f64,
+                    0.7 + 1.3 * iy as f64,
+                    1.0 + 1.5 * iz as f64,
+                );
+                let v = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                grains.push((x, v));
+            }
+        }
+    }
+    let mut w = lab.world(&grains)?;
+    let e0 = w.total_energy();
+    let mut dev = 0.0f64;
+    let every = (steps / 2000).max(1);
+    for k in 0..steps {
+        w.step()?;
+        if k % every == 0 {
+            dev = dev.max((w.total_energy() - e0).abs() / e0);
+        }
+    }
+    let end = (w.total_energy() - e0).abs() / e0;
+    Ok((dev.max(end), end))
+}
+
+/// Rows: the largest deviation and the end-to-end drift over 10⁶ steps (10⁵ with `quick`)
+/// at dt = t_c/50; (full set) the deviation at t_c/100 over the same time, ≈ 4× smaller.
+pub fn energy_conservation(quick: bool) -> Vec<Row> {
+    let steps: u64 = if quick { 100_000 } else { 1_000_000 };
+    let name = format!("energy e=1 μ=0, 36 grains, {steps} steps");
+    let mut rows = Vec::new();
+    match run(steps, 50.0) {
+        Ok((dev, end)) => {
+            rows.push(Row::text(
+                &format!("{name}: max |ΔE|/E"),
+                "O(dt²), < 2e-4",
+                format!("{dev:.2e}"),
+                "< 2e-4",
+                dev < 2e-4,
+            ));
+            rows.push(Row::text(
+                &format!("{name}: drift |E_end−E0|/E"),
+                "no drift, < 2e-4",
+                format!("{end:.2e}"),
+                "< 2e-4",
+                end < 2e-4,
+            ));
+            if !quick {
+                match run(steps / 5, 50.0).and_then(|a| run(2 * steps / 5, 100.0).map(|b| (a, b))) {
+                    Ok(((d50, _), (d100, _))) => rows.push(Row::text(
+                        "energy: max |ΔE| ratio dt=t_c/50 vs t_c/100",
+                        "4 (O(dt²))",
+                        format!("{:.2}", d50 / d100),
+                        "2.5 … 6",
+                        (2.5..=6.0).contains(&(d50 / d100)),
+                    )),
+                    Err(e) => rows.push(Row::error("energy dt² scaling", &e)),
+                }
+            }
+        }
+        Err(e) => rows.push(Row::error(&name, &e)),
+    }
+    rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Verdict;
+    use super::*;
+
+    #[test]
+    fn energy_quick() {
+        for r in energy_conservation(true) {
+            assert_eq!(r.verdict, Verdict::Pass, "{r:?}");
+        }
+    }
+
+    /// `cargo test -p kinkseg-sim -- --ignored energy_full` (10⁶ steps).
+    #[test]
+    #[ignore]
+    fn energy_full() {
+        for r in energy_conservation(false) {
+            assert_eq!(r.verdict, Verdict::Pass, "{r:?}");
+        }
+    }
+}

@@ -1,0 +1,344 @@
+//! Checks on the vibrated plate (DESIGN §6), all with sub_ratio = 0 and f = 70 Hz, σ = 165 µm:
+//! a grain at rest lifts off at the drive phase arcsin(1/Γ) (never at Γ < 1); a completely
+//! inelastic ball (e = 0.01) flies 1 T at Γ = √(1+π²), 1.734 T once per 2T at Γ = 5, and
+//! period-doubles near Γ = √(4+π²) = 3.724, compared with an exact solver of the hard ball
+//! ([`inelastic_ball_flights`]); a thin layer's centre of mass is periodic with T at Γ = 3 and
+//! with 2T at Γ = 5. Reduced units inside; the drive is SI through [`Scales`].
+
+use std::f64::consts::PI;
+
+use nalgebra::Vector3;
+
+use super::{Lab, Row, on_threads};
+use crate::dem::scenes::{BENCH_MATERIAL, LayerScene};
+use crate::dem::{DemError, ForceScheme, Material, PairCoeffs, Plate, Restitution, World};
+use crate::drive::{DphiProgram, PlateDrive, Strength};
+use crate::units::Scales;
+
+const F_HZ: f64 = 70.0;
+
+fn scales() -> Scales {
+    Scales::from_grain(165e-6, 8300.0)
+}
+
+fn driven_plate(gamma: f64) -> Result<Plate, DemError> {
+    Ok(Plate::Driven {
+        drive: PlateDrive::new(
+            F_HZ,
+            Strength::AMaxG(gamma),
+            0.0,
+            DphiProgram::Const { phi_rad: 0.0 },
+        )?,
+        scales: scales(),
+    })
+}
+
+/// Drive period T (τ).
+fn period() -> f64 {
+    scales().time_to_red(1.0 / F_HZ)
+}
+
+/// One unit grain resting on the plate at t = 0 (equilibrium overlap, plate's velocity).
+fn ball(gamma: f64, material: Material) -> Result<World, DemError> {
+    let plate = driven_plate(gamma)?;
+    let (z0, v0) = plate.at(0.0).expect("a plate");
+    let lab = Lab {
+        gravity: 1.0,
+        plate,
+        ..Lab::free(material)
+    };
+    let k = PairCoeffs::new(&material, 1.0).k_n;
+    lab.world(&[(
+        Vector3::new(5.0, 5.0, z0 + 0.5 - 1.0 / k),
+        Vector3::new(0.0, 0.0, v0),
+    )])
+}
+
+/// Gap between the grain and the plate (σ).
+fn gap(w: &World) -> f64 {
+    w.particles.pos[0].z - 0.5 - w.plate_now.expect("a plate").0
+}
+
+/// Flights (lift-off, landing) in τ over `cycles` periods; flights shorter than 0.02 T
+/// (rebounds of the e = 0.01 landing) are dropped.
+fn flights(mut w: World, cycles: f64) -> Result<Vec<(f64, f64)>, DemError> {
+    let t_end = cycles * period();
+    let dt = w.config.dt;
+    let mut g_prev = gap(&w);
+    let mut off: Option<f64> = None;
+    let mut out = Vec::new();
+    while w.time < t_end {
+        w.step()?;
+        let g = gap(&w);
+        if g_prev <= 0.0 && g > 0.0 {
+            off = Some(w.time - dt * g / (g - g_prev));
+        } else if g_prev > 0.0 && g <= 0.0 {
+            if let Some(t0) = off.take() {
+                let t1 = w.time - dt * (-g) / (g_prev - g);
+                if t1 - t0 > 0.02 * period() {
+                    out.push((t0, t1));
+                }
+            }
+        }
+        g_prev = g;
+    }
+    Ok(out)
+}
+
+/// Flight times (in T) of a completely inelastic hard ball on a plate z = A sin ωt at
+/// Γ = Aω²/g: it sticks until the plate's acceleration falls below −g, flies a parabola, lands
+/// with the plate's velocity. Returns `count` flights after `skip` transients.
+pub fn inelastic_ball_flights(gamma: f64, skip: usize, count: usize) -> Vec<f64> {
+    // Units: time 1/ω, length g/ω²; plate z = Γ sin φ, ball z'' = −1.
+    let off = (1.0 / gamma).asin();
+    let mut phi = off;
+    let mut out = Vec::new();
+    let step = 2.0 * PI / 20_000.0;
+    for k in 0..skip + count {
+        let (z0, v0) = (gamma * phi.sin(), gamma * phi.cos());
+        let h = |s: f64| z0 + v0 * (s - phi) - 0.5 * (s - phi).powi(2) - gamma * s.sin();
+        let mut a = phi + step;
+        while h(a + step) > 0.0 {
+            a += step;
+        }
+        let mut b = a + step;
+        for _ in 0..60 {
+            let m = 0.5 * (a + b);
+            if h(m) > 0.0 { a = m } else { b = m }
+        }
+        let land = 0.5 * (a + b);
+        if k >= skip {
+            out.push((land - phi) / (2.0 * PI));
+        }
+        phi = if gamma * land.sin() > 1.0 {
+            land // the plate falls away faster than g: off again at once
+        } else {
+            off + 2.0 * PI * ((land - off) / (2.0 * PI)).ceil()
+        };
+    }
+    out
+}
+
+/// Distinct values of `xs` (relative spacing > 1 %).
+fn distinct(xs: &[f64]) -> Vec<f64> {
+    let mut v: Vec<f64> = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() < 0.01 * b.abs());
+    v
+}
+
+/// Lift-off phase and the completely inelastic ball.
+pub fn ball_on_plate(quick: bool) -> Vec<Row> {
+    on_threads(1, || ball_rows(quick))
+}
+
+fn ball_rows(quick: bool) -> Vec<Row> {
+    let mut rows = Vec::new();
+    let m07 = Material {
+        restitution: Restitution::Constant(0.7),
+        ..Material::PAPER
+    };
+    let gammas: &[f64] = if quick { &[2.0] } else { &[1.5, 2.0, 4.0] };
+    for &g in gammas {
+        let name = format!("lift-off phase Γ={g} (rad)");
+        match ball(g, m07).and_then(|w| flights(w, 1.0)) {
+            Ok(f) if !f.is_empty() => {
+                let phase = (2.0 * PI * f[0].0 / period()) % (2.0 * PI);
+                rows.push(Row::absolute(name, (1.0 / g).asin(), phase, 0.01, ""));
+            }
+            Ok(_) => rows.push(Row::text(&name, "a lift-off", "none".into(), "-", false)),
+            Err(e) => rows.push(Row::error(&name, &e)),
+        }
+    }
+    if !quick {
+        let name = "no lift-off at Γ=0.8 (3 T)";
+        match ball(0.8, m07).and_then(|w| flights(w, 3.0)) {
+            Ok(f) => rows.push(Row::text(
+                name,
+                "never",
+                if f.is_empty() {
+                    "never".into()
+                } else {
+                    format!("{} flights", f.len())
+                },
+                "exact",
+                f.is_empty(),
+            )),
+            Err(e) => rows.push(Row::error(name, &e)),
+        }
+    }
+    let inelastic = Material {
+        restitution: Restitution::Constant(0.01),
+        ..Material::PAPER
+    };
+    let mut cases = vec![(5.0, 12.0)];
+    if !quick {
+        cases.extend([((1.0 + PI * PI).sqrt(), 12.0), (3.6, 24.0), (3.85, 24.0)]);
+    }
+    for (g, cycles) in cases {
+        let name = format!("inelastic ball Γ={g:.3}");
+        let fl = match ball(g, inelastic).and_then(|w| flights(w, cycles)) {
+            Ok(f) => f,
+            Err(e) => {
+                rows.push(Row::error(&name, &e));
+                continue;
+            }
+        };
+        // Drop the first half of the flights (transient), in T.
+        let t: Vec<f64> = fl[fl.len() / 2..]
+            .iter()
+            .map(|(a, b)| (b - a) / period())
+            .collect();
+        let reference = inelastic_ball_flights(g, 200, 8);
+        let (ds, dr) = (distinct(&t), distinct(&reference));
+        if dr.len() == 1 && ds.len() == 1 {
+            rows.push(Row::relative(
+                format!("{name}: flight (T)"),
+                dr[0],
+                ds[0],
+                0.01,
+            ));
+        } else {
+            rows.push(Row::text(
+                &format!("{name}: distinct flights (T)"),
+                &format!("{dr:.3?}"),
+                format!("{ds:.3?}"),
+                "same count, 1 %",
+                ds.len() == dr.len() && ds.iter().zip(&dr).all(|(a, b)| ((a - b) / b).abs() < 0.01),
+            ));
+        }
+    }
+    rows
+}
+
+/// The thin layer's COM heights sampled every 10 steps over `cycles` T: (t, z) in τ, σ.
+fn layer_com(gamma: f64, cycles: f64) -> Result<Vec<(f64, f64)>, DemError> {
+    let scene = LayerScene {
+        name: "validate-layer",
+        lx: 8.0,
+        ly: 4.0,
+        depth: 4.0,
+        frequency_hz: F_HZ,
+        a_max_g: gamma,
+        sub_ratio: 0.0,
+        sigma_m: 165e-6,
+        density_kg_m3: 8300.0,
+        material: BENCH_MATERIAL,
+        dt: 1e-4,
+        seed: 3,
+    };
+    let mut w = scene.driven_world(scene.settle()?, ForceScheme::HalfList)?;
+    let t_end = cycles * period();
+    let mut out = Vec::new();
+    while w.time < t_end {
+        w.run_steps(10)?;
+        out.push((w.time, w.particles.com_z()));
+    }
+    Ok(out)
+}
+
+/// rms of z(t + lag) − z(t) over reference times t in [t0, t1], relative to the standard
+/// deviation of z over the same times.
+fn lag_mismatch(s: &[(f64, f64)], lag: f64, t0: f64, t1: f64) -> f64 {
+    let interp = |t: f64| -> f64 {
+        let k = s.partition_point(|p| p.0 < t).clamp(1, s.len() - 1);
+        let (a, b) = (s[k - 1], s[k]);
+        a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
+    };
+    let pts: Vec<(f64, f64)> = s
+        .iter()
+        .filter(|p| p.0 >= t0 && p.0 <= t1)
+        .map(|p| (p.1, interp(p.0 + lag)))
+        .collect();
+    let n = pts.len() as f64;
+    let mean = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let var = pts.iter().map(|p| (p.0 - mean).powi(2)).sum::<f64>() / n;
+    let d2 = pts.iter().map(|p| (p.1 - p.0).powi(2)).sum::<f64>() / n;
+    (d2 / var).sqrt()
+}
+
+/// The thin layer (128 grains, 8 σ × 4 σ, depth 4, bench material): after 16 T, the
+/// centre of mass over 2 T compared with itself one and two periods later (rms difference
+/// over the COM's standard deviation). Γ = 3: T-periodic (< 0.1); Γ = 5: not T-periodic
+/// (> 0.5) but 2T-periodic (< 0.1). Full set only.
+pub fn thin_layer(quick: bool) -> Vec<Row> {
+    if quick {
+        return Vec::new();
+    }
+    let t = period();
+    let mut rows = Vec::new();
+    for (g, cycles) in [(3.0, 20.0), (5.0, 20.0)] {
+        let name = format!("thin layer Γ={g}");
+        match layer_com(g, cycles) {
+            Ok(s) => {
+                // Reference times: the 2 T before the last 2 T.
+                let t_last = s.last().map_or(0.0, |p| p.0);
+                let (t0, t1) = (t_last - 4.0 * t, t_last - 2.0 * t);
+                let d1 = lag_mismatch(&s, t, t0, t1);
+                let d2 = lag_mismatch(&s, 2.0 * t, t0, t1);
+                if g < 4.0 {
+                    rows.push(Row::text(
+                        &format!("{name}: COM(t+T) vs COM(t)"),
+                        "periodic with T",
+                        format!("{d1:.3}"),
+                        "< 0.1",
+                        d1 < 0.1,
+                    ));
+                } else {
+                    rows.push(Row::text(
+                        &format!("{name}: COM(t+T) vs COM(t)"),
+                        "not periodic with T",
+                        format!("{d1:.3}"),
+                        "> 0.5",
+                        d1 > 0.5,
+                    ));
+                    rows.push(Row::text(
+                        &format!("{name}: COM(t+2T) vs COM(t)"),
+                        "periodic with 2T",
+                        format!("{d2:.3}"),
+                        "< 0.1",
+                        d2 < 0.1,
+                    ));
+                }
+            }
+            Err(e) => rows.push(Row::error(&name, &e)),
+        }
+    }
+    rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Verdict;
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn reference_ball_matches_design_numbers() {
+        // Γ = √(1+π²): one flight of exactly T; Γ = 5: 1.734 T.
+        let f = inelastic_ball_flights((1.0 + PI * PI).sqrt(), 50, 4);
+        assert_relative_eq!(f[3], 1.0, max_relative = 1e-4);
+        let f = inelastic_ball_flights(5.0, 50, 4);
+        assert_relative_eq!(f[3], 1.734, max_relative = 5e-4);
+        assert_eq!(distinct(&f).len(), 1);
+        // Period doubling near √(4+π²) = 3.724: one flight time below, two above.
+        assert_eq!(distinct(&inelastic_ball_flights(3.65, 300, 8)).len(), 1);
+        assert_eq!(distinct(&inelastic_ball_flights(3.80, 300, 8)).len(), 2);
+    }
+
+    #[test]
+    fn ball_quick() {
+        for r in ball_on_plate(true) {
+            assert_eq!(r.verdict, Verdict::Pass, "{r:?}");
+        }
+    }
+
+    /// `cargo test -p kinkseg-sim -- --ignored plate_full` (a few minutes).
+    #[test]
+    #[ignore]
+    fn plate_full() {
+        for r in ball_on_plate(false).into_iter().chain(thin_layer(false)) {
+            assert_eq!(r.verdict, Verdict::Pass, "{r:?}");
+        }
+    }
+}

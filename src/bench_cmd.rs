@@ -1,0 +1,256 @@
+//! `kinkseg bench dem`: throughput of the DEM on a built-in scene (`bench-layer` by default),
+//! timing only the driven steps. The settled start is made once and cached beside the binary
+//! (`<exe dir>/kinkseg-cache/`, or `$KINKSEG_CACHE`), never timed. Prints the per-stage times,
+//! then as the very last line of output `particle_steps_per_s=X threads=T grains=N`.
+//! `--write-lammps DIR` writes the same scene for LAMMPS (`sim/benches/peers/`) and exits.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use clap::{Args, Subcommand, ValueEnum};
+use kinkseg_sim::dem::scenes::{BUILTIN, LayerScene, builtin, start_from_text, start_to_text};
+use kinkseg_sim::dem::{ForceScheme, PairCoeffs, Particles, STAGES, World};
+
+/// Arguments of `kinkseg bench`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// What to benchmark.
+    #[command(subcommand)]
+    pub what: BenchWhat,
+}
+
+/// The benchmarks.
+#[derive(Debug, Clone, Subcommand)]
+pub enum BenchWhat {
+    /// The DEM engine on a built-in layer scene.
+    Dem(DemBenchArgs),
+}
+
+/// The pair-force scheme (see `kinkseg_sim::dem::forces`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SchemeArg {
+    /// Half list, per-entry slots, fixed-order gather (each pair once).
+    Half,
+    /// Full list, each grain gathers (each pair twice).
+    Gather,
+}
+
+/// Arguments of `kinkseg bench dem`.
+#[derive(Debug, Clone, Args)]
+pub struct DemBenchArgs {
+    /// Drive cycles T = 1/f to run (fractions allowed).
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub cycles: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Built-in scene: bench-layer (3,200 grains), paper-fig2 (12,800), bench-mini (96).
+    #[arg(long, default_value = "bench-layer", value_name = "NAME")]
+    pub scene: String,
+    /// Pair-force scheme.
+    #[arg(long, value_enum, default_value_t = SchemeArg::Half)]
+    pub scheme: SchemeArg,
+    /// Write the scene's settled start and parameters for LAMMPS into DIR, then exit.
+    #[arg(long, value_name = "DIR")]
+    pub write_lammps: Option<PathBuf>,
+}
+
+/// Runs `kinkseg bench ...`.
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    match &args.what {
+        BenchWhat::Dem(a) => run_dem(a),
+    }
+}
+
+fn cache_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("KINKSEG_CACHE") {
+        return PathBuf::from(d);
+    }
+    std::env::current_exe()
+        .ok()
+        .and_then(|p| p.parent().map(|d| d.join("kinkseg-cache")))
+        .unwrap_or_else(|| std::env::temp_dir().join("kinkseg-cache"))
+}
+
+/// The settled start of `scene`, from the cache or made now (and cached).
+fn settled(scene: &LayerScene, tty: bool) -> anyhow::Result<Particles> {
+    let path = cache_dir().join(format!("{}-start-v1.txt", scene.name));
+    if let Ok(text) = std::fs::read_to_string(&path)
+        && let Some(p) = start_from_text(scene, &text)
+    {
+        return Ok(p);
+    }
+    if tty {
+        eprintln!(
+            "settling {} ({} grains), once; cached at {}",
+            scene.name,
+            scene.grains(),
+            path.display()
+        );
+    }
+    let p = scene
+        .settle()
+        .with_context(|| format!("settling {}", scene.name))?;
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    write_file(&path, start_to_text(scene, &p).as_bytes())
+        .with_context(|| format!("caching the settled start at {}", path.display()))?;
+    Ok(p)
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    crate::atomic::write_atomic(path, |w| Ok(w.write_all(bytes)?))
+}
+
+fn run_dem(a: &DemBenchArgs) -> anyhow::Result<()> {
+    let Some(scene) = builtin(&a.scene) else {
+        bail!(
+            "unknown scene `{}`; built-in scenes: {}",
+            a.scene,
+            BUILTIN.join(", ")
+        );
+    };
+    if !(a.cycles.is_finite() && a.cycles > 0.0) {
+        bail!("--cycles {}: must be a number > 0", a.cycles);
+    }
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if threads == 0 {
+        bail!("--threads 0: need at least one thread");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let tty = std::io::stderr().is_terminal();
+    let scheme = match a.scheme {
+        SchemeArg::Half => ForceScheme::HalfList,
+        SchemeArg::Gather => ForceScheme::Gather,
+    };
+    let start = pool.install(|| settled(&scene, tty))?;
+    if let Some(dir) = &a.write_lammps {
+        return write_lammps(&scene, &start, a.cycles, dir);
+    }
+    let mut world = pool.install(|| scene.driven_world(start, scheme))?;
+    let steps = (a.cycles * scene.steps_per_cycle()).round().max(1.0) as u64;
+    let bar = if tty {
+        indicatif::ProgressBar::new(steps)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let chunk = (steps / 200).max(1);
+    let t0 = std::time::Instant::now();
+    pool.install(|| -> anyhow::Result<()> {
+        let mut done = 0;
+        while done < steps {
+            let n = chunk.min(steps - done);
+            world.run_steps(n)?;
+            done += n;
+            bar.inc(n);
+        }
+        Ok(())
+    })?;
+    let wall = t0.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    report(&world, &scene, threads, steps, wall, a)
+}
+
+fn report(
+    w: &World,
+    scene: &LayerScene,
+    threads: usize,
+    steps: u64,
+    wall: f64,
+    a: &DemBenchArgs,
+) -> anyhow::Result<()> {
+    let n = w.particles.len();
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "scene {} ({} grains), {} cycles = {steps} steps of dt = {} τ, scheme {:?}, {threads} threads",
+        scene.name, n, a.cycles, w.config.dt, w.config.scheme
+    )?;
+    let total = w.timings.total();
+    writeln!(out, "{:<14} {:>10} {:>7}", "stage", "seconds", "share")?;
+    for (k, name) in STAGES.iter().enumerate() {
+        let s = w.timings.seconds[k];
+        writeln!(
+            out,
+            "{name:<14} {s:>10.3} {:>6.1}%",
+            100.0 * s / total.max(1e-300)
+        )?;
+    }
+    writeln!(out, "{:<14} {:>10.3}", "wall", wall)?;
+    writeln!(
+        out,
+        "neighbour rebuilds {} (every {:.0} steps), largest overlap {:.4} σ, memory {:.0} B/grain",
+        w.neighbors.builds,
+        steps as f64 / w.neighbors.builds.max(1) as f64,
+        w.overlap_max,
+        w.heap_bytes() as f64 / n as f64
+    )?;
+    writeln!(
+        out,
+        "particle_steps_per_s={:.0} threads={threads} grains={n}",
+        (n as f64 * steps as f64) / wall
+    )?;
+    out.flush()?;
+    Ok(())
+}
+
+/// `DIR/start.data` (LAMMPS `read_data`, atom_style sphere) and `DIR/params.lmp` (variables).
+fn write_lammps(scene: &LayerScene, p: &Particles, cycles: f64, dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let zmax = p.pos.iter().fold(0.0f64, |m, x| m.max(x.z));
+    let mut d = format!(
+        "kinkseg {} settled start (reduced units: sigma, m, tau)\n\n{} atoms\n1 atom types\n\n\
+         0 {} xlo xhi\n0 {} ylo yhi\n-4 {} zlo zhi\n\nAtoms # sphere\n\n",
+        scene.name,
+        p.len(),
+        scene.lx,
+        scene.ly,
+        zmax + 60.0
+    );
+    let rho = kinkseg_sim::dem::Species::UNIT.density;
+    for (i, x) in p.pos.iter().enumerate() {
+        d.push_str(&format!("{} 1 1 {rho} {} {} {}\n", i + 1, x.x, x.y, x.z));
+    }
+    write_file(&dir.join("start.data"), d.as_bytes())?;
+    let m = &scene.material;
+    let pair = PairCoeffs::new(m, 0.5);
+    let wall = PairCoeffs::new(m, 1.0);
+    let drive = scene.drive()?;
+    let sc = scene.scales();
+    let amp = sc.length_to_red(drive.amplitude_m);
+    let omega = drive.omega() * sc.tau_s();
+    let gn = pair.gamma_n_at_impact(1.0);
+    let v0 = sc.velocity_to_red(drive.v(0.0));
+    let steps = (cycles * scene.steps_per_cycle()).round().max(1.0) as u64;
+    let vars = format!(
+        "# kinkseg {} for LAMMPS (reduced units); generated by kinkseg bench dem --write-lammps\n\
+         variable kn equal {}\nvariable kt equal {}\nvariable gn equal {gn}\nvariable gt equal {}\n\
+         variable knw equal {}\nvariable ktw equal {}\nvariable mu equal {}\n\
+         variable amp equal {amp}\nvariable omega equal {omega}\nvariable v0 equal {v0}\n\
+         variable dt equal {}\nvariable lx equal {}\nvariable steps equal {steps}\n\
+         variable grains equal {}\n",
+        scene.name,
+        pair.k_n,
+        pair.k_t,
+        gn * m.gamma_t_ratio,
+        wall.k_n,
+        wall.k_t,
+        m.mu,
+        scene.dt,
+        scene.lx,
+        p.len()
+    );
+    write_file(&dir.join("params.lmp"), vars.as_bytes())?;
+    println!(
+        "wrote {} and {}",
+        dir.join("start.data").display(),
+        dir.join("params.lmp").display()
+    );
+    Ok(())
+}
