@@ -22,6 +22,8 @@ pub enum Command {
     Validate(crate::validate_cmd::ValidateArgs),
     /// Throughput on fixed scenes; the last line is machine-readable.
     Bench(crate::bench_cmd::BenchArgs),
+    /// Render synthetic top-view frames with ground truth from a kinematic scene (or a DEM run).
+    Render(crate::render_cmd::RenderArgs),
 }
 
 /// Runs one parsed command line.
@@ -30,6 +32,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Drive(args) => crate::drive_cmd::run(&args),
         Command::Validate(args) => crate::validate_cmd::run(&args),
         Command::Bench(args) => crate::bench_cmd::run(&args),
+        Command::Render(args) => crate::render_cmd::run(&args),
     }
 }
 

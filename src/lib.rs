@@ -10,6 +10,9 @@
 //! | [`plot`] | PNG plots with an embedded font |
 //! | [`validate_cmd`] | `kinkseg validate`: the DEM's known-answer checks as a table |
 //! | [`bench_cmd`] | `kinkseg bench dem`: DEM throughput on built-in scenes |
+//! | [`render_cmd`] | `kinkseg render`: frames + truth + camera.toml from a scene |
+//! | [`frames_out`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
+//! | [`scenes`] | the built-in scenes embedded from `data/scenes/` |
 //! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
 
 pub mod atomic;
@@ -17,5 +20,8 @@ pub mod bench_cmd;
 pub mod cli;
 pub mod drive_cmd;
 pub mod drive_files;
+pub mod frames_out;
 pub mod plot;
 pub mod validate_cmd;
+pub mod render_cmd;
+pub mod scenes;

@@ -36,14 +36,16 @@ pub struct Sensor {
 }
 
 impl Sensor {
-    /// An 8-bit lab camera: a little blur, shot noise of a 4000 e⁻ well, 5 e⁻ read noise.
+    /// An 8-bit lab camera: a little blur, 4000 e⁻ at radiance 1, 5 e⁻ read noise, and a gain
+    /// that puts the flat bronze layer (radiance ≈ 0.4 under a 20° light) near 170 of 255, so
+    /// that glass highlights saturate as they do in the lab.
     pub fn lab_8bit() -> Self {
         Self {
             psf_sigma_px: 0.7,
             vignetting: 0.1,
             electrons_per_unit: 4000.0,
             read_noise_e: 5.0,
-            gain_adu_per_e: 255.0 / 4000.0,
+            gain_adu_per_e: 0.1,
             offset_adu: 4.0,
             bits: 8,
             shot_noise: true,

@@ -1,0 +1,258 @@
+//! `kinkseg render`: synthetic top-view frames with ground truth, from a kinematic scene (built
+//! in or a TOML file) or, once `kinkseg simulate` writes one, a DEM run's strobe snapshots.
+//!
+//! Writes `FRAMES/frame_NNNNN.png|tif` (or one `frames.tif` stack), `truth_particles.csv`,
+//! `truth_kinks.csv`, `camera.toml` (DESIGN §3) and `scene.toml` (the resolved scene).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use kinkseg_sim::kinematic::{KinematicRun, KinematicScene};
+use kinkseg_sim::render::{Rendered, render_frame};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::atomic::write_atomic;
+use crate::frames_out::{FrameFormat, StackWriter, frame_path, write_frame};
+
+/// Arguments of `kinkseg render`.
+#[derive(Debug, Clone, Args)]
+pub struct RenderArgs {
+    /// A DEM run folder (from `kinkseg simulate`) to render; or use --scene.
+    pub simdir: Option<PathBuf>,
+    /// A kinematic scene: a built-in name (see --list) or a TOML file.
+    #[arg(long, conflicts_with = "simdir")]
+    pub scene: Option<String>,
+    /// List the built-in kinematic scenes and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// Output folder for the frames and truth.
+    #[arg(long, default_value = "frames")]
+    pub out: PathBuf,
+    /// Number of frames (default: the scene's).
+    #[arg(long)]
+    pub frames: Option<usize>,
+    /// Pixels per small-grain diameter σ (default: the scene's).
+    #[arg(long)]
+    pub px_per_sigma: Option<f64>,
+    /// Bits per pixel, 8 or 16 (default: the scene's sensor).
+    #[arg(long)]
+    pub bits: Option<u32>,
+    /// Frame file type.
+    #[arg(long, value_enum, default_value = "png")]
+    pub format: FrameFormat,
+    /// Write one multi-page TIFF `frames.tif` instead of one file per frame.
+    #[arg(long)]
+    pub stack: bool,
+    /// No shot or read noise, no vignetting (reference frames).
+    #[arg(long)]
+    pub noiseless: bool,
+    /// Override the scene's master seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Replace frames already in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `camera.toml` (DESIGN §3), plus the frame size and the scale in σ.
+#[derive(Debug, Serialize)]
+struct CameraToml {
+    m_per_px: f64,
+    origin_m: [f64; 2],
+    frame_interval_s: f64,
+    drive_frequency_hz: f64,
+    strobe_phase_rad: f64,
+    strobe_parity: u8,
+    layer_depth_m: f64,
+    source: String,
+    width_px: usize,
+    height_px: usize,
+    frames: usize,
+    sigma_m: f64,
+    large_diameter_m: f64,
+    bits: u32,
+}
+
+fn load_scene(spec: &str) -> anyhow::Result<KinematicScene> {
+    if let Some(b) = crate::scenes::kinematic(spec) {
+        return Ok(KinematicScene::from_toml(b.toml)?);
+    }
+    let path = Path::new(spec);
+    if !path.exists() {
+        let names: Vec<&str> = crate::scenes::KINEMATIC.iter().map(|s| s.name).collect();
+        bail!("--scene {spec}: neither a built-in kinematic scene ({}) nor a file", names.join(", "));
+    }
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    KinematicScene::from_toml(&text).with_context(|| format!("in {}", path.display()))
+}
+
+fn prepare_out(out: &Path, force: bool) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let old: Vec<PathBuf> = std::fs::read_dir(out)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("frame_") || n == "frames.tif"))
+        .collect();
+    if !old.is_empty() {
+        if !force {
+            bail!("{} already holds {} frame files; use --force to replace them", out.display(), old.len());
+        }
+        for p in old {
+            std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs `kinkseg render`.
+pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    if args.list {
+        for s in crate::scenes::KINEMATIC {
+            let scene = KinematicScene::from_toml(s.toml)?;
+            println!("{:<12} {}", s.name, scene.description);
+        }
+        return Ok(());
+    }
+    if let Some(dir) = &args.simdir {
+        let strobe = dir.join("strobe.parquet");
+        if !strobe.exists() {
+            bail!("{}: no strobe.parquet here; render a `kinkseg simulate` output folder, or a kinematic scene with --scene", dir.display());
+        }
+        bail!("{}: rendering DEM snapshots needs `kinkseg simulate`'s strobe reader, which this build does not have yet; use --scene", dir.display());
+    }
+    let Some(spec) = &args.scene else {
+        bail!("give a SIMDIR or --scene NAME|FILE (built-in scenes: kinkseg render --list)");
+    };
+    let mut scene = load_scene(spec)?;
+    if let Some(n) = args.frames {
+        scene.frames = n;
+    }
+    if let Some(p) = args.px_per_sigma {
+        scene.camera.px_per_sigma = p;
+    }
+    if let Some(s) = args.seed {
+        scene.seed = s;
+    }
+    let mut sensor = scene.sensor();
+    if let Some(b) = args.bits {
+        if b != 8 && b != 16 {
+            bail!("--bits {b}: allowed 8 or 16");
+        }
+        if b != sensor.bits {
+            let scale = f64::from((1u32 << b) - 1) / sensor.max_count();
+            sensor.gain_adu_per_e *= scale;
+            sensor.offset_adu *= scale;
+            sensor.bits = b;
+        }
+    }
+    if args.noiseless {
+        sensor.shot_noise = false;
+        sensor.read_noise_e = 0.0;
+        sensor.vignetting = 0.0;
+    }
+    scene.sensor = Some(sensor);
+    scene.validate()?;
+    if args.stack && args.format != FrameFormat::Tiff && args.format != FrameFormat::Png {
+        unreachable!()
+    }
+    prepare_out(&args.out, args.force)?;
+    let run = scene.run()?;
+    render_kinematic(&run, args, spec)
+}
+
+fn render_kinematic(run: &KinematicRun, args: &RenderArgs, spec: &str) -> anyhow::Result<()> {
+    let scene = &run.scene;
+    let camera = scene.camera();
+    let look = scene.look();
+    let sensor = scene.sensor();
+    let n = scene.frames;
+    let bar = ProgressBar::new(n as u64);
+    bar.set_style(ProgressStyle::with_template("render {bar:40} {pos}/{len} frames ({per_sec}, eta {eta})")?);
+    let started = std::time::Instant::now();
+    let mut truth_rows: Vec<String> = Vec::new();
+    let mut stack = if args.stack { Some(StackWriter::create(&args.out.join("frames.tif"))?) } else { None };
+    // Frames in chunks: rendered in parallel, written (and their truth gathered) in order, so
+    // memory stays at one chunk and the files do not depend on the thread count.
+    let chunk = (rayon::current_num_threads() * 2).max(1);
+    for start in (0..n).step_by(chunk) {
+        let ks: Vec<usize> = (start..(start + chunk).min(n)).collect();
+        let rendered: Vec<anyhow::Result<Rendered>> = ks
+            .par_iter()
+            .map(|&k| {
+                let (layer, large) = run.spheres(k);
+                let seed = scene.seed ^ (0x5EED_0000_0000 + k as u64);
+                let r = render_frame(&camera, &look, &sensor, (&layer, &large), scene.camera.supersample, seed)?;
+                if stack.is_none() {
+                    write_frame(&frame_path(&args.out, k, args.format), &r.frame, args.format)?;
+                }
+                Ok(r)
+            })
+            .collect();
+        for (k, r) in ks.iter().zip(rendered) {
+            let r = r?;
+            if let Some(s) = stack.as_mut() {
+                s.push(&r.frame)?;
+            }
+            for t in &r.truth {
+                truth_rows.push(format!("{k},{},{},{},{},{}", t.id, t.x, t.y, t.radius, t.species));
+            }
+            bar.inc(1);
+        }
+    }
+    if let Some(s) = stack {
+        s.finish()?;
+    }
+    bar.finish_and_clear();
+    let elapsed = started.elapsed().as_secs_f64();
+    write_atomic(&args.out.join("truth_particles.csv"), |w| {
+        writeln!(w, "frame,id,x,y,radius,species")?;
+        for row in &truth_rows {
+            writeln!(w, "{row}")?;
+        }
+        Ok(())
+    })?;
+    write_atomic(&args.out.join("truth_kinks.csv"), |w| {
+        writeln!(w, "frame,kink,y,x")?;
+        for k in 0..n {
+            for (y, x) in run.kink_points(k) {
+                let (col, row) = camera.to_px(x, y);
+                writeln!(w, "{k},0,{row},{col}")?;
+            }
+        }
+        Ok(())
+    })?;
+    let cam = CameraToml {
+        m_per_px: camera.m_per_px,
+        origin_m: camera.origin_m,
+        frame_interval_s: scene.frame_interval_s,
+        drive_frequency_hz: scene.drive_frequency_hz,
+        strobe_phase_rad: scene.strobe_phase_rad,
+        strobe_parity: scene.strobe_parity,
+        layer_depth_m: scene.layer.depth_m,
+        source: format!("kinematic:{spec}"),
+        width_px: camera.width,
+        height_px: camera.height,
+        frames: n,
+        sigma_m: scene.layer.sigma_m,
+        large_diameter_m: scene.large.diameter_m,
+        bits: sensor.bits,
+    };
+    let text = toml::to_string(&cam)?;
+    write_atomic(&args.out.join("camera.toml"), |w| Ok(w.write_all(text.as_bytes())?))?;
+    let mut resolved = toml::to_string(scene)?;
+    resolved.insert_str(0, &format!("# resolved by kinkseg {} from `{spec}`\n", env!("CARGO_PKG_VERSION")));
+    write_atomic(&args.out.join("scene.toml"), |w| Ok(w.write_all(resolved.as_bytes())?))?;
+    println!(
+        "render: {n} frames of {} × {} px ({}-bit, {:.2} px per σ) from kinematic:{spec} into {}",
+        camera.width,
+        camera.height,
+        sensor.bits,
+        scene.camera.px_per_sigma,
+        args.out.display()
+    );
+    println!("truth: {} large-grain rows, kink every σ along y; {:.1} frames/s", truth_rows.len(), n as f64 / elapsed.max(1e-9));
+    Ok(())
+}

@@ -1,0 +1,23 @@
+//! The built-in scenes, embedded from `data/scenes/*.toml` so that the binary needs no data
+//! folder at run time.
+
+/// A built-in scene: its name and TOML text.
+#[derive(Debug, Clone, Copy)]
+pub struct BuiltIn {
+    /// Name (`kinkseg render --scene NAME`).
+    pub name: &'static str,
+    /// The scene file's text.
+    pub toml: &'static str,
+}
+
+/// The kinematic scenes (`kinkseg render --list`).
+pub const KINEMATIC: &[BuiltIn] = &[
+    BuiltIn { name: "kin-still", toml: include_str!("../data/scenes/kin-still.toml") },
+    BuiltIn { name: "kin-moving", toml: include_str!("../data/scenes/kin-moving.toml") },
+    BuiltIn { name: "kin-raft", toml: include_str!("../data/scenes/kin-raft.toml") },
+];
+
+/// The built-in kinematic scene called `name`.
+pub fn kinematic(name: &str) -> Option<&'static BuiltIn> {
+    KINEMATIC.iter().find(|s| s.name == name)
+}
