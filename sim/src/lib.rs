@@ -7,6 +7,7 @@
 //! | [`units`] | reduced units (σ, m, τ = √(σ/g)) and the one `Scales` type converting to SI |
 //! | [`dem`] | the soft-sphere DEM engine (reduced units) |
 //! | [`render`] | top-view frames with exact truth: camera, look, raster, sensor (m in, px out) |
+//! | [`observe`] | observables from grain positions: the kink detector |
 //! | [`kinematic`] | kinematic scenes: large grains, a kink program and a synthesised layer (SI) |
 //!
 //! Units: SI at every boundary of this crate (the drive works in SI because the lab's shaker
@@ -15,6 +16,7 @@
 pub mod dem;
 pub mod drive;
 pub mod kinematic;
+pub mod observe;
 pub mod render;
 pub mod units;
 pub mod validate;
