@@ -101,9 +101,13 @@ impl LocateParams {
         }
     }
 
-    /// kinkseg's defaults for granular frames: separation 0.7 d (touching grains in a raft are
-    /// one diameter apart), a background box of 2d + 1 so a grain stands out of it, σ = d/8 to
-    /// calm the small grains' texture, edge grains kept, and `refine`.
+    /// kinkseg's defaults for granular frames: separation 0.5 d (touching grains in a raft are
+    /// one diameter apart, and a glass grain's highlight can push the maximum of the smoothed
+    /// grain a quarter diameter off its centre), a lowpass of σ = d/4 (it calms the small grains' texture and keeps
+    /// a maximum near the centre of every grain of a raft, whose gaps it darkens), a background
+    /// box of 8d + 1 (wide enough that a raft's inner grains are not subtracted away), no
+    /// percentile cut (`minmass` does that job: a raft's inner grains are fainter than its
+    /// rim in the bandpassed image), edge grains kept, and `refine`.
     pub fn granular(
         diameter: f64,
         minmass: f64,
@@ -111,9 +115,10 @@ impl LocateParams {
         refine: RefineMethod,
     ) -> LocateParams {
         LocateParams {
-            separation: 0.7 * diameter,
-            noise_size: (diameter / 8.0).max(1.0),
-            smoothing_size: ((2.0 * diameter).round() as usize) | 1,
+            separation: 0.5 * diameter,
+            noise_size: (diameter / 4.0).max(1.0),
+            smoothing_size: ((8.0 * diameter).round() as usize) | 1,
+            percentile: 0.0,
             edges: true,
             refine,
             ..LocateParams::trackpy(diameter, minmass, invert)
@@ -269,6 +274,48 @@ pub fn locate(frame: &Frame, p: &LocateParams) -> Features {
     refine_again(frame, &prep, &f, p)
 }
 
+/// Fits every grain from `start`, leaving out the Voronoi cells of `others` (same indexing;
+/// an index's own entry is skipped). A failed fit keeps its start.
+fn fit_all(
+    prep: &preprocess::Prepared,
+    w: usize,
+    h: usize,
+    start: &[(f64, f64)],
+    others: &[(f64, f64)],
+    diameter: f64,
+    s: &FitSettings,
+) -> Vec<(f64, f64)> {
+    let cell = 2.0 * diameter;
+    let key = |y: f64, x: f64| ((y / cell).floor() as i64, (x / cell).floor() as i64);
+    let mut grid: std::collections::BTreeMap<(i64, i64), Vec<usize>> =
+        std::collections::BTreeMap::new();
+    for (i, &(y, x)) in others.iter().enumerate() {
+        grid.entry(key(y, x)).or_default().push(i);
+    }
+    let mut nb = Vec::new();
+    start
+        .iter()
+        .enumerate()
+        .map(|(i, &(y0, x0))| {
+            nb.clear();
+            let (ky, kx) = key(y0, x0);
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if let Some(list) = grid.get(&(ky + dy, kx + dx)) {
+                        for &j in list {
+                            let (yj, xj) = others[j];
+                            if j != i && (yj - y0).powi(2) + (xj - x0).powi(2) < cell * cell {
+                                nb.push((yj, xj));
+                            }
+                        }
+                    }
+                }
+            }
+            refine::fit(&prep.raw, w, h, (y0, x0), &nb, s).map_or((y0, x0), |d| (d.y, d.x))
+        })
+        .collect()
+}
+
 /// Stage 5: radial or fit refinement from the centroids, duplicates merged, recharacterized.
 fn refine_again(
     frame: &Frame,
@@ -279,49 +326,37 @@ fn refine_again(
     let (w, h) = (frame.width, frame.height);
     let radius = p.diameter / 2.0;
     let mask = Mask::new(radius.floor() as i64);
-    // Cell list for neighbours within two diameters.
-    let cell = 2.0 * p.diameter;
-    let mut grid: std::collections::BTreeMap<(i64, i64), Vec<usize>> =
-        std::collections::BTreeMap::new();
-    let key = |y: f64, x: f64| ((y / cell).floor() as i64, (x / cell).floor() as i64);
-    for i in 0..f.len() {
-        grid.entry(key(f.y[i], f.x[i])).or_default().push(i);
-    }
     let settings = FitSettings {
         radius,
-        iterations: 8,
+        iterations: 12,
     };
-    let mut pos: Vec<(f64, f64)> = Vec::with_capacity(f.len());
-    let mut nb = Vec::new();
-    for i in 0..f.len() {
-        let (y0, x0) = (f.y[i], f.x[i]);
-        let r = match p.refine {
-            RefineMethod::Radial => {
+    let start: Vec<(f64, f64)> = (0..f.len()).map(|i| (f.y[i], f.x[i])).collect();
+    let pos: Vec<(f64, f64)> = match p.refine {
+        RefineMethod::Radial => start
+            .iter()
+            .map(|&(y0, x0)| {
                 refine::radial(&prep.raw, w, h, (y0, x0), (radius.ceil() as i64) + 2)
-            }
-            _ => {
-                nb.clear();
-                let (ky, kx) = key(y0, x0);
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        if let Some(list) = grid.get(&(ky + dy, kx + dx)) {
-                            for &j in list {
-                                if j != i
-                                    && (f.y[j] - y0).powi(2) + (f.x[j] - x0).powi(2)
-                                        < (2.0 * p.diameter).powi(2)
-                                {
-                                    nb.push((f.y[j], f.x[j]));
-                                }
-                            }
-                        }
+                    .filter(|&(y, x)| (y - y0).powi(2) + (x - x0).powi(2) <= radius * radius)
+                    .unwrap_or((y0, x0))
+            })
+            .collect(),
+        _ => {
+            // Two passes: the second leaves out the Voronoi cells of the neighbours' fitted
+            // centres (the first uses their starting points, which a highlight can shift).
+            let first = fit_all(prep, w, h, &start, &start, p.diameter, &settings);
+            fit_all(prep, w, h, &first, &first, p.diameter, &settings)
+                .into_iter()
+                .zip(&start)
+                .map(|(q, &s0)| {
+                    if (q.0 - s0.0).powi(2) + (q.1 - s0.1).powi(2) <= radius * radius {
+                        q
+                    } else {
+                        s0
                     }
-                }
-                refine::fit(&prep.raw, w, h, (y0, x0), &nb, &settings).map(|d| (d.y, d.x))
-            }
-        };
-        let r = r.filter(|&(y, x)| (y - y0).powi(2) + (x - x0).powi(2) <= radius * radius);
-        pos.push(r.unwrap_or((y0, x0)));
-    }
+                })
+                .collect()
+        }
+    };
     let mut chars: Vec<Character> = pos
         .iter()
         .map(|&(y, x)| {

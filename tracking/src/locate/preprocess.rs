@@ -128,6 +128,43 @@ fn boxcar_pass(
     }
 }
 
+/// Three passes of a running box along each axis approximating a Gaussian of σ px (box sides
+/// chosen so the variances add up to σ²; zero outside the image, as the exact kernel).
+fn box_blur3(src: &[f32], dst: &mut [f32], tmp: &mut [f32], w: usize, h: usize, sigma: f64) {
+    // Side n (odd) of one box has variance (n² − 1)/12; three of them: (n² − 1)/4 = σ².
+    let n = ((((4.0 * sigma * sigma) + 1.0).sqrt()).round() as usize) | 1;
+    dst.copy_from_slice(src);
+    for along_x in [false, true] {
+        for _ in 0..3 {
+            box_zero(dst, tmp, w, h, n, along_x);
+            dst.copy_from_slice(tmp);
+        }
+    }
+}
+
+/// Running mean of side `size` (odd) with zeros outside the image.
+fn box_zero(src: &[f32], dst: &mut [f32], w: usize, h: usize, size: usize, along_x: bool) {
+    let r = (size / 2) as isize;
+    let (n, lines) = if along_x { (w, h) } else { (h, w) };
+    let (step, line_step) = if along_x { (1, w) } else { (w, 1) };
+    let inv = 1.0 / size as f32;
+    for l in 0..lines {
+        let base = l * line_step;
+        let at = |i: isize| {
+            if i < 0 || i >= n as isize {
+                0.0
+            } else {
+                src[base + i as usize * step]
+            }
+        };
+        let mut acc: f32 = (-r..=r).map(at).sum();
+        for i in 0..n as isize {
+            dst[base + i as usize * step] = acc * inv;
+            acc += at(i + r + 1) - at(i - r);
+        }
+    }
+}
+
 /// The bandpassed image in input counts (float), trackpy's `bandpass`.
 pub fn bandpass(
     raw: &[f32],
@@ -138,7 +175,11 @@ pub fn bandpass(
 ) -> Vec<f32> {
     let mut tmp = vec![0.0f32; w * h];
     let mut low = vec![0.0f32; w * h];
-    if p.noise_size > 0.0 {
+    if p.noise_size > 1.5 {
+        // Wide lowpass: three running boxes whose variances add up to σ² (a Gaussian to a few
+        // per cent, at a cost independent of σ).
+        box_blur3(raw, &mut low, &mut tmp, w, h, p.noise_size);
+    } else if p.noise_size > 0.0 {
         let k = gaussian_kernel(p.noise_size);
         // scipy filters axis 0 (columns, along y) first, then axis 1.
         correlate(raw, &mut tmp, w, h, &k, false);

@@ -94,6 +94,37 @@ pub fn centroid(
     result
 }
 
+/// The sub-pixel top of a local maximum at (`y`, `x`): a parabola through the 3 pixels along
+/// each axis (offsets limited to ±0.5 px).
+pub fn peak_parabola(image: &[f32], w: usize, h: usize, y: usize, x: usize) -> Refined {
+    let at = |yy: usize, xx: usize| image[yy * w + xx] as f64;
+    let c = at(y, x);
+    let off = |a: f64, b: f64| {
+        let den = a - 2.0 * c + b;
+        if den < 0.0 {
+            (0.5 * (a - b) / den).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        }
+    };
+    let oy = if y > 0 && y + 1 < h {
+        off(at(y - 1, x), at(y + 1, x))
+    } else {
+        0.0
+    };
+    let ox = if x > 0 && x + 1 < w {
+        off(at(y, x - 1), at(y, x + 1))
+    } else {
+        0.0
+    };
+    Refined {
+        y: y as f64 + oy,
+        x: x as f64 + ox,
+        iy: y as i64,
+        ix: x as i64,
+    }
+}
+
 /// Radial-symmetry centre from the raw image in a square of half-side `half` px around the
 /// start (pixels outside the frame are left out). `None` when the window has no gradient.
 pub fn radial(raw: &[f32], w: usize, h: usize, start: (f64, f64), half: i64) -> Option<(f64, f64)> {
