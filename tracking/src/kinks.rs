@@ -20,7 +20,8 @@
 //! 5. [`KinkTracker`] gives each kink an id that persists from frame to frame (optimal
 //!    assignment on the mean |Δx| over common rows, up to `search_px`).
 //!
-//! Points are written every `block_y` px of y (4 by default), at row centres.
+//! Points are written every `block_y` px of y (4 by default), at row centres; where grains
+//! hide the kink, the points are interpolated along y between the rows on either side.
 
 use crate::frame::Frame;
 use crate::link::assign::hungarian;
@@ -110,24 +111,56 @@ pub struct KinkLine {
     pub x: Vec<f64>,
 }
 
-/// Step 1: the block-median profile of a frame.
-pub fn profile(frame: &Frame, p: &KinkParams) -> Profile {
+/// Step 1: the block-median profile of a frame. Pixels within `radius` + 2 px of a located
+/// grain (`grains` as (y, x)) are left out, so that grains, and a raft sitting on the kink,
+/// do not pass for a domain; profile values with no layer pixel behind them are NaN, and the
+/// crossing search interpolates across them.
+pub fn profile(frame: &Frame, p: &KinkParams, grains: &[(f64, f64)], radius: f64) -> Profile {
     let (w, h) = (frame.width, frame.height);
     let (bx, by) = (p.block_x.max(1), p.block_y.max(1));
     let (cols, rows) = (w / bx, h / by);
-    let mut blocks = vec![0.0f32; rows * cols];
-    for r in 0..rows {
-        for yy in r * by..(r + 1) * by {
-            let line = &frame.pixels[yy * w..yy * w + cols * bx];
-            for (c, chunk) in line.chunks_exact(bx).enumerate() {
-                blocks[r * cols + c] += chunk.iter().sum::<f32>();
+    let mut masked = vec![false; w * h];
+    let reach = radius + 2.0;
+    for &(gy, gx) in grains {
+        let (ya, yb) = (
+            ((gy - reach).floor().max(0.0)) as usize,
+            ((gy + reach).ceil().max(0.0) as usize).min(h.saturating_sub(1)),
+        );
+        let (xa, xb) = (
+            ((gx - reach).floor().max(0.0)) as usize,
+            ((gx + reach).ceil().max(0.0) as usize).min(w.saturating_sub(1)),
+        );
+        for y in ya..=yb {
+            for x in xa..=xb {
+                if (y as f64 - gy).powi(2) + (x as f64 - gx).powi(2) <= reach * reach {
+                    masked[y * w + x] = true;
+                }
             }
         }
     }
-    let inv = 1.0 / (bx * by) as f32;
-    blocks.iter_mut().for_each(|v| *v *= inv);
+    let mut sum = vec![0.0f32; rows * cols];
+    let mut cnt = vec![0u32; rows * cols];
+    for r in 0..rows {
+        for yy in r * by..(r + 1) * by {
+            for c in 0..cols {
+                for xx in c * bx..(c + 1) * bx {
+                    let k = yy * w + xx;
+                    if !masked[k] {
+                        sum[r * cols + c] += frame.pixels[k];
+                        cnt[r * cols + c] += 1;
+                    }
+                }
+            }
+        }
+    }
+    let need = ((bx * by) as u32).div_ceil(2);
+    let blocks: Vec<f32> = sum
+        .iter()
+        .zip(&cnt)
+        .map(|(&s, &n)| if n >= need { s / n as f32 } else { f32::NAN })
+        .collect();
     let half = p.window / 2;
-    let mut med = vec![0.0f32; rows * cols];
+    let mut med = vec![f32::NAN; rows * cols];
     let mut buf = Vec::with_capacity(p.window);
     for r in 0..rows {
         let (lo, hi) = (
@@ -136,26 +169,39 @@ pub fn profile(frame: &Frame, p: &KinkParams) -> Profile {
         );
         for c in 0..cols {
             buf.clear();
-            buf.extend((lo..=hi).map(|rr| blocks[rr * cols + c]));
+            buf.extend(
+                (lo..=hi)
+                    .map(|rr| blocks[rr * cols + c])
+                    .filter(|v| !v.is_nan()),
+            );
+            if buf.is_empty() {
+                continue;
+            }
             let m = buf.len() / 2;
             buf.select_nth_unstable_by(m, |a, b| a.total_cmp(b));
             med[r * cols + c] = buf[m];
         }
     }
-    // Smooth along x.
+    // Smooth along x (normalised over the values present).
     let sigma = p.smooth_px / bx as f64;
     if sigma > 0.3 {
         let k = crate::locate::preprocess::gaussian_kernel(sigma);
         let kr = k.len() / 2;
-        let mut out = vec![0.0f32; rows * cols];
+        let mut out = vec![f32::NAN; rows * cols];
         for r in 0..rows {
             for c in 0..cols {
+                if med[r * cols + c].is_nan() {
+                    continue;
+                }
                 let (mut s, mut ws) = (0.0f32, 0.0f32);
                 for (i, &kv) in k.iter().enumerate() {
                     let cc = c as isize + i as isize - kr as isize;
                     if cc >= 0 && (cc as usize) < cols {
-                        s += kv * med[r * cols + cc as usize];
-                        ws += kv;
+                        let v = med[r * cols + cc as usize];
+                        if !v.is_nan() {
+                            s += kv * v;
+                            ws += kv;
+                        }
                     }
                 }
                 out[r * cols + c] = s / ws;
@@ -174,6 +220,8 @@ pub fn profile(frame: &Frame, p: &KinkParams) -> Profile {
 
 /// Otsu's two-class split of `v`: (threshold, low mean, high mean, within-class σ).
 fn otsu(v: &[f32]) -> Option<(f64, f64, f64, f64)> {
+    let v: Vec<f32> = v.iter().copied().filter(|x| !x.is_nan()).collect();
+    let v = &v[..];
     if v.len() < 4 {
         return None;
     }
@@ -240,14 +288,25 @@ fn row_crossings(row: &[f32], prof: &Profile, t: f64, hyst: f64) -> Vec<Crossing
     let mut out = Vec::new();
     let mut state: Option<bool> = None; // Some(true) = high
     let mut last_cross: Option<f64> = None;
+    let mut prev: Option<(usize, f64)> = None; // last value present
     for c in 0..row.len() {
         let v = row[c] as f64;
-        if c > 0 {
-            let u = row[c - 1] as f64;
-            if (u - t) * (v - t) <= 0.0 && u != v {
-                last_cross = Some(prof.x_of(c as f64 - 1.0 + (t - u) / (v - u)));
-            }
+        if v.is_nan() {
+            continue;
         }
+        if let Some((pc, u)) = prev
+            && (u - t) * (v - t) <= 0.0
+            && u != v
+        {
+            // A crossing hidden under grains (a gap of more than 2 blocks) is not placed: the
+            // chain bridges it and the line is interpolated along y there.
+            last_cross = if c - pc <= 2 {
+                Some(prof.x_of(pc as f64 + (c - pc) as f64 * (t - u) / (v - u)))
+            } else {
+                None
+            };
+        }
+        prev = Some((c, v));
         let now = if v > t + hyst {
             Some(true)
         } else if v < t - hyst {
@@ -287,7 +346,7 @@ pub fn detect(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
     }
     let mut chains: Vec<Chain> = Vec::new();
     let mut open: Vec<usize> = Vec::new(); // indices of chains still growing
-    let max_gap = 3usize;
+    let max_gap = 16usize;
     for (r, cs) in rows.iter().enumerate() {
         open.retain(|&k| r - chains[k].pts.last().unwrap().0 <= max_gap);
         let (no, nc) = (open.len(), cs.len());
@@ -332,11 +391,30 @@ pub fn detect(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
             }
         }
     }
+    // Long enough: spanning `min_length_frac` of the height with points in most of its rows.
     let min_rows = (p.min_length_frac * prof.rows as f64).ceil() as usize;
     let mut lines: Vec<KinkLine> = chains
         .into_iter()
-        .filter(|c| c.pts.len() >= min_rows.max(2))
+        .filter(|c| {
+            let span = c.pts.last().unwrap().0 - c.pts[0].0 + 1;
+            span >= min_rows.max(2) && 2 * c.pts.len() >= span
+        })
         .map(|c| {
+            // Rows the chain bridged (grains over the kink) are filled by linear interpolation
+            // along y (measured: cubic Hermite with end slopes from the noisy rows beside a raft
+            // did worse).
+            let mut pts: Vec<(usize, f64)> = Vec::with_capacity(c.pts.len());
+            for win in c.pts.windows(2) {
+                let ((r0, x0), (r1, x1)) = (win[0], win[1]);
+                for r in r0..r1 {
+                    pts.push((r, x0 + (x1 - x0) * (r - r0) as f64 / (r1 - r0) as f64));
+                }
+            }
+            pts.push(*c.pts.last().unwrap());
+            let c = Chain {
+                pts,
+                rising: c.rising,
+            };
             let xs: Vec<f64> = c.pts.iter().map(|q| q.1).collect();
             let sm: Vec<f64> = (0..xs.len())
                 .map(|i| {
@@ -360,12 +438,17 @@ fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
-/// Gives kinks ids that persist between frames.
+/// Gives kinks ids that persist between frames; a kink missed in up to [`KINK_MEMORY`]
+/// frames keeps its id.
 #[derive(Debug, Clone, Default)]
 pub struct KinkTracker {
-    prev: Vec<(usize, KinkLine)>,
+    /// (id, line, frames since seen)
+    prev: Vec<(usize, KinkLine, usize)>,
     next_id: usize,
 }
+
+/// Frames a kink may go unseen and keep its id.
+pub const KINK_MEMORY: usize = 3;
 
 impl KinkTracker {
     /// Ids for this frame's `lines`; a line within `search_px` (mean |Δx| over the rows both
@@ -377,7 +460,7 @@ impl KinkTracker {
             let cols = np + nl;
             let mut cost = vec![1e12; nl * cols];
             for (i, l) in lines.iter().enumerate() {
-                for (j, (_, q)) in self.prev.iter().enumerate() {
+                for (j, (_, q, _)) in self.prev.iter().enumerate() {
                     if let Some(d) = mean_dx(l, q)
                         && d < search_px
                     {
@@ -401,7 +484,18 @@ impl KinkTracker {
                 self.next_id += 1;
             }
         }
-        self.prev = ids.iter().copied().zip(lines.iter().cloned()).collect();
+        let mut next: Vec<(usize, KinkLine, usize)> = ids
+            .iter()
+            .copied()
+            .zip(lines.iter().cloned())
+            .map(|(i, l)| (i, l, 0))
+            .collect();
+        for (id, l, age) in self.prev.drain(..) {
+            if !ids.contains(&id) && age < KINK_MEMORY {
+                next.push((id, l, age + 1));
+            }
+        }
+        self.prev = next;
         ids
     }
 }

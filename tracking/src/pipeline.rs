@@ -298,8 +298,15 @@ pub fn track(
         let located: Vec<Option<(Features, Option<Profile>)>> = frames
             .par_iter()
             .map(|f| {
-                f.as_ref()
-                    .map(|f| (locate(f, &params), kp.enabled.then(|| profile(f, kp))))
+                f.as_ref().map(|f| {
+                    let feat = locate(f, &params);
+                    let grains: Vec<(f64, f64)> =
+                        feat.y.iter().copied().zip(feat.x.iter().copied()).collect();
+                    let prof = kp
+                        .enabled
+                        .then(|| profile(f, kp, &grains, 0.5 * params.diameter));
+                    (feat, prof)
+                })
             })
             .collect();
         out.timings.locate_s += t.elapsed().as_secs_f64();

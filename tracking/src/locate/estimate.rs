@@ -9,7 +9,9 @@
 //!   background-subtracted, lightly smoothed frame.
 //! - **minmass** ([`auto_minmass`]): Otsu's split of log(mass) over the first frame's candidate
 //!   maxima, used only when the two classes' mean masses differ by more than a factor 3 (a
-//!   clearly bimodal distribution of noise peaks and grains); otherwise 0 (keep all).
+//!   clearly bimodal distribution of noise peaks and grains), and repeated on the upper class
+//!   while that is still clearly bimodal (texture peaks, then faint domain-edge peaks, then the
+//!   grains); with no clear split, 0 (keep all).
 
 use super::preprocess::{feature_skew, gaussian_blur};
 use crate::frame::Frame;
@@ -121,10 +123,22 @@ pub fn auto_minmass(masses: &[f64]) -> f64 {
         .filter(|&&m| m > 0.0)
         .map(|m| m.ln())
         .collect();
-    if l.len() < 4 {
-        return 0.0;
-    }
     l.sort_by(|a, b| a.total_cmp(b));
+    let mut cut = 0.0;
+    let mut from = 0;
+    while let Some(split) = otsu_split(&l[from..]) {
+        cut = (0.5 * (l[from + split] + l[from + split + 1])).exp();
+        from += split + 1;
+    }
+    cut
+}
+
+/// Otsu's split of sorted values: the index of the last value of the lower class, when the
+/// class means differ by more than ln 3.
+fn otsu_split(l: &[f64]) -> Option<usize> {
+    if l.len() < 4 {
+        return None;
+    }
     let n = l.len() as f64;
     let total: f64 = l.iter().sum();
     let (mut best, mut split, mut sum) = (f64::MIN, 0, 0.0);
@@ -140,9 +154,5 @@ pub fn auto_minmass(masses: &[f64]) -> f64 {
     }
     let m0 = l[..=split].iter().sum::<f64>() / (split + 1) as f64;
     let m1 = l[split + 1..].iter().sum::<f64>() / (l.len() - split - 1) as f64;
-    if m1 - m0 > 3f64.ln() {
-        (0.5 * (l[split] + l[split + 1])).exp()
-    } else {
-        0.0
-    }
+    (m1 - m0 > 3f64.ln()).then_some(split)
 }
