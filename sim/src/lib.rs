@@ -9,6 +9,7 @@
 //! | [`render`] | top-view frames with exact truth: camera, look, raster, sensor (m in, px out) |
 //! | [`observe`] | observables from grain positions: the kink detector |
 //! | [`scene`] | DEM scene files (SI TOML) resolved to the engine, and the kinked-layer preparation |
+//! | [`run`] | the production run: samples, strobes, kinks, checkpoints, to an observer |
 //! | [`kinematic`] | kinematic scenes: large grains, a kink program and a synthesised layer (SI) |
 //!
 //! Units: SI at every boundary of this crate (the drive works in SI because the lab's shaker
@@ -19,6 +20,7 @@ pub mod drive;
 pub mod kinematic;
 pub mod observe;
 pub mod render;
+pub mod run;
 pub mod scene;
 pub mod units;
 pub mod validate;

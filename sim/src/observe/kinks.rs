@@ -65,6 +65,22 @@ impl F2Accumulator {
         iy * self.nx + ix
     }
 
+    /// The accumulated sums (real, imaginary) and the count of instants, for checkpoints.
+    pub fn raw(&self) -> (&[f64], &[f64], usize) {
+        (&self.re, &self.im, self.samples)
+    }
+
+    /// Restores sums saved by [`F2Accumulator::raw`]; `None` if their size does not fit.
+    pub fn set_raw(&mut self, re: Vec<f64>, im: Vec<f64>, samples: usize) -> Option<()> {
+        if re.len() != self.nx * self.ny || im.len() != re.len() {
+            return None;
+        }
+        self.re = re;
+        self.im = im;
+        self.samples = samples;
+        Some(())
+    }
+
     /// Number of instants added.
     pub fn samples(&self) -> usize {
         self.samples
