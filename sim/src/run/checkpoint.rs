@@ -5,7 +5,7 @@
 //! overwrites every dynamic field, so the continued run is bit-identical to an uninterrupted one.
 
 use crate::dem::neighbor::{ContactHistory, ListKind};
-use crate::dem::{World, forces::PairForce};
+use crate::dem::{Particles, World, forces::PairForce};
 use crate::run::wire::{Reader, Writer};
 
 /// First bytes of every checkpoint.
@@ -17,6 +17,9 @@ pub enum CheckpointError {
     /// Not a checkpoint, or cut short.
     #[error("checkpoint is corrupt or truncated (at {0})")]
     Corrupt(&'static str),
+    /// The world could not be rebuilt from its grains.
+    #[error("checkpoint's grains could not be rebuilt into a world: {0}")]
+    Rebuild(String),
     /// It belongs to another scene.
     #[error("checkpoint belongs to another scene (digest {found:016x}, this scene's is {expected:016x}): resume with the scene.toml it was written with")]
     Mismatch {
@@ -88,12 +91,12 @@ pub fn write_world(w: &mut Writer, world: &World) {
     w.f64(world.overlap_max);
 }
 
-/// Overwrites the dynamic state of `world` (built from the same scene) from `r`.
-pub fn read_world(r: &mut Reader, world: &mut World) -> Result<(), CheckpointError> {
+/// Reads the clock and the grains of a checkpoint: (time τ, steps, grains).
+pub fn read_particles(r: &mut Reader) -> Result<(f64, u64, Particles), CheckpointError> {
     let c = CheckpointError::Corrupt;
-    world.time = r.f64().ok_or(c("time"))?;
-    world.steps = r.u64().ok_or(c("steps"))?;
-    let p = &mut world.particles;
+    let time = r.f64().ok_or(c("time"))?;
+    let steps = r.u64().ok_or(c("steps"))?;
+    let mut p = Particles::new();
     for v in [&mut p.pos, &mut p.vel, &mut p.omega, &mut p.vel_pred, &mut p.omega_pred, &mut p.force, &mut p.torque] {
         *v = r.vecs().ok_or(c("grain vectors"))?;
     }
@@ -103,9 +106,21 @@ pub fn read_world(r: &mut Reader, world: &mut World) -> Result<(), CheckpointErr
     p.species = r.ints().ok_or(c("species"))?;
     p.image_y = r.ints().ok_or(c("image_y"))?;
     let n = p.pos.len();
-    if [p.vel.len(), p.radius.len(), p.species.len(), p.image_y.len()].iter().any(|&k| k != n) {
+    let lens = [p.vel.len(), p.omega.len(), p.vel_pred.len(), p.omega_pred.len(), p.force.len(), p.torque.len(), p.radius.len(), p.mass.len(), p.inv_mass.len(), p.inv_inertia.len(), p.species.len(), p.image_y.len()];
+    if lens.iter().any(|&k| k != n) {
         return Err(c("grain counts"));
     }
+    Ok((time, steps, p))
+}
+
+/// Overwrites the rest of the dynamic state of `world` (built from the same scene and the
+/// grains of [`read_particles`]) from `r`.
+pub fn read_world(r: &mut Reader, world: &mut World, (time, steps, particles): (f64, u64, Particles)) -> Result<(), CheckpointError> {
+    let c = CheckpointError::Corrupt;
+    world.time = time;
+    world.steps = steps;
+    world.particles = particles;
+    let n = world.particles.len();
     let nl = &mut world.neighbors;
     nl.kind = if r.u64().ok_or(c("list kind"))? == 1 { ListKind::Half } else { ListKind::Full };
     nl.skin = r.f64().ok_or(c("skin"))?;

@@ -228,9 +228,13 @@ impl RunState {
         w.bytes
     }
 
-    /// Restores a run of `scene` from checkpoint bytes; `world` is a freshly built world of the
-    /// same scene (its static parts are kept, every dynamic field overwritten).
-    pub fn from_bytes(scene: &Scene, mut world: World, bytes: &[u8]) -> Result<Self, CheckpointError> {
+    /// Restores a run of `scene` from checkpoint bytes. `build` makes a world of the scene from
+    /// the checkpoint's grains (e.g. [`crate::scene::prepare::driven`]); its static parts are
+    /// kept and every dynamic field is overwritten from the checkpoint.
+    pub fn from_bytes<B>(scene: &Scene, build: B, bytes: &[u8]) -> Result<Self, CheckpointError>
+    where
+        B: FnOnce(crate::dem::Particles, f64) -> Result<World, SceneError>,
+    {
         let c = CheckpointError::Corrupt;
         let mut r = Reader::new(bytes);
         if r.str().as_deref() != Some(MAGIC) {
@@ -241,7 +245,9 @@ impl RunState {
         if found != expected {
             return Err(CheckpointError::Mismatch { found, expected });
         }
-        checkpoint::read_world(&mut r, &mut world)?;
+        let grains = checkpoint::read_particles(&mut r)?;
+        let mut world = build(grains.2.clone(), grains.0).map_err(|e| CheckpointError::Rebuild(e.to_string()))?;
+        checkpoint::read_world(&mut r, &mut world, grains)?;
         let t_start = r.f64().ok_or(c("progress"))?;
         let t_end = r.f64().ok_or(c("progress"))?;
         let mut u = || r.u64().ok_or(c("progress"));

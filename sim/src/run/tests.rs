@@ -61,7 +61,6 @@ impl Observer for Mem {
 fn resume_from_a_checkpoint_is_bit_identical() {
     let scene = SceneFile::from_toml(TINY).unwrap().resolve().unwrap();
     let (world, _) = prepare::prepare(&scene).unwrap();
-    let fresh = world.clone();
     let stop = AtomicBool::new(false);
     let mut straight = RunState::start(&scene, world, 2.0);
     let mut a = Mem::default();
@@ -70,7 +69,8 @@ fn resume_from_a_checkpoint_is_bit_identical() {
     assert!(a.strobes.len() >= 2);
     assert_eq!(a.checkpoints.len(), 1, "one checkpoint after the first cycle");
     // Resume from the checkpoint into a freshly built world of the same scene.
-    let mut resumed = RunState::from_bytes(&scene, fresh.clone(), &a.checkpoints[0]).unwrap();
+    let build = |p, t| prepare::driven(&scene, p, t);
+    let mut resumed = RunState::from_bytes(&scene, build, &a.checkpoints[0]).unwrap();
     let mut b = Mem::default();
     resumed.run(&scene, &mut b, &stop).unwrap();
     assert_eq!(resumed.world.digest(), straight.world.digest(), "final state bit-identical");
@@ -80,7 +80,7 @@ fn resume_from_a_checkpoint_is_bit_identical() {
     // Corrupt and foreign checkpoints are refused with a clear error.
     let mut bad = a.checkpoints[0].clone();
     bad.truncate(bad.len() / 2);
-    assert!(matches!(RunState::from_bytes(&scene, fresh.clone(), &bad), Err(CheckpointError::Corrupt(_))));
+    assert!(matches!(RunState::from_bytes(&scene, build, &bad), Err(CheckpointError::Corrupt(_))));
     let other = SceneFile::from_toml(&TINY.replace("a_max_g = 3.0", "a_max_g = 3.1")).unwrap().resolve().unwrap();
-    assert!(matches!(RunState::from_bytes(&other, fresh, &a.checkpoints[0]), Err(CheckpointError::Mismatch { .. })));
+    assert!(matches!(RunState::from_bytes(&other, build, &a.checkpoints[0]), Err(CheckpointError::Mismatch { .. })));
 }
