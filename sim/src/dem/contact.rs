@@ -179,8 +179,11 @@ pub struct TangentialArgs {
     pub xi: Vector3<f64>,
     /// Unit normal n, from the other body towards grain i.
     pub n: Vector3<f64>,
-    /// Tangential relative velocity of the contact points (√(gσ)), ⟂ n.
+    /// Tangential relative velocity of the contact points over the step (√(gσ)), ⟂ n: moves
+    /// the spring.
     pub v_t: Vector3<f64>,
+    /// Tangential relative velocity at the force time (√(gσ)), ⟂ n: drives the dashpot.
+    pub v_t_dash: Vector3<f64>,
     /// Time step (τ).
     pub dt: f64,
     /// k_t (mg/σ).
@@ -194,7 +197,7 @@ pub struct TangentialArgs {
 /// Cundall-Strack tangential force on grain i (mg) and the updated history ξ (σ).
 ///
 /// ξ is first turned into the current tangent plane (its length kept), then advanced by v_t dt.
-/// F_t = −k_t ξ − m_eff γ_t v_t; past the cap F_t is scaled to μ|F_n| and ξ is set to the
+/// F_t = −k_t ξ − m_eff γ_t v_t (the dashpot's v_t at the force time); past the cap F_t is scaled to μ|F_n| and ξ is set to the
 /// spring length that, with the dashpot, gives exactly that force (as LAMMPS).
 #[inline]
 pub fn tangential_force(a: &TangentialArgs) -> (Vector3<f64>, Vector3<f64>) {
@@ -210,15 +213,12 @@ pub fn tangential_force(a: &TangentialArgs) -> (Vector3<f64>, Vector3<f64>) {
         };
     }
     xi += a.v_t * a.dt;
-    let damp = a.v_t * a.damping;
+    let damp = a.v_t_dash * a.damping;
     let mut f = -(xi * a.k_t) - damp;
     let f2 = f.norm_squared();
-    if f2 > a.cap * a.cap {
-        if f2 > 0.0 {
-            let s = a.cap / f2.sqrt();
-            f *= s;
-            xi = -(f + damp) / a.k_t;
-        }
+    if f2 > a.cap * a.cap && f2 > 0.0 {
+        f *= a.cap / f2.sqrt();
+        xi = -(f + damp) / a.k_t;
     }
     (f, xi)
 }
@@ -307,6 +307,7 @@ mod tests {
             xi: Vector3::new(0.001, 0.0, 0.0),
             n,
             v_t: Vector3::new(0.1, 0.0, 0.0),
+            v_t_dash: Vector3::new(0.1, 0.0, 0.0),
             dt: 0.01,
             k_t: 100.0,
             damping: 2.0,
@@ -324,6 +325,7 @@ mod tests {
         let (_, xi) = tangential_force(&TangentialArgs {
             xi: Vector3::new(0.003, 0.0, 0.004),
             v_t: Vector3::zeros(),
+            v_t_dash: Vector3::zeros(),
             ..a
         });
         assert_relative_eq!(xi.x, 0.005, max_relative = 1e-12);

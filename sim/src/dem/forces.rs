@@ -166,8 +166,10 @@ pub fn pair_interaction(
     let r = r2.sqrt();
     let n = d / r;
     let overlap = sum - r;
+    // v_half moves the tangential spring; v_pred (at the force time) drives the dashpots.
     let v_rel = p.vel[i] - p.vel[j];
-    let v_n = v_rel.dot(&n);
+    let v_rel_f = p.vel_pred[i] - p.vel_pred[j];
+    let v_n = v_rel_f.dot(&n);
     if !hist.active {
         hist.active = true;
         hist.gamma_n = c.gamma_n_at_impact((-v_n).max(0.0));
@@ -182,10 +184,12 @@ pub fn pair_interaction(
     });
     let v_c = v_rel - (p.omega[i] * ai + p.omega[j] * aj).cross(&n);
     let v_t = v_c - n * v_c.dot(&n);
+    let v_cf = v_rel_f - (p.omega_pred[i] * ai + p.omega_pred[j] * aj).cross(&n);
     let (f_t, xi) = tangential_force(&TangentialArgs {
         xi: hist.xi,
         n,
         v_t,
+        v_t_dash: v_cf - n * v_cf.dot(&n),
         dt: env.dt,
         k_t: c.k_t,
         damping: c.m_eff * c.gamma_t_ratio * hist.gamma_n,
@@ -339,6 +343,8 @@ pub fn gather_pass(
                 pos: p.pos[i],
                 vel: p.vel[i],
                 omega: p.omega[i],
+                vel_pred: p.vel_pred[i],
+                omega_pred: p.omega_pred[i],
                 radius: p.radius[i],
             };
             let c = &env.coeffs.wall[p.species[i] as usize];
@@ -375,7 +381,7 @@ pub fn elastic_energy(
     env: &ForceEnv,
 ) -> f64 {
     let mut e = 0.0;
-    for i in 0..p.len() {
+    for (i, wh) in walls_hist.iter().enumerate().take(p.len()) {
         for k in list.start[i] as usize..list.start[i + 1] as usize {
             let j = list.j[k] as usize;
             if list.kind == ListKind::Full && j < i {
@@ -394,8 +400,7 @@ pub fn elastic_energy(
             if let Some(plane) = plane {
                 let ov = p.radius[i] - plane.distance;
                 if ov > 0.0 {
-                    e += 0.5 * c.k_n * ov * ov
-                        + 0.5 * c.k_t * walls_hist[i][w as usize].xi.norm_squared();
+                    e += 0.5 * c.k_n * ov * ov + 0.5 * c.k_t * wh[w as usize].xi.norm_squared();
                 }
             }
         }

@@ -42,6 +42,11 @@ pub struct Particles {
     pub vel: Vec<Vector3<f64>>,
     /// Angular velocity (1/τ).
     pub omega: Vec<Vector3<f64>>,
+    /// Velocity predicted to the force evaluation's time, v + (dt/2) F_old/m (√(gσ)): what the
+    /// dashpots see (written by the half kick; see [`super::integrate`]).
+    pub vel_pred: Vec<Vector3<f64>>,
+    /// Angular velocity predicted likewise (1/τ).
+    pub omega_pred: Vec<Vector3<f64>>,
     /// Force of the last evaluation (mg).
     pub force: Vec<Vector3<f64>>,
     /// Torque of the last evaluation (mgσ).
@@ -88,6 +93,8 @@ impl Particles {
         self.pos.push(pos);
         self.vel.push(vel);
         self.omega.push(Vector3::zeros());
+        self.vel_pred.push(vel);
+        self.omega_pred.push(Vector3::zeros());
         self.force.push(Vector3::zeros());
         self.torque.push(Vector3::zeros());
         self.radius.push(0.5 * species.diameter);
@@ -125,6 +132,8 @@ impl Particles {
         (self.pos.capacity()
             + self.vel.capacity()
             + self.omega.capacity()
+            + self.vel_pred.capacity()
+            + self.omega_pred.capacity()
             + self.force.capacity()
             + self.torque.capacity())
             * v3

@@ -39,6 +39,10 @@ pub struct GrainKin {
     pub vel: Vector3<f64>,
     /// Angular velocity (1/τ).
     pub omega: Vector3<f64>,
+    /// Velocity predicted to the force time (√(gσ)), for the dashpots.
+    pub vel_pred: Vector3<f64>,
+    /// Angular velocity predicted to the force time (1/τ).
+    pub omega_pred: Vector3<f64>,
     /// Radius (σ).
     pub radius: f64,
 }
@@ -82,7 +86,8 @@ pub fn plane_contact(
     }
     let n = plane.normal;
     let v_rel = g.vel - plane.velocity;
-    let v_n = v_rel.dot(&n);
+    let v_rel_f = g.vel_pred - plane.velocity;
+    let v_n = v_rel_f.dot(&n);
     if !hist.active {
         hist.active = true;
         hist.gamma_n = c.gamma_n_at_impact((-v_n).max(0.0));
@@ -98,10 +103,12 @@ pub fn plane_contact(
     // Contact point at −a n from the centre: its velocity v − a ω × n.
     let v_c = v_rel - (g.omega * g.radius).cross(&n);
     let v_t = v_c - n * v_c.dot(&n);
+    let v_cf = v_rel_f - (g.omega_pred * g.radius).cross(&n);
     let (f_t, xi) = tangential_force(&TangentialArgs {
         xi: hist.xi,
         n,
         v_t,
+        v_t_dash: v_cf - n * v_cf.dot(&n),
         dt,
         k_t: c.k_t,
         damping: c.m_eff * c.gamma_t_ratio * hist.gamma_n,
@@ -165,6 +172,8 @@ mod tests {
             pos: Vector3::new(1.0, 1.0, 0.49),
             vel: Vector3::new(0.0, 0.0, -0.3),
             omega: Vector3::zeros(),
+            vel_pred: Vector3::new(0.0, 0.0, -0.3),
+            omega_pred: Vector3::zeros(),
             radius: 0.5,
         };
         let w = WallsNow {
@@ -192,6 +201,8 @@ mod tests {
             pos: Vector3::new(1.0, 1.0, 0.49999),
             vel: Vector3::new(1.0, 0.0, 0.0),
             omega: Vector3::zeros(),
+            vel_pred: Vector3::new(1.0, 0.0, 0.0),
+            omega_pred: Vector3::zeros(),
             radius: 0.5,
         };
         let plane = planes(

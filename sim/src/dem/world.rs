@@ -186,6 +186,10 @@ impl World {
             });
         }
         let n = particles.len();
+        let mut particles = particles;
+        // At the start the velocities are exact: the dashpots' prediction is the velocity.
+        particles.vel_pred.clone_from(&particles.vel);
+        particles.omega_pred.clone_from(&particles.omega);
         let mut w = World {
             particles,
             species,
@@ -286,7 +290,7 @@ impl World {
         kick_drift(&mut self.particles, dt);
         let t1 = Instant::now();
         self.steps += 1;
-        self.time = self.time + dt;
+        self.time += dt;
         self.plate_now = self.plate.at(self.time);
         let t2 = Instant::now();
         if needs_rebuild(&self.neighbors, &self.particles) {

@@ -4,7 +4,9 @@
 //! sliding on the plate until it rolls. Reduced units; gravity off except for the last.
 //!
 //! Contact start and end times are interpolated linearly in the gap between steps, so t_c is
-//! measured to much better than dt.
+//! measured to much better than dt. Where a contact begins within a step changes e by up to
+//! ~γ_n dt (the dashpot is sampled once per step); real collisions begin at every phase, so each
+//! measurement is the mean over 8 onset phases (1/16, 3/16, … 15/16 of a step).
 
 use nalgebra::Vector3;
 
@@ -57,23 +59,52 @@ fn constant(e: f64) -> Material {
     }
 }
 
-/// Head-on collision of two unit grains at relative speed `v`: (e, t_c).
+/// The mean of `f(gap)` over 8 onset phases: `gap` is the initial surface gap (σ) that a
+/// closing speed `v` crosses in 10 + phase steps of `dt`.
+fn phase_mean<const K: usize>(
+    v: f64,
+    dt: f64,
+    f: impl Fn(f64) -> Result<[f64; K], DemError>,
+) -> Result<[f64; K], DemError> {
+    let mut sum = [0.0; K];
+    for k in 0..8 {
+        let phase = (2 * k + 1) as f64 / 16.0;
+        let r = f(v * dt * (10.0 + phase))?;
+        for i in 0..K {
+            sum[i] += r[i] / 8.0;
+        }
+    }
+    Ok(sum)
+}
+
+/// Head-on collision of two unit grains at relative speed `v`: (e, t_c), phase mean.
 fn binary(material: Material, dt: f64, v: f64) -> Result<(f64, f64), DemError> {
+    let [e, t_c] = phase_mean(v, dt, |gap| binary_once(material, dt, v, gap))?;
+    Ok((e, t_c))
+}
+
+fn binary_once(material: Material, dt: f64, v: f64, gap: f64) -> Result<[f64; 2], DemError> {
     let lab = Lab {
         dt,
         ..Lab::free(material)
     };
     let c = Vector3::new(5.0, 5.0, 5.0);
     let w = lab.world(&[
-        (c - Vector3::x() * 0.505, Vector3::x() * (0.5 * v)),
-        (c + Vector3::x() * 0.505, -Vector3::x() * (0.5 * v)),
+        (
+            c - Vector3::x() * (0.5 + gap / 2.0),
+            Vector3::x() * (0.5 * v),
+        ),
+        (
+            c + Vector3::x() * (0.5 + gap / 2.0),
+            -Vector3::x() * (0.5 * v),
+        ),
     ])?;
     let im = impact(w, |w| {
         let p = &w.particles;
         (p.pos[1] - p.pos[0]).norm() - 1.0
     })?;
     let e = (im.vel1[1].x - im.vel1[0].x) / (im.vel0[0].x - im.vel0[1].x);
-    Ok((e, im.t_c))
+    Ok([e, im.t_c])
 }
 
 /// Binary head-on e and t_c for e ∈ {0.1, 0.5, 0.7, 0.9, 1.0} at several impact speeds
@@ -128,14 +159,26 @@ pub fn velocity_dependent(quick: bool) -> Vec<Row> {
 }
 
 /// A unit grain hitting a wall plane at normal speed `v` with tangential speed `vt`, spin 0:
-/// (e, t_c, Δv_t, Δω about the axis that the sliding drives).
+/// (e, t_c, Δv_t, Δω about the axis that the sliding drives), phase mean.
 fn on_wall(material: Material, wall: &str, v: f64, vt: f64) -> Result<[f64; 4], DemError> {
+    phase_mean(v, material.t_c / 50.0, |gap| {
+        on_wall_once(material, wall, (v, vt), gap)
+    })
+}
+
+fn on_wall_once(
+    material: Material,
+    wall: &str,
+    (v, vt): (f64, f64),
+    gap: f64,
+) -> Result<[f64; 4], DemError> {
     let mut lab = Lab::free(material);
+    let a = 0.5 + gap;
     let (pos, vel, n) = match wall {
         "plate" => {
             lab.plate = Plate::Static { z: 0.0 };
             (
-                Vector3::new(5.0, 5.0, 0.505),
+                Vector3::new(5.0, 5.0, a),
                 Vector3::new(vt, 0.0, -v),
                 Vector3::z(),
             )
@@ -143,7 +186,7 @@ fn on_wall(material: Material, wall: &str, v: f64, vt: f64) -> Result<[f64; 4], 
         "left" => {
             lab.sidewalls = Some(20.0);
             (
-                Vector3::new(0.505, 5.0, 5.0),
+                Vector3::new(a, 5.0, 5.0),
                 Vector3::new(-v, 0.0, vt),
                 Vector3::x(),
             )
@@ -151,7 +194,7 @@ fn on_wall(material: Material, wall: &str, v: f64, vt: f64) -> Result<[f64; 4], 
         _ => {
             lab.sidewalls = Some(20.0);
             (
-                Vector3::new(19.495, 5.0, 5.0),
+                Vector3::new(20.0 - a, 5.0, 5.0),
                 Vector3::new(v, 0.0, vt),
                 -Vector3::x(),
             )

@@ -54,7 +54,8 @@ fn run(steps: u64, div: f64) -> Result<(f64, f64), DemError> {
 }
 
 /// Rows: the largest deviation and the end-to-end drift over 10⁶ steps (10⁵ with `quick`)
-/// at dt = t_c/50; (full set) the deviation at t_c/100 over the same time, ≈ 4× smaller.
+/// at dt = t_c/50; (full set) the deviation at t_c/100 over the same time, at least 4×
+/// smaller (each contact's error is O(dt²) or smaller; measured ≈ 8×).
 pub fn energy_conservation(quick: bool) -> Vec<Row> {
     let steps: u64 = if quick { 100_000 } else { 1_000_000 };
     let name = format!("energy e=1 μ=0, 36 grains, {steps} steps");
@@ -78,11 +79,11 @@ pub fn energy_conservation(quick: bool) -> Vec<Row> {
             if !quick {
                 match run(steps / 5, 50.0).and_then(|a| run(2 * steps / 5, 100.0).map(|b| (a, b))) {
                     Ok(((d50, _), (d100, _))) => rows.push(Row::text(
-                        "energy: max |ΔE| ratio dt=t_c/50 vs t_c/100",
-                        "4 (O(dt²))",
+                        "energy: max |ΔE| at dt=t_c/50 over max |ΔE| at t_c/100",
+                        "≥ 4 (O(dt²) or better)",
                         format!("{:.2}", d50 / d100),
-                        "2.5 … 6",
-                        (2.5..=6.0).contains(&(d50 / d100)),
+                        "≥ 3",
+                        d50 / d100 >= 3.0,
                     )),
                     Err(e) => rows.push(Row::error("energy dt² scaling", &e)),
                 }

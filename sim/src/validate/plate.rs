@@ -1,6 +1,6 @@
 //! Checks on the vibrated plate (DESIGN §6), all with sub_ratio = 0 and f = 70 Hz, σ = 165 µm:
 //! a grain at rest lifts off at the drive phase arcsin(1/Γ) (never at Γ < 1); a completely
-//! inelastic ball (e = 0.01) flies 1 T at Γ = √(1+π²), 1.734 T once per 2T at Γ = 5, and
+//! inelastic ball (e = 0.001) flies 1 T at Γ = √(1+π²), 1.734 T once per 2T at Γ = 5, and
 //! period-doubles near Γ = √(4+π²) = 3.724, compared with an exact solver of the hard ball
 //! ([`inelastic_ball_flights`]); a thin layer's centre of mass is periodic with T at Γ = 3 and
 //! with 2T at Γ = 5. Reduced units inside; the drive is SI through [`Scales`].
@@ -60,7 +60,7 @@ fn gap(w: &World) -> f64 {
 }
 
 /// Flights (lift-off, landing) in τ over `cycles` periods; flights shorter than 0.02 T
-/// (rebounds of the e = 0.01 landing) are dropped.
+/// (rebounds of the e = 0.001 landing) are dropped.
 fn flights(mut w: World, cycles: f64) -> Result<Vec<(f64, f64)>, DemError> {
     let t_end = cycles * period();
     let dt = w.config.dt;
@@ -120,6 +120,7 @@ pub fn inelastic_ball_flights(gamma: f64, skip: usize, count: usize) -> Vec<f64>
 }
 
 /// Distinct values of `xs` (relative spacing > 1 %).
+#[cfg(test)]
 fn distinct(xs: &[f64]) -> Vec<f64> {
     let mut v: Vec<f64> = xs.to_vec();
     v.sort_by(f64::total_cmp);
@@ -141,7 +142,7 @@ fn ball_rows(quick: bool) -> Vec<Row> {
     let gammas: &[f64] = if quick { &[2.0] } else { &[1.5, 2.0, 4.0] };
     for &g in gammas {
         let name = format!("lift-off phase Γ={g} (rad)");
-        match ball(g, m07).and_then(|w| flights(w, 1.0)) {
+        match ball(g, m07).and_then(|w| flights(w, 3.0)) {
             Ok(f) if !f.is_empty() => {
                 let phase = (2.0 * PI * f[0].0 / period()) % (2.0 * PI);
                 rows.push(Row::absolute(name, (1.0 / g).asin(), phase, 0.01, ""));
@@ -168,43 +169,64 @@ fn ball_rows(quick: bool) -> Vec<Row> {
         }
     }
     let inelastic = Material {
-        restitution: Restitution::Constant(0.01),
+        restitution: Restitution::Constant(0.001),
         ..Material::PAPER
     };
+    // (Γ, cycles): near the period doubling the map's multiplier nears −1 and transients are
+    // slow, hence long runs there.
     let mut cases = vec![(5.0, 12.0)];
     if !quick {
-        cases.extend([((1.0 + PI * PI).sqrt(), 12.0), (3.6, 24.0), (3.85, 24.0)]);
+        cases.extend([((1.0 + PI * PI).sqrt(), 12.0), (3.6, 80.0), (3.85, 80.0)]);
     }
     for (g, cycles) in cases {
         let name = format!("inelastic ball Γ={g:.3}");
         let fl = match ball(g, inelastic).and_then(|w| flights(w, cycles)) {
-            Ok(f) => f,
+            Ok(f) if f.len() >= 12 || (f.len() >= 4 && cycles < 20.0) => f,
+            Ok(f) => {
+                rows.push(Row::text(
+                    &name,
+                    "flights",
+                    format!("{} flights", f.len()),
+                    "-",
+                    false,
+                ));
+                continue;
+            }
             Err(e) => {
                 rows.push(Row::error(&name, &e));
                 continue;
             }
         };
-        // Drop the first half of the flights (transient), in T.
-        let t: Vec<f64> = fl[fl.len() / 2..]
+        // The last flights (the transient dropped), in T, against the hard ball's.
+        let keep = if cycles < 20.0 { 4 } else { 8 };
+        let t: Vec<f64> = fl[fl.len() - keep..]
             .iter()
             .map(|(a, b)| (b - a) / period())
             .collect();
-        let reference = inelastic_ball_flights(g, 200, 8);
-        let (ds, dr) = (distinct(&t), distinct(&reference));
-        if dr.len() == 1 && ds.len() == 1 {
-            rows.push(Row::relative(
-                format!("{name}: flight (T)"),
-                dr[0],
-                ds[0],
-                0.01,
-            ));
-        } else {
-            rows.push(Row::text(
-                &format!("{name}: distinct flights (T)"),
-                &format!("{dr:.3?}"),
-                format!("{ds:.3?}"),
-                "same count, 1 %",
-                ds.len() == dr.len() && ds.iter().zip(&dr).all(|(a, b)| ((a - b) / b).abs() < 0.01),
+        let reference = inelastic_ball_flights(g, 400, keep);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        rows.push(Row::relative(
+            format!("{name}: mean flight (T)"),
+            mean(&reference),
+            mean(&t),
+            0.01,
+        ));
+        if !quick {
+            // Period doubling: the mean |f_{k+1} − f_k| is 0 on a period-1 orbit, the
+            // difference of the two flights on a period-2 orbit.
+            let alt = |v: &[f64]| {
+                mean(
+                    &v.windows(2)
+                        .map(|w| (w[1] - w[0]).abs())
+                        .collect::<Vec<_>>(),
+                )
+            };
+            rows.push(Row::absolute(
+                format!("{name}: flight alternation |Δf| (T)"),
+                alt(&reference),
+                alt(&t),
+                0.02,
+                "",
             ));
         }
     }
@@ -257,47 +279,48 @@ fn lag_mismatch(s: &[(f64, f64)], lag: f64, t0: f64, t1: f64) -> f64 {
     (d2 / var).sqrt()
 }
 
-/// The thin layer (128 grains, 8 σ × 4 σ, depth 4, bench material): after 16 T, the
-/// centre of mass over 2 T compared with itself one and two periods later (rms difference
-/// over the COM's standard deviation). Γ = 3: T-periodic (< 0.1); Γ = 5: not T-periodic
-/// (> 0.5) but 2T-periodic (< 0.1). Full set only.
+/// The thin layer (128 grains, 8 σ × 4 σ, depth 4, bench material): after 18 T, the
+/// centre of mass over 6 T compared with itself one and two periods later: D(lag) = rms of
+/// COM(t + lag) − COM(t) over the COM's standard deviation. The grains' noise sets a floor that
+/// is the same for both lags, so the test is their ratio: Γ = 3, T-periodic: D(T)/D(2T) < 2;
+/// Γ = 5, 2T-periodic (the f/2 state): D(T)/D(2T) > 5 and D(2T) < 0.2. Full set only.
 pub fn thin_layer(quick: bool) -> Vec<Row> {
     if quick {
         return Vec::new();
     }
     let t = period();
     let mut rows = Vec::new();
-    for (g, cycles) in [(3.0, 20.0), (5.0, 20.0)] {
+    for g in [3.0, 5.0] {
         let name = format!("thin layer Γ={g}");
-        match layer_com(g, cycles) {
+        match layer_com(g, 26.0) {
             Ok(s) => {
-                // Reference times: the 2 T before the last 2 T.
                 let t_last = s.last().map_or(0.0, |p| p.0);
-                let (t0, t1) = (t_last - 4.0 * t, t_last - 2.0 * t);
+                let (t0, t1) = (t_last - 8.0 * t, t_last - 2.0 * t);
                 let d1 = lag_mismatch(&s, t, t0, t1);
                 let d2 = lag_mismatch(&s, 2.0 * t, t0, t1);
+                let r = d1 / d2;
                 if g < 4.0 {
                     rows.push(Row::text(
-                        &format!("{name}: COM(t+T) vs COM(t)"),
-                        "periodic with T",
-                        format!("{d1:.3}"),
-                        "< 0.1",
-                        d1 < 0.1,
+                        &format!("{name}: D(T)/D(2T) (D(T)={d1:.3}, D(2T)={d2:.3})"),
+                        "periodic with T: ≈ 1",
+                        format!("{r:.2}"),
+                        "< 2",
+                        r < 2.0,
                     ));
                 } else {
                     rows.push(Row::text(
-                        &format!("{name}: COM(t+T) vs COM(t)"),
-                        "not periodic with T",
-                        format!("{d1:.3}"),
-                        "> 0.5",
-                        d1 > 0.5,
+                        &format!("{name}: D(T)/D(2T) (D(T)={d1:.3}, D(2T)={d2:.3})"),
+                        "periodic with 2T only: ≫ 1",
+                        format!("{r:.2}"),
+                        "> 5",
+                        r > 5.0,
                     ));
                     rows.push(Row::text(
-                        &format!("{name}: COM(t+2T) vs COM(t)"),
-                        "periodic with 2T",
+                        &format!("{name}: D(2T)"),
+                        "periodic with 2T: ≈ noise",
                         format!("{d2:.3}"),
-                        "< 0.1",
-                        d2 < 0.1,
+                        "< 0.2",
+                        d2 < 0.2,
                     ));
                 }
             }
