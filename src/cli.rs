@@ -22,8 +22,13 @@ pub enum Command {
     Validate(crate::validate_cmd::ValidateArgs),
     /// Throughput on fixed scenes; the last line is machine-readable.
     Bench(crate::bench_cmd::BenchArgs),
+    /// Run a DEM scene into a simulation folder (or --resume one).
+    Simulate(crate::simulate_cmd::SimulateArgs),
     /// Render synthetic top-view frames with ground truth from a kinematic scene (or a DEM run).
     Render(crate::render_cmd::RenderArgs),
+    /// Locate and link grains and find kink lines in frames (folder, glob, multi-page TIFF,
+    /// .cine, video).
+    Track(crate::track_cmd::TrackArgs),
 }
 
 /// Runs one parsed command line.
@@ -33,6 +38,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(args) => crate::validate_cmd::run(&args),
         Command::Bench(args) => crate::bench_cmd::run(&args),
         Command::Render(args) => crate::render_cmd::run(&args),
+        Command::Simulate(args) => crate::simulate_cmd::run(&args),
+        Command::Track(args) => crate::track_cmd::run(&args),
     }
 }
 

@@ -12,7 +12,11 @@
 //! | [`bench_cmd`] | `kinkseg bench dem`: DEM throughput on built-in scenes |
 //! | [`render_cmd`] | `kinkseg render`: frames + truth + camera.toml from a scene |
 //! | [`frames_out`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
+//! | [`simulate_cmd`] | `kinkseg simulate`: prepare, run, checkpoint, resume |
+//! | [`sim_out`] | the files of a simulation folder, converted to SI |
 //! | [`scenes`] | the built-in scenes embedded from `data/scenes/` |
+//! | [`track_cmd`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
+//! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
 //! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
 
 pub mod atomic;
@@ -25,3 +29,7 @@ pub mod plot;
 pub mod validate_cmd;
 pub mod render_cmd;
 pub mod scenes;
+pub mod sim_out;
+pub mod simulate_cmd;
+pub mod bench_track;
+pub mod track_cmd;

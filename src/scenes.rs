@@ -21,3 +21,16 @@ pub const KINEMATIC: &[BuiltIn] = &[
 pub fn kinematic(name: &str) -> Option<&'static BuiltIn> {
     KINEMATIC.iter().find(|s| s.name == name)
 }
+
+/// The DEM scenes (`kinkseg simulate --list`).
+pub const DEM: &[BuiltIn] = &[
+    BuiltIn { name: "demo", toml: include_str!("../data/scenes/demo.toml") },
+    BuiltIn { name: "paper-fig2", toml: include_str!("../data/scenes/paper-fig2.toml") },
+    BuiltIn { name: "bidisperse-kink", toml: include_str!("../data/scenes/bidisperse-kink.toml") },
+    BuiltIn { name: "bench-layer", toml: include_str!("../data/scenes/bench-layer.toml") },
+];
+
+/// The built-in DEM scene called `name`.
+pub fn dem(name: &str) -> Option<&'static BuiltIn> {
+    DEM.iter().find(|s| s.name == name)
+}

@@ -3,7 +3,7 @@
 //! 1. **Pack**: small grains on a loose lattice (spacing 1.1 σ, seeded jitter), large grains on
 //!    a lattice of their own on top (`surface`) or under them on the plate (`bottom`).
 //! 2. **Settle** on the plate at rest with a soft, strongly damped material until the kinetic
-//!    energy is below 10⁻⁵ mgσ a grain.
+//!    energy is below [`SETTLED_KE`] a grain (at most 100 τ).
 //! 3. **f/2 state**: drive for `kink.f2_cycles` periods T (rounded up to whole 2T).
 //! 4. **Kink**: compose the two halves of the f/2 state one period T apart: grains left of x_k
 //!    from the state at t0 + T, grains right of it from the state at t0 (t0 a whole number of
@@ -22,6 +22,9 @@ use crate::scene::{Scene, SceneError};
 
 /// The settling material: soft, strongly damped (t_c = 0.02 τ, e = 0.3, μ = 0.5).
 pub const SETTLE: Material = Material { t_c: 0.02, restitution: Restitution::Constant(0.3), mu: 0.5, kt_ratio: 2.0 / 7.0, gamma_t_ratio: 1.0 };
+
+/// Kinetic energy per grain (mgσ) below which the packing counts as settled.
+pub const SETTLED_KE: f64 = 1e-4;
 
 /// What the preparation did, for the run's log and resolved scene.
 #[derive(Debug, Clone, PartialEq)]
@@ -94,13 +97,14 @@ fn config(scene: &Scene, dt: f64) -> WorldConfig {
 pub fn settle(scene: &Scene) -> Result<Particles, SceneError> {
     let z0 = scene.scales.length_to_red(scene.drive.z(0.0));
     let coeffs = CoeffTable::uniform(&scene.species, &SETTLE);
-    let cfg = config(scene, SETTLE.t_c / 40.0);
+    let cfg = config(scene, SETTLE.t_c / 20.0);
     let mut w = World::new(pack(scene, z0), scene.species.clone(), coeffs, cfg, Plate::Static { z: z0 })?;
     let per_tau = (1.0 / cfg.dt).round() as u64;
-    for tau in 0..300 {
+    // The drive re-makes the packing within a few cycles, so a rough rest is enough.
+    for tau in 0..100 {
         w.run_steps(per_tau)?;
         let ke = w.particles.kinetic_energy() / w.particles.len().max(1) as f64;
-        if tau >= 5 && ke < 1e-5 {
+        if tau >= 3 && ke < SETTLED_KE {
             break;
         }
     }

@@ -1,0 +1,251 @@
+//! The files of a simulation folder (DESIGN §3): `series.csv`, `kinks.csv`, `strobe.parquet`
+//! (spooled as fixed-size binary rows while the run goes, converted at the end), and
+//! `checkpoint.bin`, which records the sim's state and how long each output was, so that a
+//! resume cuts every file back to that point and continues bit-identically.
+//!
+//! Every value is converted to SI here, with the scene's `Scales`, and nowhere else.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Read, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use kinkseg_sim::dem::World;
+use kinkseg_sim::observe::kinks::KinkLine;
+use kinkseg_sim::run::{Observer, SeriesRow};
+use kinkseg_sim::scene::{Scene, SceneError};
+use kinkseg_sim::units::Scales;
+use polars::prelude::*;
+
+use crate::atomic::{finish_atomic, temp_path};
+
+/// Columns of one strobe row, in spool order (all f64).
+pub const STROBE_COLUMNS: [&str; 11] = ["frame", "t_s", "id", "species", "radius_m", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s"];
+
+/// The spool of strobe rows while a run goes.
+pub const SPOOL: &str = "strobe.spool";
+
+/// The writer of a simulation folder, as the runner's observer.
+pub struct SimFiles {
+    dir: PathBuf,
+    scales: Scales,
+    ly: f64,
+    series: BufWriter<File>,
+    kinks: BufWriter<File>,
+    spool: BufWriter<File>,
+    /// Called with (fraction done, particle-steps since the last call).
+    pub on_progress: Box<dyn FnMut(f64, u64)>,
+}
+
+/// The SimFiles error: anything (I/O, the engine).
+#[derive(Debug, thiserror::Error)]
+#[error(transparent)]
+pub struct SimFilesError(#[from] pub anyhow::Error);
+
+impl From<SceneError> for SimFilesError {
+    fn from(e: SceneError) -> Self {
+        Self(anyhow::Error::new(e))
+    }
+}
+
+fn open_append(path: &Path, header: Option<&str>, keep: Option<u64>) -> anyhow::Result<BufWriter<File>> {
+    let mut f = OpenOptions::new().create(true).read(true).write(true).truncate(false).open(path).with_context(|| format!("opening {}", path.display()))?;
+    match keep {
+        Some(len) => {
+            let have = f.metadata()?.len();
+            if have < len {
+                bail!("{} is shorter ({have} bytes) than its checkpoint says ({len}): the folder was changed; rerun with --force", path.display());
+            }
+            f.set_len(len)?;
+            f.seek(std::io::SeekFrom::End(0))?;
+        }
+        None => {
+            f.set_len(0)?;
+            if let Some(h) = header {
+                writeln!(f, "{h}")?;
+            }
+        }
+    }
+    Ok(BufWriter::new(f))
+}
+
+impl SimFiles {
+    /// Opens the outputs of `dir`: fresh (`keep = None`) or cut back to a checkpoint's lengths.
+    pub fn open(dir: &Path, scene: &Scene, keep: Option<[u64; 3]>) -> anyhow::Result<Self> {
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            scales: scene.scales,
+            ly: scene.ly,
+            series: open_append(&dir.join("series.csv"), Some("t_s,plate_z_m,com_z_m,kinetic_energy_j,max_overlap_m"), keep.map(|k| k[0]))?,
+            kinks: open_append(&dir.join("kinks.csv"), Some("frame,t_s,kink,y_m,x_m"), keep.map(|k| k[1]))?,
+            spool: open_append(&dir.join(SPOOL), None, keep.map(|k| k[2]))?,
+            on_progress: Box::new(|_, _| {}),
+        })
+    }
+
+    fn lengths(&mut self) -> anyhow::Result<[u64; 3]> {
+        let mut out = [0; 3];
+        for (k, w) in [&mut self.series, &mut self.kinks, &mut self.spool].into_iter().enumerate() {
+            w.flush()?;
+            w.get_ref().sync_data()?;
+            out[k] = w.get_ref().metadata()?.len();
+        }
+        Ok(out)
+    }
+
+    /// Flushes everything.
+    pub fn flush(&mut self) -> anyhow::Result<()> {
+        self.lengths().map(|_| ())
+    }
+}
+
+impl Observer for SimFiles {
+    type Error = SimFilesError;
+
+    fn series(&mut self, r: &SeriesRow) -> Result<(), SimFilesError> {
+        let s = &self.scales;
+        let energy_j = r.kinetic_energy * s.mass_kg * s.gravity_m_s2 * s.sigma_m;
+        writeln!(self.series, "{},{},{},{},{}", s.time_to_si(r.t), s.length_to_si(r.plate_z), s.length_to_si(r.com_z), energy_j, s.length_to_si(r.max_overlap)).map_err(anyhow::Error::from)?;
+        Ok(())
+    }
+
+    fn strobe(&mut self, frame: u64, w: &World) -> Result<(), SimFilesError> {
+        let s = &self.scales;
+        let p = &w.particles;
+        let t = s.time_to_si(w.time);
+        let vel = s.velocity_m_s();
+        let mut buf = Vec::with_capacity(p.len() * 88);
+        for i in 0..p.len() {
+            let y = p.pos[i].y + f64::from(p.image_y[i]) * self.ly;
+            let row = [frame as f64, t, i as f64, f64::from(p.species[i]), s.length_to_si(p.radius[i]), s.length_to_si(p.pos[i].x), s.length_to_si(y), s.length_to_si(p.pos[i].z), p.vel[i].x * vel, p.vel[i].y * vel, p.vel[i].z * vel];
+            row.iter().for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
+        }
+        self.spool.write_all(&buf).map_err(anyhow::Error::from)?;
+        Ok(())
+    }
+
+    fn kinks(&mut self, frame: u64, t: f64, lines: &[KinkLine]) -> Result<(), SimFilesError> {
+        let s = &self.scales;
+        for k in lines {
+            for (y, x) in &k.points {
+                writeln!(self.kinks, "{frame},{},{},{},{}", s.time_to_si(t), k.id, s.length_to_si(*y), s.length_to_si(*x)).map_err(anyhow::Error::from)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn checkpoint(&mut self, state: Vec<u8>) -> Result<(), SimFilesError> {
+        let lengths = self.lengths()?;
+        let path = self.dir.join("checkpoint.bin");
+        let tmp = temp_path(&path);
+        let mut f = BufWriter::new(File::create(&tmp).map_err(anyhow::Error::from)?);
+        let write = |f: &mut BufWriter<File>| -> std::io::Result<()> {
+            f.write_all(b"KSCK")?;
+            for l in lengths {
+                f.write_all(&l.to_le_bytes())?;
+            }
+            f.write_all(&(state.len() as u64).to_le_bytes())?;
+            f.write_all(&state)?;
+            f.flush()?;
+            f.get_ref().sync_all()
+        };
+        write(&mut f).map_err(anyhow::Error::from)?;
+        drop(f);
+        finish_atomic(&tmp, &path)?;
+        Ok(())
+    }
+
+    fn progress(&mut self, done: f64, steps: u64) {
+        (self.on_progress)(done, steps);
+    }
+}
+
+/// Reads `checkpoint.bin`: the output lengths and the sim's bytes.
+pub fn read_checkpoint(dir: &Path) -> anyhow::Result<([u64; 3], Vec<u8>)> {
+    let path = dir.join("checkpoint.bin");
+    let mut bytes = Vec::new();
+    File::open(&path).with_context(|| format!("{}: no checkpoint to resume from", path.display()))?.read_to_end(&mut bytes)?;
+    let corrupt = || anyhow::anyhow!("{}: corrupt or truncated checkpoint", path.display());
+    if bytes.len() < 36 || &bytes[..4] != b"KSCK" {
+        return Err(corrupt());
+    }
+    let u = |k: usize| u64::from_le_bytes(bytes[4 + 8 * k..12 + 8 * k].try_into().unwrap());
+    let (lengths, n) = ([u(0), u(1), u(2)], u(3) as usize);
+    if bytes.len() != 36 + n {
+        return Err(corrupt());
+    }
+    Ok((lengths, bytes[36..].to_vec()))
+}
+
+/// Converts the spool into `strobe.parquet` (atomically), in batches, and removes the spool.
+pub fn finish_strobe(dir: &Path) -> anyhow::Result<u64> {
+    let spool = dir.join(SPOOL);
+    let mut f = File::open(&spool).with_context(|| format!("opening {}", spool.display()))?;
+    let out = dir.join("strobe.parquet");
+    let tmp = temp_path(&out);
+    let schema = Schema::from_iter([
+        Field::new("frame".into(), DataType::UInt32),
+        Field::new("t_s".into(), DataType::Float64),
+        Field::new("id".into(), DataType::UInt32),
+        Field::new("species".into(), DataType::UInt32),
+        Field::new("radius_m".into(), DataType::Float64),
+        Field::new("x_m".into(), DataType::Float64),
+        Field::new("y_m".into(), DataType::Float64),
+        Field::new("z_m".into(), DataType::Float64),
+        Field::new("vx_m_s".into(), DataType::Float64),
+        Field::new("vy_m_s".into(), DataType::Float64),
+        Field::new("vz_m_s".into(), DataType::Float64),
+    ]);
+    let file = File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    let mut writer = ParquetWriter::new(file).batched(&schema)?;
+    let rows_per_batch = 1 << 18;
+    let mut buf = vec![0u8; rows_per_batch * 88];
+    let mut total = 0u64;
+    loop {
+        let mut got = 0;
+        while got < buf.len() {
+            let n = f.read(&mut buf[got..])?;
+            if n == 0 {
+                break;
+            }
+            got += n;
+        }
+        if got % 88 != 0 {
+            bail!("{}: not a whole number of rows", spool.display());
+        }
+        let rows = got / 88;
+        if rows == 0 {
+            break;
+        }
+        let col = |k: usize| -> Vec<f64> { (0..rows).map(|r| f64::from_le_bytes(buf[r * 88 + 8 * k..r * 88 + 8 * k + 8].try_into().unwrap())).collect() };
+        let as_u32 = |k: usize| -> Vec<u32> { col(k).into_iter().map(|v| v as u32).collect() };
+        let mut columns: Vec<Column> = Vec::with_capacity(11);
+        for (k, name) in STROBE_COLUMNS.iter().enumerate() {
+            let s = if [0, 2, 3].contains(&k) { Series::new((*name).into(), as_u32(k)) } else { Series::new((*name).into(), col(k)) };
+            columns.push(s.into());
+        }
+        let df = DataFrame::new(rows, columns)?;
+        writer.write_batch(&df)?;
+        total += rows as u64;
+        if got < buf.len() {
+            break;
+        }
+    }
+    writer.finish()?;
+    finish_atomic(&tmp, &out)?;
+    std::fs::remove_file(&spool).ok();
+    Ok(total)
+}
+
+/// Reads `strobe.parquet` back (for render and analyze).
+pub fn read_strobe(dir: &Path) -> anyhow::Result<DataFrame> {
+    let path = dir.join("strobe.parquet");
+    let f = File::open(&path).with_context(|| format!("{}: no strobe.parquet (is this a `kinkseg simulate` folder?)", dir.display()))?;
+    let df = ParquetReader::new(f).finish().map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+    for c in STROBE_COLUMNS {
+        if df.column(c).is_err() {
+            bail!("{}: column `{c}` is missing (expected {})", path.display(), STROBE_COLUMNS.join(", "));
+        }
+    }
+    Ok(df)
+}
