@@ -279,97 +279,143 @@ pub fn gather_pass(
     slots: &[PairForce],
     out: GrainOut,
 ) -> MaxOverlap {
-    let full = list.kind == ListKind::Full;
-    let (start, js, shift) = (&list.start, &list.j, &list.shift);
-    let (t_start, t_entry) = (&list.t_start, &list.t_entry);
-    // Full lists: the histories are split per row (each grain owns its row).
-    let mut row_hist: Vec<&mut [ContactHistory]> = Vec::new();
-    if full {
-        let mut rest = &mut list.contacts[..];
-        for i in 0..p.len() {
-            let len = (start[i + 1] - start[i]) as usize;
-            let (h, r) = std::mem::take(&mut rest).split_at_mut(len);
-            row_hist.push(h);
-            rest = r;
-        }
+    match list.kind {
+        ListKind::Half => gather_half(p, list, env, slots, out),
+        ListKind::Full => gather_full(p, list, env, out),
     }
-    let mut empty: Vec<&mut [ContactHistory]> = (0..p.len()).map(|_| Default::default()).collect();
-    let rows = if full {
-        row_hist
-    } else {
-        std::mem::take(&mut empty)
-    };
+}
+
+/// Grains per parallel task in the per-grain stages.
+const GRAINS: usize = 256;
+
+fn gather_half(
+    p: &Particles,
+    list: &NeighborList,
+    env: &ForceEnv,
+    slots: &[PairForce],
+    out: GrainOut,
+) -> MaxOverlap {
+    let (start, t_start, t_entry) = (&list.start, &list.t_start, &list.t_entry);
+    out.force
+        .par_iter_mut()
+        .zip(out.torque.par_iter_mut())
+        .zip(out.walls.par_iter_mut())
+        .enumerate()
+        .with_min_len(GRAINS)
+        .map(|(i, ((f, t), wh))| {
+            let (mut fi, mut nxft) = (Vector3::zeros(), Vector3::zeros());
+            for s in &slots[start[i] as usize..start[i + 1] as usize] {
+                fi += s.force;
+                nxft += s.n_cross_ft;
+            }
+            for &e in &t_entry[t_start[i] as usize..t_start[i + 1] as usize] {
+                let s = &slots[e as usize];
+                fi -= s.force;
+                nxft += s.n_cross_ft;
+            }
+            let mut ti = -(nxft * p.radius[i]);
+            let m = walls_and_gravity(p, i, env, wh, (&mut fi, &mut ti));
+            *f = fi;
+            *t = ti;
+            m
+        })
+        .reduce(MaxOverlap::default, max_overlap)
+}
+
+fn gather_full(
+    p: &Particles,
+    list: &mut NeighborList,
+    env: &ForceEnv,
+    out: GrainOut,
+) -> MaxOverlap {
+    let (start, js, shift) = (&list.start, &list.j, &list.shift);
+    // Each grain owns its row of histories.
+    let mut rows: Vec<&mut [ContactHistory]> = Vec::with_capacity(p.len());
+    let mut rest = &mut list.contacts[..];
+    for i in 0..p.len() {
+        let len = (start[i + 1] - start[i]) as usize;
+        let (h, r) = std::mem::take(&mut rest).split_at_mut(len);
+        rows.push(h);
+        rest = r;
+    }
     out.force
         .par_iter_mut()
         .zip(out.torque.par_iter_mut())
         .zip(out.walls.par_iter_mut())
         .zip(rows.into_par_iter())
         .enumerate()
-        .with_min_len(64)
+        .with_min_len(GRAINS)
         .map(|(i, (((f, t), wh), hrow))| {
             let mut m = MaxOverlap::default();
             let (mut fi, mut nxft) = (Vector3::zeros(), Vector3::zeros());
-            let (a, b) = (start[i] as usize, start[i + 1] as usize);
-            if full {
-                for (k, e) in (a..b).enumerate() {
-                    let j = js[e] as usize;
-                    if let Some((pf, ov)) = pair_interaction(p, (i, j, shift[e]), env, &mut hrow[k])
-                    {
-                        fi += pf.force;
-                        nxft += pf.n_cross_ft;
-                        m = max_overlap(
-                            m,
-                            MaxOverlap {
-                                overlap: ov,
-                                i: i.min(j),
-                                j: Some(i.max(j)),
-                            },
-                        );
-                    }
-                }
-            } else {
-                for s in &slots[a..b] {
-                    fi += s.force;
-                    nxft += s.n_cross_ft;
-                }
-                for &e in &t_entry[t_start[i] as usize..t_start[i + 1] as usize] {
-                    let s = &slots[e as usize];
-                    fi -= s.force;
-                    nxft += s.n_cross_ft;
-                }
-            }
-            let mut ti = -(nxft * p.radius[i]);
-            let g = GrainKin {
-                pos: p.pos[i],
-                vel: p.vel[i],
-                omega: p.omega[i],
-                vel_pred: p.vel_pred[i],
-                omega_pred: p.omega_pred[i],
-                radius: p.radius[i],
-            };
-            let c = &env.coeffs.wall[p.species[i] as usize];
-            for (w, plane) in planes(&env.walls, &g.pos) {
-                let h = &mut wh[w as usize];
-                let Some(plane) = plane else { continue };
-                if let Some(o) = plane_contact(&g, &plane, c, env.dt, h) {
-                    fi += o.force;
-                    ti += o.torque;
+            for (k, e) in (start[i] as usize..start[i + 1] as usize).enumerate() {
+                let j = js[e] as usize;
+                if let Some((pf, ov)) = pair_interaction(p, (i, j, shift[e]), env, &mut hrow[k]) {
+                    fi += pf.force;
+                    nxft += pf.n_cross_ft;
+                    let (a, b) = (i.min(j), i.max(j));
                     m = max_overlap(
                         m,
                         MaxOverlap {
-                            overlap: o.overlap,
-                            i,
-                            j: None,
+                            overlap: ov,
+                            i: a,
+                            j: Some(b),
                         },
                     );
                 }
             }
-            fi.z -= env.gravity * p.mass[i];
+            let mut ti = -(nxft * p.radius[i]);
+            m = max_overlap(m, walls_and_gravity(p, i, env, wh, (&mut fi, &mut ti)));
             *f = fi;
             *t = ti;
             m
         })
         .reduce(MaxOverlap::default, max_overlap)
+}
+
+/// Adds grain i's wall and plate contacts and its weight to (force, torque).
+#[inline]
+fn walls_and_gravity(
+    p: &Particles,
+    i: usize,
+    env: &ForceEnv,
+    wh: &mut [ContactHistory; 3],
+    (fi, ti): (&mut Vector3<f64>, &mut Vector3<f64>),
+) -> MaxOverlap {
+    let mut m = MaxOverlap::default();
+    let g = GrainKin {
+        pos: p.pos[i],
+        vel: p.vel[i],
+        omega: p.omega[i],
+        vel_pred: p.vel_pred[i],
+        omega_pred: p.omega_pred[i],
+        radius: p.radius[i],
+    };
+    let c = &env.coeffs.wall[p.species[i] as usize];
+    for (w, plane) in planes(&env.walls, &g.pos) {
+        let h = &mut wh[w as usize];
+        let Some(plane) = plane else { continue };
+        if plane.distance >= g.radius {
+            if h.active {
+                *h = ContactHistory::default();
+            }
+            continue;
+        }
+        if let Some(o) = plane_contact(&g, &plane, c, env.dt, h) {
+            *fi += o.force;
+            *ti += o.torque;
+            m = max_overlap(
+                m,
+                MaxOverlap {
+                    overlap: o.overlap,
+                    i,
+                    j: None,
+                },
+            );
+        }
+    }
+    fi.z -= env.gravity * p.mass[i];
+    m
 }
 
 /// Elastic energy stored in the listed contacts and wall contacts (mgσ): Σ ½ k_n δ² +

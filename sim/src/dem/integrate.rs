@@ -67,6 +67,11 @@ pub fn kick(p: &mut Particles, dt: f64) -> Option<NonFiniteAt> {
         .filter_map(|(i, (v, w))| {
             *v += force[i] * (h * inv_m[i]);
             *w += torque[i] * (h * inv_i[i]);
+            // One sum per grain: NaN and ±∞ propagate through it; only then look closer.
+            let all = pos[i].sum() + v.sum() + w.sum() + force[i].sum() + torque[i].sum();
+            if all.is_finite() {
+                return None;
+            }
             let checks: [(&'static str, &Vector3<f64>); 5] = [
                 ("position", &pos[i]),
                 ("velocity", v),

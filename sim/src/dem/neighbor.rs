@@ -115,7 +115,19 @@ pub fn needs_rebuild(list: &NeighborList, p: &Particles) -> bool {
         .par_iter()
         .zip(list.pos_at_build.par_iter())
         .with_min_len(1024)
-        .map(|(x, x0)| ((x - x0).norm_squared(), 0.0))
+        .fold(
+            || (0.0, 0.0),
+            |(a, b), (x, x0)| {
+                let d = (x - x0).norm_squared();
+                if d > a {
+                    (d, a)
+                } else if d > b {
+                    (a, d)
+                } else {
+                    (a, b)
+                }
+            },
+        )
         .reduce(|| (0.0, 0.0), top_two);
     d1.sqrt() + d2.sqrt() > list.skin
 }

@@ -1,0 +1,71 @@
+//! The DEM alone on a built-in layer scene: settles (untimed, cached in the target dir), then
+//! times the driven steps for each force scheme and thread count asked.
+//!
+//! `cargo bench -p kinkseg-sim --bench dem_layer -- [SCENE] [CYCLES] [THREADS,..] [half,gather]`
+//! (defaults: bench-layer 0.25 1,2 half,gather). Prints one line per run:
+//! `scheme=S threads=T grains=N steps=K particle_steps_per_s=X` and the stage shares.
+
+use std::time::Instant;
+
+use kinkseg_sim::dem::scenes::{builtin, start_from_text, start_to_text};
+use kinkseg_sim::dem::{ForceScheme, STAGES};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
+    let scene = builtin(args.first().map_or("bench-layer", |s| s.as_str())).expect("a built-in scene");
+    let cycles: f64 = args.get(1).map_or(0.25, |s| s.parse().expect("cycles"));
+    let threads: Vec<usize> = args
+        .get(2)
+        .map_or("1,2", |s| s.as_str())
+        .split(',')
+        .map(|t| t.parse().expect("threads"))
+        .collect();
+    let schemes: Vec<ForceScheme> = args
+        .get(3)
+        .map_or("half,gather", |s| s.as_str())
+        .split(',')
+        .map(|s| match s {
+            "half" => ForceScheme::HalfList,
+            "gather" => ForceScheme::Gather,
+            _ => panic!("scheme half or gather"),
+        })
+        .collect();
+    let cache = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../target-sim")
+        .join(format!("{}-start-v1.txt", scene.name));
+    let start = match std::fs::read_to_string(&cache).ok().and_then(|t| start_from_text(&scene, &t)) {
+        Some(p) => p,
+        None => {
+            eprintln!("settling {} (untimed)...", scene.name);
+            let p = scene.settle().expect("settles");
+            let _ = std::fs::write(&cache, start_to_text(&scene, &p));
+            p
+        }
+    };
+    let steps = (cycles * scene.steps_per_cycle()).round() as u64;
+    for &scheme in &schemes {
+        for &t in &threads {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap();
+            let (rate, w) = pool.install(|| {
+                let mut w = scene.driven_world(start.clone(), scheme).expect("world");
+                let t0 = Instant::now();
+                w.run_steps(steps).expect("runs");
+                let s = t0.elapsed().as_secs_f64();
+                (w.particles.len() as f64 * steps as f64 / s, w)
+            });
+            let total = w.timings.total();
+            let shares: Vec<String> = STAGES
+                .iter()
+                .zip(w.timings.seconds)
+                .map(|(n, s)| format!("{n} {:.0}%", 100.0 * s / total))
+                .collect();
+            println!(
+                "scheme={scheme:?} threads={t} grains={} steps={steps} particle_steps_per_s={rate:.0} rebuilds={} bytes_per_grain={:.0} | {}",
+                w.particles.len(),
+                w.neighbors.builds,
+                w.heap_bytes() as f64 / w.particles.len() as f64,
+                shares.join(", ")
+            );
+        }
+    }
+}
