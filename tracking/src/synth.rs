@@ -339,3 +339,9 @@ pub fn score(
     };
     (m / nt.max(1) as f64, m / nf.max(1) as f64, rms, pairs)
 }
+
+/// `n` uniform deviates in [0, 1) from `seed` (for scene motion in benches and tests).
+pub fn uniform(seed: u64, n: usize) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n).map(|_| rng.random::<f64>()).collect()
+}

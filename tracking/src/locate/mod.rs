@@ -274,8 +274,35 @@ pub fn locate(frame: &Frame, p: &LocateParams) -> Features {
     refine_again(frame, &prep, &f, p)
 }
 
+/// Whether each position has another within `reach` px (only those need a second fit pass:
+/// their Voronoi cells depend on the neighbours' fitted centres).
+fn crowded(pos: &[(f64, f64)], reach: f64) -> Vec<bool> {
+    let key = |y: f64, x: f64| ((y / reach).floor() as i64, (x / reach).floor() as i64);
+    let mut grid: std::collections::BTreeMap<(i64, i64), Vec<usize>> =
+        std::collections::BTreeMap::new();
+    for (i, &(y, x)) in pos.iter().enumerate() {
+        grid.entry(key(y, x)).or_default().push(i);
+    }
+    let near = |i: usize, j: usize| {
+        j != i && (pos[j].0 - pos[i].0).powi(2) + (pos[j].1 - pos[i].1).powi(2) < reach * reach
+    };
+    (0..pos.len())
+        .map(|i| {
+            let (ky, kx) = key(pos[i].0, pos[i].1);
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    grid.get(&(ky + dy, kx + dx))
+                        .is_some_and(|l| l.iter().any(|&j| near(i, j)))
+                })
+            })
+        })
+        .collect()
+}
+
 /// Fits every grain from `start`, leaving out the Voronoi cells of `others` (same indexing;
-/// an index's own entry is skipped). A failed fit keeps its start.
+/// an index's own entry is skipped); with `only`, grains marked false keep their start. A
+/// failed fit keeps its start.
+#[allow(clippy::too_many_arguments)]
 fn fit_all(
     prep: &preprocess::Prepared,
     w: usize,
@@ -284,6 +311,7 @@ fn fit_all(
     others: &[(f64, f64)],
     diameter: f64,
     s: &FitSettings,
+    only: Option<&[bool]>,
 ) -> Vec<(f64, f64)> {
     let cell = 2.0 * diameter;
     let key = |y: f64, x: f64| ((y / cell).floor() as i64, (x / cell).floor() as i64);
@@ -297,6 +325,9 @@ fn fit_all(
         .iter()
         .enumerate()
         .map(|(i, &(y0, x0))| {
+            if only.is_some_and(|o| !o[i]) {
+                return (y0, x0);
+            }
             nb.clear();
             let (ky, kx) = key(y0, x0);
             for dy in -1..=1 {
@@ -343,18 +374,28 @@ fn refine_again(
         _ => {
             // Two passes: the second leaves out the Voronoi cells of the neighbours' fitted
             // centres (the first uses their starting points, which a highlight can shift).
-            let first = fit_all(prep, w, h, &start, &start, p.diameter, &settings);
-            fit_all(prep, w, h, &first, &first, p.diameter, &settings)
-                .into_iter()
-                .zip(&start)
-                .map(|(q, &s0)| {
-                    if (q.0 - s0.0).powi(2) + (q.1 - s0.1).powi(2) <= radius * radius {
-                        q
-                    } else {
-                        s0
-                    }
-                })
-                .collect()
+            let first = fit_all(prep, w, h, &start, &start, p.diameter, &settings, None);
+            let crowded = crowded(&first, p.diameter + 6.0);
+            fit_all(
+                prep,
+                w,
+                h,
+                &first,
+                &first,
+                p.diameter,
+                &settings,
+                Some(&crowded),
+            )
+            .into_iter()
+            .zip(&start)
+            .map(|(q, &s0)| {
+                if (q.0 - s0.0).powi(2) + (q.1 - s0.1).powi(2) <= radius * radius {
+                    q
+                } else {
+                    s0
+                }
+            })
+            .collect()
         }
     };
     let mut chars: Vec<Character> = pos

@@ -378,9 +378,20 @@ pub fn fit(
             cost
         };
     let total = s.iterations.max(2);
-    let plain = total / 2;
+    let mut plain = total / 2;
+    let mut last_step = f64::MAX;
+    let mut robust_done = 0;
     for it in 0..total {
+        // Converged: leave the plain stage early, and stop after two reweighted steps that
+        // no longer move the centre.
+        if it < plain && last_step < 0.02 {
+            plain = it;
+        }
+        if it >= plain && robust_done >= 2 && last_step < 1e-3 {
+            break;
+        }
         if it >= plain {
+            robust_done += 1;
             // Tukey biweight on the current residuals, scale from their median absolute value.
             let k = p[5].exp();
             let mut res: Vec<f64> = px
@@ -430,6 +441,7 @@ pub fn fit(
             q[5] = q[5].clamp((0.15f64).ln(), (4.0f64).ln());
             let c2 = eval(&q, &weights, None);
             if c2 <= cost {
+                last_step = step[0].abs().max(step[1].abs());
                 p = q;
                 lambda = (lambda * 0.3).max(1e-7);
                 improved = true;
@@ -437,8 +449,12 @@ pub fn fit(
             }
             lambda *= 10.0;
         }
-        if !improved && it < plain {
-            break;
+        if !improved {
+            if it < plain {
+                plain = it + 1;
+            } else {
+                break;
+            }
         }
     }
     let moved = ((p[0] - x0).powi(2) + (p[1] - y0).powi(2)).sqrt();
