@@ -11,6 +11,7 @@
 //! | [`validate_cmd`] | `kinkseg validate`: the DEM's known-answer checks as a table |
 //! | [`bench_cmd`] | `kinkseg bench dem`: DEM throughput on built-in scenes |
 //! | [`render_cmd`] | `kinkseg render`: frames + truth + camera.toml from a scene |
+//! | [`render_dem`] | a simulation folder's strobes as spheres to render |
 //! | [`frames_out`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
 //! | [`simulate_cmd`] | `kinkseg simulate`: prepare, run, checkpoint, resume |
 //! | [`sim_out`] | the files of a simulation folder, converted to SI |
@@ -28,6 +29,7 @@ pub mod frames_out;
 pub mod plot;
 pub mod validate_cmd;
 pub mod render_cmd;
+pub mod render_dem;
 pub mod scenes;
 pub mod sim_out;
 pub mod simulate_cmd;

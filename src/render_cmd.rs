@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use kinkseg_sim::kinematic::{KinematicRun, KinematicScene};
-use kinkseg_sim::render::{Rendered, render_frame};
+use kinkseg_sim::kinematic::KinematicScene;
+use kinkseg_sim::render::{Camera, Look, Rendered, Sensor, Spheres, render_frame};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -121,7 +121,12 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         if !strobe.exists() {
             bail!("{}: no strobe.parquet here; render a `kinkseg simulate` output folder, or a kinematic scene with --scene", dir.display());
         }
-        bail!("{}: rendering DEM snapshots needs `kinkseg simulate`'s strobe reader, which this build does not have yet; use --scene", dir.display());
+        let sensor = adjust_sensor(kinkseg_sim::render::Sensor::lab_8bit(), args)?;
+        prepare_out(&args.out, args.force)?;
+        let source = crate::render_dem::DemFrames::load(dir, args.frames, args.px_per_sigma)?;
+        let look = kinkseg_sim::render::Look::lab(source.sigma_m);
+        let job = Job { camera: source.camera.clone(), look, sensor, supersample: 2, seed: args.seed.unwrap_or(source.seed), frames: source.frames(), meta: source.meta.clone() };
+        return write_all(&job, args, |k| source.spheres(k), |k| source.kink_points(k));
     }
     let Some(spec) = &args.scene else {
         bail!("give a SIMDIR or --scene NAME|FILE (built-in scenes: kinkseg render --list)");
@@ -136,7 +141,30 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(s) = args.seed {
         scene.seed = s;
     }
-    let mut sensor = scene.sensor();
+    let sensor = adjust_sensor(scene.sensor(), args)?;
+    scene.sensor = Some(sensor);
+    scene.validate()?;
+    prepare_out(&args.out, args.force)?;
+    let run = scene.run()?;
+    let camera = scene.camera();
+    let meta = CameraMeta {
+        frame_interval_s: scene.frame_interval_s,
+        drive_frequency_hz: scene.drive_frequency_hz,
+        strobe_phase_rad: scene.strobe_phase_rad,
+        strobe_parity: scene.strobe_parity,
+        layer_depth_m: scene.layer.depth_m,
+        source: format!("kinematic:{spec}"),
+        sigma_m: scene.layer.sigma_m,
+        large_diameter_m: scene.large.diameter_m,
+    };
+    let job = Job { camera, look: scene.look(), sensor: scene.sensor(), supersample: scene.camera.supersample, seed: scene.seed, frames: scene.frames, meta };
+    write_all(&job, args, |k| run.spheres(k), |k| run.kink_points(k).into_iter().map(|(y, x)| (0, y, x)).collect())?;
+    let mut resolved = toml::to_string(&scene)?;
+    resolved.insert_str(0, &format!("# resolved by kinkseg {} from `{spec}`\n", env!("CARGO_PKG_VERSION")));
+    write_atomic(&args.out.join("scene.toml"), |w| Ok(w.write_all(resolved.as_bytes())?))
+}
+
+fn adjust_sensor(mut sensor: Sensor, args: &RenderArgs) -> anyhow::Result<Sensor> {
     if let Some(b) = args.bits {
         if b != 8 && b != 16 {
             bail!("--bits {b}: allowed 8 or 16");
@@ -153,22 +181,49 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         sensor.read_noise_e = 0.0;
         sensor.vignetting = 0.0;
     }
-    scene.sensor = Some(sensor);
-    scene.validate()?;
-    if args.stack && args.format != FrameFormat::Tiff && args.format != FrameFormat::Png {
-        unreachable!()
-    }
-    prepare_out(&args.out, args.force)?;
-    let run = scene.run()?;
-    render_kinematic(&run, args, spec)
+    sensor.validate()?;
+    Ok(sensor)
 }
 
-fn render_kinematic(run: &KinematicRun, args: &RenderArgs, spec: &str) -> anyhow::Result<()> {
-    let scene = &run.scene;
-    let camera = scene.camera();
-    let look = scene.look();
-    let sensor = scene.sensor();
-    let n = scene.frames;
+/// What camera.toml records besides the camera itself.
+#[derive(Debug, Clone)]
+pub struct CameraMeta {
+    /// Time between frames (s).
+    pub frame_interval_s: f64,
+    /// Drive frequency f (Hz).
+    pub drive_frequency_hz: f64,
+    /// Phase of the fundamental at exposure (rad).
+    pub strobe_phase_rad: f64,
+    /// Which period of the f/2 cycle (0/1).
+    pub strobe_parity: u8,
+    /// Layer depth (m).
+    pub layer_depth_m: f64,
+    /// Where the frames came from.
+    pub source: String,
+    /// σ (m).
+    pub sigma_m: f64,
+    /// Large-grain diameter (m).
+    pub large_diameter_m: f64,
+}
+
+/// One rendering job: camera, look, sensor and how many frames.
+struct Job {
+    camera: Camera,
+    look: Look,
+    sensor: Sensor,
+    supersample: usize,
+    seed: u64,
+    frames: usize,
+    meta: CameraMeta,
+}
+
+fn write_all<S, K>(job: &Job, args: &RenderArgs, spheres: S, kink_points: K) -> anyhow::Result<()>
+where
+    S: Fn(usize) -> (Spheres, Spheres) + Sync,
+    K: Fn(usize) -> Vec<(u32, f64, f64)>,
+{
+    let (camera, look, sensor) = (&job.camera, &job.look, &job.sensor);
+    let n = job.frames;
     let bar = ProgressBar::new(n as u64);
     bar.set_style(ProgressStyle::with_template("render {bar:40} {pos}/{len} frames ({per_sec}, eta {eta})")?);
     let started = std::time::Instant::now();
@@ -182,9 +237,9 @@ fn render_kinematic(run: &KinematicRun, args: &RenderArgs, spec: &str) -> anyhow
         let rendered: Vec<anyhow::Result<Rendered>> = ks
             .par_iter()
             .map(|&k| {
-                let (layer, large) = run.spheres(k);
-                let seed = scene.seed ^ (0x5EED_0000_0000 + k as u64);
-                let r = render_frame(&camera, &look, &sensor, (&layer, &large), scene.camera.supersample, seed)?;
+                let (layer, large) = spheres(k);
+                let seed = job.seed ^ (0x5EED_0000_0000 + k as u64);
+                let r = render_frame(camera, look, sensor, (&layer, &large), job.supersample, seed)?;
                 if stack.is_none() {
                     write_frame(&frame_path(&args.out, k, args.format), &r.frame, args.format)?;
                 }
@@ -214,45 +269,46 @@ fn render_kinematic(run: &KinematicRun, args: &RenderArgs, spec: &str) -> anyhow
         }
         Ok(())
     })?;
+    let mut kink_rows = 0usize;
     write_atomic(&args.out.join("truth_kinks.csv"), |w| {
         writeln!(w, "frame,kink,y,x")?;
         for k in 0..n {
-            for (y, x) in run.kink_points(k) {
+            for (id, y, x) in kink_points(k) {
                 let (col, row) = camera.to_px(x, y);
-                writeln!(w, "{k},0,{row},{col}")?;
+                writeln!(w, "{k},{id},{row},{col}")?;
+                kink_rows += 1;
             }
         }
         Ok(())
     })?;
+    let m = &job.meta;
     let cam = CameraToml {
         m_per_px: camera.m_per_px,
         origin_m: camera.origin_m,
-        frame_interval_s: scene.frame_interval_s,
-        drive_frequency_hz: scene.drive_frequency_hz,
-        strobe_phase_rad: scene.strobe_phase_rad,
-        strobe_parity: scene.strobe_parity,
-        layer_depth_m: scene.layer.depth_m,
-        source: format!("kinematic:{spec}"),
+        frame_interval_s: m.frame_interval_s,
+        drive_frequency_hz: m.drive_frequency_hz,
+        strobe_phase_rad: m.strobe_phase_rad,
+        strobe_parity: m.strobe_parity,
+        layer_depth_m: m.layer_depth_m,
+        source: m.source.clone(),
         width_px: camera.width,
         height_px: camera.height,
         frames: n,
-        sigma_m: scene.layer.sigma_m,
-        large_diameter_m: scene.large.diameter_m,
+        sigma_m: m.sigma_m,
+        large_diameter_m: m.large_diameter_m,
         bits: sensor.bits,
     };
     let text = toml::to_string(&cam)?;
     write_atomic(&args.out.join("camera.toml"), |w| Ok(w.write_all(text.as_bytes())?))?;
-    let mut resolved = toml::to_string(scene)?;
-    resolved.insert_str(0, &format!("# resolved by kinkseg {} from `{spec}`\n", env!("CARGO_PKG_VERSION")));
-    write_atomic(&args.out.join("scene.toml"), |w| Ok(w.write_all(resolved.as_bytes())?))?;
     println!(
-        "render: {n} frames of {} × {} px ({}-bit, {:.2} px per σ) from kinematic:{spec} into {}",
+        "render: {n} frames of {} × {} px ({}-bit, {:.2} px per σ) from {} into {}",
         camera.width,
         camera.height,
         sensor.bits,
-        scene.camera.px_per_sigma,
+        m.sigma_m / camera.m_per_px,
+        m.source,
         args.out.display()
     );
-    println!("truth: {} large-grain rows, kink every σ along y; {:.1} frames/s", truth_rows.len(), n as f64 / elapsed.max(1e-9));
+    println!("truth: {} large-grain rows, {kink_rows} kink points; {:.1} frames/s", truth_rows.len(), n as f64 / elapsed.max(1e-9));
     Ok(())
 }
