@@ -25,6 +25,8 @@ pub struct BenchArgs {
 pub enum BenchWhat {
     /// The DEM engine on a built-in layer scene.
     Dem(DemBenchArgs),
+    /// The whole `kinkseg track` run on synthetic 1024×1024 frames, scored against truth.
+    Track(crate::bench_track::TrackBenchArgs),
 }
 
 /// The pair-force scheme (see `kinkseg_sim::dem::forces`).
@@ -60,6 +62,7 @@ pub struct DemBenchArgs {
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     match &args.what {
         BenchWhat::Dem(a) => run_dem(a),
+        BenchWhat::Track(a) => crate::bench_track::run(a),
     }
 }
 

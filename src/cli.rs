@@ -29,6 +29,9 @@ pub enum Command {
     /// Locate and link grains and find kink lines in frames (folder, glob, multi-page TIFF,
     /// .cine, video).
     Track(crate::track_cmd::TrackArgs),
+    /// Locate and link grains and find kink lines in frames (folder, glob, multi-page TIFF,
+    /// .cine, video).
+    Track(crate::track_cmd::TrackArgs),
 }
 
 /// Runs one parsed command line.
@@ -38,6 +41,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(args) => crate::validate_cmd::run(&args),
         Command::Bench(args) => crate::bench_cmd::run(&args),
         Command::Render(args) => crate::render_cmd::run(&args),
+        Command::Track(args) => crate::track_cmd::run(&args),
         Command::Simulate(args) => crate::simulate_cmd::run(&args),
         Command::Track(args) => crate::track_cmd::run(&args),
     }

@@ -18,6 +18,8 @@
 //! | [`scenes`] | the built-in scenes embedded from `data/scenes/` |
 //! | [`track_cmd`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
 //! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
+//! | [`track_cmd`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
+//! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
 //! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
 
 pub mod atomic;
@@ -31,6 +33,8 @@ pub mod validate_cmd;
 pub mod render_cmd;
 pub mod render_dem;
 pub mod scenes;
+pub mod bench_track;
+pub mod track_cmd;
 pub mod sim_out;
 pub mod simulate_cmd;
 pub mod bench_track;

@@ -4,3 +4,4 @@
 mod common;
 mod drive;
 mod render;
+mod track;

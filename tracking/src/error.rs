@@ -15,13 +15,12 @@ pub enum TrackError {
         input: String,
     },
     /// A file could not be opened or read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The operating system's error.
-        #[source]
-        source: std::io::Error,
+        /// The operating system's error (in the message, not repeated as a cause).
+        error: std::io::Error,
     },
     /// One frame is unreadable, truncated or has an unsupported pixel type.
     #[error("frame {frame} ({origin}): {reason}")]

@@ -53,9 +53,9 @@ fn time64(b: &[u8], o: usize) -> f64 {
 }
 
 fn read_at(file: &mut File, path: &Path, offset: u64, len: usize) -> Result<Vec<u8>> {
-    let io = |source| TrackError::Io {
+    let io = |error| TrackError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     file.seek(SeekFrom::Start(offset)).map_err(io)?;
     let mut buf = vec![0u8; len];
@@ -75,9 +75,9 @@ pub fn read_cine_info(path: &Path) -> Result<CineInfo> {
         path: path.to_path_buf(),
         reason,
     };
-    let mut file = File::open(path).map_err(|source| TrackError::Io {
+    let mut file = File::open(path).map_err(|error| TrackError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     let h = read_at(&mut file, path, 0, 44)?;
     if &h[0..2] != b"CI" {
@@ -183,9 +183,9 @@ pub fn read_cine_frame(path: &Path, info: &CineInfo, n: usize) -> Result<Frame> 
         origin: origin.clone(),
         reason,
     };
-    let mut file = File::open(path).map_err(|source| TrackError::Io {
+    let mut file = File::open(path).map_err(|error| TrackError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     let offset = *info
         .offsets

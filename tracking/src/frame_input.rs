@@ -160,9 +160,9 @@ pub fn glob_match(pattern: &str, name: &str) -> bool {
 }
 
 fn list_dir(dir: &Path, keep: impl Fn(&str) -> bool) -> Result<Vec<PathBuf>> {
-    let rd = std::fs::read_dir(dir).map_err(|source| TrackError::Io {
+    let rd = std::fs::read_dir(dir).map_err(|error| TrackError::Io {
         path: dir.to_path_buf(),
-        source,
+        error,
     })?;
     let mut files: Vec<PathBuf> = rd
         .filter_map(|e| e.ok())
@@ -234,7 +234,7 @@ impl FrameReader {
         } else {
             return Err(TrackError::Io {
                 path: path.to_path_buf(),
-                source: std::io::Error::new(
+                error: std::io::Error::new(
                     std::io::ErrorKind::NotFound,
                     "no such file, folder or glob match",
                 ),
@@ -582,9 +582,9 @@ fn read_image_file(path: &Path, number: usize, channel: Option<usize>) -> Result
 }
 
 fn open_tiff(path: &Path) -> Result<tiff::decoder::Decoder<BufReader<File>>> {
-    let file = File::open(path).map_err(|source| TrackError::Io {
+    let file = File::open(path).map_err(|error| TrackError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     tiff::decoder::Decoder::new(BufReader::new(file))
         .map(|d| d.with_limits(tiff::decoder::Limits::unlimited()))

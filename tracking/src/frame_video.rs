@@ -139,7 +139,7 @@ impl VideoStream {
             Err(e) => {
                 return Some(Err(TrackError::Io {
                     path: self.path.clone(),
-                    source: e,
+                    error: e,
                 }));
             }
         };

@@ -1,0 +1,200 @@
+//! `kinkseg track` end to end: trackpy's real frames with trackpy's parameters (the counts of
+//! trackpy's answers), a synthetic folder with a camera.toml (estimated diameter, Parquet,
+//! overlay, copies), and a broken frame (a named error, or a gap with `--skip-bad`).
+
+use std::path::{Path, PathBuf};
+
+use kinkseg_tracking::synth::{Style, render, scatter};
+
+use crate::common::{kinkseg, scratch, text};
+
+fn real_frames() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/trackpy-image-sequence")
+}
+
+fn csv_rows(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+#[test]
+fn real_frames_with_trackpys_parameters() {
+    let dir = scratch("track-real");
+    let out = dir.join("t");
+    let o = kinkseg(
+        &dir,
+        &[
+            "track",
+            real_frames().to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--refine",
+            "centroid",
+            "--diameter",
+            "9",
+            "--minmass",
+            "140",
+            "--invert",
+            "yes",
+            "--search-range",
+            "5",
+            "--memory",
+            "2",
+            "--no-predict",
+            "--no-kinks",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let f = csv_rows(&out.join("features.csv"));
+    let per_frame: Vec<usize> = (0..5)
+        .map(|k| f.iter().filter(|r| r[0] == k.to_string()).count())
+        .collect();
+    // trackpy 0.7's answers: 344, 344, 344, 348, 348 features; 379 trajectories.
+    for (k, (&n, want)) in per_frame
+        .iter()
+        .zip([344usize, 344, 344, 348, 348])
+        .enumerate()
+    {
+        assert!(
+            (n as f64 - want as f64).abs() <= 0.01 * want as f64,
+            "frame {k}: {n} features, trackpy {want}"
+        );
+    }
+    let t = csv_rows(&out.join("tracks.csv"));
+    let ids: std::collections::BTreeSet<&str> = t.iter().map(|r| r[1].as_str()).collect();
+    assert_eq!(ids.len(), 379, "trajectories");
+    let toml = std::fs::read_to_string(out.join("track.toml")).unwrap();
+    assert!(
+        toml.contains("diameter = 9.0") && toml.contains("refine = \"centroid\""),
+        "{toml}"
+    );
+    let head = std::fs::read_to_string(out.join("tracks.csv")).unwrap();
+    assert!(head.starts_with("frame,particle,x,y,mass,size,ecc,signal,raw_mass\n"));
+}
+
+fn synthetic_folder(dir: &Path, frames: usize) -> PathBuf {
+    let fdir = dir.join("frames");
+    std::fs::create_dir_all(&fdir).unwrap();
+    let (w, h) = (300, 200);
+    let mut g = scatter(w, h, 25, 7.0, 30.0, 10.0, 3);
+    for k in 0..frames {
+        let f = render(&Style::grainy(w, h), &g, k, 40 + k as u64);
+        let buf: Vec<u8> = f.pixels.iter().map(|&v| v as u8).collect();
+        image::GrayImage::from_raw(w as u32, h as u32, buf)
+            .unwrap()
+            .save(fdir.join(format!("frame_{k:05}.png")))
+            .unwrap();
+        g.iter_mut().for_each(|q| q.x += 1.0);
+    }
+    std::fs::write(
+        fdir.join("camera.toml"),
+        "m_per_px = 2.0e-5\nsource = \"test\"\n",
+    )
+    .unwrap();
+    fdir
+}
+
+#[test]
+fn synthetic_folder_defaults_parquet_overlay_camera() {
+    let dir = scratch("track-synth");
+    let fdir = synthetic_folder(&dir, 6);
+    let out = dir.join("t");
+    let overlay = dir.join("overlay.png");
+    let o = kinkseg(
+        &dir,
+        &[
+            "track",
+            fdir.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--format",
+            "parquet",
+            "--overlay",
+            overlay.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("(estimated)"), "{stdout}");
+    for name in [
+        "features.parquet",
+        "tracks.parquet",
+        "kinks.parquet",
+        "track.toml",
+        "camera.toml",
+    ] {
+        assert!(out.join(name).is_file(), "{name} missing\n{}", text(&o));
+    }
+    assert_eq!(
+        std::fs::read_to_string(out.join("camera.toml")).unwrap(),
+        "m_per_px = 2.0e-5\nsource = \"test\"\n"
+    );
+    let doc: toml::Table =
+        toml::from_str(&std::fs::read_to_string(out.join("track.toml")).unwrap()).unwrap();
+    let d = doc["locate"]["diameter"].as_float().unwrap();
+    assert!((d - 14.0).abs() < 1.5, "estimated diameter {d} px, true 14");
+    assert_eq!(doc["diameter_estimated"].as_bool(), Some(true));
+    let img = image::open(&overlay).unwrap();
+    assert_eq!((img.width(), img.height()), (300, 200));
+    // No temporary files left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn broken_frame_is_named_or_skipped() {
+    let dir = scratch("track-bad");
+    let fdir = synthetic_folder(&dir, 4);
+    std::fs::write(fdir.join("frame_00002.png"), b"truncated").unwrap();
+    let out = dir.join("t");
+    let o = kinkseg(
+        &dir,
+        &[
+            "track",
+            fdir.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--diameter",
+            "14",
+        ],
+    );
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("frame 2") && err.contains("frame_00002.png"),
+        "{err}"
+    );
+    let o = kinkseg(
+        &dir,
+        &[
+            "track",
+            fdir.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--diameter",
+            "14",
+            "--skip-bad",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("warning: skipping frame 2"),
+        "{}",
+        text(&o)
+    );
+    let f = csv_rows(&out.join("features.csv"));
+    let frames: std::collections::BTreeSet<&str> = f.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(
+        frames.into_iter().collect::<Vec<_>>(),
+        vec!["0", "1", "3"],
+        "a gap, numbers kept"
+    );
+}
