@@ -24,11 +24,10 @@ pub enum Command {
     Bench(crate::bench_cmd::BenchArgs),
     /// Run a DEM scene into a simulation folder (or --resume one).
     Simulate(crate::simulate_cmd::SimulateArgs),
+    /// Analyse a simulation folder: u-field and rolls, |u|² profile, trapping zone width.
+    Analyze(crate::analyze_sim::AnalyzeArgs),
     /// Render synthetic top-view frames with ground truth from a kinematic scene (or a DEM run).
     Render(crate::render_cmd::RenderArgs),
-    /// Locate and link grains and find kink lines in frames (folder, glob, multi-page TIFF,
-    /// .cine, video).
-    Track(crate::track_cmd::TrackArgs),
     /// Locate and link grains and find kink lines in frames (folder, glob, multi-page TIFF,
     /// .cine, video).
     Track(crate::track_cmd::TrackArgs),
@@ -41,8 +40,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(args) => crate::validate_cmd::run(&args),
         Command::Bench(args) => crate::bench_cmd::run(&args),
         Command::Render(args) => crate::render_cmd::run(&args),
-        Command::Track(args) => crate::track_cmd::run(&args),
         Command::Simulate(args) => crate::simulate_cmd::run(&args),
+        Command::Analyze(args) => crate::analyze_sim::run(&args),
         Command::Track(args) => crate::track_cmd::run(&args),
     }
 }

@@ -15,13 +15,13 @@
 //! | [`frames_out`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
 //! | [`simulate_cmd`] | `kinkseg simulate`: prepare, run, checkpoint, resume |
 //! | [`sim_out`] | the files of a simulation folder, converted to SI |
+//! | [`analyze_sim`] | `kinkseg analyze SIMDIR`: u-field, |u|² profile, zone width, rolls |
 //! | [`scenes`] | the built-in scenes embedded from `data/scenes/` |
-//! | [`track_cmd`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
-//! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
 //! | [`track_cmd`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
 //! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
 //! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
 
+pub mod analyze_sim;
 pub mod atomic;
 pub mod bench_cmd;
 pub mod cli;
@@ -33,8 +33,6 @@ pub mod validate_cmd;
 pub mod render_cmd;
 pub mod render_dem;
 pub mod scenes;
-pub mod bench_track;
-pub mod track_cmd;
 pub mod sim_out;
 pub mod simulate_cmd;
 pub mod bench_track;
