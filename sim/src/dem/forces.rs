@@ -17,6 +17,7 @@ use rayon::prelude::*;
 
 use super::contact::tangential_force;
 use super::contact::{Material, NormalArgs, PairCoeffs, TangentialArgs, normal_force};
+use super::integrate::NonFiniteAt;
 use super::neighbor::{ContactHistory, ListKind, NeighborList};
 use super::state::{Particles, Species};
 use super::walls::{GrainKin, WallsNow, plane_contact, planes};
@@ -144,7 +145,7 @@ fn max_overlap(a: MaxOverlap, b: MaxOverlap) -> MaxOverlap {
 
 /// The interaction of grains i and j (entry with image `shift`): updates the history and
 /// returns the force, or `None` (history cleared) when they do not touch.
-#[inline]
+#[inline(always)]
 pub fn pair_interaction(
     p: &Particles,
     (i, j, shift): (usize, usize, i8),
@@ -205,19 +206,22 @@ pub fn pair_interaction(
     ))
 }
 
-/// Stage "pair forces" of the half-list scheme: every entry's [`PairForce`] into `slots`.
+/// Stage "pair forces" of the half-list scheme: every entry's [`PairForce`] into `slots`, and
+/// each grain's own-row sum (in entry order) into `rows`.
 pub fn pair_pass_half(
     p: &Particles,
     list: &mut NeighborList,
     env: &ForceEnv,
-    slots: &mut Vec<PairForce>,
+    (slots, rows): (&mut Vec<PairForce>, &mut Vec<PairForce>),
 ) -> MaxOverlap {
     slots.resize(list.len(), PairForce::default());
+    rows.resize(p.len(), PairForce::default());
     let n = p.len();
     const ROWS: usize = 128;
     // Split entries into fixed row blocks (independent of the thread count).
     let mut tasks = Vec::with_capacity(n.div_ceil(ROWS));
     let (mut hist_rest, mut slot_rest) = (&mut list.contacts[..], &mut slots[..]);
+    let mut row_chunks = rows.chunks_mut(ROWS);
     let mut row0 = 0;
     while row0 < n {
         let row1 = (row0 + ROWS).min(n);
@@ -226,16 +230,23 @@ pub fn pair_pass_half(
         let (s, sr) = std::mem::take(&mut slot_rest).split_at_mut(len);
         hist_rest = hr;
         slot_rest = sr;
-        tasks.push((row0, row1, h, s));
+        tasks.push((
+            row0,
+            row1,
+            h,
+            s,
+            row_chunks.next().expect("one chunk per block"),
+        ));
         row0 = row1;
     }
     let (start, js, shift) = (&list.start, &list.j, &list.shift);
     tasks
         .into_par_iter()
-        .map(|(r0, r1, h, s)| {
+        .map(|(r0, r1, h, s, rs)| {
             let base = start[r0] as usize;
             let mut m = MaxOverlap::default();
             for i in r0..r1 {
+                let mut sum = PairForce::default();
                 for e in start[i] as usize..start[i + 1] as usize {
                     let k = e - base;
                     let j = js[e] as usize;
@@ -249,11 +260,14 @@ pub fn pair_pass_half(
                                     j: Some(j),
                                 },
                             );
+                            sum.force += f.force;
+                            sum.n_cross_ft += f.n_cross_ft;
                             f
                         }
                         None => PairForce::default(),
                     };
                 }
+                rs[i - r0] = sum;
             }
             m
         })
@@ -270,59 +284,105 @@ pub struct GrainOut<'a> {
     pub walls: &'a mut [[ContactHistory; 3]],
 }
 
-/// Stage "gather + walls": each grain's force and torque from its pair slots (half list) or
-/// its row (full list, computing the pairs here), plus its wall contacts and gravity.
-pub fn gather_pass(
-    p: &Particles,
-    list: &mut NeighborList,
-    env: &ForceEnv,
-    slots: &[PairForce],
-    out: GrainOut,
-) -> MaxOverlap {
-    match list.kind {
-        ListKind::Half => gather_half(p, list, env, slots, out),
-        ListKind::Full => gather_full(p, list, env, out),
-    }
-}
-
 /// Grains per parallel task in the per-grain stages.
 const GRAINS: usize = 256;
 
-fn gather_half(
+/// Per-grain outputs of the half-list gather, with the closing half kick fused in (the gather
+/// reads no other grain's velocity, so each grain can be kicked as soon as its force is known).
+pub struct HalfOut<'a> {
+    /// Forces (mg).
+    pub force: &'a mut [Vector3<f64>],
+    /// Torques (mgσ).
+    pub torque: &'a mut [Vector3<f64>],
+    /// Wall histories [plate, left, right].
+    pub walls: &'a mut [[ContactHistory; 3]],
+    /// Velocities (√(gσ)), kicked in place.
+    pub vel: &'a mut [Vector3<f64>],
+    /// Angular velocities (1/τ), kicked in place.
+    pub omega: &'a mut [Vector3<f64>],
+    /// dt/2 for the closing half kick, or `None` (the world's first evaluation).
+    pub half_dt: Option<f64>,
+}
+
+/// Stage "gather+walls+kick" of the half-list scheme: each grain sums its own row's slots and
+/// then its transposed entries (fixed order), adds walls and gravity, and is kicked. `p`'s
+/// force, torque, vel and omega are taken out (they are in `out`). Returns the largest overlap
+/// and the first non-finite value.
+pub fn gather_half(
     p: &Particles,
     list: &NeighborList,
     env: &ForceEnv,
-    slots: &[PairForce],
-    out: GrainOut,
-) -> MaxOverlap {
-    let (start, t_start, t_entry) = (&list.start, &list.t_start, &list.t_entry);
+    (slots, rows): (&[PairForce], &[PairForce]),
+    out: HalfOut,
+) -> (MaxOverlap, Option<NonFiniteAt>) {
+    use super::integrate::{CHUNK, check_finite, first_of};
+    let (t_start, t_entry) = (&list.t_start, &list.t_entry);
+    let half_dt = out.half_dt;
     out.force
-        .par_iter_mut()
-        .zip(out.torque.par_iter_mut())
-        .zip(out.walls.par_iter_mut())
+        .par_chunks_mut(CHUNK)
+        .zip(out.torque.par_chunks_mut(CHUNK))
+        .zip(out.walls.par_chunks_mut(CHUNK))
+        .zip(out.vel.par_chunks_mut(CHUNK))
+        .zip(out.omega.par_chunks_mut(CHUNK))
         .enumerate()
-        .with_min_len(GRAINS)
-        .map(|(i, ((f, t), wh))| {
-            let (mut fi, mut nxft) = (Vector3::zeros(), Vector3::zeros());
-            for s in &slots[start[i] as usize..start[i + 1] as usize] {
-                fi += s.force;
-                nxft += s.n_cross_ft;
+        .map(|(c, ((((f, t), wh), v), w))| {
+            let mut m = MaxOverlap::default();
+            let mut bad = None;
+            for k in 0..f.len() {
+                let i = c * CHUNK + k;
+                let (mut fi, mut nxft) = (rows[i].force, rows[i].n_cross_ft);
+                for &e in &t_entry[t_start[i] as usize..t_start[i + 1] as usize] {
+                    let s = &slots[e as usize];
+                    fi -= s.force;
+                    nxft += s.n_cross_ft;
+                }
+                let mut ti = -(nxft * p.radius[i]);
+                if near_wall(env, &p.pos[i], p.radius[i]) {
+                    let g = GrainKin {
+                        pos: p.pos[i],
+                        vel: v[k],
+                        omega: w[k],
+                        vel_pred: p.vel_pred[i],
+                        omega_pred: p.omega_pred[i],
+                        radius: p.radius[i],
+                    };
+                    m = max_overlap(m, walls(p, i, env, &mut wh[k], &g, (&mut fi, &mut ti)));
+                } else {
+                    clear_walls(&mut wh[k]);
+                }
+                fi.z -= env.gravity * p.mass[i];
+                f[k] = fi;
+                t[k] = ti;
+                if let Some(h) = half_dt {
+                    v[k] += fi * (h * p.inv_mass[i]);
+                    w[k] += ti * (h * p.inv_inertia[i]);
+                    // A non-finite force, torque or position shows in v or ω: check those
+                    // first, name the field only then.
+                    if bad.is_none() && !(v[k].sum() + w[k].sum()).is_finite() {
+                        bad = check_finite(
+                            i,
+                            [
+                                ("position", &p.pos[i]),
+                                ("velocity", &v[k]),
+                                ("angular velocity", &w[k]),
+                                ("force", &fi),
+                                ("torque", &ti),
+                            ],
+                        );
+                    }
+                }
             }
-            for &e in &t_entry[t_start[i] as usize..t_start[i + 1] as usize] {
-                let s = &slots[e as usize];
-                fi -= s.force;
-                nxft += s.n_cross_ft;
-            }
-            let mut ti = -(nxft * p.radius[i]);
-            let m = walls_and_gravity(p, i, env, wh, (&mut fi, &mut ti));
-            *f = fi;
-            *t = ti;
-            m
+            (m, bad)
         })
-        .reduce(MaxOverlap::default, max_overlap)
+        .reduce(
+            || (MaxOverlap::default(), None),
+            |a, b| (max_overlap(a.0, b.0), first_of(a.1, b.1)),
+        )
 }
 
-fn gather_full(
+/// Stage "gather+walls" of the full-list scheme: each grain computes its row's pairs (each
+/// pair twice), its walls and gravity. The closing half kick is a separate pass.
+pub fn gather_full(
     p: &Particles,
     list: &mut NeighborList,
     env: &ForceEnv,
@@ -365,7 +425,20 @@ fn gather_full(
                 }
             }
             let mut ti = -(nxft * p.radius[i]);
-            m = max_overlap(m, walls_and_gravity(p, i, env, wh, (&mut fi, &mut ti)));
+            if near_wall(env, &p.pos[i], p.radius[i]) {
+                let g = GrainKin {
+                    pos: p.pos[i],
+                    vel: p.vel[i],
+                    omega: p.omega[i],
+                    vel_pred: p.vel_pred[i],
+                    omega_pred: p.omega_pred[i],
+                    radius: p.radius[i],
+                };
+                m = max_overlap(m, walls(p, i, env, wh, &g, (&mut fi, &mut ti)));
+            } else {
+                clear_walls(wh);
+            }
+            fi.z -= env.gravity * p.mass[i];
             *f = fi;
             *t = ti;
             m
@@ -373,24 +446,36 @@ fn gather_full(
         .reduce(MaxOverlap::default, max_overlap)
 }
 
-/// Adds grain i's wall and plate contacts and its weight to (force, torque).
+/// Whether a grain at `x` with radius `a` may touch a wall or the plate now.
 #[inline]
-fn walls_and_gravity(
+fn near_wall(env: &ForceEnv, x: &Vector3<f64>, a: f64) -> bool {
+    env.walls.plate.is_some_and(|(zp, _)| x.z - zp < a)
+        || env
+            .walls
+            .sidewalls
+            .is_some_and(|lx| x.x < a || lx - x.x < a)
+}
+
+/// Clears the wall histories of a grain that touches no wall.
+#[inline]
+fn clear_walls(wh: &mut [ContactHistory; 3]) {
+    for h in wh.iter_mut() {
+        if h.active {
+            *h = ContactHistory::default();
+        }
+    }
+}
+
+/// Adds grain i's wall and plate contacts to (force, torque).
+fn walls(
     p: &Particles,
     i: usize,
     env: &ForceEnv,
     wh: &mut [ContactHistory; 3],
+    g: &GrainKin,
     (fi, ti): (&mut Vector3<f64>, &mut Vector3<f64>),
 ) -> MaxOverlap {
     let mut m = MaxOverlap::default();
-    let g = GrainKin {
-        pos: p.pos[i],
-        vel: p.vel[i],
-        omega: p.omega[i],
-        vel_pred: p.vel_pred[i],
-        omega_pred: p.omega_pred[i],
-        radius: p.radius[i],
-    };
     let c = &env.coeffs.wall[p.species[i] as usize];
     for (w, plane) in planes(&env.walls, &g.pos) {
         let h = &mut wh[w as usize];
@@ -401,7 +486,7 @@ fn walls_and_gravity(
             }
             continue;
         }
-        if let Some(o) = plane_contact(&g, &plane, c, env.dt, h) {
+        if let Some(o) = plane_contact(g, &plane, c, env.dt, h) {
             *fi += o.force;
             *ti += o.torque;
             m = max_overlap(
@@ -414,7 +499,6 @@ fn walls_and_gravity(
             );
         }
     }
-    fi.z -= env.gravity * p.mass[i];
     m
 }
 

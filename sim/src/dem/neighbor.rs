@@ -106,37 +106,21 @@ impl NeighborList {
 
 /// True when the two largest displacements since the last build add up to more than the skin
 /// (or the grain count changed): a touching pair could then be missing from the list.
+/// (The world gets the displacements from its kick+drift stage; this is the standalone form.)
 pub fn needs_rebuild(list: &NeighborList, p: &Particles) -> bool {
     if list.pos_at_build.len() != p.len() || list.builds == 0 {
         return true;
     }
-    let (d1, d2) = p
-        .pos
-        .par_iter()
-        .zip(list.pos_at_build.par_iter())
-        .with_min_len(1024)
-        .fold(
-            || (0.0, 0.0),
-            |(a, b), (x, x0)| {
-                let d = (x - x0).norm_squared();
-                if d > a {
-                    (d, a)
-                } else if d > b {
-                    (a, d)
-                } else {
-                    (a, b)
-                }
-            },
-        )
-        .reduce(|| (0.0, 0.0), top_two);
-    d1.sqrt() + d2.sqrt() > list.skin
+    let mut top = (0.0, 0.0);
+    for (x, x0) in p.pos.iter().zip(&list.pos_at_build) {
+        top = super::integrate::top_two(top, ((x - x0).norm_squared(), 0.0));
+    }
+    exceeds_skin(list, top)
 }
 
-/// Merges two (largest, second largest) pairs; order-independent, so deterministic.
-fn top_two(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
-    let mut v = [a.0, a.1, b.0, b.1];
-    v.sort_by(|x, y| y.total_cmp(x));
-    (v[0], v[1])
+/// The criterion on the two largest squared displacements (d1², d2²).
+pub fn exceeds_skin(list: &NeighborList, (d1, d2): (f64, f64)) -> bool {
+    list.builds == 0 || d1.sqrt() + d2.sqrt() > list.skin
 }
 
 /// The cell grid of one build.

@@ -8,10 +8,11 @@ use nalgebra::Vector3;
 
 use super::DemError;
 use super::forces::{
-    CoeffTable, ForceEnv, ForceScheme, GrainOut, MaxOverlap, PairForce, gather_pass, pair_pass_half,
+    CoeffTable, ForceEnv, ForceScheme, GrainOut, HalfOut, MaxOverlap, PairForce, gather_full,
+    gather_half, pair_pass_half,
 };
-use super::integrate::{kick, kick_drift};
-use super::neighbor::{ContactHistory, NeighborList, needs_rebuild, rebuild};
+use super::integrate::{self, NonFiniteAt, kick_drift};
+use super::neighbor::{ContactHistory, NeighborList, exceeds_skin, rebuild};
 use super::state::{Particles, Species};
 use super::walls::WallsNow;
 use crate::drive::PlateDrive;
@@ -95,8 +96,8 @@ pub const STAGES: [&str; 6] = [
     "plate",
     "neighbours",
     "pair forces",
-    "gather+walls",
-    "kick+guards",
+    "gather+walls+kick",
+    "guards",
 ];
 
 /// Wall-clock seconds spent in each stage of [`STAGES`] since the last reset.
@@ -134,6 +135,8 @@ pub struct World {
     pub wall_hist: Vec<[ContactHistory; 3]>,
     /// Per-entry pair forces of the half-list scheme.
     pub slots: Vec<PairForce>,
+    /// Per-grain sums of their own rows' slots (half-list scheme).
+    pub row_sums: Vec<PairForce>,
     /// Time (τ).
     pub time: f64,
     /// Steps taken.
@@ -200,6 +203,7 @@ impl World {
             plate,
             wall_hist: vec![[ContactHistory::default(); 3]; n],
             slots: Vec::new(),
+            row_sums: Vec::new(),
             time: t0,
             steps: 0,
             overlap_now: MaxOverlap::default(),
@@ -207,7 +211,7 @@ impl World {
             timings: StageTimes::default(),
         };
         rebuild(&mut w.neighbors, &mut w.particles, w.config.ly);
-        w.forces();
+        let _ = w.forces(false);
         w.timings = StageTimes::default();
         Ok(w)
     }
@@ -225,8 +229,9 @@ impl World {
         }
     }
 
-    /// Stages 4 and 5: pair forces, then gather + walls + gravity; returns their durations.
-    fn forces(&mut self) -> (f64, f64) {
+    /// Stages 4 and 5: pair forces, then gather + walls + gravity (+ the closing half kick
+    /// when `kick`); returns their durations and the first non-finite value.
+    fn forces(&mut self, kick: bool) -> (f64, f64, Option<NonFiniteAt>) {
         let t0 = Instant::now();
         let env = ForceEnv {
             coeffs: &self.coeffs,
@@ -239,26 +244,57 @@ impl World {
             },
         };
         let p = &mut self.particles;
-        let m1 = match self.config.scheme {
-            ForceScheme::HalfList => pair_pass_half(p, &mut self.neighbors, &env, &mut self.slots),
-            ForceScheme::Gather => MaxOverlap::default(),
+        let dt = self.config.dt;
+        let (m1, t1, m2, bad) = match self.config.scheme {
+            ForceScheme::HalfList => {
+                let m1 = pair_pass_half(
+                    p,
+                    &mut self.neighbors,
+                    &env,
+                    (&mut self.slots, &mut self.row_sums),
+                );
+                let t1 = Instant::now();
+                let mut force = std::mem::take(&mut p.force);
+                let mut torque = std::mem::take(&mut p.torque);
+                let mut vel = std::mem::take(&mut p.vel);
+                let mut omega = std::mem::take(&mut p.omega);
+                let (m2, bad) = gather_half(
+                    p,
+                    &self.neighbors,
+                    &env,
+                    (&self.slots, &self.row_sums),
+                    HalfOut {
+                        force: &mut force,
+                        torque: &mut torque,
+                        walls: &mut self.wall_hist,
+                        vel: &mut vel,
+                        omega: &mut omega,
+                        half_dt: kick.then_some(0.5 * dt),
+                    },
+                );
+                (p.force, p.torque, p.vel, p.omega) = (force, torque, vel, omega);
+                (m1, t1, m2, bad)
+            }
+            ForceScheme::Gather => {
+                let t1 = Instant::now();
+                let mut force = std::mem::take(&mut p.force);
+                let mut torque = std::mem::take(&mut p.torque);
+                let m2 = gather_full(
+                    p,
+                    &mut self.neighbors,
+                    &env,
+                    GrainOut {
+                        force: &mut force,
+                        torque: &mut torque,
+                        walls: &mut self.wall_hist,
+                    },
+                );
+                p.force = force;
+                p.torque = torque;
+                let bad = if kick { integrate::kick(p, dt) } else { None };
+                (MaxOverlap::default(), t1, m2, bad)
+            }
         };
-        let t1 = Instant::now();
-        let mut force = std::mem::take(&mut p.force);
-        let mut torque = std::mem::take(&mut p.torque);
-        let m2 = gather_pass(
-            p,
-            &mut self.neighbors,
-            &env,
-            &self.slots,
-            GrainOut {
-                force: &mut force,
-                torque: &mut torque,
-                walls: &mut self.wall_hist,
-            },
-        );
-        p.force = force;
-        p.torque = torque;
         let m = if m2.overlap > m1.overlap
             || (m2.overlap == m1.overlap && (m2.i, m2.j) < (m1.i, m1.j))
         {
@@ -269,37 +305,38 @@ impl World {
         self.overlap_now = m;
         self.overlap_max = self.overlap_max.max(m.overlap);
         let t2 = Instant::now();
-        ((t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64())
+        ((t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64(), bad)
     }
 
     /// One time step of dt. The stages, in order (each timed into [`World::timings`]):
     ///
-    /// 1. **kick+drift**: v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v.
+    /// 1. **kick+drift**: v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v; the dashpots' predicted
+    ///    velocities; the two largest displacements since the last neighbour build.
     /// 2. **plate**: t += dt; the plate's height and exact velocity at the new time.
-    /// 3. **neighbours**: rebuild the Verlet list if the two largest displacements since the
-    ///    last build exceed the skin (histories carried over).
+    /// 3. **neighbours**: rebuild the Verlet list if those two displacements add up to more
+    ///    than the skin (histories carried over).
     /// 4. **pair forces**: the pair kernel on every listed pair (half-list scheme; the gather
     ///    scheme does this in stage 5).
-    /// 5. **gather+walls**: each grain's force and torque from its pairs, its wall and plate
-    ///    contacts, and gravity.
-    /// 6. **kick+guards**: v += (dt/2) F/m, ω += (dt/2) T/I; stop on a non-finite value or an
-    ///    overlap past the limit.
+    /// 5. **gather+walls+kick**: each grain's force and torque from its pairs, its wall and
+    ///    plate contacts and gravity; then v += (dt/2) F/m, ω += (dt/2) T/I, and a check that
+    ///    every value is finite.
+    /// 6. **guards**: stop on a non-finite value (naming step, grain, field) or on an overlap
+    ///    past the limit.
     pub fn step(&mut self) -> Result<(), DemError> {
         let dt = self.config.dt;
         let t0 = Instant::now();
-        kick_drift(&mut self.particles, dt);
+        let disp = kick_drift(&mut self.particles, dt, &self.neighbors.pos_at_build);
         let t1 = Instant::now();
         self.steps += 1;
         self.time += dt;
         self.plate_now = self.plate.at(self.time);
         let t2 = Instant::now();
-        if needs_rebuild(&self.neighbors, &self.particles) {
+        if exceeds_skin(&self.neighbors, disp) {
             rebuild(&mut self.neighbors, &mut self.particles, self.config.ly);
         }
         let t3 = Instant::now();
-        let (s4, s5) = self.forces();
+        let (s4, s5, bad) = self.forces(true);
         let t4 = Instant::now();
-        let bad = kick(&mut self.particles, dt);
         let result = self.guard(bad);
         let t5 = Instant::now();
         let s = &mut self.timings.seconds;
@@ -313,7 +350,7 @@ impl World {
         result
     }
 
-    fn guard(&self, bad: Option<super::integrate::NonFiniteAt>) -> Result<(), DemError> {
+    fn guard(&self, bad: Option<NonFiniteAt>) -> Result<(), DemError> {
         if let Some(b) = bad {
             return Err(DemError::NonFinite {
                 step: self.steps,
@@ -365,7 +402,7 @@ impl World {
         self.particles.heap_bytes()
             + self.neighbors.heap_bytes()
             + self.wall_hist.capacity() * std::mem::size_of::<[ContactHistory; 3]>()
-            + self.slots.capacity() * std::mem::size_of::<PairForce>()
+            + (self.slots.capacity() + self.row_sums.capacity()) * std::mem::size_of::<PairForce>()
     }
 
     /// A digest of positions, velocities and angular velocities (bitwise), for determinism
