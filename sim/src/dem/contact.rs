@@ -196,22 +196,14 @@ pub struct TangentialArgs {
 
 /// Cundall-Strack tangential force on grain i (mg) and the updated history ξ (σ).
 ///
-/// ξ is first turned into the current tangent plane (its length kept), then advanced by v_t dt.
+/// ξ is first projected into the current tangent plane, then advanced by v_t dt.
 /// F_t = −k_t ξ − m_eff γ_t v_t (the dashpot's v_t at the force time); past the cap F_t is scaled to μ|F_n| and ξ is set to the
 /// spring length that, with the dashpot, gives exactly that force (as LAMMPS).
 #[inline]
 pub fn tangential_force(a: &TangentialArgs) -> (Vector3<f64>, Vector3<f64>) {
-    let mut xi = a.xi;
-    let len2 = xi.norm_squared();
-    if len2 > 0.0 {
-        let proj = xi - a.n * xi.dot(&a.n);
-        let p2 = proj.norm_squared();
-        xi = if p2 > 0.0 {
-            proj * (len2 / p2).sqrt()
-        } else {
-            Vector3::zeros()
-        };
-    }
+    // Into the current tangent plane (projection, as LAMMPS `gran/hooke/history`; the length
+    // lost is second order in the rotation per step).
+    let mut xi = a.xi - a.n * a.xi.dot(&a.n);
     xi += a.v_t * a.dt;
     let damp = a.v_t_dash * a.damping;
     let mut f = -(xi * a.k_t) - damp;
@@ -320,15 +312,15 @@ mod tests {
         let (f, xi) = tangential_force(&TangentialArgs { cap: 0.25, ..a });
         assert_relative_eq!(f.x, -0.25, max_relative = 1e-12);
         assert_relative_eq!(xi.x, 5e-4, max_relative = 1e-12);
-        // History rotated into the new tangent plane, length kept: ξ = (0.003, 0, 0.004)
-        // → (0.005, 0, 0) for n = z, no velocity.
+        // History projected into the new tangent plane: ξ = (0.003, 0, 0.004) → (0.003, 0, 0)
+        // for n = z, no velocity.
         let (_, xi) = tangential_force(&TangentialArgs {
             xi: Vector3::new(0.003, 0.0, 0.004),
             v_t: Vector3::zeros(),
             v_t_dash: Vector3::zeros(),
             ..a
         });
-        assert_relative_eq!(xi.x, 0.005, max_relative = 1e-12);
+        assert_relative_eq!(xi.x, 0.003, max_relative = 1e-12);
         assert_eq!(xi.z, 0.0);
     }
 }

@@ -165,7 +165,7 @@ pub fn pair_interaction(
     }
     let c = env.coeffs.get(p.species[i], p.species[j]);
     let r = r2.sqrt();
-    let n = d / r;
+    let n = d * (1.0 / r);
     let overlap = sum - r;
     // v_half moves the tangential spring; v_pred (at the force time) drives the dashpots.
     let v_rel = p.vel[i] - p.vel[j];
