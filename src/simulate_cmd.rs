@@ -142,6 +142,9 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
 fn resume(dir: &Path) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(dir.join("scene.toml")).with_context(|| format!("{}: no scene.toml (not a simulation folder)", dir.display()))?;
     let scene = SceneFile::from_toml(&text).with_context(|| format!("in {}/scene.toml", dir.display()))?.resolve()?;
+    if dir.join("run.toml").exists() {
+        bail!("{}: this run has finished (run.toml is there); nothing to resume", dir.display());
+    }
     let (lengths, bytes) = read_checkpoint(dir)?;
     let state = RunState::from_bytes(&scene, |p, t| prepare::driven(&scene, p, t), &bytes).with_context(|| format!("{}/checkpoint.bin", dir.display()))?;
     eprintln!("resuming {} at t = {:.6} s (checkpoint {})", dir.display(), scene.scales.time_to_si(state.world.time), state.progress.checkpoints);

@@ -2,6 +2,8 @@
 //! subcommand.
 
 mod common;
+mod dem;
 mod drive;
 mod render;
 mod track;
+mod simulate;

@@ -166,6 +166,9 @@ impl RunState {
                 self.progress.next_strobe += every;
             }
             if t >= self.progress.t_end - eps {
+                // A last checkpoint, so that the finished state can be inspected or extended.
+                self.progress.checkpoints += 1;
+                obs.checkpoint(self.to_bytes(scene))?;
                 return Ok(Ending::Finished);
             }
             if t >= next_ckpt - eps || stop.load(Ordering::Relaxed) {

@@ -67,7 +67,7 @@ fn resume_from_a_checkpoint_is_bit_identical() {
     assert_eq!(straight.run(&scene, &mut a, &stop).unwrap(), Ending::Finished);
     assert!(a.series.len() >= 40, "20 samples per T over 2 T: {}", a.series.len());
     assert!(a.strobes.len() >= 2);
-    assert_eq!(a.checkpoints.len(), 1, "one checkpoint after the first cycle");
+    assert_eq!(a.checkpoints.len(), 2, "one checkpoint after the first cycle, one at the end");
     // Resume from the checkpoint into a freshly built world of the same scene.
     let build = |p, t| prepare::driven(&scene, p, t);
     let mut resumed = RunState::from_bytes(&scene, build, &a.checkpoints[0]).unwrap();
