@@ -302,19 +302,29 @@ fn quiver_plot(path: &Path, g: &Grid, pairs: f64, xk: f64, sigma: f64) -> anyhow
         c.configure_mesh().x_desc("x (σ)").y_desc("z (σ)").draw().map_err(|e| anyhow!("{e}"))?;
         let mut vmax: f64 = 0.0;
         let mut arrows = Vec::new();
+        let mut filled: Vec<f64> = g.count.iter().copied().filter(|&c| c > 0.0).collect();
+        filled.sort_by(f64::total_cmp);
+        let dense = 0.3 * filled.get(filled.len() / 2).copied().unwrap_or(0.0);
         for iz in 0..g.nz {
             for ix in 0..g.nx {
                 let b = iz * g.nx + ix;
-                if g.count[b] > pairs * 0.05 {
+                if g.count[b] > dense.max(pairs * 0.05) {
                     let (ux, uz) = (g.ux[b] / g.count[b], g.uz[b] / g.count[b]);
                     vmax = vmax.max((ux * ux + uz * uz).sqrt());
                     arrows.push(((ix as f64 + 0.5) * g.dx / sigma, (iz as f64 + 0.5) * g.dz / sigma, ux, uz));
                 }
             }
         }
-        let scale = 0.9 / vmax.max(1e-12);
+        // Arrow length: the 90th percentile of the bins' speeds spans 0.9 of a cell; longer
+        // arrows (the few grains thrown high) are clipped at 1.5 cells.
+        let mut speeds: Vec<f64> = arrows.iter().map(|a| (a.2 * a.2 + a.3 * a.3).sqrt()).collect();
+        speeds.sort_by(f64::total_cmp);
+        let p90 = speeds.get(speeds.len() * 9 / 10).copied().unwrap_or(vmax).max(1e-12);
+        let scale = 0.9 / p90;
         for (x, z, ux, uz) in arrows {
-            let (ex, ez) = (x + ux * scale, z + uz * scale);
+            let len = (ux * ux + uz * uz).sqrt() * scale;
+            let clip = if len > 1.5 { 1.5 / len } else { 1.0 };
+            let (ex, ez) = (x + ux * scale * clip, z + uz * scale * clip);
             c.draw_series(std::iter::once(PathElement::new(vec![(x, z), (ex, ez)], BLUE.stroke_width(1)))).map_err(|e| anyhow!("{e}"))?;
             c.draw_series(std::iter::once(Circle::new((ex, ez), 2, BLUE.filled()))).map_err(|e| anyhow!("{e}"))?;
         }
