@@ -6,7 +6,9 @@
 #   sim/benches/peers/lammps_bench_layer.sh [CYCLES] [CORES]
 #
 # CYCLES: drive cycles to run (default 1; one cycle = 34,830 steps). CORES (default 1): also
-# compare kinkseg on CORES threads against LAMMPS on CORES MPI ranks.
+# compare kinkseg on CORES threads against LAMMPS on CORES MPI ranks. REPEATS (environment,
+# default 3): each code runs that many times, interleaved, and the best rate counts (shared
+# machines are noisy; best-of-N is the least disturbed run).
 # Installs LAMMPS with apt-get if `lmp` is missing. Both codes start from the same settled start
 # (written by `kinkseg bench dem --write-lammps`, never timed) with every grain moving with the
 # plate. LAMMPS: pair_style gran/hooke/history (the pair's k_n, γ_n), sidewalls as wall/gran and
@@ -18,16 +20,17 @@ set -euo pipefail
 cd "$(dirname "$0")/../../.."
 cycles="${1:-1}"
 cores="${2:-1}"
+repeats="${REPEATS:-3}"
 
 if ! command -v lmp >/dev/null 2>&1; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq lammps
 fi
 cargo build --release --bin kinkseg >&2
-k=target/release/kinkseg
+kbin=target/release/kinkseg
 dir=target/lammps-bench
 mkdir -p "$dir"
-"$k" bench dem --scene bench-layer --cycles "$cycles" --write-lammps "$dir" >&2
+"$kbin" bench dem --scene bench-layer --cycles "$cycles" --write-lammps "$dir" >&2
 
 cat > "$dir/in.bench" <<'LMP'
 # bench-layer in LAMMPS (reduced units σ = m = g = 1); parameters from params.lmp
@@ -70,24 +73,34 @@ lammps_rate() {  # $1 = ranks
   rate "$grains" "$steps" "$secs"
 }
 kinkseg_rate() {  # $1 = threads
-  "$k" bench dem --scene bench-layer --cycles "$cycles" --threads "$1" | tail -n 1 \
+  "$kbin" bench dem --scene bench-layer --cycles "$cycles" --threads "$1" | tail -n 1 \
     | sed -E 's/^particle_steps_per_s=([0-9.]+) .*/\1/'
 }
 
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
-echo "LAMMPS: $(lmp -h | sed -n 3p | sed 's/^ *//')"
-echo "kinkseg: $("$k" --version)"
+echo "LAMMPS: $(lmp -h | grep -m1 'Large-scale' | sed 's/.*Simulator - //')"
+echo "kinkseg: $("$kbin" --version)"
 echo "scene bench-layer: $grains grains, $steps steps ($cycles cycles)"
-k1=$(kinkseg_rate 1)
-l1=$(lammps_rate 1)
+max() { awk -v a="$1" -v b="$2" 'BEGIN { print (a > b ? a : b) }'; }
+best() {  # $1 = cores: best of $repeats interleaved runs of each; prints "kinkseg lammps"
+  local bk=0 bl=0 k l r
+  for r in $(seq 1 "$repeats"); do
+    k=$(kinkseg_rate "$1")
+    l=$(lammps_rate "$1")
+    echo "  run $r on $1 core(s): kinkseg $k, LAMMPS $l (load $(cut -d' ' -f1 /proc/loadavg))" >&2
+    bk=$(max "$bk" "$k")
+    bl=$(max "$bl" "$l")
+  done
+  echo "$bk $bl"
+}
+read -r k1 l1 < <(best 1)
 echo "kinkseg 1 thread: particle_steps_per_s=$k1"
 echo "LAMMPS  1 rank:   particle_steps_per_s=$l1"
 line="ratio_per_core_1=$(awk -v a="$k1" -v b="$l1" 'BEGIN { printf "%.2f", a / b }')"
 if [ "$cores" -gt 1 ]; then
-  kn=$(kinkseg_rate "$cores")
-  ln=$(lammps_rate "$cores")
+  read -r kn ln < <(best "$cores")
   echo "kinkseg $cores threads: particle_steps_per_s=$kn"
   echo "LAMMPS  $cores ranks:   particle_steps_per_s=$ln"
-  line="$line ratio_per_core_$cores=$(awk -v a="$kn" -v b="$ln" 'BEGIN { printf "%.2f", a / b }')"
+  line="$line ratio_per_core_$cores=$(awk -v a="$kn" -v b="$ln" 'BEGIN { printf "%.2f", a / (b * 1.0) }')"
 fi
 echo "$line"

@@ -157,6 +157,30 @@ impl LayerScene {
         p
     }
 
+    /// A compressed start for checks that need every grain to carry several contacts from the
+    /// first step: a simple cubic lattice of spacing 0.995 σ (1 σ across y) with seeded jitter
+    /// of ±0.003 σ and velocities in ±1 √(gσ); overlaps ≲ 0.01 σ, so the layer springs apart
+    /// chaotically.
+    pub fn pack_compressed(&self, z0: f64) -> Particles {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.seed ^ 0x9e37_79b9);
+        let s = 0.995;
+        let nx = ((self.lx - 1.0) / s).floor() as usize + 1;
+        let ny = self.ly.round() as usize;
+        let mut p = Particles::new();
+        for k in 0..self.grains() {
+            let (ix, iy, iz) = (k % nx, (k / nx) % ny, k / (nx * ny));
+            let mut jit = || rng.random_range(-0.003..0.003);
+            let x = Vector3::new(
+                0.5 + ix as f64 * s + jit(),
+                (iy as f64 + 0.5) * (self.ly / ny as f64) + jit(),
+                z0 + 0.5 + iz as f64 * s + jit(),
+            );
+            let v = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            p.push(&Species::UNIT, 0, x, v);
+        }
+        p
+    }
+
     /// The settled start: packed, then relaxed on the plate at rest at z_p(0) (module docs).
     pub fn settle(&self) -> Result<Particles, DemError> {
         let z0 = self.scales().length_to_red(self.drive()?.z(0.0));

@@ -18,8 +18,8 @@ fn run_on(threads: usize, scheme: ForceScheme, steps: u64) -> (u64, World) {
         .unwrap();
     pool.install(|| {
         let scene = mini();
-        // The packed (unsettled) lattice is enough: grains fall and collide.
-        let p = scene.pack(0.0);
+        // A compressed start: every grain carries several contacts from the first step.
+        let p = scene.pack_compressed(0.0);
         let mut w = scene.driven_world(p, scheme).unwrap();
         w.run_steps(steps).unwrap();
         (w.digest(), w)
@@ -39,6 +39,11 @@ fn bit_identical_for_1_2_3_threads_and_reruns() {
         assert_eq!(d1, d1b, "{scheme:?}: rerun");
         assert_eq!(w1.particles.pos, w3.particles.pos);
     }
+    // The digest sees summation order: the two schemes differ in it, and in the digest.
+    assert_ne!(
+        run_on(1, ForceScheme::HalfList, 3000).0,
+        run_on(1, ForceScheme::Gather, 3000).0
+    );
 }
 
 #[test]

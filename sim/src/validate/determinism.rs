@@ -1,6 +1,9 @@
 //! Thread-count determinism (DESIGN §6, issue 3): the same driven layer stepped on rayon pools
 //! of 1 and 3 threads, and again on 1, must give bit-identical positions, velocities and spins
-//! (FNV digest of the f64 bits), for both force schemes.
+//! (FNV digest of the f64 bits), for both force schemes. The layer starts compressed
+//! ([`crate::dem::scenes::LayerScene::pack_compressed`]) so that grains carry several contacts
+//! and sums in another order would show: the two schemes, which sum in different orders, give
+//! different digests (also a row), so equal digests across threads mean something.
 
 use super::{Row, on_threads};
 use crate::dem::ForceScheme;
@@ -9,16 +12,18 @@ use crate::dem::scenes::builtin;
 fn digest(threads: usize, scheme: ForceScheme, steps: u64) -> Result<u64, crate::dem::DemError> {
     on_threads(threads, || {
         let scene = builtin("bench-mini").expect("built-in");
-        let mut w = scene.driven_world(scene.pack(0.0), scheme)?;
+        let mut w = scene.driven_world(scene.pack_compressed(0.0), scheme)?;
         w.run_steps(steps)?;
         Ok(w.digest())
     })
 }
 
-/// Rows: 1 vs 3 threads and 1 vs 1 (rerun), per scheme, after 4,000 steps (20,000 in full).
+/// Rows: 1 vs 3 threads and 1 vs 1 (rerun), per scheme, after 10,000 steps (40,000 in full);
+/// and half list vs gather, which must differ (different summation orders).
 pub fn thread_count(quick: bool) -> Vec<Row> {
-    let steps = if quick { 4_000 } else { 20_000 };
+    let steps = if quick { 10_000 } else { 40_000 };
     let mut rows = Vec::new();
+    let mut first = Vec::new();
     for scheme in [ForceScheme::HalfList, ForceScheme::Gather] {
         let name = format!("determinism {scheme:?}, 96 grains, {steps} steps");
         let r = (|| {
@@ -30,6 +35,7 @@ pub fn thread_count(quick: bool) -> Vec<Row> {
         })();
         match r {
             Ok((a, b, c)) => {
+                first.push(a);
                 rows.push(Row::text(
                     &format!("{name}: 1 vs 3 threads"),
                     "bit-identical",
@@ -47,6 +53,15 @@ pub fn thread_count(quick: bool) -> Vec<Row> {
             }
             Err(e) => rows.push(Row::error(&name, &e)),
         }
+    }
+    if let [h, g] = first[..] {
+        rows.push(Row::text(
+            "determinism: digest sees summation order (half list vs gather)",
+            "different",
+            format!("{h:016x} vs {g:016x}"),
+            "must differ",
+            h != g,
+        ));
     }
     rows
 }
