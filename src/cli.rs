@@ -24,6 +24,8 @@ pub enum Command {
     Bench(crate::bench_cmd::BenchArgs),
     /// Run a DEM scene into a simulation folder (or --resume one).
     Simulate(crate::simulate_cmd::SimulateArgs),
+    /// The whole chain on the embedded default scene, ending in report.html.
+    Demo(crate::demo_cmd::DemoArgs),
     /// Analyse a simulation folder: u-field and rolls, |u|² profile, trapping zone width.
     Analyze(crate::analyze_sim::AnalyzeArgs),
     /// Render synthetic top-view frames with ground truth from a kinematic scene (or a DEM run).
@@ -42,6 +44,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Render(args) => crate::render_cmd::run(&args),
         Command::Simulate(args) => crate::simulate_cmd::run(&args),
         Command::Analyze(args) => crate::analyze_sim::run(&args),
+        Command::Demo(args) => crate::demo_cmd::run(&args),
         Command::Track(args) => crate::track_cmd::run(&args),
     }
 }

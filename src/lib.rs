@@ -5,6 +5,7 @@
 //! | module | job |
 //! |---|---|
 //! | [`cli`] | the command line: one subcommand per job |
+//! | [`demo_cmd`] | `kinkseg demo`: simulate → analyze → render → track → report.html |
 //! | [`drive_cmd`] | `kinkseg drive`: sample [`kinkseg_sim::drive`] into files |
 //! | [`drive_files`] | the WAV, CSV and Keysight .arb writers and the `<stem>.toml` sidecar |
 //! | [`plot`] | PNG plots with an embedded font |
@@ -25,6 +26,7 @@ pub mod analyze_sim;
 pub mod atomic;
 pub mod bench_cmd;
 pub mod cli;
+pub mod demo_cmd;
 pub mod drive_cmd;
 pub mod drive_files;
 pub mod frames_out;

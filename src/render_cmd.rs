@@ -124,7 +124,9 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         let sensor = adjust_sensor(kinkseg_sim::render::Sensor::lab_8bit(), args)?;
         prepare_out(&args.out, args.force)?;
         let source = crate::render_dem::DemFrames::load(dir, args.frames, args.px_per_sigma)?;
-        let look = kinkseg_sim::render::Look::lab(source.sigma_m);
+        // A DEM surface is a random packing, rougher than the kinematic lattice: occlusion over
+        // 1.5 σ and more ambient light keep the top grains' texture bright, as in the lab.
+        let look = kinkseg_sim::render::Look { occlusion_depth_m: 1.5 * source.sigma_m, ambient: 0.4, ..kinkseg_sim::render::Look::lab(source.sigma_m) };
         let job = Job { camera: source.camera.clone(), look, sensor, supersample: 2, seed: args.seed.unwrap_or(source.seed), frames: source.frames(), meta: source.meta.clone() };
         return write_all(&job, args, |k| source.spheres(k), |k| source.kink_points(k));
     }

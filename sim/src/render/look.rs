@@ -4,7 +4,9 @@
 //! Why two flat f/2 domains differ in brightness at a given strobe phase (directional light
 //! alone shades only slopes), in the order of their weight here:
 //! 1. **dilation**: the domain in flight is looser; gaps between the top grains show grains
-//!    lower down, which the neighbours shadow (ambient occlusion from the depth map, scale
+//!    lower down, which the neighbours shadow (ambient occlusion: light falls with the depth
+//!    below the local top over ±1 σ, the top taken from heights clipped at the local mean + σ
+//!    so that a few grains thrown high do not shadow a square; scale
 //!    [`Look::occlusion_depth_m`]): a looser layer has a darker, coarser texture;
 //! 2. **the slope at the kink** (Lambert shading of the height map's normals) and the dilated
 //!    down-flow there;
@@ -61,7 +63,7 @@ pub struct Look {
     pub light_distance_m: f64,
     /// Ambient (sky) light relative to the direct light (0…1).
     pub ambient: f64,
-    /// Depth below the local top of the layer over which a grain's light falls by 1/e (m).
+    /// Depth below the local top over which a grain's light falls by 1/e (m).
     pub occlusion_depth_m: f64,
     /// Appearance per species index.
     pub species: Vec<SpeciesLook>,

@@ -132,7 +132,37 @@ pub fn light_position(look: &Look, camera: &Camera, z_ref_m: f64) -> [f64; 3] {
     ]
 }
 
-/// Sliding maximum over a window of `2 half + 1` samples along rows then columns.
+/// Local mean of the surface height over a (2 half + 1)² box (running sums along rows, then
+/// columns; O(1) a sample). Samples where no grain is seen count at the lowest height seen.
+fn mean_filter(data: &[f32], w: usize, h: usize, half: usize) -> Vec<f32> {
+    let floor = data.iter().copied().filter(|v| v.is_finite()).fold(f32::INFINITY, f32::min);
+    let floor = if floor.is_finite() { f64::from(floor) } else { 0.0 };
+    let val = |v: f32| if v.is_finite() { f64::from(v) } else { floor };
+    let mut tmp = vec![0.0f64; data.len()];
+    let mut prefix = vec![0.0f64; w.max(h) + 1];
+    for r in 0..h {
+        for c in 0..w {
+            prefix[c + 1] = prefix[c] + val(data[r * w + c]);
+        }
+        for c in 0..w {
+            let (a, b) = (c.saturating_sub(half), (c + half + 1).min(w));
+            tmp[r * w + c] = (prefix[b] - prefix[a]) / (b - a) as f64;
+        }
+    }
+    let mut out = vec![0.0f32; data.len()];
+    for c in 0..w {
+        for r in 0..h {
+            prefix[r + 1] = prefix[r] + tmp[r * w + c];
+        }
+        for r in 0..h {
+            let (a, b) = (r.saturating_sub(half), (r + half + 1).min(h));
+            out[r * w + c] = ((prefix[b] - prefix[a]) / (b - a) as f64) as f32;
+        }
+    }
+    out
+}
+
+/// Sliding maximum over a (2 half + 1)² box, separable.
 fn max_filter(data: &[f32], w: usize, h: usize, half: usize) -> Vec<f32> {
     let mut tmp = vec![f32::NEG_INFINITY; data.len()];
     for r in 0..h {
@@ -146,12 +176,20 @@ fn max_filter(data: &[f32], w: usize, h: usize, half: usize) -> Vec<f32> {
     for c in 0..w {
         for r in 0..h {
             let (a, b) = (r.saturating_sub(half), (r + half + 1).min(h));
-            out[r * w + c] = (a..b)
-                .map(|k| tmp[k * w + c])
-                .fold(f32::NEG_INFINITY, f32::max);
+            out[r * w + c] = (a..b).map(|k| tmp[k * w + c]).fold(f32::NEG_INFINITY, f32::max);
         }
     }
     out
+}
+
+/// The local top of the surface that shadows a sample: the maximum over ±`half` samples of the
+/// heights clipped at the local mean + `clip` (m), so that a few grains thrown high above the
+/// layer do not darken a whole square around them, while a step in the surface (a kink between
+/// a landed and a flying domain) still shadows the grains beside it.
+fn local_top(height: &[f32], w: usize, h: usize, half: usize, clip: f64) -> Vec<f32> {
+    let mean = mean_filter(height, w, h, half);
+    let clipped: Vec<f32> = height.iter().zip(&mean).map(|(&v, &m)| if v.is_finite() { v.min(m + clip as f32) } else { v }).collect();
+    max_filter(&clipped, w, h, half)
 }
 
 /// Draws the small grains (`layer`) and the large grains (`large`) into a radiance image.
@@ -216,7 +254,7 @@ pub fn draw(
     };
     let light = light_position(look, camera, z_ref);
     let sigma_s = layer.radius.iter().copied().fold(0.0, f64::max) * 2.0 / m_per_s;
-    let local_top = max_filter(&height, w, h, (sigma_s.round() as usize).max(1));
+    let local_top = local_top(&height, w, h, (sigma_s.round() as usize).max(1), sigma_s * m_per_s);
     let mut fine = vec![GAP_RADIANCE; w * h];
     for (i, v) in fine.iter_mut().enumerate() {
         let k = owner[i];
