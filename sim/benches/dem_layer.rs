@@ -11,8 +11,12 @@ use kinkseg_sim::dem::scenes::{builtin, start_from_text, start_to_text};
 use kinkseg_sim::dem::{ForceScheme, STAGES};
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
-    let scene = builtin(args.first().map_or("bench-layer", |s| s.as_str())).expect("a built-in scene");
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
+    let scene =
+        builtin(args.first().map_or("bench-layer", |s| s.as_str())).expect("a built-in scene");
     let cycles: f64 = args.get(1).map_or(0.25, |s| s.parse().expect("cycles"));
     let threads: Vec<usize> = args
         .get(2)
@@ -33,7 +37,10 @@ fn main() {
     let cache = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../target-sim")
         .join(format!("{}-start-v1.txt", scene.name));
-    let start = match std::fs::read_to_string(&cache).ok().and_then(|t| start_from_text(&scene, &t)) {
+    let start = match std::fs::read_to_string(&cache)
+        .ok()
+        .and_then(|t| start_from_text(&scene, &t))
+    {
         Some(p) => p,
         None => {
             eprintln!("settling {} (untimed)...", scene.name);
@@ -45,7 +52,10 @@ fn main() {
     let steps = (cycles * scene.steps_per_cycle()).round() as u64;
     for &scheme in &schemes {
         for &t in &threads {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap();
             let (rate, w) = pool.install(|| {
                 let mut w = scene.driven_world(start.clone(), scheme).expect("world");
                 let t0 = Instant::now();

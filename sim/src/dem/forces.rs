@@ -9,8 +9,12 @@
 //!   evaluations of a pair are exact mirror images in IEEE arithmetic (every step of the kernel
 //!   is antisymmetric under i ↔ j), so Newton's third law holds bitwise.
 //!
-//! Both are bit-identical for any thread count. The default is chosen by measurement
-//! (`kinkseg bench dem --scheme`, see the README).
+//! Both are bit-identical for any thread count. Chosen by measurement: on `bench-layer`
+//! (3,200 grains, 1 thread, best of 3, `cargo bench -p kinkseg-sim --bench dem_layer --
+//! bench-layer 0.1 1 half,gather`, 2-core Xeon shared with other builds, load ≈ 5) the half
+//! list ran 10.8 M particle-steps/s and the gather 9.0 M: [`ForceScheme::HalfList`] is the
+//! default. (Cell colouring would also compute each pair once, but needs grains sorted by
+//! cell and slabs written from two threads' ranges; not built.)
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
