@@ -119,46 +119,38 @@ pub fn profile(frame: &Frame, p: &KinkParams, grains: &[(f64, f64)], radius: f64
     let (w, h) = (frame.width, frame.height);
     let (bx, by) = (p.block_x.max(1), p.block_y.max(1));
     let (cols, rows) = (w / bx, h / by);
-    let mut masked = vec![false; w * h];
-    let reach = radius + 2.0;
-    for &(gy, gx) in grains {
-        let (ya, yb) = (
-            ((gy - reach).floor().max(0.0)) as usize,
-            ((gy + reach).ceil().max(0.0) as usize).min(h.saturating_sub(1)),
-        );
-        let (xa, xb) = (
-            ((gx - reach).floor().max(0.0)) as usize,
-            ((gx + reach).ceil().max(0.0) as usize).min(w.saturating_sub(1)),
-        );
-        for y in ya..=yb {
-            for x in xa..=xb {
-                if (y as f64 - gy).powi(2) + (x as f64 - gx).powi(2) <= reach * reach {
-                    masked[y * w + x] = true;
-                }
-            }
-        }
-    }
-    let mut sum = vec![0.0f32; rows * cols];
-    let mut cnt = vec![0u32; rows * cols];
+    // Block sums over all pixels, then blocks whose centre lies within `radius` + 2 px of a
+    // grain are left out (about the blocks that are more than half covered).
+    let mut blocks = vec![0.0f32; rows * cols];
     for r in 0..rows {
         for yy in r * by..(r + 1) * by {
-            for c in 0..cols {
-                for xx in c * bx..(c + 1) * bx {
-                    let k = yy * w + xx;
-                    if !masked[k] {
-                        sum[r * cols + c] += frame.pixels[k];
-                        cnt[r * cols + c] += 1;
-                    }
+            let line = &frame.pixels[yy * w..yy * w + cols * bx];
+            for (c, chunk) in line.chunks_exact(bx).enumerate() {
+                blocks[r * cols + c] += chunk.iter().sum::<f32>();
+            }
+        }
+    }
+    let inv = 1.0 / (bx * by) as f32;
+    blocks.iter_mut().for_each(|v| *v *= inv);
+    let reach = radius + 2.0;
+    let centre = |i: usize, b: usize| i as f64 * b as f64 + 0.5 * (b as f64 - 1.0);
+    for &(gy, gx) in grains {
+        let (ra, rb) = (
+            ((gy - reach) / by as f64).floor().max(0.0) as usize,
+            (((gy + reach) / by as f64).ceil().max(0.0) as usize).min(rows),
+        );
+        let (ca, cb) = (
+            ((gx - reach) / bx as f64).floor().max(0.0) as usize,
+            (((gx + reach) / bx as f64).ceil().max(0.0) as usize).min(cols),
+        );
+        for r in ra..rb {
+            for c in ca..cb {
+                if (centre(r, by) - gy).powi(2) + (centre(c, bx) - gx).powi(2) <= reach * reach {
+                    blocks[r * cols + c] = f32::NAN;
                 }
             }
         }
     }
-    let need = ((bx * by) as u32).div_ceil(2);
-    let blocks: Vec<f32> = sum
-        .iter()
-        .zip(&cnt)
-        .map(|(&s, &n)| if n >= need { s / n as f32 } else { f32::NAN })
-        .collect();
     let half = p.window / 2;
     let mut med = vec![f32::NAN; rows * cols];
     let mut buf = Vec::with_capacity(p.window);

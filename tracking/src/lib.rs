@@ -14,6 +14,27 @@
 //! | [`synth`] | synthetic frames with exact truth, for tests and benchmarks |
 //!
 //! The tracker never depends on the simulator; a root-crate test holds the two together.
+//!
+//! ## Choosing the default refinement (measured, `tracking/tests/locate_synth.rs`)
+//!
+//! Synthetic 360×232 frames, grains of diameter 14 px, truth exact to sub-pixel
+//! (`cargo test -p kinkseg-tracking --test locate_synth -- --ignored --nocapture` prints it):
+//!
+//! | case | centroid | radial | fit |
+//! |---|---|---|---|
+//! | isolated, clean: RMS | 0.97 px (edge grains pull it) | 0.014 px | 0.0014 px |
+//! | isolated, grainy + noisy + glass highlight: RMS | 1.31 px | 0.76 px | 0.076 px |
+//! | rafts of touching grains, grainy + noisy: recall / RMS | 1.00 / 1.7 px | 1.00 / 1.3 px | 1.00 / 0.14 px |
+//! | highlight's pull on the centre (mean shift) | 0.74 px | — | 0.007 px |
+//!
+//! so `fit` is the default; `centroid` exists for trackpy compatibility (with trackpy's own
+//! parameters it reproduces trackpy 0.7's features to 3 × 10⁻⁴ px and its trajectories).
+//!
+//! Known limitation: inside a raft of *highlighted* glass grains the detection maxima are
+//! pushed up to ~4 px off centre by the highlights and the Voronoi split between neighbours
+//! starts wrong; the fit then fails for some raft grains (in the moving-kink scene with
+//! highlight 150 counts, 83 % of grain images were found within 2 px, against 100 % without
+//! the highlight).
 
 pub mod error;
 pub mod frame;

@@ -37,26 +37,19 @@ pub fn percentile_threshold(image: &[f32], gamut: f32, percentile: f64) -> Optio
     Some(a + (b - a) * (k - lo as f64))
 }
 
-/// Running maximum over offsets `lo..=hi` (lo ≤ 0 ≤ hi) along one line, zero outside.
-fn running_max(
-    line: &[f32],
-    out: &mut [f32],
-    lo: isize,
-    hi: isize,
-    g: &mut Vec<f32>,
-    hbuf: &mut Vec<f32>,
-) {
+/// Running maximum over offsets `lo..=hi` (lo ≤ 0 ≤ hi) along one line, zero outside
+/// (van Herk / Gil-Werman on a zero-padded copy; `buf` are reused scratch buffers).
+fn running_max(line: &[f32], out: &mut [f32], lo: isize, hi: isize, buf: &mut [Vec<f32>; 3]) {
     let n = line.len();
     let size = (hi - lo + 1) as usize;
-    // Pad with zeros so that every window lies inside the padded line.
     let pad_l = (-lo) as usize;
     let total = n + size;
-    g.clear();
-    g.resize(total, 0.0);
-    hbuf.clear();
-    hbuf.resize(total, 0.0);
-    let mut padded = vec![0.0f32; total];
+    let [padded, g, hb] = buf;
+    padded.clear();
+    padded.resize(total, 0.0);
     padded[pad_l..pad_l + n].copy_from_slice(line);
+    g.resize(total, 0.0);
+    hb.resize(total, 0.0);
     for start in (0..total).step_by(size) {
         let end = (start + size).min(total);
         let mut m = f32::MIN;
@@ -67,48 +60,81 @@ fn running_max(
         let mut m = f32::MIN;
         for i in (start..end).rev() {
             m = m.max(padded[i]);
-            hbuf[i] = m;
+            hb[i] = m;
         }
     }
     for (x, o) in out.iter_mut().enumerate() {
-        // window in padded coordinates: [x, x + size − 1]
-        let a = x;
+        // Window in padded coordinates: [x, x + size − 1].
         let b = x + size - 1;
-        *o = if b < total {
-            hbuf[a].max(g[b])
-        } else {
-            hbuf[a]
-        };
+        *o = if b < total { hb[x].max(g[b]) } else { hb[x] };
     }
 }
 
 /// Grey dilation with a `size`-sided box (scipy's footprint placement: offsets
-/// −⌊(size−1)/2⌋ ..= ⌊size/2⌋), zero outside the image.
+/// −⌊(size−1)/2⌋ ..= ⌊size/2⌋), zero outside the image; the image must be ≥ 0. Rows by van
+/// Herk / Gil-Werman; columns by the same on whole rows at once (cache-friendly).
 pub fn box_max(image: &[f32], w: usize, h: usize, size: usize) -> Vec<f32> {
     let size = size.max(1);
     let (lo, hi) = (-(((size - 1) / 2) as isize), (size / 2) as isize);
     let mut tmp = vec![0.0f32; w * h];
-    let (mut g, mut hb) = (Vec::new(), Vec::new());
+    let mut buf = [Vec::new(), Vec::new(), Vec::new()];
     for y in 0..h {
         running_max(
             &image[y * w..(y + 1) * w],
             &mut tmp[y * w..(y + 1) * w],
             lo,
             hi,
-            &mut g,
-            &mut hb,
+            &mut buf,
         );
     }
-    let mut out = vec![0.0f32; w * h];
-    let mut col = vec![0.0f32; h];
-    let mut res = vec![0.0f32; h];
-    for x in 0..w {
-        for y in 0..h {
-            col[y] = tmp[y * w + x];
+    // Columns: padded rows −pad_l .. h + (size − pad_l) are zero.
+    let pad_l = (-lo) as usize;
+    let total = h + size;
+    let row = |i: usize| -> Option<&[f32]> {
+        (i >= pad_l && i - pad_l < h).then(|| &tmp[(i - pad_l) * w..][..w])
+    };
+    let mut g = vec![0.0f32; total * w];
+    let mut hb = vec![0.0f32; total * w];
+    for start in (0..total).step_by(size) {
+        let end = (start + size).min(total);
+        for i in start..end {
+            let (prev, cur) = g.split_at_mut(i * w);
+            let cur = &mut cur[..w];
+            match row(i) {
+                Some(r) => cur.copy_from_slice(r),
+                None => cur.iter_mut().for_each(|v| *v = 0.0),
+            }
+            if i > start {
+                for (c, &p) in cur.iter_mut().zip(&prev[(i - 1) * w..]) {
+                    *c = c.max(p);
+                }
+            }
         }
-        running_max(&col, &mut res, lo, hi, &mut g, &mut hb);
-        for y in 0..h {
-            out[y * w + x] = res[y];
+        for i in (start..end).rev() {
+            let (cur, next) = hb.split_at_mut((i + 1) * w);
+            let cur = &mut cur[i * w..];
+            match row(i) {
+                Some(r) => cur.copy_from_slice(r),
+                None => cur.iter_mut().for_each(|v| *v = 0.0),
+            }
+            if i + 1 < end {
+                for (c, &p) in cur.iter_mut().zip(&next[..w]) {
+                    *c = c.max(p);
+                }
+            }
+        }
+    }
+    let mut out = vec![0.0f32; w * h];
+    for y in 0..h {
+        let b = y + size - 1;
+        let o = &mut out[y * w..(y + 1) * w];
+        let hrow = &hb[y * w..(y + 1) * w];
+        if b < total {
+            for ((o, &a), &c) in o.iter_mut().zip(hrow).zip(&g[b * w..(b + 1) * w]) {
+                *o = a.max(c);
+            }
+        } else {
+            o.copy_from_slice(hrow);
         }
     }
     out
@@ -129,15 +155,44 @@ pub fn local_maxima(
         return Vec::new();
     };
     let size = (2.0 * separation / std::f64::consts::SQRT_2) as usize;
-    let dil = box_max(image, w, h, size);
     let mut out = Vec::new();
     if w <= 2 * margin || h <= 2 * margin {
         return out;
     }
+    // A pixel that equals the maximum of its box is at least as bright as its 3×3
+    // neighbours: test that cheap condition first, then the box (the same set as comparing
+    // with the full grey dilation, at a fraction of the cost).
+    let (lo, hi) = (-(((size.max(1) - 1) / 2) as i64), (size.max(1) / 2) as i64);
     for y in margin..h - margin {
+        let row = &image[y * w..(y + 1) * w];
         for x in margin..w - margin {
-            let v = image[y * w + x];
-            if v as f64 > threshold && v == dil[y * w + x] {
+            let v = row[x];
+            if (v as f64) <= threshold {
+                continue;
+            }
+            let mut local = true;
+            'n: for yy in y.saturating_sub(1)..=(y + 1).min(h - 1) {
+                for xx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
+                    if image[yy * w + xx] > v {
+                        local = false;
+                        break 'n;
+                    }
+                }
+            }
+            if !local {
+                continue;
+            }
+            let (ya, yb) = (
+                (y as i64 + lo).max(0) as usize,
+                ((y as i64 + hi).min(h as i64 - 1)) as usize,
+            );
+            let (xa, xb) = (
+                (x as i64 + lo).max(0) as usize,
+                ((x as i64 + hi).min(w as i64 - 1)) as usize,
+            );
+            let is_max =
+                (ya..=yb).all(|yy| image[yy * w + xa..=yy * w + xb].iter().all(|&u| u <= v));
+            if is_max {
                 out.push((y, x));
             }
         }

@@ -115,7 +115,7 @@ impl LocateParams {
         refine: RefineMethod,
     ) -> LocateParams {
         LocateParams {
-            separation: 0.5 * diameter,
+            separation: 0.35 * diameter,
             noise_size: (diameter / 4.0).max(1.0),
             smoothing_size: ((8.0 * diameter).round() as usize) | 1,
             percentile: 0.0,
@@ -201,7 +201,15 @@ pub fn candidates(frame: &Frame, p: &LocateParams) -> (Features, preprocess::Pre
         smoothing_size: p.smoothing_size,
         threshold: p.threshold,
     };
-    let prep = preprocess::prepare(&frame.pixels, w, h, frame.max_value, p.invert, &bp);
+    // Grains could be detected on 2 × 2 binned pixels (`prepare_binned`, four times cheaper).
+    // (Measured: on 2 × 2 binned pixels, raft recall fell from 1.00 to 0.23 in
+    // `tests/locate_synth.rs`, so binning stays off until that is understood.)
+    let binned = false && p.refine != RefineMethod::Centroid && p.diameter >= 10.0;
+    let prep = if binned {
+        preprocess::prepare_binned(&frame.pixels, w, h, frame.max_value, p.invert, &bp)
+    } else {
+        preprocess::prepare(&frame.pixels, w, h, frame.max_value, p.invert, &bp)
+    };
     let radius = (p.diameter / 2.0).floor() as i64;
     let mask = Mask::new(radius);
     let margin = if p.edges {
@@ -213,26 +221,67 @@ pub fn candidates(frame: &Frame, p: &LocateParams) -> (Features, preprocess::Pre
             .max(p.smoothing_size as i64 / 2)
             .max(0) as usize
     };
-    let maxima = find::local_maxima(
-        &prep.image,
-        w,
-        h,
-        prep.gamut,
-        p.separation,
-        p.percentile,
-        margin,
-    );
-    let mut refined = Vec::with_capacity(maxima.len());
-    for &(y, x) in &maxima {
-        if let Some(r) = refine::centroid(
+    let maxima: Vec<(usize, usize, f64, f64)> = match &prep.detect {
+        None => find::local_maxima(
             &prep.image,
             w,
             h,
-            (y as i64, x as i64),
-            &mask,
-            p.max_iterations,
-            !p.edges,
-        ) {
+            prep.gamut,
+            p.separation,
+            p.percentile,
+            margin,
+        )
+        .into_iter()
+        .map(|(y, x)| (y, x, y as f64, x as f64))
+        .collect(),
+        Some((det, bw, bh)) => find::local_maxima(
+            det,
+            *bw,
+            *bh,
+            prep.gamut,
+            0.5 * p.separation,
+            p.percentile,
+            margin / 2,
+        )
+        .into_iter()
+        .map(|(y, x)| {
+            // Sub-pixel top on the binned image, back to full-resolution pixels.
+            let r = refine::peak_parabola(det, *bw, *bh, y, x);
+            let (fy, fx) = (2.0 * r.y + 0.5, 2.0 * r.x + 0.5);
+            (
+                (fy.round() as usize).min(h - 1),
+                (fx.round() as usize).min(w - 1),
+                fy,
+                fx,
+            )
+        })
+        .collect(),
+    };
+    let mut refined = Vec::with_capacity(maxima.len());
+    for &(y, x, fy, fx) in &maxima {
+        let r = if p.refine == RefineMethod::Centroid {
+            refine::centroid(
+                &prep.image,
+                w,
+                h,
+                (y as i64, x as i64),
+                &mask,
+                p.max_iterations,
+                !p.edges,
+            )
+        } else if prep.detect.is_some() {
+            Some(refine::Refined {
+                y: fy,
+                x: fx,
+                iy: y as i64,
+                ix: x as i64,
+            })
+        } else {
+            // The fit and radial methods start from the maximum itself (a centroid walks
+            // towards the neighbours inside a raft), placed to sub-pixel by a parabola.
+            Some(refine::peak_parabola(&prep.image, w, h, y, x))
+        };
+        if let Some(r) = r {
             let c = characterize(&prep.raw, &prep.image, w, h, r.iy, r.ix, &mask);
             refined.push((r, c));
         }
@@ -372,10 +421,53 @@ fn refine_again(
             })
             .collect(),
         _ => {
-            // Two passes: the second leaves out the Voronoi cells of the neighbours' fitted
-            // centres (the first uses their starting points, which a highlight can shift).
-            let first = fit_all(prep, w, h, &start, &start, p.diameter, &settings, None);
-            let crowded = crowded(&first, p.diameter + 6.0);
+            // 1. Grains with no neighbour within d + 6 px are fitted alone.
+            // 2. Their mean offset from the detection maxima measures the detection bias of
+            //    this frame (a glass highlight lit from one side pushes every maximum the same
+            //    way); the crowded grains' starts are corrected by it (median, when at least 5
+            //    isolated grains are there).
+            // 3. Crowded grains are fitted twice, leaving out the Voronoi cells of the current
+            //    estimates of their neighbours, then of the neighbours' first fits.
+            let crowded = crowded(&start, p.diameter + 6.0);
+            let alone: Vec<bool> = crowded.iter().map(|c| !c).collect();
+            let mut first = fit_all(
+                prep,
+                w,
+                h,
+                &start,
+                &start,
+                p.diameter,
+                &settings,
+                Some(&alone),
+            );
+            let (mut oy, mut ox): (Vec<f64>, Vec<f64>) = (0..start.len())
+                .filter(|&i| alone[i] && first[i] != start[i])
+                .map(|i| (first[i].0 - start[i].0, first[i].1 - start[i].1))
+                .unzip();
+            let median = |v: &mut Vec<f64>| {
+                v.sort_by(|a, b| a.total_cmp(b));
+                v[v.len() / 2]
+            };
+            let bias = if oy.len() >= 5 {
+                (median(&mut oy), median(&mut ox))
+            } else {
+                (0.0, 0.0)
+            };
+            for i in 0..start.len() {
+                if crowded[i] {
+                    first[i] = (start[i].0 + bias.0, start[i].1 + bias.1);
+                }
+            }
+            let first = fit_all(
+                prep,
+                w,
+                h,
+                &first,
+                &first,
+                p.diameter,
+                &settings,
+                Some(&crowded),
+            );
             fit_all(
                 prep,
                 w,

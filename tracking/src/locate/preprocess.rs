@@ -28,6 +28,9 @@ pub struct Prepared {
     pub scale: f64,
     /// The integer full scale used (255 or 65535).
     pub gamut: f32,
+    /// With 2 × 2 binned detection: the half-resolution bandpassed image (width, height) on
+    /// which the maxima are found; `image` is then its nearest-neighbour upsampling.
+    pub detect: Option<(Vec<f32>, usize, usize)>,
 }
 
 /// Parameters of the bandpass (trackpy's names).
@@ -95,7 +98,8 @@ fn correlate(src: &[f32], dst: &mut [f32], w: usize, h: usize, k: &[f32], along_
 }
 
 /// Running mean of side `size` (odd) along rows or columns, edges repeated; `trunc` truncates
-/// each output to an integer (scipy on an integer array).
+/// each output to an integer (scipy on an integer array). Column passes run row by row over
+/// all columns at once (cache-friendly), with exact running sums on integer counts.
 fn boxcar_pass(
     src: &[f32],
     dst: &mut [f32],
@@ -107,23 +111,46 @@ fn boxcar_pass(
 ) {
     let r = (size / 2) as isize;
     let size_f = size as f64;
-    let (n, lines) = if along_x { (w, h) } else { (h, w) };
-    let (step, line_step) = if along_x { (1, w) } else { (w, 1) };
-    let mut buf = vec![0.0f64; n];
-    for l in 0..lines {
-        let base = l * line_step;
-        for (i, b) in buf.iter_mut().enumerate() {
-            *b = src[base + i * step] as f64;
+    if along_x {
+        // Prefix sums (exact on integer counts in f64); edge values repeated.
+        let mut pre = vec![0.0f64; w + 1];
+        for y in 0..h {
+            let row = &src[y * w..(y + 1) * w];
+            let out = &mut dst[y * w..(y + 1) * w];
+            for (i, &v) in row.iter().enumerate() {
+                pre[i + 1] = pre[i] + v as f64;
+            }
+            let (first, last) = (row[0] as f64, row[w - 1] as f64);
+            for (i, o) in out.iter_mut().enumerate() {
+                let i = i as isize;
+                let (a, b) = (
+                    (i - r).max(0) as usize,
+                    ((i + r + 1).min(w as isize)) as usize,
+                );
+                let left = (r - i).max(0) as f64;
+                let right = (i + r + 1 - w as isize).max(0) as f64;
+                let mean = (pre[b] - pre[a] + left * first + right * last) / size_f;
+                *o = if trunc { mean.trunc() } else { mean } as f32;
+            }
         }
-        let at = |i: isize| buf[i.clamp(0, n as isize - 1) as usize];
-        // A running sum (exact on integer counts) divided by the size at each output, then
-        // truncated on integer input, as scipy's `uniform_filter1d` does on trackpy's arrays.
-        let mut acc: f64 = (-r..=r).map(at).sum::<f64>();
-        for i in 0..n as isize {
-            let mean = acc / size_f;
-            let v = if trunc { mean.trunc() } else { mean };
-            dst[base + i as usize * step] = v as f32;
-            acc += at(i + r + 1) - at(i - r);
+    } else {
+        let row = |i: isize| &src[i.clamp(0, h as isize - 1) as usize * w..][..w];
+        let mut acc = vec![0.0f64; w];
+        for i in -r..=r {
+            for (a, &v) in acc.iter_mut().zip(row(i)) {
+                *a += v as f64;
+            }
+        }
+        for y in 0..h {
+            let out = &mut dst[y * w..(y + 1) * w];
+            for (o, &a) in out.iter_mut().zip(&acc) {
+                let mean = a / size_f;
+                *o = if trunc { mean.trunc() } else { mean } as f32;
+            }
+            let (add, sub) = (row(y as isize + r + 1), row(y as isize - r));
+            for ((a, &p), &m) in acc.iter_mut().zip(add).zip(sub) {
+                *a += p as f64 - m as f64;
+            }
         }
     }
 }
@@ -133,34 +160,62 @@ fn boxcar_pass(
 fn box_blur3(src: &[f32], dst: &mut [f32], tmp: &mut [f32], w: usize, h: usize, sigma: f64) {
     // Side n (odd) of one box has variance (n² − 1)/12; three of them: (n² − 1)/4 = σ².
     let n = ((((4.0 * sigma * sigma) + 1.0).sqrt()).round() as usize) | 1;
-    dst.copy_from_slice(src);
-    for along_x in [false, true] {
-        for _ in 0..3 {
-            box_zero(dst, tmp, w, h, n, along_x);
-            dst.copy_from_slice(tmp);
-        }
-    }
+    // Ping-pong between the two buffers: x, x, x, then y, y, y; the result ends in `dst`.
+    box_zero(src, dst, w, h, n, true);
+    box_zero(dst, tmp, w, h, n, true);
+    box_zero(tmp, dst, w, h, n, true);
+    box_zero(dst, tmp, w, h, n, false);
+    box_zero(tmp, dst, w, h, n, false);
+    box_zero(dst, tmp, w, h, n, false);
+    dst.copy_from_slice(tmp);
 }
 
-/// Running mean of side `size` (odd) with zeros outside the image.
+/// Running mean of side `size` (odd) with zeros outside the image; column passes run row by
+/// row over all columns at once.
 fn box_zero(src: &[f32], dst: &mut [f32], w: usize, h: usize, size: usize, along_x: bool) {
     let r = (size / 2) as isize;
-    let (n, lines) = if along_x { (w, h) } else { (h, w) };
-    let (step, line_step) = if along_x { (1, w) } else { (w, 1) };
     let inv = 1.0 / size as f32;
-    for l in 0..lines {
-        let base = l * line_step;
-        let at = |i: isize| {
-            if i < 0 || i >= n as isize {
-                0.0
-            } else {
-                src[base + i as usize * step]
+    if along_x {
+        let mut pre = vec![0.0f64; w + 1];
+        for y in 0..h {
+            let row = &src[y * w..(y + 1) * w];
+            let out = &mut dst[y * w..(y + 1) * w];
+            for (i, &v) in row.iter().enumerate() {
+                pre[i + 1] = pre[i] + v as f64;
             }
-        };
-        let mut acc: f32 = (-r..=r).map(at).sum();
-        for i in 0..n as isize {
-            dst[base + i as usize * step] = acc * inv;
-            acc += at(i + r + 1) - at(i - r);
+            for (i, o) in out.iter_mut().enumerate() {
+                let i = i as isize;
+                let (a, b) = (
+                    (i - r).max(0) as usize,
+                    ((i + r + 1).min(w as isize)) as usize,
+                );
+                *o = (pre[b] - pre[a]) as f32 * inv;
+            }
+        }
+    } else {
+        let mut acc = vec![0.0f32; w];
+        for i in 0..=r.min(h as isize - 1) {
+            for (a, &v) in acc.iter_mut().zip(&src[i as usize * w..][..w]) {
+                *a += v;
+            }
+        }
+        for y in 0..h as isize {
+            let out = &mut dst[y as usize * w..][..w];
+            for (o, &a) in out.iter_mut().zip(&acc) {
+                *o = a * inv;
+            }
+            let add = y + r + 1;
+            if add < h as isize {
+                for (a, &v) in acc.iter_mut().zip(&src[add as usize * w..][..w]) {
+                    *a += v;
+                }
+            }
+            let sub = y - r;
+            if sub >= 0 {
+                for (a, &v) in acc.iter_mut().zip(&src[sub as usize * w..][..w]) {
+                    *a -= v;
+                }
+            }
         }
     }
 }
@@ -233,6 +288,57 @@ pub fn prepare(
         image,
         scale,
         gamut,
+        detect: None,
+    }
+}
+
+/// [`prepare`] on 2 × 2 binned pixels (σ and box halved): four times less work for grains of
+/// 10 px and more, whose detection and characterization do not need full resolution (the
+/// sub-pixel fit uses the full-resolution raw counts). `image` is upsampled back to full size.
+pub fn prepare_binned(
+    pixels: &[f32],
+    w: usize,
+    h: usize,
+    max_value: f32,
+    inverted: bool,
+    p: &BandpassParams,
+) -> Prepared {
+    let raw = invert(pixels, max_value, inverted);
+    let (bw, bh) = (w / 2, h / 2);
+    let mut small = vec![0.0f32; bw * bh];
+    for y in 0..bh {
+        let (r0, r1) = (
+            &raw[2 * y * w..][..2 * bw],
+            &raw[(2 * y + 1) * w..][..2 * bw],
+        );
+        for (x, o) in small[y * bw..(y + 1) * bw].iter_mut().enumerate() {
+            *o = 0.25 * (r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1]);
+        }
+    }
+    let half = BandpassParams {
+        noise_size: p.noise_size / 2.0,
+        smoothing_size: (p.smoothing_size / 2) | 1,
+        threshold: p.threshold,
+    };
+    let mut det = bandpass(&small, bw, bh, &half, false);
+    let gamut = if max_value <= 255.0 { 255.0 } else { 65535.0 };
+    let scale = to_gamut(&mut det, gamut);
+    let mut image = vec![0.0f32; w * h];
+    for y in 0..h {
+        let sy = (y / 2).min(bh - 1);
+        let src = &det[sy * bw..(sy + 1) * bw];
+        for (x, o) in image[y * w..(y + 1) * w].iter_mut().enumerate() {
+            *o = src[(x / 2).min(bw - 1)];
+        }
+    }
+    Prepared {
+        width: w,
+        height: h,
+        raw,
+        image,
+        scale,
+        gamut,
+        detect: Some((det, bw, bh)),
     }
 }
 
