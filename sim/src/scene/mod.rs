@@ -77,6 +77,12 @@ pub struct LargeFile {
     /// Where they start: `surface` (on top of the small grains) or `bottom` (on the plate, under them).
     #[serde(default = "default_start")]
     pub start: String,
+    /// Left end of the band they start in (m); default the left wall.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_min_m: Option<f64>,
+    /// Right end of the band they start in (m); default the right wall.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_max_m: Option<f64>,
 }
 
 fn default_start() -> String {
@@ -135,6 +141,14 @@ pub struct ContactFile {
     /// Largest overlap allowed before the run stops, as a fraction of σ.
     #[serde(default = "default_overlap")]
     pub overlap_limit: f64,
+    /// Neighbour-list skin as a fraction of σ: larger rebuilds the list less often but holds
+    /// more pairs (a speed knob only; results stay exact, see `kinkseg bench dem`).
+    #[serde(default = "default_skin")]
+    pub neighbor_skin: f64,
+}
+
+fn default_skin() -> f64 {
+    0.1
 }
 
 fn default_steps() -> f64 {
@@ -325,6 +339,9 @@ impl SceneFile {
         if !(c.tangential_damping_ratio.is_finite() && c.tangential_damping_ratio >= 0.0) {
             return Err(bad("contact.tangential_damping_ratio", c.tangential_damping_ratio, "≥ 0"));
         }
+        if !(c.neighbor_skin > 0.0 && c.neighbor_skin <= 1.0) {
+            return Err(bad("contact.neighbor_skin", c.neighbor_skin, "0 < skin ≤ 1 σ"));
+        }
         if !(c.overlap_limit > 0.0 && c.overlap_limit < 0.5) {
             return Err(bad("contact.overlap_limit", c.overlap_limit, "0 < limit < 0.5 σ"));
         }
@@ -347,6 +364,10 @@ impl SceneFile {
             }
             if g.start != "surface" && g.start != "bottom" {
                 return Err(bad("large.start", &g.start, "`surface` or `bottom`"));
+            }
+            let (a, b) = (g.x_min_m.unwrap_or(0.0), g.x_max_m.unwrap_or(l.lx_m));
+            if !(a >= 0.0 && b <= l.lx_m && b - a >= g.diameter_m) {
+                return Err(bad("large.x_min_m", a, format!("a band [x_min_m, x_max_m] = [{a}, {b}] m inside [0, {}] m at least one diameter wide", l.lx_m)));
             }
             let d = scales.length_to_red(g.diameter_m);
             let rho = g.density_kg_m3 / l.density_kg_m3 * Species::UNIT.density;

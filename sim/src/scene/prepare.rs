@@ -45,13 +45,16 @@ pub fn pack(scene: &Scene, z0: f64) -> Particles {
     let place_large = |p: &mut Particles, rng: &mut ChaCha8Rng, z_floor: f64| -> f64 {
         let mut top = z_floor;
         for (k, s) in scene.species.iter().enumerate().skip(1) {
+            let g = &scene.file.large[k - 1];
+            let to_red = |m: f64| scene.scales.length_to_red(m);
+            let (x0, x1) = (g.x_min_m.map_or(0.0, to_red), g.x_max_m.map_or(scene.lx, to_red));
             let d = s.diameter * 1.1;
-            let nx = ((scene.lx - d) / d).floor().max(1.0) as usize + 1;
+            let nx = (((x1 - x0) - d) / d).floor().max(0.0) as usize + 1;
             let ny = ((scene.ly / d).floor() as usize).max(1);
             let dy = scene.ly / ny as f64;
             for n in 0..scene.counts[k] {
                 let (ix, iy, iz) = (n % nx, (n / nx) % ny, n / (nx * ny));
-                let x = 0.5 * d + ix as f64 * (scene.lx - d) / (nx.max(2) - 1) as f64 + rng.random_range(-0.02..0.02);
+                let x = x0 + 0.5 * d + ix as f64 * ((x1 - x0) - d) / (nx.max(2) - 1) as f64 + rng.random_range(-0.02..0.02);
                 let y = (iy as f64 + 0.5) * dy + rng.random_range(-0.02..0.02);
                 let z = z_floor + 0.5 * d + iz as f64 * d;
                 top = top.max(z + 0.5 * d);
@@ -89,6 +92,7 @@ fn config(scene: &Scene, dt: f64) -> WorldConfig {
         ly: scene.ly,
         sidewalls: Some(scene.lx),
         overlap_limit: scene.file.contact.overlap_limit,
+        skin: scene.file.contact.neighbor_skin,
         ..WorldConfig::DEFAULT
     }
 }
