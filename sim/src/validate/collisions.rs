@@ -12,7 +12,9 @@ use nalgebra::Vector3;
 
 use super::{Lab, Row};
 use crate::dem::contact::restitution_at;
-use crate::dem::{DemError, Material, Plate, Restitution, World};
+use crate::dem::{
+    CoeffTable, DemError, Material, Particles, Plate, Restitution, Species, World, WorldConfig,
+};
 
 /// The result of one impact: contact duration and the velocities before and after.
 struct Impact {
@@ -105,6 +107,98 @@ fn binary_once(material: Material, dt: f64, v: f64, gap: f64) -> Result<[f64; 2]
     })?;
     let e = (im.vel1[1].x - im.vel1[0].x) / (im.vel0[0].x - im.vel0[1].x);
     Ok([e, im.t_c])
+}
+
+/// Head-on collision of species `a` and `b` (constant e; `b = None`: `a` on the plate at rest)
+/// at closing speed 1 √(gσ): (e, t_c), phase mean.
+fn mixed_once(
+    material: Material,
+    a: Species,
+    b: Option<Species>,
+    gap: f64,
+) -> Result<[f64; 2], DemError> {
+    let species: Vec<Species> = std::iter::once(a).chain(b).collect();
+    let coeffs = CoeffTable::uniform(&species, &material);
+    let (ra, v) = (0.5 * a.diameter, 1.0);
+    let mut p = Particles::new();
+    let c = Vector3::new(10.0, 10.0, 10.0);
+    let plate = match b {
+        Some(b) => {
+            let rb = 0.5 * b.diameter;
+            // Equal and opposite momenta: closing speed v.
+            let (ma, mb) = (a.mass(), b.mass());
+            let (va, vb) = (v * mb / (ma + mb), v * ma / (ma + mb));
+            p.push(
+                &a,
+                0,
+                c - Vector3::x() * (ra + gap / 2.0),
+                Vector3::x() * va,
+            );
+            p.push(
+                &b,
+                1,
+                c + Vector3::x() * (rb + gap / 2.0),
+                -Vector3::x() * vb,
+            );
+            Plate::None
+        }
+        None => {
+            p.push(&a, 0, Vector3::new(10.0, 10.0, ra + gap), -Vector3::z() * v);
+            Plate::Static { z: 0.0 }
+        }
+    };
+    let config = WorldConfig {
+        dt: material.t_c / 50.0,
+        gravity: 0.0,
+        ly: 20.0,
+        ..WorldConfig::DEFAULT
+    };
+    let w = World::new(p, species, coeffs, config, plate)?;
+    let two = b.is_some();
+    let sum = ra + b.map_or(0.0, |b| 0.5 * b.diameter);
+    let im = impact(w, |w| {
+        let p = &w.particles;
+        if two {
+            (p.pos[1] - p.pos[0]).norm() - sum
+        } else {
+            p.pos[0].z - ra
+        }
+    })?;
+    let e = if two {
+        (im.vel1[1].x - im.vel1[0].x) / (im.vel0[0].x - im.vel0[1].x)
+    } else {
+        im.vel1[0].z / v
+    };
+    Ok([e, im.t_c])
+}
+
+/// Mixtures (DESIGN §5.2): per-pair coefficients make e and t_c the same for bronze-bronze,
+/// glass-bronze, glass-glass and glass-plate contacts. Glass: 650 µm, 2,500 kg/m³ against
+/// bronze σ = 165 µm, 8,300 kg/m³ (diameter 3.94 σ, mass 18.4 m). Constant e = 0.7, within
+/// 1.5 % (e) and 1 % (t_c).
+pub fn mixture(_quick: bool) -> Vec<Row> {
+    let m = constant(0.7);
+    let glass = Species {
+        diameter: 650.0 / 165.0,
+        density: Species::UNIT.density * 2500.0 / 8300.0,
+    };
+    let bronze = Species::UNIT;
+    let mut rows = Vec::new();
+    for (name, a, b) in [
+        ("glass-bronze", glass, Some(bronze)),
+        ("glass-glass", glass, Some(glass)),
+        ("glass-plate", glass, None),
+    ] {
+        let check = format!("mixture {name} v=1");
+        match phase_mean(1.0, m.t_c / 50.0, |gap| mixed_once(m, a, b, gap)) {
+            Ok([e, tc]) => {
+                rows.push(Row::relative(format!("{check}: e"), 0.7, e, 0.015));
+                rows.push(Row::relative(format!("{check}: t_c (τ)"), m.t_c, tc, 0.01));
+            }
+            Err(err) => rows.push(Row::error(&check, &err)),
+        }
+    }
+    rows
 }
 
 /// Binary head-on e and t_c for e ∈ {0.1, 0.5, 0.7, 0.9, 1.0} at several impact speeds
@@ -352,6 +446,10 @@ mod tests {
         }
     }
 
+    #[test]
+    fn mixture_all() {
+        all_pass(&mixture(false));
+    }
     #[test]
     fn head_on_quick() {
         all_pass(&head_on(true));

@@ -4,7 +4,7 @@
 //!
 //! | module | checks |
 //! |---|---|
-//! | [`collisions`] | binary head-on e and t_c, e(v) rule, grain-plate and grain-wall, oblique wall impact, sliding to rolling |
+//! | [`collisions`] | binary head-on e and t_c, e(v) rule, grain-plate and grain-wall, mixtures (glass-bronze), oblique wall impact, sliding to rolling |
 //! | [`energy`] | e = 1, μ = 0 box under gravity: energy conserved, no drift |
 //! | [`plate`] | lift-off phase, completely inelastic ball, thin layer f vs f/2 |
 //! | [`determinism`] | bit-identical for 1 and 3 threads, and on a rerun |
@@ -114,7 +114,7 @@ pub struct Group {
 }
 
 /// Every group, in table order.
-pub const GROUPS: [Group; 9] = [
+pub const GROUPS: [Group; 10] = [
     Group {
         name: "binary head-on",
         run: collisions::head_on,
@@ -126,6 +126,10 @@ pub const GROUPS: [Group; 9] = [
     Group {
         name: "grain-plate and grain-wall",
         run: collisions::walls,
+    },
+    Group {
+        name: "mixture",
+        run: collisions::mixture,
     },
     Group {
         name: "oblique wall impact",
