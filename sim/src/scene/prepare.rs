@@ -230,8 +230,8 @@ mod tests {
     use super::*;
     use crate::scene::SceneFile;
 
-    /// A narrow, coarse kinked layer: the preparation seeds one kink where asked and the
-    /// detector finds it. Slow (tens of seconds): `cargo test -p kinkseg-sim --release -- --ignored kink_seeding`.
+    /// A narrow, coarse kinked layer: the preparation seeds one kink where asked, the detector
+    /// finds it, and rendered frames of it show it. Slow (tens of seconds): `cargo test -p kinkseg-sim --release -- --ignored kink_seeding`.
     #[test]
     #[ignore]
     fn kink_seeding_makes_one_kink_where_asked() {
@@ -260,5 +260,29 @@ f2_cycles = 16
         let k = prep.kink.unwrap();
         eprintln!("{} grains, removed {}, kink at {:.2} σ, {:.1} s", w.particles.len(), prep.removed_at_seam, k.mean_x(), t.elapsed().as_secs_f64());
         assert!((k.mean_x() - 30.0).abs() < 7.5);
+        // DEM frames of the kinked layer show the kink: at three strobes one T apart, the
+        // darkest band of columns (smoothed over 2 σ) lies within 4 σ of the detected kink.
+        let mut w = w;
+        let s = scene.scales;
+        let cam = crate::render::Camera::new(360, 24, s.sigma_m / 6.0, [s.sigma_m / 12.0, s.sigma_m / 12.0]).unwrap();
+        let look = crate::render::Look { occlusion_depth_m: 1.5 * s.sigma_m, ambient: 0.4, ..crate::render::Look::lab(s.sigma_m) };
+        let sensor = crate::render::Sensor { shot_noise: false, read_noise_e: 0.0, vignetting: 0.0, psf_sigma_px: 0.0, ..crate::render::Sensor::lab_8bit() };
+        let mut seen = 0;
+        for frame in 0..3 {
+            run_to(&mut w, w.time + scene.period()).unwrap();
+            let mut layer = crate::render::Spheres::default();
+            for (i, p) in w.particles.pos.iter().enumerate() {
+                layer.push(i as u64, 0, [s.length_to_si(p.x), s.length_to_si(p.y.rem_euclid(scene.ly)), s.length_to_si(p.z)], s.length_to_si(w.particles.radius[i]));
+            }
+            let r = crate::render::render_frame(&cam, &look, &sensor, (&layer, &crate::render::Spheres::default()), 2, 0).unwrap();
+            let cols: Vec<f64> = (0..360).map(|c| (0..24).map(|row| f64::from(r.frame.data[row * 360 + c])).sum::<f64>()).collect();
+            let smooth: Vec<f64> = (0..360).map(|c| { let (a, b) = (c.saturating_sub(6), (c + 6).min(359)); cols[a..=b].iter().sum::<f64>() / (b - a + 1) as f64 }).collect();
+            let dark = (30..330).min_by(|&a, &b| smooth[a].total_cmp(&smooth[b])).unwrap() as f64 / 6.0;
+            eprintln!("frame {frame}: darkest band at {dark:.1} σ, kink at {:.1} σ", k.mean_x());
+            if (dark - k.mean_x()).abs() <= 4.0 {
+                seen += 1;
+            }
+        }
+        assert!(seen >= 2, "the kink shows in {seen} of 3 DEM frames");
     }
 }
