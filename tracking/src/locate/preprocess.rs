@@ -230,9 +230,10 @@ pub fn bandpass(
 ) -> Vec<f32> {
     let mut tmp = vec![0.0f32; w * h];
     let mut low = vec![0.0f32; w * h];
-    if p.noise_size > 1.5 {
+    if p.noise_size > 2.5 {
         // Wide lowpass: three running boxes whose variances add up to σ² (a Gaussian to a few
-        // per cent, at a cost independent of σ).
+        // per cent, at a cost independent of σ). Below σ = 2.5 px the odd box sides round too
+        // coarsely (σ = 1.75 came out 2.45, merging the grains of a raft): exact kernel there.
         box_blur3(raw, &mut low, &mut tmp, w, h, p.noise_size);
     } else if p.noise_size > 0.0 {
         let k = gaussian_kernel(p.noise_size);

@@ -291,7 +291,7 @@ pub fn fit(
     neighbours: &[(f64, f64)],
     s: &FitSettings,
 ) -> Option<DiskFit> {
-    let reach = s.radius + 3.0;
+    let reach = s.radius + 2.5;
     let (y0, x0) = start;
     let (ya, yb) = (
         ((y0 - reach).floor() as i64).max(0),
