@@ -176,16 +176,16 @@ fn report(
         scene.name, n, a.cycles, w.config.dt, w.config.scheme
     )?;
     let total = w.timings.total();
-    writeln!(out, "{:<14} {:>10} {:>7}", "stage", "seconds", "share")?;
+    writeln!(out, "{:<18} {:>10} {:>7}", "stage", "seconds", "share")?;
     for (k, name) in STAGES.iter().enumerate() {
         let s = w.timings.seconds[k];
         writeln!(
             out,
-            "{name:<14} {s:>10.3} {:>6.1}%",
+            "{name:<18} {s:>10.3} {:>6.1}%",
             100.0 * s / total.max(1e-300)
         )?;
     }
-    writeln!(out, "{:<14} {:>10.3}", "wall", wall)?;
+    writeln!(out, "{:<18} {:>10.3}", "wall", wall)?;
     writeln!(
         out,
         "neighbour rebuilds {} (every {:.0} steps), largest overlap {:.4} σ, memory {:.0} B/grain",
