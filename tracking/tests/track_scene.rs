@@ -16,9 +16,6 @@ const W: usize = 400;
 const H: usize = 256;
 const R: f64 = 7.0;
 const FRAMES: usize = 24;
-/// Glass highlight of the grains, counts. 0 here: with the highlight on, grains inside the raft
-/// start their fit too far off (see the crate docs: a known limitation).
-const HIGHLIGHT: f64 = 0.0;
 
 struct Scene {
     dir: PathBuf,
@@ -26,8 +23,8 @@ struct Scene {
     kinks: Vec<KinkShape>,
 }
 
-fn scene() -> Scene {
-    let dir = std::env::temp_dir().join(format!("kinkseg-scene-{}", std::process::id()));
+fn scene(name: &str, highlight: f64) -> Scene {
+    let dir = std::env::temp_dir().join(format!("kinkseg-scene-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -52,7 +49,7 @@ fn scene() -> Scene {
         let style = Style {
             kinks: vec![kink],
             domain_contrast: 40.0,
-            highlight: HIGHLIGHT,
+            highlight,
             ..Style::grainy(W, H)
         };
         let frame = render(&style, &all, k, 500 + k as u64);
@@ -99,7 +96,21 @@ fn run(dir: &std::path::Path, cfg: &TrackConfig) -> kinkseg_tracking::TrackOutpu
 
 #[test]
 fn moving_kink_scene_keeps_ids_and_finds_the_kink() {
-    let s = scene();
+    check_scene("plain", 0.0, 0.99, true);
+}
+
+/// The same scene with glass highlights of 150 counts (brighter than the layer) on every
+/// grain: inside the raft the highlights push the detection maxima off centre and a few fits
+/// fail (a known limitation, see the crate docs): 96 % of grain images are found within 2 px
+/// and some raft grains change id, which also disturbs the kink line beside the raft; only the
+/// isolated grains are held to one id each and the kink is not checked.
+#[test]
+fn moving_kink_scene_with_glass_highlights() {
+    check_scene("highlight", 150.0, 0.95, false);
+}
+
+fn check_scene(name: &str, highlight: f64, min_found: f64, raft_ids: bool) {
+    let s = scene(name, highlight);
     let out = run(&s.dir, &config());
     assert!(
         out.params.as_ref().unwrap().invert,
@@ -131,20 +142,31 @@ fn moving_kink_scene_keeps_ids_and_finds_the_kink() {
         "matched {matched} of {total} grain images; {} features",
         ft.frame.len()
     );
-    assert!(matched as f64 >= 0.99 * total as f64);
+    assert!(
+        matched as f64 >= min_found * total as f64,
+        "found {matched} of {total}"
+    );
+    // The raft's grains come first in the truth (15 of them).
+    let first = if raft_ids { 0 } else { 15 };
     let switched: Vec<_> = id_of_truth
         .iter()
         .enumerate()
+        .skip(first)
         .filter(|(_, ids)| ids.len() != 1)
         .collect();
     assert!(
         switched.is_empty(),
         "grains with more than one id: {switched:?}"
     );
-    assert!(
-        truth_of_id.values().all(|t| t.len() == 1),
-        "an id that jumps between grains"
-    );
+    if raft_ids {
+        assert!(
+            truth_of_id.values().all(|t| t.len() == 1),
+            "an id that jumps between grains"
+        );
+    }
+    if !raft_ids {
+        return; // with highlighted rafts the kink checks are not claimed (see above)
+    }
     // Kinks: one line per frame, one id, RMS ≤ 1 px.
     let k = &out.kinks;
     let ids: std::collections::BTreeSet<usize> = k.kink.iter().copied().collect();
@@ -178,7 +200,7 @@ fn moving_kink_scene_keeps_ids_and_finds_the_kink() {
 
 #[test]
 fn same_output_for_one_and_two_threads() {
-    let s = scene();
+    let s = scene("threads", 0.0);
     let a = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
