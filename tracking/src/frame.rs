@@ -131,7 +131,7 @@ impl FrameSelection {
     pub fn contains(&self, number: usize) -> bool {
         number >= self.start
             && self.end.is_none_or(|e| number < e)
-            && (number - self.start).is_multiple_of(self.step)
+            && (number - self.start) % self.step == 0
     }
 
     /// The selected numbers among `0..count`.

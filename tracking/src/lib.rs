@@ -30,11 +30,19 @@
 //! so `fit` is the default; `centroid` exists for trackpy compatibility (with trackpy's own
 //! parameters it reproduces trackpy 0.7's features to 3 × 10⁻⁴ px and its trajectories).
 //!
-//! Known limitation: inside a raft of *highlighted* glass grains the detection maxima are
-//! pushed up to ~4 px off centre by the highlights and the Voronoi split between neighbours
-//! starts wrong; the fit then fails for some raft grains (in the moving-kink scene with
-//! highlight 150 counts, 83 % of grain images were found within 2 px, against 100 % without
-//! the highlight).
+//! Known limitation: inside a raft of glass grains whose highlights are brighter than the layer
+//! the detection maxima are pushed off centre; the push is measured on the isolated grains of
+//! the frame and removed from every start, but a few raft fits still fail (in the moving-kink
+//! scene with highlights of 150 counts, 96 % of grain images are found within 2 px and some
+//! raft grains change id; without highlights 100 % and no id switch).
+//!
+//! Speed (`kinkseg bench track`, 1024×1024, 300 grains of 16 px, 2 threads): detection runs on
+//! 2 × 2 binned pixels for grains of 10 px and more; the robust fit is then most of the cost.
+//! Measured against trackpy 0.7 (numba) on the same frames, kinkseg is about 2× faster, not the
+//! 10× the issue targets (README has the table).
+
+// Numerical kernels index several arrays in step; index loops read clearer there.
+#![allow(clippy::needless_range_loop)]
 
 pub mod error;
 pub mod frame;

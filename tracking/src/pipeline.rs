@@ -46,7 +46,7 @@ pub struct LocateOptions {
     pub diameter: Option<f64>,
     /// Dark or bright grains.
     pub invert: Invert,
-    /// Minimum separation, px; default d + 1 for `centroid` (trackpy), 0.7 d otherwise.
+    /// Minimum separation, px; default d + 1 for `centroid` (trackpy), 0.35 d otherwise.
     pub separation: Option<f64>,
     /// Minimum mass; `None`: automatic (Otsu on the first frame, see `estimate`).
     pub minmass: Option<f64>,

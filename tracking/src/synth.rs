@@ -267,6 +267,7 @@ pub fn scatter(
 
 /// A hexagonal raft of touching grains (centre spacing = `spacing`) of `cols` × `rows` around
 /// (x0, y0), each centre jittered by up to `jitter` px.
+#[allow(clippy::too_many_arguments)] // a test-scene helper: every number is a plain geometric one
 pub fn raft(
     x0: f64,
     y0: f64,

@@ -257,7 +257,7 @@ fn video_through_ffmpeg_or_a_clear_error() {
         for k in 0..3 {
             save_png8(
                 &d.join(format!("v{k}.png")),
-                &pattern(W + 1, H + 1, k, 255)[..W * H].to_vec(),
+                &pattern(W + 1, H + 1, k, 255)[..W * H],
             );
         }
         let out = d.join("v.mkv");

@@ -142,7 +142,7 @@ impl Linker {
                 }
             }
         }
-        edges.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        edges.sort_by_key(|e| (e.0, e.1));
         let mut dest_of: Vec<Option<usize>> = vec![None; ns];
         self.solve(&edges, ns, sr, &mut dest_of);
         // 4. Update tracks and ids.

@@ -101,9 +101,10 @@ impl LocateParams {
         }
     }
 
-    /// kinkseg's defaults for granular frames: separation 0.5 d (touching grains in a raft are
+    /// kinkseg's defaults for granular frames: separation 0.35 d (touching grains in a raft are
     /// one diameter apart, and a glass grain's highlight can push the maximum of the smoothed
-    /// grain a quarter diameter off its centre), a lowpass of σ = d/4 (it calms the small grains' texture and keeps
+    /// grain a quarter diameter off its centre; duplicates on one grain merge after the fit), a
+    /// lowpass of σ = d/4 (it calms the small grains' texture and keeps
     /// a maximum near the centre of every grain of a raft, whose gaps it darkens), a background
     /// box of 8d + 1 (wide enough that a raft's inner grains are not subtracted away), no
     /// percentile cut (`minmass` does that job: a raft's inner grains are fainter than its
@@ -137,7 +138,7 @@ impl LocateParams {
         if !(self.diameter >= 3.0 && self.diameter.is_finite()) {
             return bad("--diameter", self.diameter.to_string(), "at least 3 px");
         }
-        if !(self.separation >= 0.0) {
+        if self.separation.is_nan() || self.separation < 0.0 {
             return bad("--separation", self.separation.to_string(), "non-negative");
         }
         if self.smoothing_size % 2 == 0 || (self.smoothing_size as f64) <= self.noise_size {
