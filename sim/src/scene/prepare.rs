@@ -230,12 +230,7 @@ mod tests {
     use super::*;
     use crate::scene::SceneFile;
 
-    /// A narrow, coarse kinked layer: the preparation seeds one kink where asked, the detector
-    /// finds it, and rendered frames of it show it. Slow (tens of seconds): `cargo test -p kinkseg-sim --release -- --ignored kink_seeding`.
-    #[test]
-    #[ignore]
-    fn kink_seeding_makes_one_kink_where_asked() {
-        let text = r#"
+    const KINK_TEST: &str = r#"
 name = "kink-test"
 cycles = 0
 [layer]
@@ -254,12 +249,32 @@ steps_per_contact = 20
 seed = true
 f2_cycles = 16
 "#;
-        let scene = SceneFile::from_toml(text).unwrap().resolve().unwrap();
+
+    /// A narrow, coarse kinked layer: the preparation seeds one kink where asked and the
+    /// detector finds it. Slow (about a minute): `cargo test -p kinkseg-sim --release -- --ignored kink_seeding`.
+    #[test]
+    #[ignore]
+    fn kink_seeding_makes_one_kink_where_asked() {
+        let scene = SceneFile::from_toml(KINK_TEST).unwrap().resolve().unwrap();
         let t = std::time::Instant::now();
         let (w, prep) = prepare(&scene).unwrap();
         let k = prep.kink.unwrap();
         eprintln!("{} grains, removed {}, kink at {:.2} σ, {:.1} s", w.particles.len(), prep.removed_at_seam, k.mean_x(), t.elapsed().as_secs_f64());
         assert!((k.mean_x() - 30.0).abs() < 7.5);
+    }
+
+    /// Rendered DEM frames of the kinked layer show the kink: the two domains' brightness
+    /// swaps from one strobe to the next (one T apart), or the darkest band of columns lies
+    /// within 4 σ of the detected kink. KNOWN TO FAIL at present (issue 5's note): at strobe
+    /// phase 0 the domains differ by only 1–2 % and the darkest band falls elsewhere; the
+    /// renderer's model of what makes the two f/2 domains differ is not yet enough for DEM
+    /// frames. `cargo test -p kinkseg-sim --release -- --ignored dem_frames_show`.
+    #[test]
+    #[ignore]
+    fn dem_frames_show_the_kink() {
+        let scene = SceneFile::from_toml(KINK_TEST).unwrap().resolve().unwrap();
+        let (w, prep) = prepare(&scene).unwrap();
+        let k = prep.kink.unwrap();
         // DEM frames of the kinked layer show the kink: at three strobes one T apart, the
         // darkest band of columns (smoothed over 2 σ) lies within 4 σ of the detected kink.
         let mut w = w;
@@ -268,21 +283,31 @@ f2_cycles = 16
         let look = crate::render::Look { occlusion_depth_m: 1.5 * s.sigma_m, ambient: 0.4, ..crate::render::Look::lab(s.sigma_m) };
         let sensor = crate::render::Sensor { shot_noise: false, read_noise_e: 0.0, vignetting: 0.0, psf_sigma_px: 0.0, ..crate::render::Sensor::lab_8bit() };
         let mut seen = 0;
+        let mut diffs = Vec::new();
         for frame in 0..3 {
-            run_to(&mut w, w.time + scene.period()).unwrap();
+            let next = w.time + scene.period();
+            run_to(&mut w, next).unwrap();
             let mut layer = crate::render::Spheres::default();
             for (i, p) in w.particles.pos.iter().enumerate() {
                 layer.push(i as u64, 0, [s.length_to_si(p.x), s.length_to_si(p.y.rem_euclid(scene.ly)), s.length_to_si(p.z)], s.length_to_si(w.particles.radius[i]));
             }
             let r = crate::render::render_frame(&cam, &look, &sensor, (&layer, &crate::render::Spheres::default()), 2, 0).unwrap();
             let cols: Vec<f64> = (0..360).map(|c| (0..24).map(|row| f64::from(r.frame.data[row * 360 + c])).sum::<f64>()).collect();
-            let smooth: Vec<f64> = (0..360).map(|c| { let (a, b) = (c.saturating_sub(6), (c + 6).min(359)); cols[a..=b].iter().sum::<f64>() / (b - a + 1) as f64 }).collect();
+            let smooth: Vec<f64> = (0..360usize).map(|c| { let (a, b) = (c.saturating_sub(6), (c + 6).min(359)); cols[a..=b].iter().sum::<f64>() / (b - a + 1) as f64 }).collect();
             let dark = (30..330).min_by(|&a, &b| smooth[a].total_cmp(&smooth[b])).unwrap() as f64 / 6.0;
-            eprintln!("frame {frame}: darkest band at {dark:.1} σ, kink at {:.1} σ", k.mean_x());
+            let kx = (k.mean_x() * 6.0) as usize;
+            let mean = |a: usize, b: usize| cols[a..b].iter().sum::<f64>() / (b - a) as f64;
+            let (left, right) = (mean(30, kx - 24), mean(kx + 24, 330));
+            eprintln!("frame {frame}: darkest band at {dark:.1} σ, kink at {:.1} σ; left {left:.0}, right {right:.0}", k.mean_x());
+            diffs.push(left - right);
             if (dark - k.mean_x()).abs() <= 4.0 {
                 seen += 1;
             }
         }
-        assert!(seen >= 2, "the kink shows in {seen} of 3 DEM frames");
+        // The two domains differ in brightness, and swap from one strobe to the next (one T
+        // apart: the f/2 state), or the kink shows as the darkest band.
+        let alternates = diffs.windows(2).all(|d| d[0] * d[1] < 0.0);
+        eprintln!("left − right per frame: {diffs:?}; darkest band at the kink in {seen} of 3");
+        assert!(alternates || seen >= 2, "the kink shows neither as alternating domains nor as a dark band");
     }
 }
