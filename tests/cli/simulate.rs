@@ -7,27 +7,7 @@ use std::process::Command;
 
 use crate::common::{kinkseg, scratch, text};
 
-const TINY: &str = r#"
-name = "tiny"
-cycles = 4
-[layer]
-sigma_m = 165e-6
-density_kg_m3 = 8300
-lx_m = 1.98e-3
-ly_m = 0.66e-3
-depth = 3
-[drive]
-frequency_hz = 69
-a_max_g = 3.0
-[contact]
-contact_time_s = 4.1e-5
-steps_per_contact = 20
-[kink]
-seed = false
-f2_cycles = 1
-[output]
-checkpoint_every_cycles = 1
-"#;
+const TINY: &str = include_str!("../../data/fixtures/tiny-scene.toml");
 
 fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))

@@ -6,27 +6,7 @@ use std::sync::atomic::AtomicBool;
 use super::*;
 use crate::scene::{SceneFile, prepare};
 
-const TINY: &str = r#"
-name = "tiny"
-cycles = 2
-[layer]
-sigma_m = 165e-6
-density_kg_m3 = 8300
-lx_m = 1.32e-3
-ly_m = 0.66e-3
-depth = 2
-[drive]
-frequency_hz = 69
-a_max_g = 3.0
-[contact]
-contact_time_s = 4.1e-5
-steps_per_contact = 20
-[kink]
-seed = false
-f2_cycles = 1
-[output]
-checkpoint_every_cycles = 1
-"#;
+const TINY: &str = include_str!("../../../data/fixtures/tiny-scene.toml");
 
 #[derive(Default)]
 struct Mem {
