@@ -47,8 +47,11 @@ pub fn style(kink: KinkShape) -> Style {
     }
 }
 
+/// One truth row: frame, grain id, x, y (px), whether the grain is in a raft.
+pub type TruthRow = (usize, usize, f64, f64, bool);
+
 /// Writes the frames and the truth into `dir/frames`; returns the truth rows.
-fn generate(dir: &Path, frames: usize) -> anyhow::Result<Vec<(usize, usize, f64, f64, bool)>> {
+fn generate(dir: &Path, frames: usize) -> anyhow::Result<Vec<TruthRow>> {
     let fdir = dir.join("frames");
     std::fs::create_dir_all(&fdir)?;
     // Three rafts of 4×5 touching grains on the kink, 240 loose grains away from it.
@@ -90,7 +93,7 @@ fn generate(dir: &Path, frames: usize) -> anyhow::Result<Vec<(usize, usize, f64,
             g.y = (g.y + 2.0 * (u[2 * i + 1] - 0.5)).clamp(RADIUS, SIDE as f64 - 1.0 - RADIUS);
         }
     }
-    let rows: Vec<anyhow::Result<Vec<(usize, usize, f64, f64, bool)>>> = states
+    let rows: Vec<anyhow::Result<Vec<TruthRow>>> = states
         .par_iter()
         .enumerate()
         .map(|(k, (kink, rafts, loose))| {
