@@ -28,6 +28,8 @@ pub enum Command {
     Demo(crate::demo_cmd::DemoArgs),
     /// Analyse a simulation folder: u-field and rolls, |u|² profile, trapping zone width.
     Analyze(crate::analyze_sim::AnalyzeArgs),
+    /// Measure the kink's speed against a constant Δφ with the DEM (the steering law).
+    KinkSpeed(crate::kink_speed::KinkSpeedArgs),
     /// Render synthetic top-view frames with ground truth from a kinematic scene (or a DEM run).
     Render(crate::render_cmd::RenderArgs),
     /// Locate and link grains and find kink lines in frames (folder, glob, multi-page TIFF,
@@ -45,6 +47,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(args) => crate::simulate_cmd::run(&args),
         Command::Analyze(args) => crate::analyze_sim::run(&args),
         Command::Demo(args) => crate::demo_cmd::run(&args),
+        Command::KinkSpeed(args) => crate::kink_speed::run(&args),
         Command::Track(args) => crate::track_cmd::run(&args),
     }
 }

@@ -13,6 +13,7 @@
 //! | [`bench_cmd`] | `kinkseg bench dem`: DEM throughput on built-in scenes |
 //! | [`render_cmd`] | `kinkseg render`: frames + truth + camera.toml from a scene |
 //! | [`render_dem`] | a simulation folder's strobes as spheres to render |
+//! | [`kink_speed`] | `kinkseg kink-speed`: kink speed against a constant Δφ (DEM) |
 //! | [`frames_out`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
 //! | [`simulate_cmd`] | `kinkseg simulate`: prepare, run, checkpoint, resume |
 //! | [`sim_out`] | the files of a simulation folder, converted to SI |
@@ -30,6 +31,7 @@ pub mod demo_cmd;
 pub mod drive_cmd;
 pub mod drive_files;
 pub mod frames_out;
+pub mod kink_speed;
 pub mod plot;
 pub mod validate_cmd;
 pub mod render_cmd;

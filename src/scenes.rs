@@ -28,6 +28,7 @@ pub const DEM: &[BuiltIn] = &[
     BuiltIn { name: "paper-fig2", toml: include_str!("../data/scenes/paper-fig2.toml") },
     BuiltIn { name: "bidisperse-kink", toml: include_str!("../data/scenes/bidisperse-kink.toml") },
     BuiltIn { name: "bench-layer", toml: include_str!("../data/scenes/bench-layer.toml") },
+    BuiltIn { name: "kink-steer", toml: include_str!("../data/scenes/kink-steer.toml") },
 ];
 
 /// The built-in DEM scene called `name`.
