@@ -1,0 +1,130 @@
+//! Linking and kink details the scene tests do not isolate: the assignment is optimal, not
+//! greedy; an oversize subnetwork is split (and counted) instead of failing, and its links stay
+//! right; memory bridges a gap; the period-difference kink method finds a kink whose domains
+//! swap brightness from one period to the next, with the same brightness levels on average.
+
+use kinkseg_tracking::kinks::{KinkParams, KinkTracker, detect, profile};
+use kinkseg_tracking::link::{LinkParams, Linker, filter_stubs};
+use kinkseg_tracking::synth::{KinkShape, Style, render};
+
+fn linker(sr: f64, memory: usize, max_subnet: usize) -> Linker {
+    Linker::new(LinkParams {
+        search_range: sr,
+        memory,
+        predict: false,
+        max_subnet,
+    })
+}
+
+#[test]
+fn assignment_is_optimal_not_greedy() {
+    // A at x = 0, B at x = 3; then a at 1.1 and b at −1.2 (B–b = 4.2 is beyond the range).
+    // Greedy nearest-first links A→a (1.1) and loses B; the optimum is A→b (1.2), B→a (1.9).
+    let mut l = linker(2.5, 0, 100);
+    let a = l.push(0, &[0.0, 0.0], &[0.0, 3.0]);
+    let b = l.push(1, &[0.0, 0.0], &[1.1, -1.2]);
+    // Optimal: A→b (1.44) + B→a (3.61) = 5.05 < A→a (1.21) + B unlinked (6.25) = 7.46.
+    assert_eq!(b[1], a[0], "A goes to b");
+    assert_eq!(b[0], a[1], "B goes to a");
+}
+
+#[test]
+fn oversize_subnetwork_is_split_and_reported() {
+    // A 20 × 20 lattice of spacing 2 px moving by (0.3, 0.2) px, search range 2.5 px: one
+    // subnetwork of 400 sources, above max_subnet = 50.
+    let (mut y, mut x) = (Vec::new(), Vec::new());
+    for i in 0..20 {
+        for j in 0..20 {
+            y.push(2.0 * i as f64);
+            x.push(2.0 * j as f64);
+        }
+    }
+    let mut l = linker(2.5, 0, 50);
+    let a = l.push(0, &y, &x);
+    let y1: Vec<f64> = y.iter().map(|v| v + 0.3).collect();
+    let x1: Vec<f64> = x.iter().map(|v| v + 0.2).collect();
+    let b = l.push(1, &y1, &x1);
+    assert!(l.stats.oversize_subnets > 0, "{:?}", l.stats);
+    assert_eq!(a, b, "every grain keeps its id");
+}
+
+#[test]
+fn memory_bridges_a_gap_and_stubs_are_filtered() {
+    let mut l = linker(3.0, 2, 100);
+    let a = l.push(0, &[10.0], &[10.0]);
+    let _ = l.push(1, &[], &[]);
+    let _ = l.push(2, &[], &[]);
+    let b = l.push(3, &[10.5], &[10.5]);
+    assert_eq!(a, b, "memory 2 bridges two empty frames");
+    let c = l.push(7, &[10.5], &[10.5]);
+    assert_ne!(b, c, "beyond memory a new id");
+    assert_eq!(
+        filter_stubs(&[0, 0, 1, 2, 2, 2], 2),
+        vec![true, true, false, true, true, true]
+    );
+}
+
+#[test]
+fn period_difference_finds_a_kink_of_swapping_domains() {
+    let (w, h) = (240, 160);
+    let kink = KinkShape {
+        x0: 101.3,
+        amplitude: 4.0,
+        wavelength: 120.0,
+        phase: 0.0,
+    };
+    // Frames one period apart: the domains swap brightness; the average brightness is the same
+    // on both sides, so a single frame's levels are weak and the difference is what shows it.
+    let base = Style {
+        kinks: vec![kink],
+        texture: 40.0,
+        noise: 6.0,
+        ..Style::clean(w, h)
+    };
+    let f0 = render(
+        &Style {
+            domain_contrast: 20.0,
+            ..base.clone()
+        },
+        &[],
+        0,
+        1,
+    );
+    let f1 = render(
+        &Style {
+            domain_contrast: -20.0,
+            ..base
+        },
+        &[],
+        1,
+        2,
+    );
+    let p = KinkParams {
+        period_frames: 1,
+        ..KinkParams::default()
+    };
+    let d = profile(&f1, &p, &[], 0.0).minus(&profile(&f0, &p, &[], 0.0));
+    let lines = detect(&d, &p);
+    assert_eq!(lines.len(), 1);
+    let l = &lines[0];
+    let rms =
+        (l.y.iter()
+            .zip(&l.x)
+            .map(|(y, x)| (x - kink.x_at(*y)).powi(2))
+            .sum::<f64>()
+            / l.y.len() as f64)
+            .sqrt();
+    eprintln!(
+        "period-difference kink RMS {rms:.3} px over {} points",
+        l.y.len()
+    );
+    assert!(rms <= 1.0, "{rms}");
+    let mut t = KinkTracker::default();
+    assert_eq!(t.push(&lines, 40.0), vec![0]);
+    assert_eq!(t.push(&[], 40.0), Vec::<usize>::new());
+    assert_eq!(
+        t.push(&lines, 40.0),
+        vec![0],
+        "a kink missed in one frame keeps its id"
+    );
+}
