@@ -61,7 +61,7 @@ pub struct TrackArgs {
     /// Dark grains on a bright layer (yes), bright grains (no), or decide (auto).
     #[arg(long, value_enum, default_value_t = InvertArg::Auto)]
     pub invert: InvertArg,
-    /// Minimum centre separation, px (default: d + 1 for centroid as trackpy, else d/2).
+    /// Minimum centre separation, px (default: d + 1 for centroid as trackpy, else 0.35 d).
     #[arg(long, value_name = "PX")]
     pub separation: Option<f64>,
     /// Minimum integrated brightness (trackpy's minmass; default: automatic, see track.toml).
