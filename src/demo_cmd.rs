@@ -1,6 +1,7 @@
 //! `kinkseg demo`: the whole chain on the embedded default scene, as a user would run it, ending
 //! in `report.html`:
 //!
+//! 0. `drive` → `drive.wav` (+ `drive.toml`): the scene's plate waveform for a shaker;
 //! 1. `simulate --scene demo` → `sim/` (a kinked bidisperse layer);
 //! 2. `analyze sim` → `sim/analysis/` (rolls, |u|² profile, zone width);
 //! 3. `render sim` → `frames/` (synthetic top-view frames with truth);
@@ -88,6 +89,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         if !out.join("report.html").exists() && std::fs::read_dir(out)?.next().is_some() {
             bail!("{} exists and is not a kinkseg demo folder (no report.html): choose another --out", out.display());
         }
+        eprintln!("replacing the earlier demo in {}", out.display());
         std::fs::remove_dir_all(out).with_context(|| format!("replacing {}", out.display()))?;
     }
     std::fs::create_dir_all(out)?;
@@ -103,6 +105,13 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     if let Some(t) = &threads {
         sim_args.extend(["--threads", t]);
     }
+    // The drive file of the scene: the same z(t) the simulated plate follows, for the shaker.
+    let scene = crate::simulate_cmd::load_scene("demo")?;
+    let d = &scene.drive;
+    let (f, r) = (d.frequency_hz.to_string(), d.sub_ratio.to_string());
+    let a = d.a_max_g.map(|g| g.to_string()).context("the demo scene gives a_max_g")?;
+    let wav = s("drive.wav");
+    step(&["drive", "--freq", &f, "--a-max-g", &a, "--sub-ratio", &r, "--dphi", &d.dphi, "--duration", "10", "--sync", "--out", &wav])?;
     step(&sim_args)?;
     step(&["analyze", &sim, "--skip", "2"])?;
     let px = PX_PER_SIGMA.to_string();
@@ -131,7 +140,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
 <h2>Tracking synthetic frames</h2><table>\
 <tr><th>truth grains (all frames)</th><td>{n}</td></tr><tr><th>recall</th><td>{recall:.3}</td></tr><tr><th>precision</th><td>{precision:.3}</td></tr><tr><th>RMS position error</th><td>{rms:.3} px</td></tr></table>\
 <p><img src=\"tracks/overlay.png\" alt=\"tracks over a frame\"></p>\
-<p>Files: <code>sim/</code> (scene.toml, series.csv, strobe.parquet, kinks.csv), <code>frames/</code> (frames, truth, camera.toml), <code>tracks/</code> (features.csv, tracks.csv, kinks.csv, track.toml).</p></body></html>",
+<p>Files: <code>drive.wav</code> (the scene's plate drive, with the f/2 sync channel), <code>sim/</code> (scene.toml, series.csv, strobe.parquet, kinks.csv), <code>frames/</code> (frames, truth, camera.toml), <code>tracks/</code> (features.csv, tracks.csv, kinks.csv, track.toml).</p></body></html>",
         rayon::current_num_threads(),
         num("zone_width_m") * 1e3,
         num("zone_width_err_m") * 1e3,
