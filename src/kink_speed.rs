@@ -2,8 +2,9 @@
 //! Fig. 1 steering), measured with the DEM: one run of a base scene per Δφ value (each prepared
 //! anew with `dphi = const:Δφ`), the speed from a least-squares line through the mean kink
 //! position of every strobe (kinks.csv), with its standard error. Writes `kink_speed.csv`
-//! (`dphi_rad, speed_m_s, speed_err_m_s, speed_depths_per_2t, frames`), which is the kink-speed
-//! law kinematic scenes take, and `kink_speed.png`.
+//! (`dphi_rad, speed_m_s, speed_err_m_s, speed_depths_per_2t, frames`; NaN where the kink was
+//! seen in fewer than 3 strobes), which is the kink-speed law kinematic scenes take, and
+//! `kink_speed.png`. Resumable: values whose run finished with the same scene are reused.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -75,8 +76,15 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
         std::fs::write(&file, scene.to_toml())?;
         let dir = args.out.join(format!("dphi-{k}"));
         let argv = ["kinkseg", "simulate", "--scene", &file.display().to_string(), "--out", &dir.display().to_string(), "--force"].map(String::from);
-        eprintln!("\nΔφ = {phi:.4} rad ({} of {})", k + 1, args.values);
-        crate::cli::run(crate::cli::Cli::try_parse_from(&argv)?)?;
+        // Resumable: a value whose run finished with the same scene is not run again.
+        let same = std::fs::read_to_string(dir.join("dphi.toml")).is_ok_and(|t| t == scene.to_toml());
+        if same && dir.join("run.toml").exists() {
+            eprintln!("\nΔφ = {phi:.4} rad ({} of {}): finished earlier, reusing {}", k + 1, args.values, dir.display());
+        } else {
+            eprintln!("\nΔφ = {phi:.4} rad ({} of {})", k + 1, args.values);
+            crate::cli::run(crate::cli::Cli::try_parse_from(&argv)?)?;
+            std::fs::write(dir.join("dphi.toml"), scene.to_toml())?;
+        }
         let text = std::fs::read_to_string(dir.join("kinks.csv")).with_context(|| format!("{}/kinks.csv", dir.display()))?;
         let (mut t, mut x) = (Vec::new(), Vec::new());
         let mut cur: Option<(u64, f64, f64, usize)> = None;
@@ -103,7 +111,11 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
             t.push(tt);
             x.push(sx / n as f64);
         }
-        let (speed, err) = fit_slope(&t, &x).ok_or_else(|| anyhow!("Δφ = {phi}: fewer than 3 strobes with a kink in {}", dir.display()))?;
+        let Some((speed, err)) = fit_slope(&t, &x) else {
+            println!("Δφ = {phi:.4} rad: the kink was seen in {} strobes only (it left the layer or faded): no speed", t.len());
+            rows.push((phi, f64::NAN, f64::NAN, f64::NAN, t.len()));
+            continue;
+        };
         let depth = scene.layer.depth * scene.layer.sigma_m;
         let per_2t = speed * 2.0 / scene.drive.frequency_hz / depth;
         println!("Δφ = {phi:.4} rad: kink speed {speed:.3e} ± {err:.1e} m/s = {per_2t:.4} layer depths per 2T ({} strobes)", t.len());
@@ -122,7 +134,7 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-        let vmax = rows.iter().map(|r| r.1.abs() + r.2).fold(1e-9, f64::max) * 1.2 * 1e3;
+        let vmax = rows.iter().filter(|r| r.1.is_finite()).map(|r| r.1.abs() + r.2).fold(1e-9, f64::max) * 1.2 * 1e3;
         let mut c = ChartBuilder::on(&root)
             .caption(format!("kink speed against Δφ ({})", args.scene), ("sans-serif", 18))
             .margin(10)
@@ -131,7 +143,7 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
             .build_cartesian_2d(0.0..2.0 * std::f64::consts::PI, -vmax..vmax)
             .map_err(|e| anyhow!("{e}"))?;
         c.configure_mesh().x_desc("Δφ (rad)").y_desc("kink speed (mm/s)").draw().map_err(|e| anyhow!("{e}"))?;
-        for r in &rows {
+        for r in rows.iter().filter(|r| r.1.is_finite()) {
             let (x, y, e) = (r.0, r.1 * 1e3, r.2 * 1e3);
             c.draw_series(std::iter::once(PathElement::new(vec![(x, y - e), (x, y + e)], BLACK))).map_err(|e| anyhow!("{e}"))?;
             c.draw_series(std::iter::once(Circle::new((x, y), 4, BLUE.filled()))).map_err(|e| anyhow!("{e}"))?;
