@@ -48,17 +48,35 @@ struct Strobe {
 }
 
 fn load(dir: &Path) -> anyhow::Result<(SceneFile, Vec<Strobe>)> {
-    let text = std::fs::read_to_string(dir.join("scene.toml")).with_context(|| format!("{}: no scene.toml (not a simulation folder)", dir.display()))?;
+    let text = std::fs::read_to_string(dir.join("scene.toml"))
+        .with_context(|| format!("{}: no scene.toml (not a simulation folder)", dir.display()))?;
     let scene = SceneFile::from_toml(&text)?;
     let df = read_strobe(dir)?;
-    let f = |n: &str| -> anyhow::Result<Vec<f64>> { Ok(df.column(n)?.f64()?.into_no_null_iter().collect()) };
-    let u = |n: &str| -> anyhow::Result<Vec<u32>> { Ok(df.column(n)?.u32()?.into_no_null_iter().collect()) };
-    let (frame, t, x, y, z, sp) = (u("frame")?, f("t_s")?, f("x_m")?, f("y_m")?, f("z_m")?, u("species")?);
+    let f = |n: &str| -> anyhow::Result<Vec<f64>> {
+        Ok(df.column(n)?.f64()?.into_no_null_iter().collect())
+    };
+    let u = |n: &str| -> anyhow::Result<Vec<u32>> {
+        Ok(df.column(n)?.u32()?.into_no_null_iter().collect())
+    };
+    let (frame, t, x, y, z, sp) = (
+        u("frame")?,
+        f("t_s")?,
+        f("x_m")?,
+        f("y_m")?,
+        f("z_m")?,
+        u("species")?,
+    );
     let mut out = Vec::new();
     let mut a = 0;
     for b in 1..=frame.len() {
         if b == frame.len() || frame[b] != frame[a] {
-            out.push(Strobe { t: t[a], x: x[a..b].to_vec(), y: y[a..b].to_vec(), z: z[a..b].to_vec(), species: sp[a..b].to_vec() });
+            out.push(Strobe {
+                t: t[a],
+                x: x[a..b].to_vec(),
+                y: y[a..b].to_vec(),
+                z: z[a..b].to_vec(),
+                species: sp[a..b].to_vec(),
+            });
             a = b;
         }
     }
@@ -67,7 +85,8 @@ fn load(dir: &Path) -> anyhow::Result<(SceneFile, Vec<Strobe>)> {
 
 /// The mean kink x (m) of each strobe frame from kinks.csv (NaN where none was seen).
 fn kink_x(dir: &Path, frames: usize) -> anyhow::Result<Vec<f64>> {
-    let text = std::fs::read_to_string(dir.join("kinks.csv")).with_context(|| format!("{}: no kinks.csv", dir.display()))?;
+    let text = std::fs::read_to_string(dir.join("kinks.csv"))
+        .with_context(|| format!("{}: no kinks.csv", dir.display()))?;
     let (mut sum, mut n) = (vec![0.0; frames], vec![0usize; frames]);
     for line in text.lines().skip(1) {
         let v: Vec<f64> = line.split(',').filter_map(|s| s.parse().ok()).collect();
@@ -76,7 +95,15 @@ fn kink_x(dir: &Path, frames: usize) -> anyhow::Result<Vec<f64>> {
             n[v[0] as usize] += 1;
         }
     }
-    Ok((0..frames).map(|k| if n[k] > 0 { sum[k] / n[k] as f64 } else { f64::NAN }).collect())
+    Ok((0..frames)
+        .map(|k| {
+            if n[k] > 0 {
+                sum[k] / n[k] as f64
+            } else {
+                f64::NAN
+            }
+        })
+        .collect())
 }
 
 /// The (x, z) grid of the u-field.
@@ -97,7 +124,17 @@ impl Grid {
         let nx = ((lx / cell).round() as usize).max(1);
         let nz = (((z1 - z0) / cell).ceil() as usize).max(1);
         let n = nx * nz;
-        Self { nx, nz, dx: lx / nx as f64, dz: cell, z0, ux: vec![0.0; n], uz: vec![0.0; n], u2: vec![0.0; n], count: vec![0.0; n] }
+        Self {
+            nx,
+            nz,
+            dx: lx / nx as f64,
+            dz: cell,
+            z0,
+            ux: vec![0.0; n],
+            uz: vec![0.0; n],
+            u2: vec![0.0; n],
+            count: vec![0.0; n],
+        }
     }
     fn add(&mut self, x: f64, z: f64, u: [f64; 3]) {
         let ix = ((x / self.dx) as isize).clamp(0, self.nx as isize - 1) as usize;
@@ -111,7 +148,18 @@ impl Grid {
     /// I(x) = Σ_z ⟨|u|²⟩ Δz, with ⟨⟩ over the grains seen in each bin per pair of strobes.
     fn profile(&self, pairs: f64) -> Vec<f64> {
         (0..self.nx)
-            .map(|i| (0..self.nz).map(|k| { let b = k * self.nx + i; if self.count[b] > pairs * 0.05 { self.u2[b] / self.count[b] * self.dz } else { 0.0 } }).sum())
+            .map(|i| {
+                (0..self.nz)
+                    .map(|k| {
+                        let b = k * self.nx + i;
+                        if self.count[b] > pairs * 0.05 {
+                            self.u2[b] / self.count[b] * self.dz
+                        } else {
+                            0.0
+                        }
+                    })
+                    .sum()
+            })
             .collect()
     }
 }
@@ -121,7 +169,14 @@ pub fn zone_width(prof: &[f64], dx: f64, xk: f64, sigma: f64) -> Option<(f64, f6
     let n = prof.len();
     let lx = n as f64 * dx;
     let centre = |i: usize| (i as f64 + 0.5) * dx;
-    let mut far: Vec<f64> = (0..n).filter(|&i| (centre(i) - xk).abs() > lx / 4.0 && centre(i) > 5.0 * sigma && centre(i) < lx - 5.0 * sigma).map(|i| prof[i]).collect();
+    let mut far: Vec<f64> = (0..n)
+        .filter(|&i| {
+            (centre(i) - xk).abs() > lx / 4.0
+                && centre(i) > 5.0 * sigma
+                && centre(i) < lx - 5.0 * sigma
+        })
+        .map(|i| prof[i])
+        .collect();
     if far.is_empty() {
         return None;
     }
@@ -178,16 +233,33 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let period = 1.0 / file.drive.frequency_hz;
     let lag = (2 / file.output.strobe_every_periods.max(1)).max(1) as usize;
     if strobes.len() <= args.skip + lag {
-        bail!("{}: {} strobes, need more than --skip {} + {lag} for one 2T pair", dir.display(), strobes.len(), args.skip);
+        bail!(
+            "{}: {} strobes, need more than --skip {} + {lag} for one 2T pair",
+            dir.display(),
+            strobes.len(),
+            args.skip
+        );
     }
     let kx = kink_x(dir, strobes.len())?;
     let sigma = file.layer.sigma_m;
     let used: Vec<usize> = (args.skip..strobes.len() - lag).collect();
-    let z0 = used.iter().flat_map(|&k| strobes[k].z.iter()).copied().fold(f64::MAX, f64::min) - 0.5 * sigma;
-    let z1 = used.iter().flat_map(|&k| strobes[k].z.iter()).copied().fold(f64::MIN, f64::max) + 0.5 * sigma;
+    let z0 = used
+        .iter()
+        .flat_map(|&k| strobes[k].z.iter())
+        .copied()
+        .fold(f64::MAX, f64::min)
+        - 0.5 * sigma;
+    let z1 = used
+        .iter()
+        .flat_map(|&k| strobes[k].z.iter())
+        .copied()
+        .fold(f64::MIN, f64::max)
+        + 0.5 * sigma;
     let mut grid = Grid::new(file.layer.lx_m, z0, z1, sigma);
     let blocks = 4usize;
-    let mut block_grids: Vec<Grid> = (0..blocks).map(|_| Grid::new(file.layer.lx_m, z0, z1, sigma)).collect();
+    let mut block_grids: Vec<Grid> = (0..blocks)
+        .map(|_| Grid::new(file.layer.lx_m, z0, z1, sigma))
+        .collect();
     for (n, &k) in used.iter().enumerate() {
         let (a, b) = (&strobes[k], &strobes[k + lag]);
         if a.x.len() != b.x.len() {
@@ -195,7 +267,11 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         }
         let dt = b.t - a.t;
         for i in 0..a.x.len() {
-            let u = [(b.x[i] - a.x[i]) / dt, (b.y[i] - a.y[i]) / dt, (b.z[i] - a.z[i]) / dt];
+            let u = [
+                (b.x[i] - a.x[i]) / dt,
+                (b.y[i] - a.y[i]) / dt,
+                (b.z[i] - a.z[i]) / dt,
+            ];
             let (xm, zm) = (0.5 * (a.x[i] + b.x[i]), 0.5 * (a.z[i] + b.z[i]));
             grid.add(xm, zm, u);
             block_grids[n * blocks / used.len()].add(xm, zm, u);
@@ -203,12 +279,30 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     }
     let pairs = used.len() as f64;
     let prof = grid.profile(pairs);
-    let valid: Vec<f64> = used.iter().map(|&k| kx[k]).filter(|v| v.is_finite()).collect();
-    let xk = if valid.is_empty() { scene.kink_x.map_or(0.5 * file.layer.lx_m, |x| x * sigma) } else { valid.iter().sum::<f64>() / valid.len() as f64 };
-    let (width, base, peak) = zone_width(&prof, grid.dx, xk, sigma).ok_or_else(|| anyhow!("no |u|² peak near the kink at x = {xk} m: is there a kink?"))?;
-    let widths: Vec<f64> = block_grids.iter().filter_map(|g| zone_width(&g.profile(pairs / blocks as f64), g.dx, xk, sigma).map(|w| w.0)).collect();
+    let valid: Vec<f64> = used
+        .iter()
+        .map(|&k| kx[k])
+        .filter(|v| v.is_finite())
+        .collect();
+    let xk = if valid.is_empty() {
+        scene.kink_x.map_or(0.5 * file.layer.lx_m, |x| x * sigma)
+    } else {
+        valid.iter().sum::<f64>() / valid.len() as f64
+    };
+    let (width, base, peak) = zone_width(&prof, grid.dx, xk, sigma)
+        .ok_or_else(|| anyhow!("no |u|² peak near the kink at x = {xk} m: is there a kink?"))?;
+    let widths: Vec<f64> = block_grids
+        .iter()
+        .filter_map(|g| zone_width(&g.profile(pairs / blocks as f64), g.dx, xk, sigma).map(|w| w.0))
+        .collect();
     let mean_w = widths.iter().sum::<f64>() / widths.len().max(1) as f64;
-    let err = if widths.len() > 1 { (widths.iter().map(|w| (w - mean_w).powi(2)).sum::<f64>() / (widths.len() - 1) as f64).sqrt() / (widths.len() as f64).sqrt() } else { f64::NAN };
+    let err = if widths.len() > 1 {
+        (widths.iter().map(|w| (w - mean_w).powi(2)).sum::<f64>() / (widths.len() - 1) as f64)
+            .sqrt()
+            / (widths.len() as f64).sqrt()
+    } else {
+        f64::NAN
+    };
     // Roll speed and down-flow at the kink.
     let (mut speed, mut cnt, mut down, mut dcnt) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for iz in 0..grid.nz {
@@ -229,15 +323,30 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let mean_speed = speed / cnt.max(1.0);
     let depth_m = file.layer.depth * sigma;
     let circ = 2.0 * (0.5 * width + depth_m) / mean_speed.max(1e-12);
-    let large: Vec<usize> = (0..strobes[0].x.len()).filter(|&i| strobes[0].species[i] > 0).collect();
+    let large: Vec<usize> = (0..strobes[0].x.len())
+        .filter(|&i| strobes[0].species[i] > 0)
+        .collect();
     let dist = |k: usize| -> f64 {
         let xk = if kx[k].is_finite() { kx[k] } else { xk };
-        large.iter().map(|&i| (strobes[k].x[i] - xk).abs()).sum::<f64>() / large.len().max(1) as f64
+        large
+            .iter()
+            .map(|&i| (strobes[k].x[i] - xk).abs())
+            .sum::<f64>()
+            / large.len().max(1) as f64
     };
     let first_k = used[0];
     let last_k = strobes.len() - 1;
-    let first_kink = used.iter().map(|&k| kx[k]).find(|v| v.is_finite()).unwrap_or(f64::NAN);
-    let last_kink = kx.iter().rev().copied().find(|v| v.is_finite()).unwrap_or(f64::NAN);
+    let first_kink = used
+        .iter()
+        .map(|&k| kx[k])
+        .find(|v| v.is_finite())
+        .unwrap_or(f64::NAN);
+    let last_kink = kx
+        .iter()
+        .rev()
+        .copied()
+        .find(|v| v.is_finite())
+        .unwrap_or(f64::NAN);
     let out_dir = dir.join("analysis");
     std::fs::create_dir_all(&out_dir)?;
     let a = Analysis {
@@ -259,11 +368,21 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         roll_circulation_periods: circ / period,
         downflow_at_kink_m_s: down / dcnt.max(1.0),
         large_grains: large.len(),
-        large_mean_distance_start_m: if large.is_empty() { f64::NAN } else { dist(first_k) },
-        large_mean_distance_end_m: if large.is_empty() { f64::NAN } else { dist(last_k) },
+        large_mean_distance_start_m: if large.is_empty() {
+            f64::NAN
+        } else {
+            dist(first_k)
+        },
+        large_mean_distance_end_m: if large.is_empty() {
+            f64::NAN
+        } else {
+            dist(last_k)
+        },
     };
     let json = serde_json::to_string_pretty(&a)?;
-    write_atomic(&out_dir.join("analysis.json"), |w| Ok(w.write_all(json.as_bytes())?))?;
+    write_atomic(&out_dir.join("analysis.json"), |w| {
+        Ok(w.write_all(json.as_bytes())?)
+    })?;
     write_atomic(&out_dir.join("u2_profile.csv"), |w| {
         writeln!(w, "x_m,u2_integrated_m3_s2")?;
         for (i, v) in prof.iter().enumerate() {
@@ -272,15 +391,43 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         Ok(())
     })?;
     quiver_plot(&out_dir.join("u_field.png"), &grid, pairs, xk, sigma)?;
-    profile_plot(&out_dir.join("u2_profile.png"), &prof, grid.dx, (xk, width, base + 0.1 * (peak - base)))?;
-    println!("analyze: {} strobes ({} pairs 2T apart) of {}", strobes.len(), used.len(), dir.display());
-    println!("kink at x = {:.4} m, drift {:.2e} m over the run", xk, a.kink_drift_m);
-    println!("trapping zone width = {:.3e} ± {:.1e} m = {:.1} σ (V_max = {:.4} m/s)", width, err, width / sigma, a.v_max_m_s);
-    println!("down-flow at the kink {:.2e} m/s; roll circulation ≈ {:.1} T", a.downflow_at_kink_m_s, a.roll_circulation_periods);
+    profile_plot(
+        &out_dir.join("u2_profile.png"),
+        &prof,
+        grid.dx,
+        (xk, width, base + 0.1 * (peak - base)),
+    )?;
+    println!(
+        "analyze: {} strobes ({} pairs 2T apart) of {}",
+        strobes.len(),
+        used.len(),
+        dir.display()
+    );
+    println!(
+        "kink at x = {:.4} m, drift {:.2e} m over the run",
+        xk, a.kink_drift_m
+    );
+    println!(
+        "trapping zone width = {:.3e} ± {:.1e} m = {:.1} σ (V_max = {:.4} m/s)",
+        width,
+        err,
+        width / sigma,
+        a.v_max_m_s
+    );
+    println!(
+        "down-flow at the kink {:.2e} m/s; roll circulation ≈ {:.1} T",
+        a.downflow_at_kink_m_s, a.roll_circulation_periods
+    );
     if !large.is_empty() {
-        println!("large grains: mean distance to the kink {:.2e} m → {:.2e} m", a.large_mean_distance_start_m, a.large_mean_distance_end_m);
+        println!(
+            "large grains: mean distance to the kink {:.2e} m → {:.2e} m",
+            a.large_mean_distance_start_m, a.large_mean_distance_end_m
+        );
     }
-    println!("wrote {}/analysis: analysis.json, u_field.png, u2_profile.png, u2_profile.csv", dir.display());
+    println!(
+        "wrote {}/analysis: analysis.json, u_field.png, u2_profile.png, u2_profile.csv",
+        dir.display()
+    );
     Ok(())
 }
 
@@ -293,13 +440,20 @@ fn quiver_plot(path: &Path, g: &Grid, pairs: f64, xk: f64, sigma: f64) -> anyhow
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
         let (x1, z1) = (g.nx as f64 * g.dx / sigma, g.nz as f64 * g.dz / sigma);
         let mut c = ChartBuilder::on(&root)
-            .caption("discrete velocity u = (r(t+2T) − r(t))/2T, averaged over y and time", ("sans-serif", 18))
+            .caption(
+                "discrete velocity u = (r(t+2T) − r(t))/2T, averaged over y and time",
+                ("sans-serif", 18),
+            )
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(45)
             .build_cartesian_2d(0.0..x1, 0.0..z1)
             .map_err(|e| anyhow!("{e}"))?;
-        c.configure_mesh().x_desc("x (σ)").y_desc("z (σ)").draw().map_err(|e| anyhow!("{e}"))?;
+        c.configure_mesh()
+            .x_desc("x (σ)")
+            .y_desc("z (σ)")
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
         let mut vmax: f64 = 0.0;
         let mut arrows = Vec::new();
         let mut filled: Vec<f64> = g.count.iter().copied().filter(|&c| c > 0.0).collect();
@@ -311,30 +465,56 @@ fn quiver_plot(path: &Path, g: &Grid, pairs: f64, xk: f64, sigma: f64) -> anyhow
                 if g.count[b] > dense.max(pairs * 0.05) {
                     let (ux, uz) = (g.ux[b] / g.count[b], g.uz[b] / g.count[b]);
                     vmax = vmax.max((ux * ux + uz * uz).sqrt());
-                    arrows.push(((ix as f64 + 0.5) * g.dx / sigma, (iz as f64 + 0.5) * g.dz / sigma, ux, uz));
+                    arrows.push((
+                        (ix as f64 + 0.5) * g.dx / sigma,
+                        (iz as f64 + 0.5) * g.dz / sigma,
+                        ux,
+                        uz,
+                    ));
                 }
             }
         }
         // Arrow length: the 90th percentile of the bins' speeds spans 0.9 of a cell; longer
         // arrows (the few grains thrown high) are clipped at 1.5 cells.
-        let mut speeds: Vec<f64> = arrows.iter().map(|a| (a.2 * a.2 + a.3 * a.3).sqrt()).collect();
+        let mut speeds: Vec<f64> = arrows
+            .iter()
+            .map(|a| (a.2 * a.2 + a.3 * a.3).sqrt())
+            .collect();
         speeds.sort_by(f64::total_cmp);
-        let p90 = speeds.get(speeds.len() * 9 / 10).copied().unwrap_or(vmax).max(1e-12);
+        let p90 = speeds
+            .get(speeds.len() * 9 / 10)
+            .copied()
+            .unwrap_or(vmax)
+            .max(1e-12);
         let scale = 0.9 / p90;
         for (x, z, ux, uz) in arrows {
             let len = (ux * ux + uz * uz).sqrt() * scale;
             let clip = if len > 1.5 { 1.5 / len } else { 1.0 };
             let (ex, ez) = (x + ux * scale * clip, z + uz * scale * clip);
-            c.draw_series(std::iter::once(PathElement::new(vec![(x, z), (ex, ez)], BLUE.stroke_width(1)))).map_err(|e| anyhow!("{e}"))?;
-            c.draw_series(std::iter::once(Circle::new((ex, ez), 2, BLUE.filled()))).map_err(|e| anyhow!("{e}"))?;
+            c.draw_series(std::iter::once(PathElement::new(
+                vec![(x, z), (ex, ez)],
+                BLUE.stroke_width(1),
+            )))
+            .map_err(|e| anyhow!("{e}"))?;
+            c.draw_series(std::iter::once(Circle::new((ex, ez), 2, BLUE.filled())))
+                .map_err(|e| anyhow!("{e}"))?;
         }
-        c.draw_series(std::iter::once(PathElement::new(vec![(xk / sigma, 0.0), (xk / sigma, z1)], RED.stroke_width(2)))).map_err(|e| anyhow!("{e}"))?;
+        c.draw_series(std::iter::once(PathElement::new(
+            vec![(xk / sigma, 0.0), (xk / sigma, z1)],
+            RED.stroke_width(2),
+        )))
+        .map_err(|e| anyhow!("{e}"))?;
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
     save_rgb_png(path, w, h, buf)
 }
 
-fn profile_plot(path: &Path, prof: &[f64], dx: f64, (xk, width, thr): (f64, f64, f64)) -> anyhow::Result<()> {
+fn profile_plot(
+    path: &Path,
+    prof: &[f64],
+    dx: f64,
+    (xk, width, thr): (f64, f64, f64),
+) -> anyhow::Result<()> {
     register_font();
     let (w, h) = (900u32, 400u32);
     let mut buf = vec![0u8; (w * h * 3) as usize];
@@ -344,17 +524,41 @@ fn profile_plot(path: &Path, prof: &[f64], dx: f64, (xk, width, thr): (f64, f64,
         let x1 = prof.len() as f64 * dx * 1e3;
         let ymax = prof.iter().copied().fold(0.0, f64::max) * 1.1 * 1e6;
         let mut c = ChartBuilder::on(&root)
-            .caption(format!("vertically integrated |u|²; zone width {:.2} mm", width * 1e3), ("sans-serif", 18))
+            .caption(
+                format!(
+                    "vertically integrated |u|²; zone width {:.2} mm",
+                    width * 1e3
+                ),
+                ("sans-serif", 18),
+            )
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..x1, 0.0..ymax.max(1e-12))
             .map_err(|e| anyhow!("{e}"))?;
-        c.configure_mesh().x_desc("x (mm)").y_desc("∫|u|² dz (mm³/s²)").draw().map_err(|e| anyhow!("{e}"))?;
-        c.draw_series(LineSeries::new(prof.iter().enumerate().map(|(i, v)| ((i as f64 + 0.5) * dx * 1e3, v * 1e6)), &BLUE)).map_err(|e| anyhow!("{e}"))?;
-        c.draw_series(std::iter::once(PathElement::new(vec![(0.0, thr * 1e6), (x1, thr * 1e6)], BLACK.mix(0.5)))).map_err(|e| anyhow!("{e}"))?;
+        c.configure_mesh()
+            .x_desc("x (mm)")
+            .y_desc("∫|u|² dz (mm³/s²)")
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        c.draw_series(LineSeries::new(
+            prof.iter()
+                .enumerate()
+                .map(|(i, v)| ((i as f64 + 0.5) * dx * 1e3, v * 1e6)),
+            &BLUE,
+        ))
+        .map_err(|e| anyhow!("{e}"))?;
+        c.draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, thr * 1e6), (x1, thr * 1e6)],
+            BLACK.mix(0.5),
+        )))
+        .map_err(|e| anyhow!("{e}"))?;
         let (a, b) = ((xk - width / 2.0) * 1e3, (xk + width / 2.0) * 1e3);
-        c.draw_series(std::iter::once(Rectangle::new([(a, 0.0), (b, ymax)], RED.mix(0.12).filled()))).map_err(|e| anyhow!("{e}"))?;
+        c.draw_series(std::iter::once(Rectangle::new(
+            [(a, 0.0), (b, ymax)],
+            RED.mix(0.12).filled(),
+        )))
+        .map_err(|e| anyhow!("{e}"))?;
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
     save_rgb_png(path, w, h, buf)

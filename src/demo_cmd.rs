@@ -41,20 +41,35 @@ fn step(words: &[&str]) -> anyhow::Result<()> {
     let mut argv = vec!["kinkseg"];
     argv.extend_from_slice(words);
     eprintln!("\n$ {}", argv.join(" "));
-    let cli = Cli::try_parse_from(&argv).with_context(|| format!("demo step `{}`", words.join(" ")))?;
+    let cli =
+        Cli::try_parse_from(&argv).with_context(|| format!("demo step `{}`", words.join(" ")))?;
     run_cli(cli).with_context(|| format!("demo step `{}`", words.join(" ")))
 }
 
 fn csv_rows(path: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<f64>>)> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut lines = text.lines();
-    let head: Vec<String> = lines.next().unwrap_or("").split(',').map(str::to_string).collect();
-    let rows = lines.map(|l| l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect()).collect();
+    let head: Vec<String> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
     Ok((head, rows))
 }
 
 fn col(head: &[String], name: &str, path: &Path) -> anyhow::Result<usize> {
-    head.iter().position(|h| h == name).with_context(|| format!("{}: no column `{name}`", path.display()))
+    head.iter()
+        .position(|h| h == name)
+        .with_context(|| format!("{}: no column `{name}`", path.display()))
 }
 
 /// Tracker against truth: (recall, precision, RMS error px, truth count), matching each truth
@@ -62,8 +77,17 @@ fn col(head: &[String], name: &str, path: &Path) -> anyhow::Result<usize> {
 pub fn score(truth: &Path, features: &Path) -> anyhow::Result<(f64, f64, f64, usize)> {
     let (th, tr) = csv_rows(truth)?;
     let (fh, fr) = csv_rows(features)?;
-    let (tf, tx, ty, trad) = (col(&th, "frame", truth)?, col(&th, "x", truth)?, col(&th, "y", truth)?, col(&th, "radius", truth)?);
-    let (ff, fx, fy) = (col(&fh, "frame", features)?, col(&fh, "x", features)?, col(&fh, "y", features)?);
+    let (tf, tx, ty, trad) = (
+        col(&th, "frame", truth)?,
+        col(&th, "x", truth)?,
+        col(&th, "y", truth)?,
+        col(&th, "radius", truth)?,
+    );
+    let (ff, fx, fy) = (
+        col(&fh, "frame", features)?,
+        col(&fh, "x", features)?,
+        col(&fh, "y", features)?,
+    );
     let (mut hit, mut se) = (0usize, 0.0);
     for t in &tr {
         let best = fr
@@ -79,7 +103,12 @@ pub fn score(truth: &Path, features: &Path) -> anyhow::Result<(f64, f64, f64, us
     let n = tr.len();
     let recall = hit as f64 / n.max(1) as f64;
     let precision = hit as f64 / fr.len().max(1) as f64;
-    Ok((recall, precision.min(1.0), (se / hit.max(1) as f64).sqrt(), n))
+    Ok((
+        recall,
+        precision.min(1.0),
+        (se / hit.max(1) as f64).sqrt(),
+        n,
+    ))
 }
 
 /// Runs `kinkseg demo`.
@@ -87,7 +116,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let out = &args.out;
     if out.exists() {
         if !out.join("report.html").exists() && std::fs::read_dir(out)?.next().is_some() {
-            bail!("{} exists and is not a kinkseg demo folder (no report.html): choose another --out", out.display());
+            bail!(
+                "{} exists and is not a kinkseg demo folder (no report.html): choose another --out",
+                out.display()
+            );
         }
         eprintln!("replacing the earlier demo in {}", out.display());
         std::fs::remove_dir_all(out).with_context(|| format!("replacing {}", out.display()))?;
@@ -109,9 +141,27 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let scene = crate::simulate_cmd::load_scene("demo")?;
     let d = &scene.drive;
     let (f, r) = (d.frequency_hz.to_string(), d.sub_ratio.to_string());
-    let a = d.a_max_g.map(|g| g.to_string()).context("the demo scene gives a_max_g")?;
+    let a = d
+        .a_max_g
+        .map(|g| g.to_string())
+        .context("the demo scene gives a_max_g")?;
     let wav = s("drive.wav");
-    step(&["drive", "--freq", &f, "--a-max-g", &a, "--sub-ratio", &r, "--dphi", &d.dphi, "--duration", "10", "--sync", "--out", &wav])?;
+    step(&[
+        "drive",
+        "--freq",
+        &f,
+        "--a-max-g",
+        &a,
+        "--sub-ratio",
+        &r,
+        "--dphi",
+        &d.dphi,
+        "--duration",
+        "10",
+        "--sync",
+        "--out",
+        &wav,
+    ])?;
     step(&sim_args)?;
     step(&["analyze", &sim, "--skip", "2"])?;
     let px = PX_PER_SIGMA.to_string();
@@ -119,9 +169,25 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let overlay = s("tracks/overlay.png");
     let diameter = (3.0 * PX_PER_SIGMA).to_string();
     let search = (2.0 * PX_PER_SIGMA).to_string();
-    step(&["track", &frames, "--out", &tracks, "--diameter", &diameter, "--search-range", &search, "--overlay", &overlay])?;
-    let (recall, precision, rms, n) = score(&out.join("frames/truth_particles.csv"), &out.join("tracks/features.csv"))?;
-    let analysis: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("sim/analysis/analysis.json"))?)?;
+    step(&[
+        "track",
+        &frames,
+        "--out",
+        &tracks,
+        "--diameter",
+        &diameter,
+        "--search-range",
+        &search,
+        "--overlay",
+        &overlay,
+    ])?;
+    let (recall, precision, rms, n) = score(
+        &out.join("frames/truth_particles.csv"),
+        &out.join("tracks/features.csv"),
+    )?;
+    let analysis: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(
+        out.join("sim/analysis/analysis.json"),
+    )?)?;
     let wall = started.elapsed().as_secs_f64();
     let mut html = String::new();
     let num = |k: &str| analysis.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
@@ -152,7 +218,13 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         num("large_mean_distance_start_m") * 1e3,
         num("large_mean_distance_end_m") * 1e3,
     );
-    write_atomic(&out.join("report.html"), |w| Ok(w.write_all(html.as_bytes())?))?;
-    println!("demo: {wall:.0} s; zone width {:.2} mm; tracker recall {recall:.3}, precision {precision:.3}, RMS {rms:.3} px; report: {}", num("zone_width_m") * 1e3, out.join("report.html").display());
+    write_atomic(&out.join("report.html"), |w| {
+        Ok(w.write_all(html.as_bytes())?)
+    })?;
+    println!(
+        "demo: {wall:.0} s; zone width {:.2} mm; tracker recall {recall:.3}, precision {precision:.3}, RMS {rms:.3} px; report: {}",
+        num("zone_width_m") * 1e3,
+        out.join("report.html").display()
+    );
     Ok(())
 }

@@ -39,7 +39,9 @@ pub fn write_frame(path: &Path, frame: &Frame, format: FrameFormat) -> anyhow::R
     let (w, h) = (frame.width as u32, frame.height as u32);
     let result = if frame.bits == 8 {
         let data: Vec<u8> = frame.data.iter().map(|&v| v.min(255) as u8).collect();
-        image::GrayImage::from_raw(w, h, data).ok_or_else(|| anyhow!("frame size"))?.save_with_format(&tmp, fmt)
+        image::GrayImage::from_raw(w, h, data)
+            .ok_or_else(|| anyhow!("frame size"))?
+            .save_with_format(&tmp, fmt)
     } else {
         image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(w, h, frame.data.clone())
             .ok_or_else(|| anyhow!("frame size"))?
@@ -64,9 +66,14 @@ impl StackWriter {
     /// Starts `path`.
     pub fn create(path: &Path) -> anyhow::Result<Self> {
         let tmp = temp_path(path);
-        let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        let file =
+            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
         let encoder = tiff::encoder::TiffEncoder::new(BufWriter::new(file))?;
-        Ok(Self { tmp, path: path.to_path_buf(), encoder })
+        Ok(Self {
+            tmp,
+            path: path.to_path_buf(),
+            encoder,
+        })
     }
 
     /// Appends one page.
@@ -74,9 +81,11 @@ impl StackWriter {
         let (w, h) = (frame.width as u32, frame.height as u32);
         if frame.bits == 8 {
             let data: Vec<u8> = frame.data.iter().map(|&v| v.min(255) as u8).collect();
-            self.encoder.write_image::<tiff::encoder::colortype::Gray8>(w, h, &data)?;
+            self.encoder
+                .write_image::<tiff::encoder::colortype::Gray8>(w, h, &data)?;
         } else {
-            self.encoder.write_image::<tiff::encoder::colortype::Gray16>(w, h, &frame.data)?;
+            self.encoder
+                .write_image::<tiff::encoder::colortype::Gray16>(w, h, &frame.data)?;
         }
         Ok(())
     }

@@ -49,7 +49,11 @@ pub fn fit_slope(x: &[f64], y: &[f64]) -> Option<(f64, f64)> {
         return None;
     }
     let slope = sxy / sxx;
-    let res: f64 = x.iter().zip(y).map(|(a, b)| (b - my - slope * (a - mx)).powi(2)).sum();
+    let res: f64 = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| (b - my - slope * (a - mx)).powi(2))
+        .sum();
     Some((slope, (res / (n - 2.0) / sxx).sqrt()))
 }
 
@@ -69,23 +73,43 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
             scene.drive.sub_ratio = r;
         }
         if scene.drive.sub_ratio <= 0.0 {
-            bail!("scene {}: sub_ratio = {}: the kink only moves with a subharmonic; give --sub-ratio", args.scene, scene.drive.sub_ratio);
+            bail!(
+                "scene {}: sub_ratio = {}: the kink only moves with a subharmonic; give --sub-ratio",
+                args.scene,
+                scene.drive.sub_ratio
+            );
         }
         scene.cycles = args.cycles;
         let file = args.out.join(format!("dphi-{k}.toml"));
         std::fs::write(&file, scene.to_toml())?;
         let dir = args.out.join(format!("dphi-{k}"));
-        let argv = ["kinkseg", "simulate", "--scene", &file.display().to_string(), "--out", &dir.display().to_string(), "--force"].map(String::from);
+        let argv = [
+            "kinkseg",
+            "simulate",
+            "--scene",
+            &file.display().to_string(),
+            "--out",
+            &dir.display().to_string(),
+            "--force",
+        ]
+        .map(String::from);
         // Resumable: a value whose run finished with the same scene is not run again.
-        let same = std::fs::read_to_string(dir.join("dphi.toml")).is_ok_and(|t| t == scene.to_toml());
+        let same =
+            std::fs::read_to_string(dir.join("dphi.toml")).is_ok_and(|t| t == scene.to_toml());
         if same && dir.join("run.toml").exists() {
-            eprintln!("\nΔφ = {phi:.4} rad ({} of {}): finished earlier, reusing {}", k + 1, args.values, dir.display());
+            eprintln!(
+                "\nΔφ = {phi:.4} rad ({} of {}): finished earlier, reusing {}",
+                k + 1,
+                args.values,
+                dir.display()
+            );
         } else {
             eprintln!("\nΔφ = {phi:.4} rad ({} of {})", k + 1, args.values);
             crate::cli::run(crate::cli::Cli::try_parse_from(&argv)?)?;
             std::fs::write(dir.join("dphi.toml"), scene.to_toml())?;
         }
-        let text = std::fs::read_to_string(dir.join("kinks.csv")).with_context(|| format!("{}/kinks.csv", dir.display()))?;
+        let text = std::fs::read_to_string(dir.join("kinks.csv"))
+            .with_context(|| format!("{}/kinks.csv", dir.display()))?;
         let (mut t, mut x) = (Vec::new(), Vec::new());
         let mut cur: Option<(u64, f64, f64, usize)> = None;
         for line in text.lines().skip(1) {
@@ -112,17 +136,26 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
             x.push(sx / n as f64);
         }
         let Some((speed, err)) = fit_slope(&t, &x) else {
-            println!("Δφ = {phi:.4} rad: the kink was seen in {} strobes only (it left the layer or faded): no speed", t.len());
+            println!(
+                "Δφ = {phi:.4} rad: the kink was seen in {} strobes only (it left the layer or faded): no speed",
+                t.len()
+            );
             rows.push((phi, f64::NAN, f64::NAN, f64::NAN, t.len()));
             continue;
         };
         let depth = scene.layer.depth * scene.layer.sigma_m;
         let per_2t = speed * 2.0 / scene.drive.frequency_hz / depth;
-        println!("Δφ = {phi:.4} rad: kink speed {speed:.3e} ± {err:.1e} m/s = {per_2t:.4} layer depths per 2T ({} strobes)", t.len());
+        println!(
+            "Δφ = {phi:.4} rad: kink speed {speed:.3e} ± {err:.1e} m/s = {per_2t:.4} layer depths per 2T ({} strobes)",
+            t.len()
+        );
         rows.push((phi, speed, err, per_2t, t.len()));
     }
     write_atomic(&args.out.join("kink_speed.csv"), |w| {
-        writeln!(w, "dphi_rad,speed_m_s,speed_err_m_s,speed_depths_per_2t,frames")?;
+        writeln!(
+            w,
+            "dphi_rad,speed_m_s,speed_err_m_s,speed_depths_per_2t,frames"
+        )?;
         for r in &rows {
             writeln!(w, "{},{},{},{},{}", r.0, r.1, r.2, r.3, r.4)?;
         }
@@ -134,24 +167,45 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-        let vmax = rows.iter().filter(|r| r.1.is_finite()).map(|r| r.1.abs() + r.2).fold(1e-9, f64::max) * 1.2 * 1e3;
+        let vmax = rows
+            .iter()
+            .filter(|r| r.1.is_finite())
+            .map(|r| r.1.abs() + r.2)
+            .fold(1e-9, f64::max)
+            * 1.2
+            * 1e3;
         let mut c = ChartBuilder::on(&root)
-            .caption(format!("kink speed against Δφ ({})", args.scene), ("sans-serif", 18))
+            .caption(
+                format!("kink speed against Δφ ({})", args.scene),
+                ("sans-serif", 18),
+            )
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..2.0 * std::f64::consts::PI, -vmax..vmax)
             .map_err(|e| anyhow!("{e}"))?;
-        c.configure_mesh().x_desc("Δφ (rad)").y_desc("kink speed (mm/s)").draw().map_err(|e| anyhow!("{e}"))?;
+        c.configure_mesh()
+            .x_desc("Δφ (rad)")
+            .y_desc("kink speed (mm/s)")
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
         for r in rows.iter().filter(|r| r.1.is_finite()) {
             let (x, y, e) = (r.0, r.1 * 1e3, r.2 * 1e3);
-            c.draw_series(std::iter::once(PathElement::new(vec![(x, y - e), (x, y + e)], BLACK))).map_err(|e| anyhow!("{e}"))?;
-            c.draw_series(std::iter::once(Circle::new((x, y), 4, BLUE.filled()))).map_err(|e| anyhow!("{e}"))?;
+            c.draw_series(std::iter::once(PathElement::new(
+                vec![(x, y - e), (x, y + e)],
+                BLACK,
+            )))
+            .map_err(|e| anyhow!("{e}"))?;
+            c.draw_series(std::iter::once(Circle::new((x, y), 4, BLUE.filled())))
+                .map_err(|e| anyhow!("{e}"))?;
         }
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
     save_rgb_png(&args.out.join("kink_speed.png"), w, h, buf)?;
-    println!("wrote {}/kink_speed.csv and kink_speed.png", args.out.display());
+    println!(
+        "wrote {}/kink_speed.csv and kink_speed.png",
+        args.out.display()
+    );
     Ok(())
 }
 
@@ -160,7 +214,11 @@ mod tests {
     #[test]
     fn slope_of_a_line_with_noise() {
         let x: Vec<f64> = (0..10).map(f64::from).collect();
-        let y: Vec<f64> = x.iter().enumerate().map(|(i, v)| 2.0 * v + 1.0 + if i % 2 == 0 { 0.1 } else { -0.1 }).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| 2.0 * v + 1.0 + if i % 2 == 0 { 0.1 } else { -0.1 })
+            .collect();
         let (s, e) = super::fit_slope(&x, &y).unwrap();
         assert!((s - 2.0).abs() < 0.03 && e > 0.0 && e < 0.05, "{s} ± {e}");
         assert!(super::fit_slope(&x[..2], &y[..2]).is_none());

@@ -84,9 +84,13 @@ fn load_scene(spec: &str) -> anyhow::Result<KinematicScene> {
     let path = Path::new(spec);
     if !path.exists() {
         let names: Vec<&str> = crate::scenes::KINEMATIC.iter().map(|s| s.name).collect();
-        bail!("--scene {spec}: neither a built-in kinematic scene ({}) nor a file", names.join(", "));
+        bail!(
+            "--scene {spec}: neither a built-in kinematic scene ({}) nor a file",
+            names.join(", ")
+        );
     }
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     KinematicScene::from_toml(&text).with_context(|| format!("in {}", path.display()))
 }
 
@@ -94,11 +98,19 @@ fn prepare_out(out: &Path, force: bool) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let old: Vec<PathBuf> = std::fs::read_dir(out)?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("frame_") || n == "frames.tif"))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("frame_") || n == "frames.tif")
+        })
         .collect();
     if !old.is_empty() {
         if !force {
-            bail!("{} already holds {} frame files; use --force to replace them", out.display(), old.len());
+            bail!(
+                "{} already holds {} frame files; use --force to replace them",
+                out.display(),
+                old.len()
+            );
         }
         for p in old {
             std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
@@ -119,15 +131,30 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(dir) = &args.simdir {
         let strobe = dir.join("strobe.parquet");
         if !strobe.exists() {
-            bail!("{}: no strobe.parquet here; render a `kinkseg simulate` output folder, or a kinematic scene with --scene", dir.display());
+            bail!(
+                "{}: no strobe.parquet here; render a `kinkseg simulate` output folder, or a kinematic scene with --scene",
+                dir.display()
+            );
         }
         let sensor = adjust_sensor(kinkseg_sim::render::Sensor::lab_8bit(), args)?;
         prepare_out(&args.out, args.force)?;
         let source = crate::render_dem::DemFrames::load(dir, args.frames, args.px_per_sigma)?;
         // A DEM surface is a random packing, rougher than the kinematic lattice: occlusion over
         // 1.5 σ and more ambient light keep the top grains' texture bright, as in the lab.
-        let look = kinkseg_sim::render::Look { occlusion_depth_m: 1.5 * source.sigma_m, ambient: 0.4, ..kinkseg_sim::render::Look::lab(source.sigma_m) };
-        let job = Job { camera: source.camera.clone(), look, sensor, supersample: 2, seed: args.seed.unwrap_or(source.seed), frames: source.frames(), meta: source.meta.clone() };
+        let look = kinkseg_sim::render::Look {
+            occlusion_depth_m: 1.5 * source.sigma_m,
+            ambient: 0.4,
+            ..kinkseg_sim::render::Look::lab(source.sigma_m)
+        };
+        let job = Job {
+            camera: source.camera.clone(),
+            look,
+            sensor,
+            supersample: 2,
+            seed: args.seed.unwrap_or(source.seed),
+            frames: source.frames(),
+            meta: source.meta.clone(),
+        };
         return write_all(&job, args, |k| source.spheres(k), |k| source.kink_points(k));
     }
     let Some(spec) = &args.scene else {
@@ -159,11 +186,37 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         sigma_m: scene.layer.sigma_m,
         large_diameter_m: scene.large.diameter_m,
     };
-    let job = Job { camera, look: scene.look(), sensor: scene.sensor(), supersample: scene.camera.supersample, seed: scene.seed, frames: scene.frames, meta };
-    write_all(&job, args, |k| run.spheres(k), |k| run.kink_points(k).into_iter().map(|(y, x)| (0, y, x)).collect())?;
+    let job = Job {
+        camera,
+        look: scene.look(),
+        sensor: scene.sensor(),
+        supersample: scene.camera.supersample,
+        seed: scene.seed,
+        frames: scene.frames,
+        meta,
+    };
+    write_all(
+        &job,
+        args,
+        |k| run.spheres(k),
+        |k| {
+            run.kink_points(k)
+                .into_iter()
+                .map(|(y, x)| (0, y, x))
+                .collect()
+        },
+    )?;
     let mut resolved = toml::to_string(&scene)?;
-    resolved.insert_str(0, &format!("# resolved by kinkseg {} from `{spec}`\n", env!("CARGO_PKG_VERSION")));
-    write_atomic(&args.out.join("scene.toml"), |w| Ok(w.write_all(resolved.as_bytes())?))
+    resolved.insert_str(
+        0,
+        &format!(
+            "# resolved by kinkseg {} from `{spec}`\n",
+            env!("CARGO_PKG_VERSION")
+        ),
+    );
+    write_atomic(&args.out.join("scene.toml"), |w| {
+        Ok(w.write_all(resolved.as_bytes())?)
+    })
 }
 
 fn adjust_sensor(mut sensor: Sensor, args: &RenderArgs) -> anyhow::Result<Sensor> {
@@ -227,10 +280,16 @@ where
     let (camera, look, sensor) = (&job.camera, &job.look, &job.sensor);
     let n = job.frames;
     let bar = ProgressBar::new(n as u64);
-    bar.set_style(ProgressStyle::with_template("render {bar:40} {pos}/{len} frames ({per_sec}, eta {eta})")?);
+    bar.set_style(ProgressStyle::with_template(
+        "render {bar:40} {pos}/{len} frames ({per_sec}, eta {eta})",
+    )?);
     let started = std::time::Instant::now();
     let mut truth_rows: Vec<String> = Vec::new();
-    let mut stack = if args.stack { Some(StackWriter::create(&args.out.join("frames.tif"))?) } else { None };
+    let mut stack = if args.stack {
+        Some(StackWriter::create(&args.out.join("frames.tif"))?)
+    } else {
+        None
+    };
     // Frames in chunks: rendered in parallel, written (and their truth gathered) in order, so
     // memory stays at one chunk and the files do not depend on the thread count.
     let chunk = (rayon::current_num_threads() * 2).max(1);
@@ -241,9 +300,20 @@ where
             .map(|&k| {
                 let (layer, large) = spheres(k);
                 let seed = job.seed ^ (0x5EED_0000_0000 + k as u64);
-                let r = render_frame(camera, look, sensor, (&layer, &large), job.supersample, seed)?;
+                let r = render_frame(
+                    camera,
+                    look,
+                    sensor,
+                    (&layer, &large),
+                    job.supersample,
+                    seed,
+                )?;
                 if stack.is_none() {
-                    write_frame(&frame_path(&args.out, k, args.format), &r.frame, args.format)?;
+                    write_frame(
+                        &frame_path(&args.out, k, args.format),
+                        &r.frame,
+                        args.format,
+                    )?;
                 }
                 Ok(r)
             })
@@ -254,7 +324,10 @@ where
                 s.push(&r.frame)?;
             }
             for t in &r.truth {
-                truth_rows.push(format!("{k},{},{},{},{},{}", t.id, t.x, t.y, t.radius, t.species));
+                truth_rows.push(format!(
+                    "{k},{},{},{},{},{}",
+                    t.id, t.x, t.y, t.radius, t.species
+                ));
             }
             bar.inc(1);
         }
@@ -301,7 +374,9 @@ where
         bits: sensor.bits,
     };
     let text = toml::to_string(&cam)?;
-    write_atomic(&args.out.join("camera.toml"), |w| Ok(w.write_all(text.as_bytes())?))?;
+    write_atomic(&args.out.join("camera.toml"), |w| {
+        Ok(w.write_all(text.as_bytes())?)
+    })?;
     println!(
         "render: {n} frames of {} × {} px ({}-bit, {:.2} px per σ) from {} into {}",
         camera.width,
@@ -311,6 +386,10 @@ where
         m.source,
         args.out.display()
     );
-    println!("truth: {} large-grain rows, {kink_rows} kink points; {:.1} frames/s", truth_rows.len(), n as f64 / elapsed.max(1e-9));
+    println!(
+        "truth: {} large-grain rows, {kink_rows} kink points; {:.1} frames/s",
+        truth_rows.len(),
+        n as f64 / elapsed.max(1e-9)
+    );
     Ok(())
 }

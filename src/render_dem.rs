@@ -44,8 +44,13 @@ fn u32_col(df: &polars::prelude::DataFrame, name: &str) -> anyhow::Result<Vec<u3
 
 impl DemFrames {
     /// Loads `dir` (scene.toml, strobe.parquet, kinks.csv); at most `frames` frames.
-    pub fn load(dir: &Path, frames: Option<usize>, px_per_sigma: Option<f64>) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(dir.join("scene.toml")).with_context(|| format!("{}: no scene.toml", dir.display()))?;
+    pub fn load(
+        dir: &Path,
+        frames: Option<usize>,
+        px_per_sigma: Option<f64>,
+    ) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(dir.join("scene.toml"))
+            .with_context(|| format!("{}: no scene.toml", dir.display()))?;
         let scene = SceneFile::from_toml(&text)?.resolve()?;
         let df = read_strobe(dir)?;
         let frame = u32_col(&df, "frame")?;
@@ -63,7 +68,14 @@ impl DemFrames {
         if let Some(n) = frames {
             ranges.truncate(n);
         }
-        let cols = [f64_col(&df, "t_s")?, f64_col(&df, "radius_m")?, f64_col(&df, "x_m")?, f64_col(&df, "y_m")?, f64_col(&df, "z_m")?, f64_col(&df, "vz_m_s")?];
+        let cols = [
+            f64_col(&df, "t_s")?,
+            f64_col(&df, "radius_m")?,
+            f64_col(&df, "x_m")?,
+            f64_col(&df, "y_m")?,
+            f64_col(&df, "z_m")?,
+            f64_col(&df, "vz_m_s")?,
+        ];
         let f = &scene.file;
         let sigma = f.layer.sigma_m;
         let px = px_per_sigma.unwrap_or(DEFAULT_PX_PER_SIGMA);
@@ -71,13 +83,25 @@ impl DemFrames {
             bail!("--px-per-sigma {px}: must be > 0");
         }
         let m_per_px = sigma / px;
-        let camera = Camera::new((f.layer.lx_m / m_per_px).round() as usize, (f.layer.ly_m / m_per_px).round() as usize, m_per_px, [0.5 * m_per_px, 0.5 * m_per_px])?;
+        let camera = Camera::new(
+            (f.layer.lx_m / m_per_px).round() as usize,
+            (f.layer.ly_m / m_per_px).round() as usize,
+            m_per_px,
+            [0.5 * m_per_px, 0.5 * m_per_px],
+        )?;
         let mut kinks = vec![Vec::new(); ranges.len()];
         if let Ok(k) = std::fs::read_to_string(dir.join("kinks.csv")) {
             for (ln, line) in k.lines().enumerate().skip(1) {
-                let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+                let v: Vec<f64> = line
+                    .split(',')
+                    .map(|x| x.parse().unwrap_or(f64::NAN))
+                    .collect();
                 if v.len() != 5 || v.iter().any(|x| x.is_nan()) {
-                    bail!("{}/kinks.csv line {}: expected frame,t_s,kink,y_m,x_m", dir.display(), ln + 1);
+                    bail!(
+                        "{}/kinks.csv line {}: expected frame,t_s,kink,y_m,x_m",
+                        dir.display(),
+                        ln + 1
+                    );
                 }
                 if let Some(slot) = kinks.get_mut(v[0] as usize) {
                     slot.push((v[2] as u32, v[3], v[4]));
@@ -95,7 +119,18 @@ impl DemFrames {
             sigma_m: sigma,
             large_diameter_m: f.large.first().map_or(0.0, |g| g.diameter_m),
         };
-        Ok(Self { camera, meta, sigma_m: sigma, seed: f.seed, ly_m: f.layer.ly_m, ranges, cols, id: u32_col(&df, "id")?, species: u32_col(&df, "species")?, kinks })
+        Ok(Self {
+            camera,
+            meta,
+            sigma_m: sigma,
+            seed: f.seed,
+            ly_m: f.layer.ly_m,
+            ranges,
+            cols,
+            id: u32_col(&df, "id")?,
+            species: u32_col(&df, "species")?,
+            kinks,
+        })
     }
 
     /// Number of frames.
@@ -109,8 +144,17 @@ impl DemFrames {
         let (mut small, mut large) = (Spheres::default(), Spheres::default());
         for i in a..b {
             let y = self.cols[3][i].rem_euclid(self.ly_m);
-            let target = if self.species[i] == 0 { &mut small } else { &mut large };
-            target.push(u64::from(self.id[i]), self.species[i].min(1) as usize, [self.cols[2][i], y, self.cols[4][i]], self.cols[1][i]);
+            let target = if self.species[i] == 0 {
+                &mut small
+            } else {
+                &mut large
+            };
+            target.push(
+                u64::from(self.id[i]),
+                self.species[i].min(1) as usize,
+                [self.cols[2][i], y, self.cols[4][i]],
+                self.cols[1][i],
+            );
         }
         (small, large)
     }

@@ -12,9 +12,18 @@ pub struct BuiltIn {
 
 /// The kinematic scenes (`kinkseg render --list`).
 pub const KINEMATIC: &[BuiltIn] = &[
-    BuiltIn { name: "kin-still", toml: include_str!("../data/scenes/kin-still.toml") },
-    BuiltIn { name: "kin-moving", toml: include_str!("../data/scenes/kin-moving.toml") },
-    BuiltIn { name: "kin-raft", toml: include_str!("../data/scenes/kin-raft.toml") },
+    BuiltIn {
+        name: "kin-still",
+        toml: include_str!("../data/scenes/kin-still.toml"),
+    },
+    BuiltIn {
+        name: "kin-moving",
+        toml: include_str!("../data/scenes/kin-moving.toml"),
+    },
+    BuiltIn {
+        name: "kin-raft",
+        toml: include_str!("../data/scenes/kin-raft.toml"),
+    },
 ];
 
 /// The built-in kinematic scene called `name`.
@@ -24,11 +33,26 @@ pub fn kinematic(name: &str) -> Option<&'static BuiltIn> {
 
 /// The DEM scenes (`kinkseg simulate --list`).
 pub const DEM: &[BuiltIn] = &[
-    BuiltIn { name: "demo", toml: include_str!("../data/scenes/demo.toml") },
-    BuiltIn { name: "paper-fig2", toml: include_str!("../data/scenes/paper-fig2.toml") },
-    BuiltIn { name: "bidisperse-kink", toml: include_str!("../data/scenes/bidisperse-kink.toml") },
-    BuiltIn { name: "bench-layer", toml: include_str!("../data/scenes/bench-layer.toml") },
-    BuiltIn { name: "kink-steer", toml: include_str!("../data/scenes/kink-steer.toml") },
+    BuiltIn {
+        name: "demo",
+        toml: include_str!("../data/scenes/demo.toml"),
+    },
+    BuiltIn {
+        name: "paper-fig2",
+        toml: include_str!("../data/scenes/paper-fig2.toml"),
+    },
+    BuiltIn {
+        name: "bidisperse-kink",
+        toml: include_str!("../data/scenes/bidisperse-kink.toml"),
+    },
+    BuiltIn {
+        name: "bench-layer",
+        toml: include_str!("../data/scenes/bench-layer.toml"),
+    },
+    BuiltIn {
+        name: "kink-steer",
+        toml: include_str!("../data/scenes/kink-steer.toml"),
+    },
 ];
 
 /// The built-in DEM scene called `name`.

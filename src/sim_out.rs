@@ -20,7 +20,9 @@ use polars::prelude::*;
 use crate::atomic::{finish_atomic, temp_path};
 
 /// Columns of one strobe row, in spool order (all f64).
-pub const STROBE_COLUMNS: [&str; 11] = ["frame", "t_s", "id", "species", "radius_m", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s"];
+pub const STROBE_COLUMNS: [&str; 11] = [
+    "frame", "t_s", "id", "species", "radius_m", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s",
+];
 
 /// The spool of strobe rows while a run goes.
 pub const SPOOL: &str = "strobe.spool";
@@ -48,13 +50,26 @@ impl From<SceneError> for SimFilesError {
     }
 }
 
-fn open_append(path: &Path, header: Option<&str>, keep: Option<u64>) -> anyhow::Result<BufWriter<File>> {
-    let mut f = OpenOptions::new().create(true).read(true).write(true).truncate(false).open(path).with_context(|| format!("opening {}", path.display()))?;
+fn open_append(
+    path: &Path,
+    header: Option<&str>,
+    keep: Option<u64>,
+) -> anyhow::Result<BufWriter<File>> {
+    let mut f = OpenOptions::new()
+        .create(true)
+        .read(true)
+        .write(true)
+        .truncate(false)
+        .open(path)
+        .with_context(|| format!("opening {}", path.display()))?;
     match keep {
         Some(len) => {
             let have = f.metadata()?.len();
             if have < len {
-                bail!("{} is shorter ({have} bytes) than its checkpoint says ({len}): the folder was changed; rerun with --force", path.display());
+                bail!(
+                    "{} is shorter ({have} bytes) than its checkpoint says ({len}): the folder was changed; rerun with --force",
+                    path.display()
+                );
             }
             f.set_len(len)?;
             f.seek(std::io::SeekFrom::End(0))?;
@@ -76,8 +91,16 @@ impl SimFiles {
             dir: dir.to_path_buf(),
             scales: scene.scales,
             ly: scene.ly,
-            series: open_append(&dir.join("series.csv"), Some("t_s,plate_z_m,com_z_m,kinetic_energy_j,max_overlap_m"), keep.map(|k| k[0]))?,
-            kinks: open_append(&dir.join("kinks.csv"), Some("frame,t_s,kink,y_m,x_m"), keep.map(|k| k[1]))?,
+            series: open_append(
+                &dir.join("series.csv"),
+                Some("t_s,plate_z_m,com_z_m,kinetic_energy_j,max_overlap_m"),
+                keep.map(|k| k[0]),
+            )?,
+            kinks: open_append(
+                &dir.join("kinks.csv"),
+                Some("frame,t_s,kink,y_m,x_m"),
+                keep.map(|k| k[1]),
+            )?,
             spool: open_append(&dir.join(SPOOL), None, keep.map(|k| k[2]))?,
             on_progress: Box::new(|_, _| {}),
         })
@@ -85,7 +108,10 @@ impl SimFiles {
 
     fn lengths(&mut self) -> anyhow::Result<[u64; 3]> {
         let mut out = [0; 3];
-        for (k, w) in [&mut self.series, &mut self.kinks, &mut self.spool].into_iter().enumerate() {
+        for (k, w) in [&mut self.series, &mut self.kinks, &mut self.spool]
+            .into_iter()
+            .enumerate()
+        {
             w.flush()?;
             w.get_ref().sync_data()?;
             out[k] = w.get_ref().metadata()?.len();
@@ -105,7 +131,16 @@ impl Observer for SimFiles {
     fn series(&mut self, r: &SeriesRow) -> Result<(), SimFilesError> {
         let s = &self.scales;
         let energy_j = r.kinetic_energy * s.mass_kg * s.gravity_m_s2 * s.sigma_m;
-        writeln!(self.series, "{},{},{},{},{}", s.time_to_si(r.t), s.length_to_si(r.plate_z), s.length_to_si(r.com_z), energy_j, s.length_to_si(r.max_overlap)).map_err(anyhow::Error::from)?;
+        writeln!(
+            self.series,
+            "{},{},{},{},{}",
+            s.time_to_si(r.t),
+            s.length_to_si(r.plate_z),
+            s.length_to_si(r.com_z),
+            energy_j,
+            s.length_to_si(r.max_overlap)
+        )
+        .map_err(anyhow::Error::from)?;
         Ok(())
     }
 
@@ -117,8 +152,21 @@ impl Observer for SimFiles {
         let mut buf = Vec::with_capacity(p.len() * 88);
         for i in 0..p.len() {
             let y = p.pos[i].y + f64::from(p.image_y[i]) * self.ly;
-            let row = [frame as f64, t, i as f64, f64::from(p.species[i]), s.length_to_si(p.radius[i]), s.length_to_si(p.pos[i].x), s.length_to_si(y), s.length_to_si(p.pos[i].z), p.vel[i].x * vel, p.vel[i].y * vel, p.vel[i].z * vel];
-            row.iter().for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
+            let row = [
+                frame as f64,
+                t,
+                i as f64,
+                f64::from(p.species[i]),
+                s.length_to_si(p.radius[i]),
+                s.length_to_si(p.pos[i].x),
+                s.length_to_si(y),
+                s.length_to_si(p.pos[i].z),
+                p.vel[i].x * vel,
+                p.vel[i].y * vel,
+                p.vel[i].z * vel,
+            ];
+            row.iter()
+                .for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
         }
         self.spool.write_all(&buf).map_err(anyhow::Error::from)?;
         Ok(())
@@ -128,7 +176,15 @@ impl Observer for SimFiles {
         let s = &self.scales;
         for k in lines {
             for (y, x) in &k.points {
-                writeln!(self.kinks, "{frame},{},{},{},{}", s.time_to_si(t), k.id, s.length_to_si(*y), s.length_to_si(*x)).map_err(anyhow::Error::from)?;
+                writeln!(
+                    self.kinks,
+                    "{frame},{},{},{},{}",
+                    s.time_to_si(t),
+                    k.id,
+                    s.length_to_si(*y),
+                    s.length_to_si(*x)
+                )
+                .map_err(anyhow::Error::from)?;
             }
         }
         Ok(())
@@ -164,7 +220,9 @@ impl Observer for SimFiles {
 pub fn read_checkpoint(dir: &Path) -> anyhow::Result<([u64; 3], Vec<u8>)> {
     let path = dir.join("checkpoint.bin");
     let mut bytes = Vec::new();
-    File::open(&path).with_context(|| format!("{}: no checkpoint to resume from", path.display()))?.read_to_end(&mut bytes)?;
+    File::open(&path)
+        .with_context(|| format!("{}: no checkpoint to resume from", path.display()))?
+        .read_to_end(&mut bytes)?;
     let corrupt = || anyhow::anyhow!("{}: corrupt or truncated checkpoint", path.display());
     if bytes.len() < 36 || &bytes[..4] != b"KSCK" {
         return Err(corrupt());
@@ -217,11 +275,21 @@ pub fn finish_strobe(dir: &Path) -> anyhow::Result<u64> {
         if rows == 0 {
             break;
         }
-        let col = |k: usize| -> Vec<f64> { (0..rows).map(|r| f64::from_le_bytes(buf[r * 88 + 8 * k..r * 88 + 8 * k + 8].try_into().unwrap())).collect() };
+        let col = |k: usize| -> Vec<f64> {
+            (0..rows)
+                .map(|r| {
+                    f64::from_le_bytes(buf[r * 88 + 8 * k..r * 88 + 8 * k + 8].try_into().unwrap())
+                })
+                .collect()
+        };
         let as_u32 = |k: usize| -> Vec<u32> { col(k).into_iter().map(|v| v as u32).collect() };
         let mut columns: Vec<Column> = Vec::with_capacity(11);
         for (k, name) in STROBE_COLUMNS.iter().enumerate() {
-            let s = if [0, 2, 3].contains(&k) { Series::new((*name).into(), as_u32(k)) } else { Series::new((*name).into(), col(k)) };
+            let s = if [0, 2, 3].contains(&k) {
+                Series::new((*name).into(), as_u32(k))
+            } else {
+                Series::new((*name).into(), col(k))
+            };
             columns.push(s.into());
         }
         let df = DataFrame::new(rows, columns)?;
@@ -240,11 +308,22 @@ pub fn finish_strobe(dir: &Path) -> anyhow::Result<u64> {
 /// Reads `strobe.parquet` back (for render and analyze).
 pub fn read_strobe(dir: &Path) -> anyhow::Result<DataFrame> {
     let path = dir.join("strobe.parquet");
-    let f = File::open(&path).with_context(|| format!("{}: no strobe.parquet (is this a `kinkseg simulate` folder?)", dir.display()))?;
-    let df = ParquetReader::new(f).finish().map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+    let f = File::open(&path).with_context(|| {
+        format!(
+            "{}: no strobe.parquet (is this a `kinkseg simulate` folder?)",
+            dir.display()
+        )
+    })?;
+    let df = ParquetReader::new(f)
+        .finish()
+        .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
     for c in STROBE_COLUMNS {
         if df.column(c).is_err() {
-            bail!("{}: column `{c}` is missing (expected {})", path.display(), STROBE_COLUMNS.join(", "));
+            bail!(
+                "{}: column `{c}` is missing (expected {})",
+                path.display(),
+                STROBE_COLUMNS.join(", ")
+            );
         }
     }
     Ok(df)

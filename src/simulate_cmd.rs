@@ -44,7 +44,15 @@ pub struct SimulateArgs {
 }
 
 /// The files a simulation folder holds (cleared by --force).
-const SIM_FILES: [&str; 7] = ["scene.toml", "series.csv", "kinks.csv", "strobe.parquet", crate::sim_out::SPOOL, "checkpoint.bin", "run.toml"];
+const SIM_FILES: [&str; 7] = [
+    "scene.toml",
+    "series.csv",
+    "kinks.csv",
+    "strobe.parquet",
+    crate::sim_out::SPOOL,
+    "checkpoint.bin",
+    "run.toml",
+];
 
 /// Loads a scene by built-in name or path.
 pub fn load_scene(spec: &str) -> anyhow::Result<SceneFile> {
@@ -54,9 +62,13 @@ pub fn load_scene(spec: &str) -> anyhow::Result<SceneFile> {
     let path = Path::new(spec);
     if !path.is_file() {
         let names: Vec<&str> = crate::scenes::DEM.iter().map(|s| s.name).collect();
-        bail!("--scene {spec}: neither a built-in DEM scene ({}) nor a file", names.join(", "));
+        bail!(
+            "--scene {spec}: neither a built-in DEM scene ({}) nor a file",
+            names.join(", ")
+        );
     }
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     SceneFile::from_toml(&text).with_context(|| format!("in {}", path.display()))
 }
 
@@ -68,7 +80,11 @@ fn resolved_text(scene: &Scene) -> String {
         scene.counts,
         scene.dt,
         scene.scales.tau_s(),
-        if scene.rotates() { "yes" } else { "no (μ = 0: no tangential force, no torque)" },
+        if scene.rotates() {
+            "yes"
+        } else {
+            "no (μ = 0: no tangential force, no torque)"
+        },
         scene.file.to_toml()
     )
 }
@@ -82,7 +98,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
     pool.install(|| match &args.resume {
         Some(dir) => resume(dir),
         None => start(args),
@@ -98,7 +116,10 @@ fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
 }
 
 fn start(args: &SimulateArgs) -> anyhow::Result<()> {
-    let (spec, out) = (args.scene.as_deref().expect("clap"), args.out.as_deref().expect("clap"));
+    let (spec, out) = (
+        args.scene.as_deref().expect("clap"),
+        args.out.as_deref().expect("clap"),
+    );
     let mut file = load_scene(spec)?;
     if let Some(c) = args.cycles {
         file.cycles = c;
@@ -106,7 +127,11 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     let scene = file.resolve()?;
     if out.exists() && std::fs::read_dir(out)?.next().is_some() {
         if !args.force {
-            bail!("{} already exists and is not empty: use --resume {} to continue it, or --force to replace it", out.display(), out.display());
+            bail!(
+                "{} already exists and is not empty: use --resume {} to continue it, or --force to replace it",
+                out.display(),
+                out.display()
+            );
         }
         for f in SIM_FILES {
             let p = out.join(f);
@@ -117,11 +142,16 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let text = resolved_text(&scene);
-    write_atomic(&out.join("scene.toml"), |w| Ok(w.write_all(text.as_bytes())?))?;
+    write_atomic(&out.join("scene.toml"), |w| {
+        Ok(w.write_all(text.as_bytes())?)
+    })?;
     let stop = stop_flag()?;
     let started = Instant::now();
     let spinner = ProgressBar::new_spinner();
-    spinner.set_message(format!("preparing {} grains: deposition, settling, f/2 state, kink", scene.grains()));
+    spinner.set_message(format!(
+        "preparing {} grains: deposition, settling, f/2 state, kink",
+        scene.grains()
+    ));
     spinner.enable_steady_tick(std::time::Duration::from_millis(200));
     let (world, prep) = prepare::prepare(&scene)?;
     spinner.finish_and_clear();
@@ -130,7 +160,11 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
         world.particles.len(),
         started.elapsed().as_secs_f64(),
         match &prep.kink {
-            Some(k) => format!("; one kink at x = {:.4} m ({} grains removed at the seam)", scene.scales.length_to_si(k.mean_x()), prep.removed_at_seam),
+            Some(k) => format!(
+                "; one kink at x = {:.4} m ({} grains removed at the seam)",
+                scene.scales.length_to_si(k.mean_x()),
+                prep.removed_at_seam
+            ),
             None => String::new(),
         }
     );
@@ -140,23 +174,43 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
 }
 
 fn resume(dir: &Path) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(dir.join("scene.toml")).with_context(|| format!("{}: no scene.toml (not a simulation folder)", dir.display()))?;
-    let scene = SceneFile::from_toml(&text).with_context(|| format!("in {}/scene.toml", dir.display()))?.resolve()?;
+    let text = std::fs::read_to_string(dir.join("scene.toml"))
+        .with_context(|| format!("{}: no scene.toml (not a simulation folder)", dir.display()))?;
+    let scene = SceneFile::from_toml(&text)
+        .with_context(|| format!("in {}/scene.toml", dir.display()))?
+        .resolve()?;
     if dir.join("run.toml").exists() {
-        bail!("{}: this run has finished (run.toml is there); nothing to resume", dir.display());
+        bail!(
+            "{}: this run has finished (run.toml is there); nothing to resume",
+            dir.display()
+        );
     }
     let (lengths, bytes) = read_checkpoint(dir)?;
-    let state = RunState::from_bytes(&scene, |p, t| prepare::driven(&scene, p, t), &bytes).with_context(|| format!("{}/checkpoint.bin", dir.display()))?;
-    eprintln!("resuming {} at t = {:.6} s (checkpoint {})", dir.display(), scene.scales.time_to_si(state.world.time), state.progress.checkpoints);
+    let state = RunState::from_bytes(&scene, |p, t| prepare::driven(&scene, p, t), &bytes)
+        .with_context(|| format!("{}/checkpoint.bin", dir.display()))?;
+    eprintln!(
+        "resuming {} at t = {:.6} s (checkpoint {})",
+        dir.display(),
+        scene.scales.time_to_si(state.world.time),
+        state.progress.checkpoints
+    );
     let files = SimFiles::open(dir, &scene, Some(lengths))?;
     let stop = stop_flag()?;
     drive(&scene, state, files, dir, &stop)
 }
 
-fn drive(scene: &Scene, mut state: RunState, mut files: SimFiles, dir: &Path, stop: &AtomicBool) -> anyhow::Result<()> {
+fn drive(
+    scene: &Scene,
+    mut state: RunState,
+    mut files: SimFiles,
+    dir: &Path,
+    stop: &AtomicBool,
+) -> anyhow::Result<()> {
     let cycles = (state.progress.t_end - state.progress.t_start) / scene.period();
     let bar = ProgressBar::new(1000);
-    bar.set_style(ProgressStyle::with_template("simulate {bar:40} {msg} eta {eta}")?);
+    bar.set_style(ProgressStyle::with_template(
+        "simulate {bar:40} {msg} eta {eta}",
+    )?);
     let (bar2, tau, period) = (bar.clone(), scene.scales.tau_s(), scene.period());
     let t_start = state.progress.t_start;
     let mut window = (Instant::now(), 0u64);
@@ -169,7 +223,12 @@ fn drive(scene: &Scene, mut state: RunState, mut files: SimFiles, dir: &Path, st
             window = (Instant::now(), 0);
         }
         bar2.set_position((done * 1000.0) as u64);
-        bar2.set_message(format!("{:.1}/{cycles:.1} T, t = {:.4} s, {:.2e} particle-steps/s", done * cycles, (t_start + done * cycles * period) * tau, rate));
+        bar2.set_message(format!(
+            "{:.1}/{cycles:.1} T, t = {:.4} s, {:.2e} particle-steps/s",
+            done * cycles,
+            (t_start + done * cycles * period) * tau,
+            rate
+        ));
     });
     let started = Instant::now();
     let steps0 = state.world.steps;
@@ -179,10 +238,17 @@ fn drive(scene: &Scene, mut state: RunState, mut files: SimFiles, dir: &Path, st
     let wall = started.elapsed().as_secs_f64();
     let psteps = (state.world.steps - steps0) as f64 * state.world.particles.len() as f64;
     let t = state.world.timings;
-    let stages: Vec<String> = kinkseg_sim::dem::STAGES.iter().zip(t.seconds).map(|(n, s)| format!("{n} {:.1} s", s)).collect();
+    let stages: Vec<String> = kinkseg_sim::dem::STAGES
+        .iter()
+        .zip(t.seconds)
+        .map(|(n, s)| format!("{n} {:.1} s", s))
+        .collect();
     match ending {
         Ending::Interrupted => {
-            eprintln!("interrupted: checkpoint written; continue with `kinkseg simulate --resume {}`", dir.display());
+            eprintln!(
+                "interrupted: checkpoint written; continue with `kinkseg simulate --resume {}`",
+                dir.display()
+            );
             std::process::exit(130);
         }
         Ending::Finished => {
@@ -195,7 +261,9 @@ fn drive(scene: &Scene, mut state: RunState, mut files: SimFiles, dir: &Path, st
                 rayon::current_num_threads(),
                 scene.scales.length_to_si(state.world.overlap_max)
             );
-            write_atomic(&dir.join("run.toml"), |w| Ok(w.write_all(run_toml.as_bytes())?))?;
+            write_atomic(&dir.join("run.toml"), |w| {
+                Ok(w.write_all(run_toml.as_bytes())?)
+            })?;
             println!(
                 "simulate: {} cycles of {} grains in {:.1} s ({:.3e} particle-steps/s, {} threads); {} strobes; largest overlap {:.2} % σ",
                 cycles,
@@ -207,7 +275,10 @@ fn drive(scene: &Scene, mut state: RunState, mut files: SimFiles, dir: &Path, st
                 100.0 * state.world.overlap_max
             );
             println!("stages: {}", stages.join(", "));
-            println!("wrote {}: scene.toml, series.csv, kinks.csv, strobe.parquet, checkpoint.bin, run.toml", dir.display());
+            println!(
+                "wrote {}: scene.toml, series.csv, kinks.csv, strobe.parquet, checkpoint.bin, run.toml",
+                dir.display()
+            );
         }
     }
     Ok(())

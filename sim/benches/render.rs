@@ -27,7 +27,10 @@ fn main() {
             render_frame(&cam, &look, &sensor, (&l, &g), supersample, k as u64).expect("renders")
         };
         for threads in [1, rayon::current_num_threads()] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
             let times: Vec<f64> = (0..5)
                 .map(|_| {
                     let t = Instant::now();

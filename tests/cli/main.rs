@@ -5,5 +5,5 @@ mod common;
 mod dem;
 mod drive;
 mod render;
-mod track;
 mod simulate;
+mod track;

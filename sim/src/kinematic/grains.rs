@@ -53,9 +53,18 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 /// Places `count` grains uniformly without overlap (random sequential addition).
-pub fn place(count: usize, diameter_m: f64, bounds: Bounds, rng: &mut ChaCha8Rng) -> Option<Grains> {
+pub fn place(
+    count: usize,
+    diameter_m: f64,
+    bounds: Bounds,
+    rng: &mut ChaCha8Rng,
+) -> Option<Grains> {
     let r = diameter_m / 2.0;
-    let mut g = Grains { x: Vec::with_capacity(count), y: Vec::with_capacity(count), diameter_m };
+    let mut g = Grains {
+        x: Vec::with_capacity(count),
+        y: Vec::with_capacity(count),
+        diameter_m,
+    };
     let mut tries = 0usize;
     while g.x.len() < count {
         tries += 1;
@@ -64,7 +73,11 @@ pub fn place(count: usize, diameter_m: f64, bounds: Bounds, rng: &mut ChaCha8Rng
         }
         let x = r + rng.random::<f64>() * (bounds.lx_m - 2.0 * r);
         let y = r + rng.random::<f64>() * (bounds.ly_m - 2.0 * r);
-        if g.x.iter().zip(&g.y).all(|(a, b)| (a - x).powi(2) + (b - y).powi(2) >= diameter_m * diameter_m) {
+        if g.x
+            .iter()
+            .zip(&g.y)
+            .all(|(a, b)| (a - x).powi(2) + (b - y).powi(2) >= diameter_m * diameter_m)
+        {
             g.x.push(x);
             g.y.push(y);
         }
@@ -74,7 +87,14 @@ pub fn place(count: usize, diameter_m: f64, bounds: Bounds, rng: &mut ChaCha8Rng
 
 /// Moves the grains from `t_s` to `t_s + dt_s`: follow or lag the kink, drift in the zone,
 /// diffuse, then remove overlaps and keep them inside the walls.
-pub fn advance(g: &mut Grains, kink: &KinkLine, motion: &Motion, bounds: Bounds, (t_s, dt_s): (f64, f64), rng: &mut ChaCha8Rng) {
+pub fn advance(
+    g: &mut Grains,
+    kink: &KinkLine,
+    motion: &Motion,
+    bounds: Bounds,
+    (t_s, dt_s): (f64, f64),
+    rng: &mut ChaCha8Rng,
+) {
     let r = g.diameter_m / 2.0;
     let n = g.x.len();
     for i in 0..n {
@@ -90,7 +110,11 @@ pub fn advance(g: &mut Grains, kink: &KinkLine, motion: &Motion, bounds: Bounds,
             let d = g.x[i] - xk1;
             g.x[i] -= d.signum() * (motion.drift_m_s * dt_s).min(d.abs());
         }
-        let dcoef = if inside { motion.diffusion_m2_s * motion.zone_diffusion_factor } else { motion.diffusion_m2_s };
+        let dcoef = if inside {
+            motion.diffusion_m2_s * motion.zone_diffusion_factor
+        } else {
+            motion.diffusion_m2_s
+        };
         let step = (2.0 * dcoef * dt_s).sqrt();
         g.x[i] += step * normal(rng);
         g.y[i] += step * normal(rng);
@@ -145,7 +169,11 @@ fn separate(g: &mut Grains, bounds: Bounds, r: f64) {
                 if dist >= d * (1.0 - OVERLAP_TOLERANCE / 2.0) {
                     continue;
                 }
-                let (ux, uy) = if dist > 0.0 { (dx / dist, dy / dist) } else { (1.0, 0.0) };
+                let (ux, uy) = if dist > 0.0 {
+                    (dx / dist, dy / dist)
+                } else {
+                    (1.0, 0.0)
+                };
                 let push = 0.5 * (d - dist) * 1.01;
                 g.x[i] -= ux * push;
                 g.y[i] -= uy * push;

@@ -63,22 +63,48 @@ const DPHI_STEPS_PER_S: f64 = 2000.0;
 
 impl KinkLine {
     /// Checks the program; `x_limits` bounds the centre (the box less a margin).
-    pub fn new(program: KinkProgram, waviness_m: f64, ly_m: f64, x_limits: [f64; 2]) -> Result<Self, KinematicError> {
-        let bad = |field: &str, why: String| Err(KinematicError::Field { field: format!("kink.{field}"), reason: why });
+    pub fn new(
+        program: KinkProgram,
+        waviness_m: f64,
+        ly_m: f64,
+        x_limits: [f64; 2],
+    ) -> Result<Self, KinematicError> {
+        let bad = |field: &str, why: String| {
+            Err(KinematicError::Field {
+                field: format!("kink.{field}"),
+                reason: why,
+            })
+        };
         let dphi = match &program {
-            KinkProgram::Sine { period_s, .. } if !(*period_s > 0.0) => return bad("period_s", format!("{period_s}: must be > 0")),
+            KinkProgram::Sine { period_s, .. } if !(*period_s > 0.0) => {
+                return bad("period_s", format!("{period_s}: must be > 0"));
+            }
             KinkProgram::Dphi { dphi, law, .. } => {
                 if law.is_empty() || law.windows(2).any(|w| w[1][0] <= w[0][0]) {
-                    return bad("law", "needs rows [dphi_rad, speed_m_s] with increasing dphi".into());
+                    return bad(
+                        "law",
+                        "needs rows [dphi_rad, speed_m_s] with increasing dphi".into(),
+                    );
                 }
-                Some(DphiProgram::parse(dphi, None).map_err(|e| KinematicError::Field { field: "kink.dphi".into(), reason: e.to_string() })?)
+                Some(
+                    DphiProgram::parse(dphi, None).map_err(|e| KinematicError::Field {
+                        field: "kink.dphi".into(),
+                        reason: e.to_string(),
+                    })?,
+                )
             }
             _ => None,
         };
         if !waviness_m.is_finite() || waviness_m < 0.0 {
             return bad("waviness_m", format!("{waviness_m}: must be ≥ 0"));
         }
-        Ok(Self { program, dphi, waviness_m, ly_m, x_limits })
+        Ok(Self {
+            program,
+            dphi,
+            waviness_m,
+            ly_m,
+            x_limits,
+        })
     }
 
     /// The law's speed at Δφ (m/s), periodic in 2π, linear between rows.
@@ -102,14 +128,22 @@ impl KinkLine {
     pub fn centre(&self, t_s: f64) -> f64 {
         let x = match &self.program {
             KinkProgram::Still { x0_m } => *x0_m,
-            KinkProgram::Sweep { x0_m, speed_m_s, stop_m } => {
+            KinkProgram::Sweep {
+                x0_m,
+                speed_m_s,
+                stop_m,
+            } => {
                 let x = x0_m + speed_m_s * t_s;
                 match stop_m {
                     Some(s) if (speed_m_s > &0.0 && x > *s) || (speed_m_s < &0.0 && x < *s) => *s,
                     _ => x,
                 }
             }
-            KinkProgram::Sine { x0_m, amplitude_m, period_s } => x0_m + amplitude_m * (2.0 * PI * t_s / period_s).sin(),
+            KinkProgram::Sine {
+                x0_m,
+                amplitude_m,
+                period_s,
+            } => x0_m + amplitude_m * (2.0 * PI * t_s / period_s).sin(),
             KinkProgram::Dphi { x0_m, law, .. } => {
                 let dphi = self.dphi.as_ref().expect("checked in new");
                 let n = (t_s * DPHI_STEPS_PER_S).ceil().max(1.0) as usize;
@@ -117,7 +151,8 @@ impl KinkLine {
                 let mut x = *x0_m;
                 for k in 0..n {
                     let tm = (k as f64 + 0.5) * h;
-                    x = (x + h * Self::law_speed(law, dphi.phi(tm))).clamp(self.x_limits[0], self.x_limits[1]);
+                    x = (x + h * Self::law_speed(law, dphi.phi(tm)))
+                        .clamp(self.x_limits[0], self.x_limits[1]);
                 }
                 x
             }
@@ -140,14 +175,46 @@ mod tests {
         let lim = [0.0, 1.0];
         let still = KinkLine::new(KinkProgram::Still { x0_m: 0.3 }, 0.0, 0.1, lim).unwrap();
         assert_eq!(still.centre(5.0), 0.3);
-        let sweep = KinkLine::new(KinkProgram::Sweep { x0_m: 0.1, speed_m_s: 0.01, stop_m: Some(0.15) }, 0.0, 0.1, lim).unwrap();
+        let sweep = KinkLine::new(
+            KinkProgram::Sweep {
+                x0_m: 0.1,
+                speed_m_s: 0.01,
+                stop_m: Some(0.15),
+            },
+            0.0,
+            0.1,
+            lim,
+        )
+        .unwrap();
         assert!((sweep.centre(2.0) - 0.12).abs() < 1e-12);
         assert_eq!(sweep.centre(10.0), 0.15);
         let law = vec![[0.0, 0.0], [PI / 2.0, 0.02], [PI, 0.0], [1.5 * PI, -0.02]];
-        let d = KinkLine::new(KinkProgram::Dphi { x0_m: 0.5, dphi: "const:1.5707963267948966".into(), law }, 0.0, 0.1, lim).unwrap();
+        let d = KinkLine::new(
+            KinkProgram::Dphi {
+                x0_m: 0.5,
+                dphi: "const:1.5707963267948966".into(),
+                law,
+            },
+            0.0,
+            0.1,
+            lim,
+        )
+        .unwrap();
         assert!((d.centre(1.0) - 0.52).abs() < 1e-9, "{}", d.centre(1.0));
         let wavy = KinkLine::new(KinkProgram::Still { x0_m: 0.3 }, 0.01, 0.1, lim).unwrap();
         assert!((wavy.x_at(0.025, 0.0) - 0.31).abs() < 1e-12);
-        assert!(KinkLine::new(KinkProgram::Sine { x0_m: 0.3, amplitude_m: 0.1, period_s: 0.0 }, 0.0, 0.1, lim).is_err());
+        assert!(
+            KinkLine::new(
+                KinkProgram::Sine {
+                    x0_m: 0.3,
+                    amplitude_m: 0.1,
+                    period_s: 0.0
+                },
+                0.0,
+                0.1,
+                lim
+            )
+            .is_err()
+        );
     }
 }

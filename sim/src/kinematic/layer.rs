@@ -45,7 +45,13 @@ pub fn surface_height(d: &Domains, kink: &KinkLine, (x, y, t): (f64, f64, f64), 
 }
 
 /// Small grains for one frame over [0, lx] × [0, ly] (ids from 0; species 0).
-pub fn synthesise(d: &Domains, kink: &KinkLine, (lx, ly, t): (f64, f64, f64), parity: u8, rng: &mut ChaCha8Rng) -> Spheres {
+pub fn synthesise(
+    d: &Domains,
+    kink: &KinkLine,
+    (lx, ly, t): (f64, f64, f64),
+    parity: u8,
+    rng: &mut ChaCha8Rng,
+) -> Spheres {
     let s = d.sigma_m;
     let row_dy = s * 3f64.sqrt() / 2.0;
     let mut out = Spheres::default();
@@ -54,7 +60,8 @@ pub fn synthesise(d: &Domains, kink: &KinkLine, (lx, ly, t): (f64, f64, f64), pa
         let mut row = 0usize;
         let mut y = 0.25 * s;
         while y < ly + s {
-            let mut x = if row % 2 == 0 { 0.0 } else { 0.5 * s } + if level == 1 { 0.25 * s } else { 0.0 };
+            let mut x =
+                if row % 2 == 0 { 0.0 } else { 0.5 * s } + if level == 1 { 0.25 * s } else { 0.0 };
             while x < lx + s {
                 let jx = x + 0.12 * s * (rng.random::<f64>() - 0.5) * 2.0;
                 let jy = y + 0.12 * s * (rng.random::<f64>() - 0.5) * 2.0;

@@ -119,11 +119,18 @@ const STREAM_MOTION: u64 = 2;
 const STREAM_LAYER: u64 = 1 << 32;
 
 fn field(field: &str, reason: String) -> KinematicError {
-    KinematicError::Field { field: field.into(), reason }
+    KinematicError::Field {
+        field: field.into(),
+        reason,
+    }
 }
 
 fn positive(name: &str, v: f64) -> Result<(), KinematicError> {
-    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(field(name, format!("{v}: must be a finite number > 0"))) }
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(field(name, format!("{v}: must be a finite number > 0")))
+    }
 }
 
 impl KinematicScene {
@@ -145,21 +152,36 @@ impl KinematicScene {
         positive("large.diameter_m", self.large.diameter_m)?;
         positive("camera.px_per_sigma", self.camera.px_per_sigma)?;
         if self.frames == 0 || self.frames > 1_000_000 {
-            return Err(field("frames", format!("{}: allowed 1…1000000", self.frames)));
+            return Err(field(
+                "frames",
+                format!("{}: allowed 1…1000000", self.frames),
+            ));
         }
         if self.strobe_parity > 1 {
-            return Err(field("strobe_parity", format!("{}: allowed 0 or 1", self.strobe_parity)));
+            return Err(field(
+                "strobe_parity",
+                format!("{}: allowed 0 or 1", self.strobe_parity),
+            ));
         }
-        for (name, v) in [("layer.fill_landed", self.layer.fill_landed), ("layer.fill_flight", self.layer.fill_flight)] {
+        for (name, v) in [
+            ("layer.fill_landed", self.layer.fill_landed),
+            ("layer.fill_flight", self.layer.fill_flight),
+        ] {
             if !(0.0..=1.0).contains(&v) {
                 return Err(field(name, format!("{v}: allowed 0…1")));
             }
         }
         if !(1..=8).contains(&self.camera.supersample) {
-            return Err(field("camera.supersample", format!("{}: allowed 1…8", self.camera.supersample)));
+            return Err(field(
+                "camera.supersample",
+                format!("{}: allowed 1…8", self.camera.supersample),
+            ));
         }
         if self.large.start != "uniform" && self.large.start != "zone" {
-            return Err(field("large.start", format!("`{}`: allowed `uniform` or `zone`", self.large.start)));
+            return Err(field(
+                "large.start",
+                format!("`{}`: allowed `uniform` or `zone`", self.large.start),
+            ));
         }
         let m = &self.large.motion;
         for (name, v) in [
@@ -167,7 +189,10 @@ impl KinematicScene {
             ("large.motion.zone_half_width_m", m.zone_half_width_m),
             ("large.motion.drift_m_s", m.drift_m_s),
             ("large.motion.leak_speed_m_s", m.leak_speed_m_s),
-            ("large.motion.zone_diffusion_factor", m.zone_diffusion_factor),
+            (
+                "large.motion.zone_diffusion_factor",
+                m.zone_diffusion_factor,
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(field(name, format!("{v}: must be a finite number ≥ 0")));
@@ -175,20 +200,37 @@ impl KinematicScene {
         }
         let area = self.large.count as f64 * self.large.diameter_m.powi(2);
         if area > 0.7 * self.lx_m * self.ly_m {
-            return Err(field("large.count", format!("{} grains of {} m cannot fit in the box without overlap", self.large.count, self.large.diameter_m)));
+            return Err(field(
+                "large.count",
+                format!(
+                    "{} grains of {} m cannot fit in the box without overlap",
+                    self.large.count, self.large.diameter_m
+                ),
+            ));
         }
         let look = self.look();
         if self.large.species >= look.species.len() {
-            return Err(field("large.species", format!("{}: the look has {} species", self.large.species, look.species.len())));
+            return Err(field(
+                "large.species",
+                format!(
+                    "{}: the look has {} species",
+                    self.large.species,
+                    look.species.len()
+                ),
+            ));
         }
-        self.sensor().validate().map_err(|e| field("sensor", e.to_string()))?;
+        self.sensor()
+            .validate()
+            .map_err(|e| field("sensor", e.to_string()))?;
         self.kink_line()?;
         Ok(())
     }
 
     /// The look in force.
     pub fn look(&self) -> Look {
-        self.look.clone().unwrap_or_else(|| Look::lab(self.layer.sigma_m))
+        self.look
+            .clone()
+            .unwrap_or_else(|| Look::lab(self.layer.sigma_m))
     }
 
     /// The sensor in force.
@@ -199,7 +241,12 @@ impl KinematicScene {
     /// The kink line.
     pub fn kink_line(&self) -> Result<KinkLine, KinematicError> {
         let margin = 2.0 * self.large.diameter_m;
-        KinkLine::new(self.kink.program.clone(), self.kink.waviness_m, self.ly_m, [margin, self.lx_m - margin])
+        KinkLine::new(
+            self.kink.program.clone(),
+            self.kink.waviness_m,
+            self.ly_m,
+            [margin, self.lx_m - margin],
+        )
     }
 
     /// The camera framing the box: pixel (0, 0) centred half a pixel inside the corner.
@@ -211,7 +258,10 @@ impl KinematicScene {
     }
 
     fn bounds(&self) -> Bounds {
-        Bounds { lx_m: self.lx_m, ly_m: self.ly_m }
+        Bounds {
+            lx_m: self.lx_m,
+            ly_m: self.ly_m,
+        }
     }
 
     /// Runs the large grains' motion over every frame (sequential, seeded).
@@ -219,8 +269,21 @@ impl KinematicScene {
         self.validate()?;
         let kink = self.kink_line()?;
         let mut rng = grains::stream(self.seed, STREAM_PLACE);
-        let mut g = grains::place(self.large.count, self.large.diameter_m, self.bounds(), &mut rng)
-            .ok_or_else(|| field("large.count", format!("could not place {} grains without overlap", self.large.count)))?;
+        let mut g = grains::place(
+            self.large.count,
+            self.large.diameter_m,
+            self.bounds(),
+            &mut rng,
+        )
+        .ok_or_else(|| {
+            field(
+                "large.count",
+                format!(
+                    "could not place {} grains without overlap",
+                    self.large.count
+                ),
+            )
+        })?;
         if self.large.start == "zone" {
             // Squeeze the uniform placement into the zone, keeping y; overlaps are then removed.
             let xk = kink.centre(0.0);
@@ -228,7 +291,11 @@ impl KinematicScene {
             for x in &mut g.x {
                 *x = xk + (*x / self.lx_m - 0.5) * 2.0 * hw;
             }
-            let still = Motion { diffusion_m2_s: 0.0, drift_m_s: 0.0, ..self.large.motion.clone() };
+            let still = Motion {
+                diffusion_m2_s: 0.0,
+                drift_m_s: 0.0,
+                ..self.large.motion.clone()
+            };
             grains::advance(&mut g, &kink, &still, self.bounds(), (0.0, 0.0), &mut rng);
         }
         let mut rng = grains::stream(self.seed, STREAM_MOTION);
@@ -236,11 +303,22 @@ impl KinematicScene {
         for k in 0..self.frames {
             if k > 0 {
                 let t = (k - 1) as f64 * self.frame_interval_s;
-                grains::advance(&mut g, &kink, &self.large.motion, self.bounds(), (t, self.frame_interval_s), &mut rng);
+                grains::advance(
+                    &mut g,
+                    &kink,
+                    &self.large.motion,
+                    self.bounds(),
+                    (t, self.frame_interval_s),
+                    &mut rng,
+                );
             }
             frames.push(g.clone());
         }
-        Ok(KinematicRun { scene: self.clone(), kink, frames })
+        Ok(KinematicRun {
+            scene: self.clone(),
+            kink,
+            frames,
+        })
     }
 }
 
@@ -267,12 +345,24 @@ impl KinematicRun {
         let s = &self.scene;
         let t = self.time(k);
         let mut rng = grains::stream(s.seed, STREAM_LAYER + k as u64);
-        let layer = layer::synthesise(&s.layer, &self.kink, (s.lx_m, s.ly_m, t), s.strobe_parity, &mut rng);
+        let layer = layer::synthesise(
+            &s.layer,
+            &self.kink,
+            (s.lx_m, s.ly_m, t),
+            s.strobe_parity,
+            &mut rng,
+        );
         let g = &self.frames[k];
         let mut large = Spheres::default();
         for i in 0..g.x.len() {
-            let h = layer::surface_height(&s.layer, &self.kink, (g.x[i], g.y[i], t), s.strobe_parity);
-            large.push(i as u64, s.large.species, [g.x[i], g.y[i], h + 0.2 * g.diameter_m], g.diameter_m / 2.0);
+            let h =
+                layer::surface_height(&s.layer, &self.kink, (g.x[i], g.y[i], t), s.strobe_parity);
+            large.push(
+                i as u64,
+                s.large.species,
+                [g.x[i], g.y[i], h + 0.2 * g.diameter_m],
+                g.diameter_m / 2.0,
+            );
         }
         (layer, large)
     }

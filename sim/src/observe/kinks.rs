@@ -36,7 +36,16 @@ impl F2Accumulator {
     pub fn new(lx: f64, ly: f64, bin: f64, strip: f64, frequency: f64) -> Self {
         let nx = ((lx / bin).round() as usize).max(2);
         let ny = ((ly / strip).round() as usize).max(1);
-        Self { nx, ny, lx, ly, frequency, re: vec![0.0; nx * ny], im: vec![0.0; nx * ny], samples: 0 }
+        Self {
+            nx,
+            ny,
+            lx,
+            ly,
+            frequency,
+            re: vec![0.0; nx * ny],
+            im: vec![0.0; nx * ny],
+            samples: 0,
+        }
     }
 
     /// Adds one instant `t`: the mean height of the grains in each bin (grains given by x, y, z).
@@ -60,8 +69,10 @@ impl F2Accumulator {
     }
 
     fn bin(&self, x: f64, y: f64) -> usize {
-        let ix = ((x / self.lx * self.nx as f64).floor() as isize).clamp(0, self.nx as isize - 1) as usize;
-        let iy = ((y.rem_euclid(self.ly) / self.ly * self.ny as f64).floor() as usize).min(self.ny - 1);
+        let ix = ((x / self.lx * self.nx as f64).floor() as isize).clamp(0, self.nx as isize - 1)
+            as usize;
+        let iy =
+            ((y.rem_euclid(self.ly) / self.ly * self.ny as f64).floor() as usize).min(self.ny - 1);
         iy * self.nx + ix
     }
 
@@ -97,7 +108,9 @@ impl F2Accumulator {
         }
         let phase = 0.5 * si.atan2(sr);
         let (c, s) = (phase.cos(), phase.sin());
-        let mut field: Vec<f64> = (0..self.re.len()).map(|b| self.re[b] * c + self.im[b] * s).collect();
+        let mut field: Vec<f64> = (0..self.re.len())
+            .map(|b| self.re[b] * c + self.im[b] * s)
+            .collect();
         let left: f64 = (0..self.ny).map(|j| field[j * self.nx]).sum();
         if left < 0.0 {
             field.iter_mut().for_each(|v| *v = -*v);
@@ -161,14 +174,22 @@ impl KinkLine {
 /// crossings per strip; strips with that count give their k-th crossing to the k-th kink, the
 /// others give each crossing to the nearest kink. Ids continue from `previous` (nearest mean x
 /// within `max_jump`), new ids from `next_id`.
-pub fn join_kinks(acc: &F2Accumulator, crossings: &[Vec<f64>], previous: &[KinkLine], max_jump: f64, next_id: &mut u32) -> Vec<KinkLine> {
+pub fn join_kinks(
+    acc: &F2Accumulator,
+    crossings: &[Vec<f64>],
+    previous: &[KinkLine],
+    max_jump: f64,
+    next_id: &mut u32,
+) -> Vec<KinkLine> {
     let mut counts = vec![0usize; 16];
     for c in crossings {
         if c.len() < counts.len() {
             counts[c.len()] += 1;
         }
     }
-    let n = (0..counts.len()).max_by_key(|&k| (counts[k], usize::MAX - k)).unwrap_or(0);
+    let n = (0..counts.len())
+        .max_by_key(|&k| (counts[k], usize::MAX - k))
+        .unwrap_or(0);
     if n == 0 {
         return Vec::new();
     }
@@ -180,11 +201,16 @@ pub fn join_kinks(acc: &F2Accumulator, crossings: &[Vec<f64>], previous: &[KinkL
             }
         }
     }
-    let means: Vec<f64> = lines.iter().map(|l| l.iter().map(|p| p.1).sum::<f64>() / l.len().max(1) as f64).collect();
+    let means: Vec<f64> = lines
+        .iter()
+        .map(|l| l.iter().map(|p| p.1).sum::<f64>() / l.len().max(1) as f64)
+        .collect();
     for (j, c) in crossings.iter().enumerate() {
         if c.len() != n {
             for &x in c {
-                let k = (0..n).min_by(|&a, &b| (means[a] - x).abs().total_cmp(&(means[b] - x).abs())).unwrap();
+                let k = (0..n)
+                    .min_by(|&a, &b| (means[a] - x).abs().total_cmp(&(means[b] - x).abs()))
+                    .unwrap();
                 lines[k].push((acc.strip_y(j), x));
             }
         }
@@ -198,7 +224,11 @@ pub fn join_kinks(acc: &F2Accumulator, crossings: &[Vec<f64>], previous: &[KinkL
             let mx = line.mean_x();
             let best = (0..previous.len())
                 .filter(|&p| !used[p] && (previous[p].mean_x() - mx).abs() <= max_jump)
-                .min_by(|&a, &b| (previous[a].mean_x() - mx).abs().total_cmp(&(previous[b].mean_x() - mx).abs()));
+                .min_by(|&a, &b| {
+                    (previous[a].mean_x() - mx)
+                        .abs()
+                        .total_cmp(&(previous[b].mean_x() - mx).abs())
+                });
             let id = match best {
                 Some(p) => {
                     used[p] = true;
@@ -253,13 +283,25 @@ mod tests {
         assert_eq!(lines.len(), 1);
         for (y, xk) in &lines[0].points {
             // each strip averages x_k(y) over its 2 σ: compare with the strip-mean kink
-            let mean: f64 = (0..20).map(|q| kink(y - 1.0 + 0.1 * q as f64 + 0.05)).sum::<f64>() / 20.0;
+            let mean: f64 = (0..20)
+                .map(|q| kink(y - 1.0 + 0.1 * q as f64 + 0.05))
+                .sum::<f64>()
+                / 20.0;
             assert!((xk - mean).abs() < 0.3, "strip at y = {y}: {xk} vs {mean}");
         }
         // the next window keeps the id; a far line gets a new one
         let again = join_kinks(&acc, &c, &lines, 5.0, &mut next);
         assert_eq!(again[0].id, lines[0].id);
-        let far = join_kinks(&acc, &c, &[KinkLine { id: 9, points: vec![(1.0, 140.0)] }], 5.0, &mut next);
+        let far = join_kinks(
+            &acc,
+            &c,
+            &[KinkLine {
+                id: 9,
+                points: vec![(1.0, 140.0)],
+            }],
+            5.0,
+            &mut next,
+        );
         assert_ne!(far[0].id, 9);
     }
 
@@ -270,7 +312,10 @@ mod tests {
         let y: Vec<f64> = (0..400).map(|i| (i % 10) as f64).collect();
         for k in 0..20 {
             let t = k as f64 * (2.0 / 0.3) / 20.0;
-            let z: Vec<f64> = x.iter().map(|xi| 3.0 + (PI * 0.3 * t).sin() * (1.0 + 0.01 * xi)).collect();
+            let z: Vec<f64> = x
+                .iter()
+                .map(|xi| 3.0 + (PI * 0.3 * t).sin() * (1.0 + 0.01 * xi))
+                .collect();
             acc.add(t, &x, &y, &z);
         }
         assert!(acc.crossings(0.2).iter().all(|s| s.is_empty()));

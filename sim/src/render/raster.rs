@@ -135,8 +135,16 @@ pub fn light_position(look: &Look, camera: &Camera, z_ref_m: f64) -> [f64; 3] {
 /// Local mean of the surface height over a (2 half + 1)² box (running sums along rows, then
 /// columns; O(1) a sample). Samples where no grain is seen count at the lowest height seen.
 fn mean_filter(data: &[f32], w: usize, h: usize, half: usize) -> Vec<f32> {
-    let floor = data.iter().copied().filter(|v| v.is_finite()).fold(f32::INFINITY, f32::min);
-    let floor = if floor.is_finite() { f64::from(floor) } else { 0.0 };
+    let floor = data
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(f32::INFINITY, f32::min);
+    let floor = if floor.is_finite() {
+        f64::from(floor)
+    } else {
+        0.0
+    };
     let val = |v: f32| if v.is_finite() { f64::from(v) } else { floor };
     let mut tmp = vec![0.0f64; data.len()];
     let mut prefix = vec![0.0f64; w.max(h) + 1];
@@ -176,7 +184,9 @@ fn max_filter(data: &[f32], w: usize, h: usize, half: usize) -> Vec<f32> {
     for c in 0..w {
         for r in 0..h {
             let (a, b) = (r.saturating_sub(half), (r + half + 1).min(h));
-            out[r * w + c] = (a..b).map(|k| tmp[k * w + c]).fold(f32::NEG_INFINITY, f32::max);
+            out[r * w + c] = (a..b)
+                .map(|k| tmp[k * w + c])
+                .fold(f32::NEG_INFINITY, f32::max);
         }
     }
     out
@@ -188,7 +198,17 @@ fn max_filter(data: &[f32], w: usize, h: usize, half: usize) -> Vec<f32> {
 /// a landed and a flying domain) still shadows the grains beside it.
 fn local_top(height: &[f32], w: usize, h: usize, half: usize, clip: f64) -> Vec<f32> {
     let mean = mean_filter(height, w, h, half);
-    let clipped: Vec<f32> = height.iter().zip(&mean).map(|(&v, &m)| if v.is_finite() { v.min(m + clip as f32) } else { v }).collect();
+    let clipped: Vec<f32> = height
+        .iter()
+        .zip(&mean)
+        .map(|(&v, &m)| {
+            if v.is_finite() {
+                v.min(m + clip as f32)
+            } else {
+                v
+            }
+        })
+        .collect();
     max_filter(&clipped, w, h, half)
 }
 
@@ -254,7 +274,13 @@ pub fn draw(
     };
     let light = light_position(look, camera, z_ref);
     let sigma_s = layer.radius.iter().copied().fold(0.0, f64::max) * 2.0 / m_per_s;
-    let local_top = local_top(&height, w, h, (sigma_s.round() as usize).max(1), sigma_s * m_per_s);
+    let local_top = local_top(
+        &height,
+        w,
+        h,
+        (sigma_s.round() as usize).max(1),
+        sigma_s * m_per_s,
+    );
     let mut fine = vec![GAP_RADIANCE; w * h];
     for (i, v) in fine.iter_mut().enumerate() {
         let k = owner[i];

@@ -21,7 +21,9 @@ pub enum CheckpointError {
     #[error("checkpoint's grains could not be rebuilt into a world: {0}")]
     Rebuild(String),
     /// It belongs to another scene.
-    #[error("checkpoint belongs to another scene (digest {found:016x}, this scene's is {expected:016x}): resume with the scene.toml it was written with")]
+    #[error(
+        "checkpoint belongs to another scene (digest {found:016x}, this scene's is {expected:016x}): resume with the scene.toml it was written with"
+    )]
     Mismatch {
         /// Digest found.
         found: u64,
@@ -39,7 +41,11 @@ fn hist(w: &mut Writer, h: &ContactHistory) {
 }
 
 fn read_hist(r: &mut Reader) -> Option<ContactHistory> {
-    Some(ContactHistory { xi: nalgebra::Vector3::new(r.f64()?, r.f64()?, r.f64()?), gamma_n: r.f64()?, active: r.u64()? == 1 })
+    Some(ContactHistory {
+        xi: nalgebra::Vector3::new(r.f64()?, r.f64()?, r.f64()?),
+        gamma_n: r.f64()?,
+        active: r.u64()? == 1,
+    })
 }
 
 /// Writes the dynamic state of `world`.
@@ -47,7 +53,15 @@ pub fn write_world(w: &mut Writer, world: &World) {
     let p = &world.particles;
     w.f64(world.time);
     w.u64(world.steps);
-    for v in [&p.pos, &p.vel, &p.omega, &p.vel_pred, &p.omega_pred, &p.force, &p.torque] {
+    for v in [
+        &p.pos,
+        &p.vel,
+        &p.omega,
+        &p.vel_pred,
+        &p.omega_pred,
+        &p.force,
+        &p.torque,
+    ] {
         w.vecs(v);
     }
     for v in [&p.radius, &p.mass, &p.inv_mass, &p.inv_inertia] {
@@ -97,16 +111,42 @@ pub fn read_particles(r: &mut Reader) -> Result<(f64, u64, Particles), Checkpoin
     let time = r.f64().ok_or(c("time"))?;
     let steps = r.u64().ok_or(c("steps"))?;
     let mut p = Particles::new();
-    for v in [&mut p.pos, &mut p.vel, &mut p.omega, &mut p.vel_pred, &mut p.omega_pred, &mut p.force, &mut p.torque] {
+    for v in [
+        &mut p.pos,
+        &mut p.vel,
+        &mut p.omega,
+        &mut p.vel_pred,
+        &mut p.omega_pred,
+        &mut p.force,
+        &mut p.torque,
+    ] {
         *v = r.vecs().ok_or(c("grain vectors"))?;
     }
-    for v in [&mut p.radius, &mut p.mass, &mut p.inv_mass, &mut p.inv_inertia] {
+    for v in [
+        &mut p.radius,
+        &mut p.mass,
+        &mut p.inv_mass,
+        &mut p.inv_inertia,
+    ] {
         *v = r.f64s().ok_or(c("grain scalars"))?;
     }
     p.species = r.ints().ok_or(c("species"))?;
     p.image_y = r.ints().ok_or(c("image_y"))?;
     let n = p.pos.len();
-    let lens = [p.vel.len(), p.omega.len(), p.vel_pred.len(), p.omega_pred.len(), p.force.len(), p.torque.len(), p.radius.len(), p.mass.len(), p.inv_mass.len(), p.inv_inertia.len(), p.species.len(), p.image_y.len()];
+    let lens = [
+        p.vel.len(),
+        p.omega.len(),
+        p.vel_pred.len(),
+        p.omega_pred.len(),
+        p.force.len(),
+        p.torque.len(),
+        p.radius.len(),
+        p.mass.len(),
+        p.inv_mass.len(),
+        p.inv_inertia.len(),
+        p.species.len(),
+        p.image_y.len(),
+    ];
     if lens.iter().any(|&k| k != n) {
         return Err(c("grain counts"));
     }
@@ -115,14 +155,22 @@ pub fn read_particles(r: &mut Reader) -> Result<(f64, u64, Particles), Checkpoin
 
 /// Overwrites the rest of the dynamic state of `world` (built from the same scene and the
 /// grains of [`read_particles`]) from `r`.
-pub fn read_world(r: &mut Reader, world: &mut World, (time, steps, particles): (f64, u64, Particles)) -> Result<(), CheckpointError> {
+pub fn read_world(
+    r: &mut Reader,
+    world: &mut World,
+    (time, steps, particles): (f64, u64, Particles),
+) -> Result<(), CheckpointError> {
     let c = CheckpointError::Corrupt;
     world.time = time;
     world.steps = steps;
     world.particles = particles;
     let n = world.particles.len();
     let nl = &mut world.neighbors;
-    nl.kind = if r.u64().ok_or(c("list kind"))? == 1 { ListKind::Half } else { ListKind::Full };
+    nl.kind = if r.u64().ok_or(c("list kind"))? == 1 {
+        ListKind::Half
+    } else {
+        ListKind::Full
+    };
     nl.skin = r.f64().ok_or(c("skin"))?;
     nl.start = r.ints().ok_or(c("list start"))?;
     nl.j = r.ints().ok_or(c("list j"))?;
@@ -131,7 +179,10 @@ pub fn read_world(r: &mut Reader, world: &mut World, (time, steps, particles): (
     if k > r.remaining() / 40 {
         return Err(c("contacts"));
     }
-    nl.contacts = (0..k).map(|_| read_hist(r)).collect::<Option<_>>().ok_or(c("contacts"))?;
+    nl.contacts = (0..k)
+        .map(|_| read_hist(r))
+        .collect::<Option<_>>()
+        .ok_or(c("contacts"))?;
     nl.t_start = r.ints().ok_or(c("t_start"))?;
     nl.t_entry = r.ints().ok_or(c("t_entry"))?;
     nl.pos_at_build = r.vecs().ok_or(c("pos_at_build"))?;
@@ -149,7 +200,15 @@ pub fn read_world(r: &mut Reader, world: &mut World, (time, steps, particles): (
         return Err(c("slots"));
     }
     let mut v3 = || Some(nalgebra::Vector3::new(r.f64()?, r.f64()?, r.f64()?));
-    world.slots = (0..k).map(|_| Some(PairForce { force: v3()?, n_cross_ft: v3()? })).collect::<Option<_>>().ok_or(c("slots"))?;
+    world.slots = (0..k)
+        .map(|_| {
+            Some(PairForce {
+                force: v3()?,
+                n_cross_ft: v3()?,
+            })
+        })
+        .collect::<Option<_>>()
+        .ok_or(c("slots"))?;
     world.plate_now = match r.u64().ok_or(c("plate"))? {
         1 => Some((r.f64().ok_or(c("plate"))?, r.f64().ok_or(c("plate"))?)),
         _ => None,

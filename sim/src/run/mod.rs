@@ -94,7 +94,14 @@ pub enum Ending {
 
 /// Strobe instant m (τ).
 fn strobe_time(scene: &Scene, m: u64) -> f64 {
-    (m as f64 + scene.file.output.strobe_phase_rad.rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU) * scene.period()
+    (m as f64
+        + scene
+            .file
+            .output
+            .strobe_phase_rad
+            .rem_euclid(std::f64::consts::TAU)
+            / std::f64::consts::TAU)
+        * scene.period()
 }
 
 fn new_window(scene: &Scene) -> F2Accumulator {
@@ -119,7 +126,10 @@ impl RunState {
             next_strobe: m,
             frames: 0,
             checkpoints: 0,
-            windows: [(m, new_window(scene)), (m + every.max(1), new_window(scene))],
+            windows: [
+                (m, new_window(scene)),
+                (m + every.max(1), new_window(scene)),
+            ],
             kinks: Vec::new(),
             next_kink_id: 0,
         };
@@ -127,17 +137,24 @@ impl RunState {
     }
 
     fn sample_time(&self, scene: &Scene, k: u64) -> f64 {
-        self.progress.t_start + k as f64 * scene.period() / f64::from(scene.file.output.series_per_period)
+        self.progress.t_start
+            + k as f64 * scene.period() / f64::from(scene.file.output.series_per_period)
     }
 
     /// Runs to the end (or until `stop` is raised), handing everything to `obs`.
-    pub fn run<O: Observer>(&mut self, scene: &Scene, obs: &mut O, stop: &AtomicBool) -> Result<Ending, O::Error> {
+    pub fn run<O: Observer>(
+        &mut self,
+        scene: &Scene,
+        obs: &mut O,
+        stop: &AtomicBool,
+    ) -> Result<Ending, O::Error> {
         let period = scene.period();
         let every = u64::from(scene.file.output.strobe_every_periods);
         let ckpt_every = scene.file.output.checkpoint_every_cycles * period;
         let grains = self.world.particles.len() as u64;
         let total = (self.progress.t_end - self.progress.t_start).max(1e-300);
-        let mut next_ckpt = self.progress.t_start + (self.progress.checkpoints + 1) as f64 * ckpt_every;
+        let mut next_ckpt =
+            self.progress.t_start + (self.progress.checkpoints + 1) as f64 * ckpt_every;
         let mut last_report = self.world.steps;
         loop {
             let t = self.world.time;
@@ -156,9 +173,21 @@ impl RunState {
                 let m = self.progress.next_strobe;
                 obs.strobe(self.progress.frames, &self.world)?;
                 // The window that started 2T ago is complete: its kinks belong to this strobe.
-                if let Some(w) = self.progress.windows.iter().position(|(start, _)| m >= start + 2) {
-                    let acc = std::mem::replace(&mut self.progress.windows[w], (m, new_window(scene))).1;
-                    let lines = join_kinks(&acc, &acc.crossings(0.2), &self.progress.kinks, 8.0, &mut self.progress.next_kink_id);
+                if let Some(w) = self
+                    .progress
+                    .windows
+                    .iter()
+                    .position(|(start, _)| m >= start + 2)
+                {
+                    let acc =
+                        std::mem::replace(&mut self.progress.windows[w], (m, new_window(scene))).1;
+                    let lines = join_kinks(
+                        &acc,
+                        &acc.crossings(0.2),
+                        &self.progress.kinks,
+                        8.0,
+                        &mut self.progress.next_kink_id,
+                    );
                     obs.kinks(self.progress.frames, t, &lines)?;
                     self.progress.kinks = lines;
                 }
@@ -173,7 +202,8 @@ impl RunState {
             }
             if t >= next_ckpt - eps || stop.load(Ordering::Relaxed) {
                 self.progress.checkpoints += 1;
-                next_ckpt = self.progress.t_start + (self.progress.checkpoints + 1) as f64 * ckpt_every;
+                next_ckpt =
+                    self.progress.t_start + (self.progress.checkpoints + 1) as f64 * ckpt_every;
                 obs.checkpoint(self.to_bytes(scene))?;
                 if stop.load(Ordering::Relaxed) {
                     return Ok(Ending::Interrupted);
@@ -181,7 +211,10 @@ impl RunState {
             }
             self.world.step().map_err(SceneError::from)?;
             if self.world.steps - last_report >= 2000 {
-                obs.progress((self.world.time - self.progress.t_start) / total, (self.world.steps - last_report) * grains);
+                obs.progress(
+                    (self.world.time - self.progress.t_start) / total,
+                    (self.world.steps - last_report) * grains,
+                );
                 last_report = self.world.steps;
             }
         }
@@ -189,7 +222,11 @@ impl RunState {
 
     fn columns(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let p = &self.world.particles;
-        (p.pos.iter().map(|v| v.x).collect(), p.pos.iter().map(|v| v.y).collect(), p.pos.iter().map(|v| v.z).collect())
+        (
+            p.pos.iter().map(|v| v.x).collect(),
+            p.pos.iter().map(|v| v.y).collect(),
+            p.pos.iter().map(|v| v.z).collect(),
+        )
     }
 
     fn sample(&self) -> SeriesRow {
@@ -213,7 +250,13 @@ impl RunState {
         for v in [p.t_start, p.t_end] {
             w.f64(v);
         }
-        for v in [p.next_sample, p.next_strobe, p.frames, p.checkpoints, u64::from(p.next_kink_id)] {
+        for v in [
+            p.next_sample,
+            p.next_strobe,
+            p.frames,
+            p.checkpoints,
+            u64::from(p.next_kink_id),
+        ] {
             w.u64(v);
         }
         for (start, acc) in &p.windows {
@@ -226,7 +269,12 @@ impl RunState {
         w.u64(p.kinks.len() as u64);
         for k in &p.kinks {
             w.u64(u64::from(k.id));
-            w.f64s(&k.points.iter().flat_map(|(y, x)| [*y, *x]).collect::<Vec<_>>());
+            w.f64s(
+                &k.points
+                    .iter()
+                    .flat_map(|(y, x)| [*y, *x])
+                    .collect::<Vec<_>>(),
+            );
         }
         w.bytes
     }
@@ -249,12 +297,14 @@ impl RunState {
             return Err(CheckpointError::Mismatch { found, expected });
         }
         let grains = checkpoint::read_particles(&mut r)?;
-        let mut world = build(grains.2.clone(), grains.0).map_err(|e| CheckpointError::Rebuild(e.to_string()))?;
+        let mut world = build(grains.2.clone(), grains.0)
+            .map_err(|e| CheckpointError::Rebuild(e.to_string()))?;
         checkpoint::read_world(&mut r, &mut world, grains)?;
         let t_start = r.f64().ok_or(c("progress"))?;
         let t_end = r.f64().ok_or(c("progress"))?;
         let mut u = || r.u64().ok_or(c("progress"));
-        let (next_sample, next_strobe, frames, checkpoints, next_kink_id) = (u()?, u()?, u()?, u()?, u()? as u32);
+        let (next_sample, next_strobe, frames, checkpoints, next_kink_id) =
+            (u()?, u()?, u()?, u()?, u()? as u32);
         let mut windows = [(0, new_window(scene)), (0, new_window(scene))];
         for (start, acc) in &mut windows {
             *start = r.u64().ok_or(c("windows"))?;
@@ -268,12 +318,28 @@ impl RunState {
         for _ in 0..nk.min(1024) {
             let id = r.u64().ok_or(c("kinks"))? as u32;
             let flat = r.f64s().ok_or(c("kinks"))?;
-            kinks.push(KinkLine { id, points: flat.chunks(2).map(|p| (p[0], p[1])).collect() });
+            kinks.push(KinkLine {
+                id,
+                points: flat.chunks(2).map(|p| (p[0], p[1])).collect(),
+            });
         }
         if r.remaining() != 0 {
             return Err(c("trailing bytes"));
         }
-        Ok(Self { world, progress: Progress { t_start, t_end, next_sample, next_strobe, frames, checkpoints, windows, kinks, next_kink_id } })
+        Ok(Self {
+            world,
+            progress: Progress {
+                t_start,
+                t_end,
+                next_sample,
+                next_strobe,
+                frames,
+                checkpoints,
+                windows,
+                kinks,
+                next_kink_id,
+            },
+        })
     }
 }
 

@@ -44,23 +44,54 @@ fn resume_from_a_checkpoint_is_bit_identical() {
     let stop = AtomicBool::new(false);
     let mut straight = RunState::start(&scene, world, 2.0);
     let mut a = Mem::default();
-    assert_eq!(straight.run(&scene, &mut a, &stop).unwrap(), Ending::Finished);
-    assert!(a.series.len() >= 40, "20 samples per T over 2 T: {}", a.series.len());
+    assert_eq!(
+        straight.run(&scene, &mut a, &stop).unwrap(),
+        Ending::Finished
+    );
+    assert!(
+        a.series.len() >= 40,
+        "20 samples per T over 2 T: {}",
+        a.series.len()
+    );
     assert!(a.strobes.len() >= 2);
-    assert_eq!(a.checkpoints.len(), 2, "one checkpoint after the first cycle, one at the end");
+    assert_eq!(
+        a.checkpoints.len(),
+        2,
+        "one checkpoint after the first cycle, one at the end"
+    );
     // Resume from the checkpoint into a freshly built world of the same scene.
     let build = |p, t| prepare::driven(&scene, p, t);
     let mut resumed = RunState::from_bytes(&scene, build, &a.checkpoints[0]).unwrap();
     let mut b = Mem::default();
     resumed.run(&scene, &mut b, &stop).unwrap();
-    assert_eq!(resumed.world.digest(), straight.world.digest(), "final state bit-identical");
+    assert_eq!(
+        resumed.world.digest(),
+        straight.world.digest(),
+        "final state bit-identical"
+    );
     let tail = &a.series[a.series.len() - b.series.len()..];
-    assert_eq!(tail, &b.series[..], "the resumed series equals the straight one's tail");
-    assert_eq!(&a.strobes[a.strobes.len() - b.strobes.len()..], &b.strobes[..]);
+    assert_eq!(
+        tail,
+        &b.series[..],
+        "the resumed series equals the straight one's tail"
+    );
+    assert_eq!(
+        &a.strobes[a.strobes.len() - b.strobes.len()..],
+        &b.strobes[..]
+    );
     // Corrupt and foreign checkpoints are refused with a clear error.
     let mut bad = a.checkpoints[0].clone();
     bad.truncate(bad.len() / 2);
-    assert!(matches!(RunState::from_bytes(&scene, build, &bad), Err(CheckpointError::Corrupt(_))));
-    let other = SceneFile::from_toml(&TINY.replace("a_max_g = 3.0", "a_max_g = 3.1")).unwrap().resolve().unwrap();
-    assert!(matches!(RunState::from_bytes(&other, build, &a.checkpoints[0]), Err(CheckpointError::Mismatch { .. })));
+    assert!(matches!(
+        RunState::from_bytes(&scene, build, &bad),
+        Err(CheckpointError::Corrupt(_))
+    ));
+    let other = SceneFile::from_toml(&TINY.replace("a_max_g = 3.0", "a_max_g = 3.1"))
+        .unwrap()
+        .resolve()
+        .unwrap();
+    assert!(matches!(
+        RunState::from_bytes(&other, build, &a.checkpoints[0]),
+        Err(CheckpointError::Mismatch { .. })
+    ));
 }

@@ -83,17 +83,23 @@ impl<'a> Reader<'a> {
     /// A slice of vectors.
     pub fn vecs(&mut self) -> Option<Vec<Vector3<f64>>> {
         let n = self.len(24)?;
-        (0..n).map(|_| Some(Vector3::new(self.f64()?, self.f64()?, self.f64()?))).collect()
+        (0..n)
+            .map(|_| Some(Vector3::new(self.f64()?, self.f64()?, self.f64()?)))
+            .collect()
     }
     /// A slice of integers.
     pub fn ints<T: TryFrom<i64>>(&mut self) -> Option<Vec<T>> {
         let n = self.len(8)?;
-        (0..n).map(|_| T::try_from(self.u64()? as i64).ok()).collect()
+        (0..n)
+            .map(|_| T::try_from(self.u64()? as i64).ok())
+            .collect()
     }
     /// A string.
     pub fn str(&mut self) -> Option<String> {
         let n = self.len(1)?;
-        let s = std::str::from_utf8(&self.bytes[self.at..self.at + n]).ok()?.to_string();
+        let s = std::str::from_utf8(&self.bytes[self.at..self.at + n])
+            .ok()?
+            .to_string();
         self.at += n;
         Some(s)
     }

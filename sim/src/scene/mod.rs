@@ -42,8 +42,16 @@ pub enum SceneError {
     Prepare(String),
 }
 
-fn bad(field: &'static str, value: impl std::fmt::Display, allowed: impl Into<String>) -> SceneError {
-    SceneError::Field { field, value: value.to_string(), allowed: allowed.into() }
+fn bad(
+    field: &'static str,
+    value: impl std::fmt::Display,
+    allowed: impl Into<String>,
+) -> SceneError {
+    SceneError::Field {
+        field,
+        value: value.to_string(),
+        allowed: allowed.into(),
+    }
 }
 
 /// The small grains and the box (SI).
@@ -302,7 +310,12 @@ impl SceneFile {
     pub fn resolve(&self) -> Result<Scene, SceneError> {
         let mut file = self.clone();
         let l = file.layer.clone();
-        for (field, v) in [("layer.sigma_m", l.sigma_m), ("layer.density_kg_m3", l.density_kg_m3), ("layer.lx_m", l.lx_m), ("layer.ly_m", l.ly_m)] {
+        for (field, v) in [
+            ("layer.sigma_m", l.sigma_m),
+            ("layer.density_kg_m3", l.density_kg_m3),
+            ("layer.lx_m", l.lx_m),
+            ("layer.ly_m", l.ly_m),
+        ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(field, v, "a finite number > 0"));
             }
@@ -314,10 +327,26 @@ impl SceneFile {
             return Err(bad("cycles", file.cycles, "a finite number ≥ 0"));
         }
         let scales = Scales::from_grain(l.sigma_m, l.density_kg_m3);
-        let strength = Strength::choose(file.drive.amplitude_m, file.drive.a_max_g, None, file.drive.v_max_m_s)?;
-        let drive = PlateDrive::new(file.drive.frequency_hz, strength, file.drive.sub_ratio, DphiProgram::parse(&file.drive.dphi, None)?)?;
+        let strength = Strength::choose(
+            file.drive.amplitude_m,
+            file.drive.a_max_g,
+            None,
+            file.drive.v_max_m_s,
+        )?;
+        let drive = PlateDrive::new(
+            file.drive.frequency_hz,
+            strength,
+            file.drive.sub_ratio,
+            DphiProgram::parse(&file.drive.dphi, None)?,
+        )?;
         if let Some((t, dz)) = drive.unplaced_jumps().first() {
-            return Err(bad("drive.dphi", &file.drive.dphi, format!("its jump at {t} s moves the plate by {dz} m at once; place it where z stays continuous (kinkseg drive --continuous-step prints the instant) or give it a ramp")));
+            return Err(bad(
+                "drive.dphi",
+                &file.drive.dphi,
+                format!(
+                    "its jump at {t} s moves the plate by {dz} m at once; place it where z stays continuous (kinkseg drive --continuous-step prints the instant) or give it a ramp"
+                ),
+            ));
         }
         let c = file.contact.clone();
         let tau = scales.tau_s();
@@ -328,7 +357,11 @@ impl SceneFile {
         };
         file.contact.contact_time_s = Some(t_c * tau);
         if !(c.steps_per_contact.is_finite() && c.steps_per_contact >= 10.0) {
-            return Err(bad("contact.steps_per_contact", c.steps_per_contact, "≥ 10 (t_c/dt; fewer resolve a contact too coarsely)"));
+            return Err(bad(
+                "contact.steps_per_contact",
+                c.steps_per_contact,
+                "≥ 10 (t_c/dt; fewer resolve a contact too coarsely)",
+            ));
         }
         if !(c.restitution > 0.0 && c.restitution <= 1.0) {
             return Err(bad("contact.restitution", c.restitution, "0 < e ≤ 1"));
@@ -337,49 +370,112 @@ impl SceneFile {
             return Err(bad("contact.friction", c.friction, "μ ≥ 0"));
         }
         if !(c.tangential_damping_ratio.is_finite() && c.tangential_damping_ratio >= 0.0) {
-            return Err(bad("contact.tangential_damping_ratio", c.tangential_damping_ratio, "≥ 0"));
+            return Err(bad(
+                "contact.tangential_damping_ratio",
+                c.tangential_damping_ratio,
+                "≥ 0",
+            ));
         }
         if !(c.neighbor_skin > 0.0 && c.neighbor_skin <= 1.0) {
-            return Err(bad("contact.neighbor_skin", c.neighbor_skin, "0 < skin ≤ 1 σ"));
+            return Err(bad(
+                "contact.neighbor_skin",
+                c.neighbor_skin,
+                "0 < skin ≤ 1 σ",
+            ));
         }
         if !(c.overlap_limit > 0.0 && c.overlap_limit < 0.5) {
-            return Err(bad("contact.overlap_limit", c.overlap_limit, "0 < limit < 0.5 σ"));
+            return Err(bad(
+                "contact.overlap_limit",
+                c.overlap_limit,
+                "0 < limit < 0.5 σ",
+            ));
         }
         let restitution = match c.restitution_model.as_str() {
-            "paper" if c.restitution < 1.0 => Restitution::VelocityDependent { eps: c.restitution, v0: 1.0, e_cap: crate::dem::contact::DEFAULT_E_CAP },
-            "paper" => return Err(bad("contact.restitution", c.restitution, "ε < 1 with the paper's e(v) rule; use restitution_model = \"constant\" for e = 1")),
+            "paper" if c.restitution < 1.0 => Restitution::VelocityDependent {
+                eps: c.restitution,
+                v0: 1.0,
+                e_cap: crate::dem::contact::DEFAULT_E_CAP,
+            },
+            "paper" => {
+                return Err(bad(
+                    "contact.restitution",
+                    c.restitution,
+                    "ε < 1 with the paper's e(v) rule; use restitution_model = \"constant\" for e = 1",
+                ));
+            }
             "constant" => Restitution::Constant(c.restitution),
-            other => return Err(bad("contact.restitution_model", other, "`paper` or `constant`")),
+            other => {
+                return Err(bad(
+                    "contact.restitution_model",
+                    other,
+                    "`paper` or `constant`",
+                ));
+            }
         };
-        let material = Material { t_c, restitution, mu: c.friction, kt_ratio: 2.0 / 7.0, gamma_t_ratio: c.tangential_damping_ratio };
+        let material = Material {
+            t_c,
+            restitution,
+            mu: c.friction,
+            kt_ratio: 2.0 / 7.0,
+            gamma_t_ratio: c.tangential_damping_ratio,
+        };
         let (lx, ly) = (scales.length_to_red(l.lx_m), scales.length_to_red(l.ly_m));
         let mut species = vec![Species::UNIT];
         let mut counts = vec![(l.depth * lx * ly).round() as usize];
         for (k, g) in file.large.iter().enumerate() {
             if !(g.diameter_m.is_finite() && g.diameter_m > 0.0) {
-                return Err(bad("large.diameter_m", g.diameter_m, format!("a finite number > 0 (species {k})")));
+                return Err(bad(
+                    "large.diameter_m",
+                    g.diameter_m,
+                    format!("a finite number > 0 (species {k})"),
+                ));
             }
             if !(g.density_kg_m3.is_finite() && g.density_kg_m3 > 0.0) {
-                return Err(bad("large.density_kg_m3", g.density_kg_m3, format!("a finite number > 0 (species {k})")));
+                return Err(bad(
+                    "large.density_kg_m3",
+                    g.density_kg_m3,
+                    format!("a finite number > 0 (species {k})"),
+                ));
             }
             if g.start != "surface" && g.start != "bottom" {
                 return Err(bad("large.start", &g.start, "`surface` or `bottom`"));
             }
             let (a, b) = (g.x_min_m.unwrap_or(0.0), g.x_max_m.unwrap_or(l.lx_m));
             if !(a >= 0.0 && b <= l.lx_m && b - a >= g.diameter_m) {
-                return Err(bad("large.x_min_m", a, format!("a band [x_min_m, x_max_m] = [{a}, {b}] m inside [0, {}] m at least one diameter wide", l.lx_m)));
+                return Err(bad(
+                    "large.x_min_m",
+                    a,
+                    format!(
+                        "a band [x_min_m, x_max_m] = [{a}, {b}] m inside [0, {}] m at least one diameter wide",
+                        l.lx_m
+                    ),
+                ));
             }
             let d = scales.length_to_red(g.diameter_m);
             let rho = g.density_kg_m3 / l.density_kg_m3 * Species::UNIT.density;
-            species.push(Species { diameter: d, density: rho });
+            species.push(Species {
+                diameter: d,
+                density: rho,
+            });
             counts.push(g.count);
         }
         let max_d = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
         if ly < 3.0 * max_d {
-            return Err(bad("layer.ly_m", l.ly_m, format!("≥ 3 largest diameters = {} m (the cell list needs 3 cells across y)", 3.0 * max_d * l.sigma_m)));
+            return Err(bad(
+                "layer.ly_m",
+                l.ly_m,
+                format!(
+                    "≥ 3 largest diameters = {} m (the cell list needs 3 cells across y)",
+                    3.0 * max_d * l.sigma_m
+                ),
+            ));
         }
         if counts.iter().sum::<usize>() == 0 {
-            return Err(bad("layer.depth", l.depth, "some grains (depth > 0 or large grains)"));
+            return Err(bad(
+                "layer.depth",
+                l.depth,
+                "some grains (depth > 0 or large grains)",
+            ));
         }
         // The fastest contact (the lightest pair) sets dt: every pair has the same t_c here, so
         // dt = t_c / steps_per_contact resolves them all.
@@ -388,7 +484,11 @@ impl SceneFile {
         let kink_x = if file.kink.seed {
             let x = file.kink.x_m.unwrap_or(0.5 * l.lx_m);
             if !(x > 0.1 * l.lx_m && x < 0.9 * l.lx_m) {
-                return Err(bad("kink.x_m", x, format!("inside the middle 80 % of the box (0.1–0.9 × {} m)", l.lx_m)));
+                return Err(bad(
+                    "kink.x_m",
+                    x,
+                    format!("inside the middle 80 % of the box (0.1–0.9 × {} m)", l.lx_m),
+                ));
             }
             file.kink.x_m = Some(x);
             Some(scales.length_to_red(x))
@@ -397,15 +497,35 @@ impl SceneFile {
         };
         let o = &file.output;
         if o.series_per_period < 20 {
-            return Err(bad("output.series_per_period", o.series_per_period, "≥ 20 rows per period T"));
+            return Err(bad(
+                "output.series_per_period",
+                o.series_per_period,
+                "≥ 20 rows per period T",
+            ));
         }
         if o.strobe_every_periods == 0 {
             return Err(bad("output.strobe_every_periods", 0, "≥ 1"));
         }
         if !(o.checkpoint_every_cycles > 0.0) {
-            return Err(bad("output.checkpoint_every_cycles", o.checkpoint_every_cycles, "> 0"));
+            return Err(bad(
+                "output.checkpoint_every_cycles",
+                o.checkpoint_every_cycles,
+                "> 0",
+            ));
         }
-        Ok(Scene { file, scales, drive, species, counts, coeffs, material, dt, lx, ly, kink_x })
+        Ok(Scene {
+            file,
+            scales,
+            drive,
+            species,
+            counts,
+            coeffs,
+            material,
+            dt,
+            lx,
+            ly,
+            kink_x,
+        })
     }
 }
 
@@ -458,20 +578,40 @@ seed = false
         assert!((s.species[1].diameter - 3.0).abs() < 1e-12);
         assert!((s.dt - 1e-4).abs() < 1e-15, "t_c/50 with t_c = 0.005 τ");
         let resolved = s.file.to_toml();
-        assert!(resolved.contains("contact_time_s") && resolved.contains("steps_per_contact"), "{resolved}");
+        assert!(
+            resolved.contains("contact_time_s") && resolved.contains("steps_per_contact"),
+            "{resolved}"
+        );
         let again = SceneFile::from_toml(&resolved).unwrap().resolve().unwrap();
         assert_eq!(again.counts, s.counts);
     }
 
     #[test]
     fn bad_fields_are_named() {
-        let e = SceneFile::from_toml(&MINI.replace("depth = 3", "depth = 3\ndepht = 2")).unwrap_err();
-        assert!(e.to_string().contains("depht") && e.to_string().contains("depth"), "{e}");
-        let e = SceneFile::from_toml(&MINI.replace("ly_m = 1.65e-3", "ly_m = 1.0e-3")).unwrap().resolve().unwrap_err();
+        let e =
+            SceneFile::from_toml(&MINI.replace("depth = 3", "depth = 3\ndepht = 2")).unwrap_err();
+        assert!(
+            e.to_string().contains("depht") && e.to_string().contains("depth"),
+            "{e}"
+        );
+        let e = SceneFile::from_toml(&MINI.replace("ly_m = 1.65e-3", "ly_m = 1.0e-3"))
+            .unwrap()
+            .resolve()
+            .unwrap_err();
         assert!(e.to_string().contains("layer.ly_m"), "{e}");
-        let e = SceneFile::from_toml(&MINI.replace("frequency_hz = 69", "frequency_hz = 69\nsub_ratio = 0.01\ndphi = \"step:0.01,2\"")).unwrap().resolve().unwrap_err();
+        let e = SceneFile::from_toml(&MINI.replace(
+            "frequency_hz = 69",
+            "frequency_hz = 69\nsub_ratio = 0.01\ndphi = \"step:0.01,2\"",
+        ))
+        .unwrap()
+        .resolve()
+        .unwrap_err();
         assert!(e.to_string().contains("continuous"), "{e}");
-        let e = SceneFile::from_toml(&MINI.replace("a_max_g = 5.2", "a_max_g = 5.2\nv_max_m_s = 0.1")).unwrap().resolve().unwrap_err();
+        let e =
+            SceneFile::from_toml(&MINI.replace("a_max_g = 5.2", "a_max_g = 5.2\nv_max_m_s = 0.1"))
+                .unwrap()
+                .resolve()
+                .unwrap_err();
         assert!(e.to_string().contains("exactly one"), "{e}");
     }
 }

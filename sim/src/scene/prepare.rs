@@ -21,7 +21,13 @@ use crate::observe::kinks::{F2Accumulator, KinkLine, join_kinks};
 use crate::scene::{Scene, SceneError};
 
 /// The settling material: soft, strongly damped (t_c = 0.02 τ, e = 0.3, μ = 0.5).
-pub const SETTLE: Material = Material { t_c: 0.02, restitution: Restitution::Constant(0.3), mu: 0.5, kt_ratio: 2.0 / 7.0, gamma_t_ratio: 1.0 };
+pub const SETTLE: Material = Material {
+    t_c: 0.02,
+    restitution: Restitution::Constant(0.3),
+    mu: 0.5,
+    kt_ratio: 2.0 / 7.0,
+    gamma_t_ratio: 1.0,
+};
 
 /// Kinetic energy per grain (mgσ) below which the packing counts as settled.
 pub const SETTLED_KE: f64 = 1e-4;
@@ -47,14 +53,20 @@ pub fn pack(scene: &Scene, z0: f64) -> Particles {
         for (k, s) in scene.species.iter().enumerate().skip(1) {
             let g = &scene.file.large[k - 1];
             let to_red = |m: f64| scene.scales.length_to_red(m);
-            let (x0, x1) = (g.x_min_m.map_or(0.0, to_red), g.x_max_m.map_or(scene.lx, to_red));
+            let (x0, x1) = (
+                g.x_min_m.map_or(0.0, to_red),
+                g.x_max_m.map_or(scene.lx, to_red),
+            );
             let d = s.diameter * 1.1;
             let nx = (((x1 - x0) - d) / d).floor().max(0.0) as usize + 1;
             let ny = ((scene.ly / d).floor() as usize).max(1);
             let dy = scene.ly / ny as f64;
             for n in 0..scene.counts[k] {
                 let (ix, iy, iz) = (n % nx, (n / nx) % ny, n / (nx * ny));
-                let x = x0 + 0.5 * d + ix as f64 * ((x1 - x0) - d) / (nx.max(2) - 1) as f64 + rng.random_range(-0.02..0.02);
+                let x = x0
+                    + 0.5 * d
+                    + ix as f64 * ((x1 - x0) - d) / (nx.max(2) - 1) as f64
+                    + rng.random_range(-0.02..0.02);
                 let y = (iy as f64 + 0.5) * dy + rng.random_range(-0.02..0.02);
                 let z = z_floor + 0.5 * d + iz as f64 * d;
                 top = top.max(z + 0.5 * d);
@@ -78,7 +90,12 @@ pub fn pack(scene: &Scene, z0: f64) -> Particles {
         let y = (iy as f64 + 0.5) * dy + rng.random_range(-0.02..0.02);
         let z = z_base + 0.55 + iz as f64 * s;
         top = top.max(z + 0.5);
-        p.push(&scene.species[0], 0, Vector3::new(x, y, z), Vector3::zeros());
+        p.push(
+            &scene.species[0],
+            0,
+            Vector3::new(x, y, z),
+            Vector3::zeros(),
+        );
     }
     if !large_at_bottom {
         place_large(&mut p, &mut rng, top + 0.1);
@@ -102,7 +119,13 @@ pub fn settle(scene: &Scene) -> Result<Particles, SceneError> {
     let z0 = scene.scales.length_to_red(scene.drive.z(0.0));
     let coeffs = CoeffTable::uniform(&scene.species, &SETTLE);
     let cfg = config(scene, SETTLE.t_c / 20.0);
-    let mut w = World::new(pack(scene, z0), scene.species.clone(), coeffs, cfg, Plate::Static { z: z0 })?;
+    let mut w = World::new(
+        pack(scene, z0),
+        scene.species.clone(),
+        coeffs,
+        cfg,
+        Plate::Static { z: z0 },
+    )?;
     let per_tau = (1.0 / cfg.dt).round() as u64;
     // The drive re-makes the packing within a few cycles, so a rough rest is enough.
     for tau in 0..100 {
@@ -122,8 +145,18 @@ pub fn settle(scene: &Scene) -> Result<Particles, SceneError> {
 
 /// A driven world of `particles` at time `t0` (τ) with the scene's material and dt.
 pub fn driven(scene: &Scene, particles: Particles, t0: f64) -> Result<World, SceneError> {
-    let plate = Plate::Driven { drive: scene.drive.clone(), scales: scene.scales };
-    Ok(World::new_at(particles, scene.species.clone(), scene.coeffs.clone(), config(scene, scene.dt), plate, t0)?)
+    let plate = Plate::Driven {
+        drive: scene.drive.clone(),
+        scales: scene.scales,
+    };
+    Ok(World::new_at(
+        particles,
+        scene.species.clone(),
+        scene.coeffs.clone(),
+        config(scene, scene.dt),
+        plate,
+        t0,
+    )?)
 }
 
 /// Runs `w` to time `t` (τ).
@@ -148,7 +181,13 @@ pub fn detect(scene: &Scene, w: &mut World) -> Result<Vec<KinkLine>, SceneError>
         acc.add(w.time, &x, &y, &z);
     }
     let mut next = 0;
-    Ok(join_kinks(&acc, &acc.crossings(0.2), &[], scene.lx, &mut next))
+    Ok(join_kinks(
+        &acc,
+        &acc.crossings(0.2),
+        &[],
+        scene.lx,
+        &mut next,
+    ))
 }
 
 /// Steps 1–5: a driven world in the f/2 state, with one checked kink when the scene asks.
@@ -161,11 +200,21 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
     }
     let mut w = driven(scene, p, 0.0)?;
     let two_t = 2.0 * scene.period();
-    let t0 = (scene.file.kink.f2_cycles * scene.period() / two_t).ceil().max(1.0) * two_t;
+    let t0 = (scene.file.kink.f2_cycles * scene.period() / two_t)
+        .ceil()
+        .max(1.0)
+        * two_t;
     run_to(&mut w, t0)?;
     let Some(xk) = scene.kink_x else {
         let t = w.time;
-        return Ok((w, Prepared { removed_at_seam: 0, kink: None, t_start: t }));
+        return Ok((
+            w,
+            Prepared {
+                removed_at_seam: 0,
+                kink: None,
+                t_start: t,
+            },
+        ));
     };
     let right = w.particles.clone();
     run_to(&mut w, t0 + scene.period())?;
@@ -199,9 +248,15 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
     }
     let mut w = driven(scene, composed, w.time)?;
     let found = detect(scene, &mut w)?;
-    let near: Vec<&KinkLine> = found.iter().filter(|k| (k.mean_x() - xk).abs() <= scene.lx / 8.0).collect();
+    let near: Vec<&KinkLine> = found
+        .iter()
+        .filter(|k| (k.mean_x() - xk).abs() <= scene.lx / 8.0)
+        .collect();
     if found.len() != 1 || near.len() != 1 {
-        let xs: Vec<String> = found.iter().map(|k| format!("{:.1} σ", k.mean_x())).collect();
+        let xs: Vec<String> = found
+            .iter()
+            .map(|k| format!("{:.1} σ", k.mean_x()))
+            .collect();
         return Err(SceneError::Prepare(format!(
             "kink seeding failed: the detector sees {} kink(s) at [{}], wanted one within {:.1} σ of x = {:.1} σ; check that a_max = {:.2} g puts the layer in its f/2 state (about 4.5–5.5 g) and that kink.f2_cycles ({}) is long enough",
             found.len(),
@@ -214,7 +269,14 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
     }
     let kink = found.into_iter().next();
     let t = w.time;
-    Ok((w, Prepared { removed_at_seam: removed, kink, t_start: t }))
+    Ok((
+        w,
+        Prepared {
+            removed_at_seam: removed,
+            kink,
+            t_start: t,
+        },
+    ))
 }
 
 fn push_copy(out: &mut Particles, from: &Particles, i: usize, scene: &Scene) {
@@ -259,7 +321,13 @@ f2_cycles = 16
         let t = std::time::Instant::now();
         let (w, prep) = prepare(&scene).unwrap();
         let k = prep.kink.unwrap();
-        eprintln!("{} grains, removed {}, kink at {:.2} σ, {:.1} s", w.particles.len(), prep.removed_at_seam, k.mean_x(), t.elapsed().as_secs_f64());
+        eprintln!(
+            "{} grains, removed {}, kink at {:.2} σ, {:.1} s",
+            w.particles.len(),
+            prep.removed_at_seam,
+            k.mean_x(),
+            t.elapsed().as_secs_f64()
+        );
         assert!((k.mean_x() - 30.0).abs() < 7.5);
     }
 
@@ -279,9 +347,25 @@ f2_cycles = 16
         // darkest band of columns (smoothed over 2 σ) lies within 4 σ of the detected kink.
         let mut w = w;
         let s = scene.scales;
-        let cam = crate::render::Camera::new(360, 24, s.sigma_m / 6.0, [s.sigma_m / 12.0, s.sigma_m / 12.0]).unwrap();
-        let look = crate::render::Look { occlusion_depth_m: 1.5 * s.sigma_m, ambient: 0.4, ..crate::render::Look::lab(s.sigma_m) };
-        let sensor = crate::render::Sensor { shot_noise: false, read_noise_e: 0.0, vignetting: 0.0, psf_sigma_px: 0.0, ..crate::render::Sensor::lab_8bit() };
+        let cam = crate::render::Camera::new(
+            360,
+            24,
+            s.sigma_m / 6.0,
+            [s.sigma_m / 12.0, s.sigma_m / 12.0],
+        )
+        .unwrap();
+        let look = crate::render::Look {
+            occlusion_depth_m: 1.5 * s.sigma_m,
+            ambient: 0.4,
+            ..crate::render::Look::lab(s.sigma_m)
+        };
+        let sensor = crate::render::Sensor {
+            shot_noise: false,
+            read_noise_e: 0.0,
+            vignetting: 0.0,
+            psf_sigma_px: 0.0,
+            ..crate::render::Sensor::lab_8bit()
+        };
         let mut seen = 0;
         let mut diffs = Vec::new();
         for frame in 0..3 {
@@ -289,16 +373,50 @@ f2_cycles = 16
             run_to(&mut w, next).unwrap();
             let mut layer = crate::render::Spheres::default();
             for (i, p) in w.particles.pos.iter().enumerate() {
-                layer.push(i as u64, 0, [s.length_to_si(p.x), s.length_to_si(p.y.rem_euclid(scene.ly)), s.length_to_si(p.z)], s.length_to_si(w.particles.radius[i]));
+                layer.push(
+                    i as u64,
+                    0,
+                    [
+                        s.length_to_si(p.x),
+                        s.length_to_si(p.y.rem_euclid(scene.ly)),
+                        s.length_to_si(p.z),
+                    ],
+                    s.length_to_si(w.particles.radius[i]),
+                );
             }
-            let r = crate::render::render_frame(&cam, &look, &sensor, (&layer, &crate::render::Spheres::default()), 2, 0).unwrap();
-            let cols: Vec<f64> = (0..360).map(|c| (0..24).map(|row| f64::from(r.frame.data[row * 360 + c])).sum::<f64>()).collect();
-            let smooth: Vec<f64> = (0..360usize).map(|c| { let (a, b) = (c.saturating_sub(6), (c + 6).min(359)); cols[a..=b].iter().sum::<f64>() / (b - a + 1) as f64 }).collect();
-            let dark = (30..330).min_by(|&a, &b| smooth[a].total_cmp(&smooth[b])).unwrap() as f64 / 6.0;
+            let r = crate::render::render_frame(
+                &cam,
+                &look,
+                &sensor,
+                (&layer, &crate::render::Spheres::default()),
+                2,
+                0,
+            )
+            .unwrap();
+            let cols: Vec<f64> = (0..360)
+                .map(|c| {
+                    (0..24)
+                        .map(|row| f64::from(r.frame.data[row * 360 + c]))
+                        .sum::<f64>()
+                })
+                .collect();
+            let smooth: Vec<f64> = (0..360usize)
+                .map(|c| {
+                    let (a, b) = (c.saturating_sub(6), (c + 6).min(359));
+                    cols[a..=b].iter().sum::<f64>() / (b - a + 1) as f64
+                })
+                .collect();
+            let dark = (30..330)
+                .min_by(|&a, &b| smooth[a].total_cmp(&smooth[b]))
+                .unwrap() as f64
+                / 6.0;
             let kx = (k.mean_x() * 6.0) as usize;
             let mean = |a: usize, b: usize| cols[a..b].iter().sum::<f64>() / (b - a) as f64;
             let (left, right) = (mean(30, kx - 24), mean(kx + 24, 330));
-            eprintln!("frame {frame}: darkest band at {dark:.1} σ, kink at {:.1} σ; left {left:.0}, right {right:.0}", k.mean_x());
+            eprintln!(
+                "frame {frame}: darkest band at {dark:.1} σ, kink at {:.1} σ; left {left:.0}, right {right:.0}",
+                k.mean_x()
+            );
             diffs.push(left - right);
             if (dark - k.mean_x()).abs() <= 4.0 {
                 seen += 1;
@@ -308,6 +426,9 @@ f2_cycles = 16
         // apart: the f/2 state), or the kink shows as the darkest band.
         let alternates = diffs.windows(2).all(|d| d[0] * d[1] < 0.0);
         eprintln!("left − right per frame: {diffs:?}; darkest band at the kink in {seen} of 3");
-        assert!(alternates || seen >= 2, "the kink shows neither as alternating domains nor as a dark band");
+        assert!(
+            alternates || seen >= 2,
+            "the kink shows neither as alternating domains nor as a dark band"
+        );
     }
 }
