@@ -139,6 +139,10 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
                 std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
             }
         }
+        let analysis = out.join("analysis");
+        if analysis.is_dir() {
+            std::fs::remove_dir_all(&analysis).with_context(|| format!("removing {}", analysis.display()))?;
+        }
     }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let text = resolved_text(&scene);
