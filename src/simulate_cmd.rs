@@ -141,7 +141,8 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
         }
         let analysis = out.join("analysis");
         if analysis.is_dir() {
-            std::fs::remove_dir_all(&analysis).with_context(|| format!("removing {}", analysis.display()))?;
+            std::fs::remove_dir_all(&analysis)
+                .with_context(|| format!("removing {}", analysis.display()))?;
         }
     }
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
