@@ -26,7 +26,7 @@ use serde::Serialize;
 
 use crate::atomic::write_atomic;
 use crate::plot::{register_font, save_rgb_png};
-use crate::sim_out::read_strobe;
+use crate::sim_out::{frame_ranges, mean_kink_x, read_strobe};
 
 /// Arguments of `kinkseg analyze` for a simulation folder.
 #[derive(Debug, Clone, Args)]
@@ -66,44 +66,28 @@ fn load(dir: &Path) -> anyhow::Result<(SceneFile, Vec<Strobe>)> {
         f("z_m")?,
         u("species")?,
     );
-    let mut out = Vec::new();
-    let mut a = 0;
-    for b in 1..=frame.len() {
-        if b == frame.len() || frame[b] != frame[a] {
-            out.push(Strobe {
-                t: t[a],
-                x: x[a..b].to_vec(),
-                y: y[a..b].to_vec(),
-                z: z[a..b].to_vec(),
-                species: sp[a..b].to_vec(),
-            });
-            a = b;
-        }
-    }
+    let out = frame_ranges(&frame)
+        .into_iter()
+        .map(|(a, b)| Strobe {
+            t: t[a],
+            x: x[a..b].to_vec(),
+            y: y[a..b].to_vec(),
+            z: z[a..b].to_vec(),
+            species: sp[a..b].to_vec(),
+        })
+        .collect();
     Ok((scene, out))
 }
 
-/// The mean kink x (m) of each strobe frame from kinks.csv (NaN where none was seen).
+/// The mean kink x (m) of each strobe frame (NaN where none was seen).
 fn kink_x(dir: &Path, frames: usize) -> anyhow::Result<Vec<f64>> {
-    let text = std::fs::read_to_string(dir.join("kinks.csv"))
-        .with_context(|| format!("{}: no kinks.csv", dir.display()))?;
-    let (mut sum, mut n) = (vec![0.0; frames], vec![0usize; frames]);
-    for line in text.lines().skip(1) {
-        let v: Vec<f64> = line.split(',').filter_map(|s| s.parse().ok()).collect();
-        if v.len() == 5 && (v[0] as usize) < frames {
-            sum[v[0] as usize] += v[4];
-            n[v[0] as usize] += 1;
+    let mut x = vec![f64::NAN; frames];
+    for (f, _, xk) in mean_kink_x(dir)? {
+        if let Some(slot) = x.get_mut(f as usize) {
+            *slot = xk;
         }
     }
-    Ok((0..frames)
-        .map(|k| {
-            if n[k] > 0 {
-                sum[k] / n[k] as f64
-            } else {
-                f64::NAN
-            }
-        })
-        .collect())
+    Ok(x)
 }
 
 /// The (x, z) grid of the u-field.

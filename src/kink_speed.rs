@@ -9,7 +9,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, anyhow, bail};
+use anyhow::{anyhow, bail};
 use clap::{Args, Parser};
 use plotters::prelude::*;
 
@@ -108,33 +108,8 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
             crate::cli::run(crate::cli::Cli::try_parse_from(&argv)?)?;
             std::fs::write(dir.join("dphi.toml"), scene.to_toml())?;
         }
-        let text = std::fs::read_to_string(dir.join("kinks.csv"))
-            .with_context(|| format!("{}/kinks.csv", dir.display()))?;
-        let (mut t, mut x) = (Vec::new(), Vec::new());
-        let mut cur: Option<(u64, f64, f64, usize)> = None;
-        for line in text.lines().skip(1) {
-            let v: Vec<f64> = line.split(',').filter_map(|s| s.parse().ok()).collect();
-            if v.len() != 5 {
-                continue;
-            }
-            match &mut cur {
-                Some((f, _, sx, n)) if *f == v[0] as u64 => {
-                    *sx += v[4];
-                    *n += 1;
-                }
-                _ => {
-                    if let Some((_, tt, sx, n)) = cur {
-                        t.push(tt);
-                        x.push(sx / n as f64);
-                    }
-                    cur = Some((v[0] as u64, v[1], v[4], 1));
-                }
-            }
-        }
-        if let Some((_, tt, sx, n)) = cur {
-            t.push(tt);
-            x.push(sx / n as f64);
-        }
+        let kinks = crate::sim_out::mean_kink_x(&dir)?;
+        let (t, x): (Vec<f64>, Vec<f64>) = kinks.iter().map(|k| (k.1, k.2)).unzip();
         let Some((speed, err)) = fit_slope(&t, &x) else {
             println!(
                 "Δφ = {phi:.4} rad: the kink was seen in {} strobes only (it left the layer or faded): no speed",

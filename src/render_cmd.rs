@@ -78,20 +78,8 @@ struct CameraToml {
 }
 
 fn load_scene(spec: &str) -> anyhow::Result<KinematicScene> {
-    if let Some(b) = crate::scenes::kinematic(spec) {
-        return Ok(KinematicScene::from_toml(b.toml)?);
-    }
-    let path = Path::new(spec);
-    if !path.exists() {
-        let names: Vec<&str> = crate::scenes::KINEMATIC.iter().map(|s| s.name).collect();
-        bail!(
-            "--scene {spec}: neither a built-in kinematic scene ({}) nor a file",
-            names.join(", ")
-        );
-    }
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    KinematicScene::from_toml(&text).with_context(|| format!("in {}", path.display()))
+    let (text, from) = crate::scenes::scene_text(spec, crate::scenes::KINEMATIC, "kinematic")?;
+    KinematicScene::from_toml(&text).with_context(|| format!("in {from}"))
 }
 
 fn prepare_out(out: &Path, force: bool) -> anyhow::Result<()> {

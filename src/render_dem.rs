@@ -27,7 +27,7 @@ pub struct DemFrames {
     ly_m: f64,
     /// Row range of each strobe frame.
     ranges: Vec<(usize, usize)>,
-    cols: [Vec<f64>; 6],
+    cols: [Vec<f64>; 4],
     id: Vec<u32>,
     species: Vec<u32>,
     /// Kink points (id, y, x) in m per frame.
@@ -54,27 +54,19 @@ impl DemFrames {
         let scene = SceneFile::from_toml(&text)?.resolve()?;
         let df = read_strobe(dir)?;
         let frame = u32_col(&df, "frame")?;
-        let mut ranges = Vec::new();
-        let mut start = 0;
-        for i in 1..=frame.len() {
-            if i == frame.len() || frame[i] != frame[start] {
-                ranges.push((start, i));
-                start = i;
-            }
-        }
+        let mut ranges = crate::sim_out::frame_ranges(&frame);
         if ranges.is_empty() {
             bail!("{}: strobe.parquet has no rows", dir.display());
         }
         if let Some(n) = frames {
             ranges.truncate(n);
         }
+        // radius, x, y, z (m): what the renderer needs of each grain.
         let cols = [
-            f64_col(&df, "t_s")?,
             f64_col(&df, "radius_m")?,
             f64_col(&df, "x_m")?,
             f64_col(&df, "y_m")?,
             f64_col(&df, "z_m")?,
-            f64_col(&df, "vz_m_s")?,
         ];
         let f = &scene.file;
         let sigma = f.layer.sigma_m;
@@ -143,7 +135,7 @@ impl DemFrames {
         let (a, b) = self.ranges[k];
         let (mut small, mut large) = (Spheres::default(), Spheres::default());
         for i in a..b {
-            let y = self.cols[3][i].rem_euclid(self.ly_m);
+            let y = self.cols[2][i].rem_euclid(self.ly_m);
             let target = if self.species[i] == 0 {
                 &mut small
             } else {
@@ -152,8 +144,8 @@ impl DemFrames {
             target.push(
                 u64::from(self.id[i]),
                 self.species[i].min(1) as usize,
-                [self.cols[2][i], y, self.cols[4][i]],
-                self.cols[1][i],
+                [self.cols[1][i], y, self.cols[3][i]],
+                self.cols[0][i],
             );
         }
         (small, large)

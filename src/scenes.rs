@@ -59,3 +59,22 @@ pub const DEM: &[BuiltIn] = &[
 pub fn dem(name: &str) -> Option<&'static BuiltIn> {
     DEM.iter().find(|s| s.name == name)
 }
+
+/// The text of a scene given as a built-in name from `list` (of `kind`, for the error) or a
+/// file path, with where it came from (for error context).
+pub fn scene_text(spec: &str, list: &[BuiltIn], kind: &str) -> anyhow::Result<(String, String)> {
+    if let Some(b) = list.iter().find(|s| s.name == spec) {
+        return Ok((b.toml.to_string(), format!("built-in scene {spec}")));
+    }
+    let path = std::path::Path::new(spec);
+    if !path.is_file() {
+        let names: Vec<&str> = list.iter().map(|s| s.name).collect();
+        anyhow::bail!(
+            "--scene {spec}: neither a built-in {kind} scene ({}) nor a file",
+            names.join(", ")
+        );
+    }
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+    Ok((text, path.display().to_string()))
+}

@@ -328,3 +328,47 @@ pub fn read_strobe(dir: &Path) -> anyhow::Result<DataFrame> {
     }
     Ok(df)
 }
+
+/// Row ranges of each strobe frame in `strobe.parquet`'s `frame` column (rows come grouped by
+/// frame, in order).
+pub fn frame_ranges(frame: &[u32]) -> Vec<(usize, usize)> {
+    let mut ranges = Vec::new();
+    let mut start = 0;
+    for i in 1..=frame.len() {
+        if i == frame.len() || frame[i] != frame[start] {
+            ranges.push((start, i));
+            start = i;
+        }
+    }
+    ranges
+}
+
+/// The sim's kink per strobe from `kinks.csv`: (frame, t_s, mean x_m over its points), for the
+/// frames where a kink was seen.
+pub fn mean_kink_x(dir: &Path) -> anyhow::Result<Vec<(u64, f64, f64)>> {
+    let path = dir.join("kinks.csv");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("{}: no kinks.csv", dir.display()))?;
+    let mut out: Vec<(u64, f64, f64, usize)> = Vec::new();
+    for (ln, line) in text.lines().enumerate().skip(1) {
+        let v: Vec<f64> = line.split(',').filter_map(|s| s.parse().ok()).collect();
+        if v.len() != 5 {
+            bail!(
+                "{} line {}: expected frame,t_s,kink,y_m,x_m",
+                path.display(),
+                ln + 1
+            );
+        }
+        match out.last_mut() {
+            Some(last) if last.0 == v[0] as u64 => {
+                last.2 += v[4];
+                last.3 += 1;
+            }
+            _ => out.push((v[0] as u64, v[1], v[4], 1)),
+        }
+    }
+    Ok(out
+        .into_iter()
+        .map(|(f, t, sx, n)| (f, t, sx / n as f64))
+        .collect())
+}

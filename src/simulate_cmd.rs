@@ -56,20 +56,8 @@ const SIM_FILES: [&str; 7] = [
 
 /// Loads a scene by built-in name or path.
 pub fn load_scene(spec: &str) -> anyhow::Result<SceneFile> {
-    if let Some(b) = crate::scenes::dem(spec) {
-        return Ok(SceneFile::from_toml(b.toml)?);
-    }
-    let path = Path::new(spec);
-    if !path.is_file() {
-        let names: Vec<&str> = crate::scenes::DEM.iter().map(|s| s.name).collect();
-        bail!(
-            "--scene {spec}: neither a built-in DEM scene ({}) nor a file",
-            names.join(", ")
-        );
-    }
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    SceneFile::from_toml(&text).with_context(|| format!("in {}", path.display()))
+    let (text, from) = crate::scenes::scene_text(spec, crate::scenes::DEM, "DEM")?;
+    SceneFile::from_toml(&text).with_context(|| format!("in {from}"))
 }
 
 fn resolved_text(scene: &Scene) -> String {

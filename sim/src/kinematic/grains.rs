@@ -9,6 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::kinematic::kink::KinkLine;
+use crate::render::sensor::normal;
 
 /// How large grains move.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,12 +45,6 @@ pub struct Bounds {
     pub lx_m: f64,
     /// Width along y (m).
     pub ly_m: f64,
-}
-
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = 1.0 - rng.random::<f64>();
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
 }
 
 /// Places `count` grains uniformly without overlap (random sequential addition).
