@@ -53,6 +53,10 @@ pub struct RenderArgs {
     /// Override the scene's master seed.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Let the surface cast shadows under the low light (slower; off by default: it does not
+    /// raise the contrast of the two f/2 domains, see README).
+    #[arg(long)]
+    pub cast_shadows: bool,
     /// Replace frames already in --out.
     #[arg(long)]
     pub force: bool,
@@ -132,6 +136,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         let look = kinkseg_sim::render::Look {
             occlusion_depth_m: 1.5 * source.sigma_m,
             ambient: 0.4,
+            cast_shadows: args.cast_shadows,
             ..kinkseg_sim::render::Look::lab(source.sigma_m)
         };
         let job = Job {
@@ -176,7 +181,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     };
     let job = Job {
         camera,
-        look: scene.look(),
+        look: kinkseg_sim::render::Look {
+            cast_shadows: args.cast_shadows,
+            ..scene.look()
+        },
         sensor: scene.sensor(),
         supersample: scene.camera.supersample,
         seed: scene.seed,

@@ -8,10 +8,17 @@
 //!    below the local top over ±1 σ, the top taken from heights clipped at the local mean + σ
 //!    so that a few grains thrown high do not shadow a square; scale
 //!    [`Look::occlusion_depth_m`]): a looser layer has a darker, coarser texture;
-//! 2. **the slope at the kink** (Lambert shading of the height map's normals) and the dilated
-//!    down-flow there;
+//! 2. **the slope at the kink** (Lambert shading of the grains' normals) and the dilated
+//!    down-flow there; optionally ([`Look::cast_shadows`]) the shadows the surface casts under
+//!    the low light ([`crate::render::shadow`]);
 //! 3. **a light at finite distance**: irradiance ∝ cos(incidence) / distance², so the higher
 //!    domain is lit slightly more (a fraction 2Δz·sin(elevation)/distance).
+//!
+//! How large the contrast is depends on the strobe phase, as in the lab, where one picks the
+//! phase that shows the domains best. Measured on a kinked layer at 5.2 g, 69 Hz (the test
+//! `scene::prepare::tests::dem_frames_show_the_kink`): the landed, compact domain is 15–20 %
+//! brighter than the flying one between 0.2 T and 0.45 T after the fundamental's upward zero
+//! crossing, under 5 % near 0 T; the DEM scenes therefore strobe at 0.35 T (2.2 rad).
 
 use serde::{Deserialize, Serialize};
 
@@ -65,6 +72,15 @@ pub struct Look {
     pub ambient: f64,
     /// Depth below the local top over which a grain's light falls by 1/e (m).
     pub occlusion_depth_m: f64,
+    /// Whether the surface casts shadows under the direct light ([`crate::render::shadow`]):
+    /// what makes a step between two f/2 domains, the kink, visible.
+    /// Off by default: on DEM frames of a kinked layer it darkens both domains alike and does
+    /// not raise their contrast (measured in `scene::prepare`'s `dem_frames_show_the_kink`).
+    #[serde(default)]
+    pub cast_shadows: bool,
+    /// Width of a shadow's soft edge in height (m): the light's finite size.
+    #[serde(default)]
+    pub shadow_penumbra_m: f64,
     /// Appearance per species index.
     pub species: Vec<SpeciesLook>,
 }
@@ -79,6 +95,8 @@ impl Look {
             light_distance_m: 0.3,
             ambient: 0.25,
             occlusion_depth_m: 0.5 * sigma_m,
+            cast_shadows: false,
+            shadow_penumbra_m: 0.25 * sigma_m,
             species: vec![SpeciesLook::bronze(), SpeciesLook::black_glass()],
         }
     }

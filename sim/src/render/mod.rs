@@ -15,6 +15,7 @@ pub mod camera;
 pub mod look;
 pub mod raster;
 pub mod sensor;
+pub mod shadow;
 
 pub use camera::Camera;
 pub use look::{Look, SpeciesLook};

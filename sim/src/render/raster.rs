@@ -92,7 +92,7 @@ fn shade(
     n: [f64; 3],
     s: &SpeciesLook,
     albedo: f64,
-    occlusion: f64,
+    (occlusion, lit): (f64, f64),
 ) -> f64 {
     let l = [
         light_pos[0] - p[0],
@@ -101,7 +101,7 @@ fn shade(
     ];
     let dist = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
     let l = [l[0] / dist, l[1] / dist, l[2] / dist];
-    let falloff = (look.light_distance_m / dist).powi(2);
+    let falloff = (look.light_distance_m / dist).powi(2) * lit;
     let ndl = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]).max(0.0);
     let diffuse = albedo * occlusion * (look.ambient + (1.0 - look.ambient) * ndl * falloff);
     if s.specular == 0.0 {
@@ -281,6 +281,17 @@ pub fn draw(
         (sigma_s.round() as usize).max(1),
         sigma_s * m_per_s,
     );
+    let lit = if look.cast_shadows {
+        crate::render::shadow::lit_fraction(
+            &height,
+            (w, h),
+            m_per_s,
+            (look.light_azimuth_rad, look.light_elevation_rad),
+            look.shadow_penumbra_m.max(1e-3 * m_per_s),
+        )
+    } else {
+        vec![1.0; w * h]
+    };
     let mut fine = vec![GAP_RADIANCE; w * h];
     for (i, v) in fine.iter_mut().enumerate() {
         let k = owner[i];
@@ -303,7 +314,15 @@ pub fn draw(
         ];
         let occlusion = (-(f64::from(local_top[i]) - pz).max(0.0) / look.occlusion_depth_m).exp();
         let albedo = s.albedo * (1.0 + s.albedo_spread * id_jitter(layer.id[k]));
-        *v = shade(look, light, [px, py, pz], n, s, albedo, occlusion);
+        *v = shade(
+            look,
+            light,
+            [px, py, pz],
+            n,
+            s,
+            albedo,
+            (occlusion, f64::from(lit[i])),
+        );
     }
     // Box-average to pixels; keep each pixel's top height for the large grains' visibility.
     let mut img = vec![0.0; camera.width * camera.height];
@@ -387,7 +406,7 @@ fn composite_large(
                 }
                 let p = [large.x[k] + ex, large.y[k] + ey, large.z[k] + ez];
                 let n = [ex / rm, ey / rm, ez / rm];
-                let v = shade(look, light, p, n, s, albedo, 1.0);
+                let v = shade(look, light, p, n, s, albedo, (1.0, 1.0));
                 img[i] = (1.0 - cover) * img[i] + cover * v;
                 owner[i] = k as u32;
                 owner_cover[i] = cover;

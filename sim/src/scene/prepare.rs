@@ -331,34 +331,27 @@ f2_cycles = 16
         assert!((k.mean_x() - 30.0).abs() < 7.5);
     }
 
-    /// Rendered DEM frames of the kinked layer show the kink: the two domains' brightness
-    /// swaps from one strobe to the next (one T apart), or the darkest band of columns lies
-    /// within 4 σ of the detected kink. KNOWN TO FAIL at present (issue 5's note): at strobe
-    /// phase 0 the domains differ by only 1–2 % and the darkest band falls elsewhere; the
-    /// renderer's model of what makes the two f/2 domains differ is not yet enough for DEM
-    /// frames. `cargo test -p kinkseg-sim --release -- --ignored dem_frames_show`.
+    /// Rendered DEM frames of the kinked layer show the kink: strobed at 0.35 T (the DEM
+    /// scenes' strobe phase), the two domains either side of the detected kink differ in mean
+    /// brightness by at least 5 % and swap from one strobe to the next (one T apart: the f/2
+    /// state). Measured: 15–20 % (under 5 % at 0 T, hence the phase); cast shadows change it by
+    /// under a third of that and are printed for the record. Slow (about two minutes):
+    /// `cargo test -p kinkseg-sim --release -- --ignored dem_frames_show`.
     #[test]
     #[ignore]
     fn dem_frames_show_the_kink() {
         let scene = SceneFile::from_toml(KINK_TEST).unwrap().resolve().unwrap();
-        let (w, prep) = prepare(&scene).unwrap();
+        let (mut w, prep) = prepare(&scene).unwrap();
         let k = prep.kink.unwrap();
-        // DEM frames of the kinked layer show the kink: at three strobes one T apart, the
-        // darkest band of columns (smoothed over 2 σ) lies within 4 σ of the detected kink.
-        let mut w = w;
         let s = scene.scales;
+        let (width, height, px) = (360usize, 24usize, 6.0);
         let cam = crate::render::Camera::new(
-            360,
-            24,
-            s.sigma_m / 6.0,
-            [s.sigma_m / 12.0, s.sigma_m / 12.0],
+            width,
+            height,
+            s.sigma_m / px,
+            [s.sigma_m / (2.0 * px), s.sigma_m / (2.0 * px)],
         )
         .unwrap();
-        let look = crate::render::Look {
-            occlusion_depth_m: 1.5 * s.sigma_m,
-            ambient: 0.4,
-            ..crate::render::Look::lab(s.sigma_m)
-        };
         let sensor = crate::render::Sensor {
             shot_noise: false,
             read_noise_e: 0.0,
@@ -366,11 +359,13 @@ f2_cycles = 16
             psf_sigma_px: 0.0,
             ..crate::render::Sensor::lab_8bit()
         };
-        let mut seen = 0;
-        let mut diffs = Vec::new();
-        for frame in 0..3 {
-            let next = w.time + scene.period();
+        let period = scene.period();
+        let mut next = ((w.time / period).floor() + 1.35) * period;
+        let kx = (k.mean_x() * px) as usize;
+        let mut contrast = Vec::new();
+        for _ in 0..3 {
             run_to(&mut w, next).unwrap();
+            next += period;
             let mut layer = crate::render::Spheres::default();
             for (i, p) in w.particles.pos.iter().enumerate() {
                 layer.push(
@@ -384,51 +379,50 @@ f2_cycles = 16
                     s.length_to_si(w.particles.radius[i]),
                 );
             }
-            let r = crate::render::render_frame(
-                &cam,
-                &look,
-                &sensor,
-                (&layer, &crate::render::Spheres::default()),
-                2,
-                0,
-            )
-            .unwrap();
-            let cols: Vec<f64> = (0..360)
-                .map(|c| {
-                    (0..24)
-                        .map(|row| f64::from(r.frame.data[row * 360 + c]))
+            let mut per_look = Vec::new();
+            for cast_shadows in [false, true] {
+                let look = crate::render::Look {
+                    occlusion_depth_m: 1.5 * s.sigma_m,
+                    ambient: 0.4,
+                    cast_shadows,
+                    ..crate::render::Look::lab(s.sigma_m)
+                };
+                let r = crate::render::render_frame(
+                    &cam,
+                    &look,
+                    &sensor,
+                    (&layer, &crate::render::Spheres::default()),
+                    2,
+                    0,
+                )
+                .unwrap();
+                // Mean brightness of the columns [a, b), 5 σ clear of the walls and the kink.
+                let mean = |a: usize, b: usize| {
+                    (a..b)
+                        .flat_map(|c| (0..height).map(move |row| row * width + c))
+                        .map(|i| f64::from(r.frame.data[i]))
                         .sum::<f64>()
-                })
-                .collect();
-            let smooth: Vec<f64> = (0..360usize)
-                .map(|c| {
-                    let (a, b) = (c.saturating_sub(6), (c + 6).min(359));
-                    cols[a..=b].iter().sum::<f64>() / (b - a + 1) as f64
-                })
-                .collect();
-            let dark = (30..330)
-                .min_by(|&a, &b| smooth[a].total_cmp(&smooth[b]))
-                .unwrap() as f64
-                / 6.0;
-            let kx = (k.mean_x() * 6.0) as usize;
-            let mean = |a: usize, b: usize| cols[a..b].iter().sum::<f64>() / (b - a) as f64;
-            let (left, right) = (mean(30, kx - 24), mean(kx + 24, 330));
+                        / ((b - a) * height) as f64
+                };
+                let (left, right) = (mean(30, kx - 30), mean(kx + 30, width - 30));
+                per_look.push(2.0 * (left - right) / (left + right));
+            }
             eprintln!(
-                "frame {frame}: darkest band at {dark:.1} σ, kink at {:.1} σ; left {left:.0}, right {right:.0}",
+                "t = {:.2} T: (left − right)/mean = {:+.3} ({:+.3} with cast shadows), kink at {:.1} σ",
+                w.time / period,
+                per_look[0],
+                per_look[1],
                 k.mean_x()
             );
-            diffs.push(left - right);
-            if (dark - k.mean_x()).abs() <= 4.0 {
-                seen += 1;
-            }
+            contrast.push(per_look[0]);
         }
-        // The two domains differ in brightness, and swap from one strobe to the next (one T
-        // apart: the f/2 state), or the kink shows as the darkest band.
-        let alternates = diffs.windows(2).all(|d| d[0] * d[1] < 0.0);
-        eprintln!("left − right per frame: {diffs:?}; darkest band at the kink in {seen} of 3");
         assert!(
-            alternates || seen >= 2,
-            "the kink shows neither as alternating domains nor as a dark band"
+            contrast.iter().all(|c| c.abs() >= 0.05),
+            "the domains differ by under 5 %: {contrast:?}"
+        );
+        assert!(
+            contrast.windows(2).all(|d| d[0] * d[1] < 0.0),
+            "the brighter domain does not swap from one T to the next: {contrast:?}"
         );
     }
 }
