@@ -35,6 +35,8 @@ pub enum Command {
     /// Locate and link grains and find kink lines in frames (folder, glob, multi-page TIFF,
     /// .cine, video).
     Track(crate::track_cmd::TrackArgs),
+    /// A grid of scenes (e.g. a_max × f) run locally or as a Slurm job array, then gathered.
+    Sweep(crate::sweep::SweepArgs),
 }
 
 /// Runs one parsed command line.
@@ -49,6 +51,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Demo(args) => crate::demo_cmd::run(&args),
         Command::KinkSpeed(args) => crate::kink_speed::run(&args),
         Command::Track(args) => crate::track_cmd::run(&args),
+        Command::Sweep(args) => crate::sweep::run(&args),
     }
 }
 

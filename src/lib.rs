@@ -21,6 +21,7 @@
 //! | [`scenes`] | the built-in scenes embedded from `data/scenes/` |
 //! | [`track_cmd`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
 //! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
+//! | [`sweep`] | `kinkseg sweep`: a grid of scenes, local pool or Slurm array, gathered and fitted |
 //! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
 
 pub mod analyze_sim;
@@ -39,5 +40,6 @@ pub mod render_dem;
 pub mod scenes;
 pub mod sim_out;
 pub mod simulate_cmd;
+pub mod sweep;
 pub mod track_cmd;
 pub mod validate_cmd;

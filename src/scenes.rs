@@ -53,6 +53,10 @@ pub const DEM: &[BuiltIn] = &[
         name: "kink-steer",
         toml: include_str!("../data/scenes/kink-steer.toml"),
     },
+    BuiltIn {
+        name: "fig4-narrow",
+        toml: include_str!("../data/scenes/fig4-narrow.toml"),
+    },
 ];
 
 /// The built-in DEM scene called `name`.

@@ -6,4 +6,5 @@ mod dem;
 mod drive;
 mod render;
 mod simulate;
+mod sweep;
 mod track;
