@@ -597,6 +597,25 @@ mod tests {
     }
 
     #[test]
+    fn the_committed_sweeps_resolve() {
+        for (name, text, n) in [
+            (
+                "fig4-reduced",
+                include_str!("../../data/sweeps/fig4-reduced/sweep.toml"),
+                9,
+            ),
+            (
+                "fig4-full",
+                include_str!("../../data/sweeps/fig4-full/sweep.toml"),
+                25,
+            ),
+        ] {
+            let s = sweep(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(s.points.len(), n, "{name}");
+        }
+    }
+
+    #[test]
     fn bad_files_name_the_key_and_what_is_allowed() {
         let e = sweep(&GRID.replace("a_max_g", "a_maks_g"))
             .unwrap_err()

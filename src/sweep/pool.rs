@@ -11,6 +11,7 @@
 //! `analyze DIR/NAME --skip S`. A failure is written to `DIR/logs/NAME.failed`.
 
 use std::io::Write as _;
+use std::os::unix::process::ExitStatusExt as _;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::Arc;
@@ -323,7 +324,10 @@ fn spawn_point(
                         )
                         .ok()
                         .and_then(|t| t.lines().next().map(str::to_string))
-                        .unwrap_or_else(|| format!("exit status {code:?}"));
+                        .unwrap_or_else(|| match (code, status.signal()) {
+                            (_, Some(sig)) => format!("killed by signal {sig}"),
+                            (c, None) => format!("exit status {c:?}"),
+                        });
                         Outcome::Failed(why)
                     }
                 };
