@@ -118,3 +118,63 @@ pub fn characterize(
         raw_mass,
     }
 }
+
+/// Masses of many features at once: row prefix sums of `image` (whose values must be integers,
+/// as the preprocessed image's are), then one difference per mask row. Exact, so equal to
+/// [`characterize`]'s `mass` bit for bit, at a cost independent of the mask's area.
+#[derive(Debug, Clone)]
+pub struct MassSums {
+    /// Prefix sums per row, `(w + 1) × h`.
+    pre: Vec<f64>,
+    w: usize,
+    h: usize,
+    /// Half-width of the mask per row offset −r..=r.
+    half: Vec<i64>,
+    radius: i64,
+}
+
+impl MassSums {
+    /// Prefix sums of `image` (w × h) for masks of `mask`'s radius.
+    pub fn new(image: &[f32], w: usize, h: usize, mask: &Mask) -> MassSums {
+        let mut pre = vec![0.0f64; (w + 1) * h];
+        for y in 0..h {
+            let (src, dst) = (&image[y * w..(y + 1) * w], &mut pre[y * (w + 1)..][..w + 1]);
+            let mut acc = 0.0f64;
+            for (d, &v) in dst[1..].iter_mut().zip(src) {
+                acc += v as f64;
+                *d = acc;
+            }
+        }
+        let r = mask.radius;
+        let mut half = vec![-1i64; (2 * r + 1) as usize];
+        for (&dy, &dx) in mask.dy.iter().zip(&mask.dx) {
+            let k = (dy + r) as usize;
+            half[k] = half[k].max(dx);
+        }
+        MassSums {
+            pre,
+            w,
+            h,
+            half,
+            radius: r,
+        }
+    }
+
+    /// The mask's sum centred on pixel (`cy`, `cx`), out-of-frame pixels skipped.
+    pub fn mass(&self, cy: i64, cx: i64) -> f64 {
+        let mut m = 0.0;
+        for dy in -self.radius..=self.radius {
+            let (y, hw) = (cy + dy, self.half[(dy + self.radius) as usize]);
+            if y < 0 || y >= self.h as i64 || hw < 0 {
+                continue;
+            }
+            let a = (cx - hw).clamp(0, self.w as i64) as usize;
+            let b = (cx + hw + 1).clamp(0, self.w as i64) as usize;
+            if b > a {
+                let row = &self.pre[y as usize * (self.w + 1)..];
+                m += row[b] - row[a];
+            }
+        }
+        m
+    }
+}

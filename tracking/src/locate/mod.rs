@@ -14,6 +14,7 @@
 //! input counts (trackpy's).
 
 pub mod characterize;
+pub mod disk_fit;
 pub mod estimate;
 pub mod find;
 pub mod preprocess;
@@ -22,8 +23,8 @@ pub mod refine;
 use crate::error::{Result, TrackError};
 use crate::frame::Frame;
 use characterize::{Character, Mask, characterize};
+use disk_fit::{FitScratch, FitSettings};
 use preprocess::BandpassParams;
-use refine::FitSettings;
 
 /// How the sub-pixel centre is found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -194,7 +195,9 @@ impl Features {
     }
 }
 
-/// The features of one frame, before the `minmass` cut (used by the automatic choice).
+/// The features of one frame, before the `minmass` cut (used by the automatic choice). With
+/// `radial` and `fit` only x, y (the detection maxima) and `mass` are filled: [`locate`]
+/// characterizes after refinement.
 pub fn candidates(frame: &Frame, p: &LocateParams) -> (Features, preprocess::Prepared) {
     let (w, h) = (frame.width, frame.height);
     let bp = BandpassParams {
@@ -257,6 +260,10 @@ pub fn candidates(frame: &Frame, p: &LocateParams) -> (Features, preprocess::Pre
         })
         .collect(),
     };
+    // The fit and radial methods characterize after refinement; here they need only the
+    // mass (for `minmass` and the separation rule), from row prefix sums.
+    let sums = (p.refine != RefineMethod::Centroid)
+        .then(|| characterize::MassSums::new(&prep.image, w, h, &mask));
     let mut refined = Vec::with_capacity(maxima.len());
     for &(y, x, fy, fx) in &maxima {
         let r = if p.refine == RefineMethod::Centroid {
@@ -282,7 +289,13 @@ pub fn candidates(frame: &Frame, p: &LocateParams) -> (Features, preprocess::Pre
             Some(refine::peak_parabola(&prep.image, w, h, y, x))
         };
         if let Some(r) = r {
-            let c = characterize(&prep.raw, &prep.image, w, h, r.iy, r.ix, &mask);
+            let c = match &sums {
+                Some(s) => Character {
+                    mass: s.mass(r.iy, r.ix),
+                    ..Character::default()
+                },
+                None => characterize(&prep.raw, &prep.image, w, h, r.iy, r.ix, &mask),
+            };
             refined.push((r, c));
         }
     }
@@ -370,6 +383,7 @@ fn fit_all(
         grid.entry(key(y, x)).or_default().push(i);
     }
     let mut nb = Vec::new();
+    let mut scratch = FitScratch::default();
     start
         .iter()
         .enumerate()
@@ -391,7 +405,8 @@ fn fit_all(
                     }
                 }
             }
-            refine::fit(&prep.raw, w, h, (y0, x0), &nb, s).map_or((y0, x0), |d| (d.y, d.x))
+            disk_fit::fit(&prep.raw, (w, h), (y0, x0), &nb, s, &mut scratch)
+                .map_or((y0, x0), |d| (d.y, d.x))
         })
         .collect()
 }

@@ -63,25 +63,27 @@ pub fn invert(pixels: &[f32], max_value: f32, invert: bool) -> Vec<f32> {
     }
 }
 
-/// Correlates rows (`along_x`) or columns with `k`, zero outside the image.
+/// Correlates rows (`along_x`) or columns with `k`, zero outside the image. Both directions
+/// add one tap at a time over a whole row (a vectorized multiply-add; for every output pixel
+/// the taps are summed in the same order as a direct dot product).
 fn correlate(src: &[f32], dst: &mut [f32], w: usize, h: usize, k: &[f32], along_x: bool) {
-    let r = (k.len() / 2) as isize;
+    let r = k.len() / 2;
     if along_x {
+        // Each row is copied into a zero-padded buffer, then out[x] += k[j] · pad[x + j].
+        let mut pad = vec![0.0f32; w + 2 * r];
         for y in 0..h {
-            let row = &src[y * w..(y + 1) * w];
+            pad[r..r + w].copy_from_slice(&src[y * w..(y + 1) * w]);
             let out = &mut dst[y * w..(y + 1) * w];
-            for (x, o) in out.iter_mut().enumerate() {
-                let x = x as isize;
-                let (lo, hi) = ((x - r).max(0), (x + r).min(w as isize - 1));
-                let mut acc = 0.0f32;
-                for xx in lo..=hi {
-                    acc += row[xx as usize] * k[(xx - x + r) as usize];
+            out.iter_mut().for_each(|v| *v = 0.0);
+            for (j, &kv) in k.iter().enumerate() {
+                for (o, &s) in out.iter_mut().zip(&pad[j..j + w]) {
+                    *o += kv * s;
                 }
-                *o = acc;
             }
         }
     } else {
         dst.iter_mut().for_each(|v| *v = 0.0);
+        let r = r as isize;
         for y in 0..h {
             let out = &mut dst[y * w..(y + 1) * w];
             let lo = (y as isize - r).max(0) as usize;
@@ -112,27 +114,13 @@ fn boxcar_pass(
     let r = (size / 2) as isize;
     let size_f = size as f64;
     if along_x {
-        // Prefix sums (exact on integer counts in f64); edge values repeated.
-        let mut pre = vec![0.0f64; w + 1];
-        for y in 0..h {
-            let row = &src[y * w..(y + 1) * w];
-            let out = &mut dst[y * w..(y + 1) * w];
-            for (i, &v) in row.iter().enumerate() {
-                pre[i + 1] = pre[i] + v as f64;
-            }
-            let (first, last) = (row[0] as f64, row[w - 1] as f64);
-            for (i, o) in out.iter_mut().enumerate() {
-                let i = i as isize;
-                let (a, b) = (
-                    (i - r).max(0) as usize,
-                    ((i + r + 1).min(w as isize)) as usize,
-                );
-                let left = (r - i).max(0) as f64;
-                let right = (i + r + 1 - w as isize).max(0) as f64;
-                let mean = (pre[b] - pre[a] + left * first + right * last) / size_f;
-                *o = if trunc { mean.trunc() } else { mean } as f32;
-            }
-        }
+        // Rows become columns and back, so that the running sums run over whole rows at once
+        // (the column pass below, vectorized) instead of along each row.
+        let mut t = vec![0.0f32; w * h];
+        let mut u = vec![0.0f32; w * h];
+        transpose(src, &mut t, w, h);
+        boxcar_pass(&t, &mut u, h, w, size, false, trunc);
+        transpose(&u, dst, h, w);
     } else {
         let row = |i: isize| &src[i.clamp(0, h as isize - 1) as usize * w..][..w];
         let mut acc = vec![0.0f64; w];
@@ -150,6 +138,20 @@ fn boxcar_pass(
             let (add, sub) = (row(y as isize + r + 1), row(y as isize - r));
             for ((a, &p), &m) in acc.iter_mut().zip(add).zip(sub) {
                 *a += p as f64 - m as f64;
+            }
+        }
+    }
+}
+
+/// `dst` (h × w) = `src` (w × h) transposed, in 16 × 16 tiles.
+fn transpose(src: &[f32], dst: &mut [f32], w: usize, h: usize) {
+    const T: usize = 16;
+    for y0 in (0..h).step_by(T) {
+        for x0 in (0..w).step_by(T) {
+            for y in y0..(y0 + T).min(h) {
+                for x in x0..(x0 + T).min(w) {
+                    dst[x * h + y] = src[y * w + x];
+                }
             }
         }
     }
@@ -263,7 +265,8 @@ pub fn to_gamut(image: &mut [f32], gamut: f32) -> f64 {
     let max = image.iter().cloned().fold(0.0f32, f32::max) as f64;
     let scale = if max == 0.0 { 1.0 } else { gamut as f64 / max };
     for v in image.iter_mut() {
-        *v = ((*v as f64).max(0.0) * scale) as i64 as f32;
+        // Through i32 (values ≤ 65535): the same truncation as i64, but vectorized.
+        *v = ((*v as f64).max(0.0) * scale) as i32 as f32;
     }
     scale
 }
@@ -324,12 +327,23 @@ pub fn prepare_binned(
     let mut det = bandpass(&small, bw, bh, &half, false);
     let gamut = if max_value <= 255.0 { 255.0 } else { 65535.0 };
     let scale = to_gamut(&mut det, gamut);
+    // Nearest-neighbour upsampling: each binned row written twice into a full row, the odd
+    // last column and row repeating their neighbours.
     let mut image = vec![0.0f32; w * h];
     for y in 0..h {
         let sy = (y / 2).min(bh - 1);
+        if y > 0 && y / 2 == (y - 1) / 2 || (y > 0 && sy != y / 2) {
+            image.copy_within((y - 1) * w..y * w, y * w);
+            continue;
+        }
         let src = &det[sy * bw..(sy + 1) * bw];
-        for (x, o) in image[y * w..(y + 1) * w].iter_mut().enumerate() {
-            *o = src[(x / 2).min(bw - 1)];
+        let out = &mut image[y * w..(y + 1) * w];
+        for (pair, &v) in out.chunks_exact_mut(2).zip(src) {
+            pair[0] = v;
+            pair[1] = v;
+        }
+        if w % 2 == 1 {
+            out[w - 1] = src[bw - 1];
         }
     }
     Prepared {
