@@ -28,14 +28,41 @@ use crate::atomic::write_atomic;
 use crate::plot::{register_font, save_rgb_png};
 use crate::sim_out::{frame_ranges, mean_kink_x, read_strobe};
 
-/// Arguments of `kinkseg analyze` for a simulation folder.
+/// Arguments of `kinkseg analyze`: a simulation folder or a track folder.
 #[derive(Debug, Clone, Args)]
 pub struct AnalyzeArgs {
-    /// A simulation folder (from `kinkseg simulate`).
+    /// A simulation folder (from `kinkseg simulate`: rolls, |u|² profile, zone width) or a
+    /// track folder (from `kinkseg track`: trapping of the large grains by the kink).
     pub dir: PathBuf,
-    /// Skip this many strobes at the start (transient after the kink is formed).
+    /// SIMDIR: skip this many strobes at the start (transient after the kink is formed).
     #[arg(long, default_value_t = 0)]
     pub skip: usize,
+    /// TRACKDIR: metres per pixel (default: camera.toml's m_per_px).
+    #[arg(long)]
+    pub m_per_px: Option<f64>,
+    /// TRACKDIR: time between frames, s (default: camera.toml's).
+    #[arg(long)]
+    pub frame_interval_s: Option<f64>,
+    /// TRACKDIR: drive frequency f, Hz (default: camera.toml's).
+    #[arg(long)]
+    pub drive_freq_hz: Option<f64>,
+    /// TRACKDIR: layer depth, m (default: camera.toml's), for kink speeds per 2T.
+    #[arg(long)]
+    pub layer_depth_m: Option<f64>,
+    /// TRACKDIR: large-grain diameter, m (default: camera.toml's).
+    #[arg(long)]
+    pub large_diameter_m: Option<f64>,
+    /// TRACKDIR: a grain is trapped within this distance of the kink, m (default: two large
+    /// diameters, `trapping::DEFAULT_TRAP_DIAMETERS`).
+    #[arg(long)]
+    pub trap_distance_m: Option<f64>,
+    /// TRACKDIR: kink length, m (default: the frame height from camera.toml).
+    #[arg(long)]
+    pub kink_length_m: Option<f64>,
+    /// TRACKDIR: kink lines from this CSV (`frame, kink, y, x` px, e.g. a render's
+    /// truth_kinks.csv or hand-marked lines) instead of the tracker's kinks.csv.
+    #[arg(long, value_name = "CSV")]
+    pub kinks: Option<PathBuf>,
 }
 
 /// One strobe: time and the grains' columns (m, s).
@@ -209,9 +236,18 @@ struct Analysis {
     large_mean_distance_end_m: f64,
 }
 
-/// Runs `kinkseg analyze SIMDIR`.
+/// Runs `kinkseg analyze DIR`: a track folder (tracks.csv) or a simulation folder.
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let dir = &args.dir;
+    if dir.join("tracks.csv").exists() {
+        return crate::analyze_track::run(args);
+    }
+    if !dir.join("scene.toml").exists() {
+        bail!(
+            "{}: neither a track folder (tracks.csv from `kinkseg track`) nor a simulation folder (scene.toml from `kinkseg simulate`)",
+            dir.display()
+        );
+    }
     let (file, strobes) = load(dir)?;
     let scene = file.resolve()?;
     let period = 1.0 / file.drive.frequency_hz;

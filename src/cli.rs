@@ -26,8 +26,11 @@ pub enum Command {
     Simulate(crate::simulate_cmd::SimulateArgs),
     /// The whole chain on the embedded default scene, ending in report.html.
     Demo(crate::demo_cmd::DemoArgs),
-    /// Analyse a simulation folder: u-field and rolls, |u|² profile, trapping zone width.
+    /// Analyse a simulation folder (u-field and rolls, |u|² profile, zone width) or a track
+    /// folder (trapping of large grains by the kink).
     Analyze(crate::analyze_sim::AnalyzeArgs),
+    /// Compare measured (a track folder) with simulated (a simulation or a sweep) trapping.
+    Compare(crate::compare_cmd::CompareArgs),
     /// Measure the kink's speed against a constant Δφ with the DEM (the steering law).
     KinkSpeed(crate::kink_speed::KinkSpeedArgs),
     /// Render synthetic top-view frames with ground truth from a kinematic scene (or a DEM run).
@@ -48,6 +51,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Render(args) => crate::render_cmd::run(&args),
         Command::Simulate(args) => crate::simulate_cmd::run(&args),
         Command::Analyze(args) => crate::analyze_sim::run(&args),
+        Command::Compare(args) => crate::compare_cmd::run(&args),
         Command::Demo(args) => crate::demo_cmd::run(&args),
         Command::KinkSpeed(args) => crate::kink_speed::run(&args),
         Command::Track(args) => crate::track_cmd::run(&args),

@@ -18,6 +18,11 @@
 //! | [`simulate_cmd`] | `kinkseg simulate`: prepare, run, checkpoint, resume |
 //! | [`sim_out`] | the files of a simulation folder, converted to SI |
 //! | [`analyze_sim`] | `kinkseg analyze SIMDIR`: u-field, |u|² profile, zone width, rolls |
+//! | [`analyze_track`] | `kinkseg analyze TRACKDIR`: calibration, trapping outputs and plots |
+//! | [`trapping`] | the trapping rules: distance to the kink, states, zone, MSD, leak speed |
+//! | [`compare_cmd`] | `kinkseg compare`: measured vs simulated trapping, verdicts, report |
+//! | [`report`] | self-contained HTML pages, plots embedded |
+//! | [`xyplot`] | one generic x–y chart, panels side by side |
 //! | [`scenes`] | the built-in scenes embedded from `data/scenes/` |
 //! | [`track_cmd`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
 //! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
@@ -25,10 +30,12 @@
 //! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
 
 pub mod analyze_sim;
+pub mod analyze_track;
 pub mod atomic;
 pub mod bench_cmd;
 pub mod bench_track;
 pub mod cli;
+pub mod compare_cmd;
 pub mod demo_cmd;
 pub mod drive_cmd;
 pub mod drive_files;
@@ -37,9 +44,12 @@ pub mod kink_speed;
 pub mod plot;
 pub mod render_cmd;
 pub mod render_dem;
+pub mod report;
 pub mod scenes;
 pub mod sim_out;
 pub mod simulate_cmd;
 pub mod sweep;
 pub mod track_cmd;
+pub mod trapping;
 pub mod validate_cmd;
+pub mod xyplot;
