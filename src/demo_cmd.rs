@@ -1,23 +1,28 @@
 //! `kinkseg demo`: the whole chain on the embedded default scene, as a user would run it, ending
 //! in `report.html`:
 //!
-//! 0. `drive` → `drive.wav` (+ `drive.toml`): the scene's plate waveform for a shaker;
-//! 1. `simulate --scene demo` → `sim/` (a kinked bidisperse layer);
-//! 2. `analyze sim` → `sim/analysis/` (rolls, |u|² profile, zone width);
-//! 3. `render sim` → `frames/` (synthetic top-view frames with truth);
-//! 4. `track frames` → `tracks/` (located and linked large grains, kink lines);
-//! 5. the tracker held against the truth (recall, precision, RMS error), and the report.
+//! 1. `drive` → `drive.wav` (+ `drive.toml`): the scene's plate waveform for a shaker;
+//! 2. `simulate --scene demo` → `sim/` (a kinked bidisperse layer);
+//! 3. `analyze sim` → `sim/analysis/` (rolls, |u|² profile, zone width);
+//! 4. `render sim` → `frames/` (synthetic top-view frames with truth);
+//! 5. `track frames` → `tracks/` (located and linked large grains, kink lines from the f/2
+//!    demodulation over 8 periods);
+//! 6. the tracker held against the truth (grains: recall, precision, RMS; kinks: frames found,
+//!    RMS of the mean line); `analyze tracks` → `tracks/analysis/` (trapping from the video);
+//!    where the tracker's kink lines miss the truth by more than [`KINK_TOLERANCE_SIGMA`] σ or
+//!    are found in under half the frames, the trapping analysis uses the render's truth kink
+//!    lines instead, and the report says so;
+//! 7. `compare --measured tracks --simulated sim` → `tracks/compare/`;
+//! 8. `report.html`: one self-contained page (plots embedded) with every number and the
+//!    commands that reproduce it.
 //!
 //! Each step goes through the same command line a user types, so the demo tests the product.
 
-use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use clap::{Args, Parser};
 
-use crate::atomic::write_atomic;
 use crate::cli::{Cli, run as run_cli};
 
 /// Arguments of `kinkseg demo`.
@@ -35,7 +40,7 @@ pub struct DemoArgs {
 }
 
 /// Pixels per σ of the demo's frames.
-const PX_PER_SIGMA: f64 = 6.0;
+pub const PX_PER_SIGMA: f64 = 6.0;
 
 fn step(words: &[&str]) -> anyhow::Result<()> {
     let mut argv = vec!["kinkseg"];
@@ -111,6 +116,45 @@ pub fn score(truth: &Path, features: &Path) -> anyhow::Result<(f64, f64, f64, us
     ))
 }
 
+/// The tracker's kink lines are used for the trapping analysis when their mean line is within
+/// this many σ of the truth (RMS over frames) and found in at least half the frames.
+pub const KINK_TOLERANCE_SIGMA: f64 = 1.0;
+
+/// Tracker kinks against truth: (frames with truth, frames where the tracker found a kink,
+/// RMS of the mean-line x error over those frames, px).
+pub fn score_kinks(truth: &Path, found: &Path) -> anyhow::Result<(usize, usize, f64)> {
+    let mean_x = |path: &Path| -> anyhow::Result<std::collections::BTreeMap<u64, (f64, usize)>> {
+        let (h, rows) = csv_rows(path)?;
+        let (cf, cx) = (col(&h, "frame", path)?, col(&h, "x", path)?);
+        let mut m = std::collections::BTreeMap::new();
+        for r in rows {
+            let e = m.entry(r[cf] as u64).or_insert((0.0, 0));
+            e.0 += r[cx];
+            e.1 += 1;
+        }
+        Ok(m)
+    };
+    let (t, f) = (mean_x(truth)?, mean_x(found)?);
+    let (mut n, mut se) = (0usize, 0.0);
+    for (frame, (sx, c)) in &t {
+        if let Some((fx, fc)) = f.get(frame) {
+            n += 1;
+            se += (fx / *fc as f64 - sx / *c as f64).powi(2);
+        }
+    }
+    Ok((t.len(), n, (se / n.max(1) as f64).sqrt()))
+}
+
+/// One stage of the demo: its title and the command line it ran.
+pub struct Stage {
+    /// What it does.
+    pub title: &'static str,
+    /// `kinkseg …` as typed.
+    pub command: String,
+    /// Seconds it took.
+    pub seconds: f64,
+}
+
 /// Runs `kinkseg demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let out = &args.out;
@@ -146,85 +190,131 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         .map(|g| g.to_string())
         .context("the demo scene gives a_max_g")?;
     let wav = s("drive.wav");
-    step(&[
-        "drive",
-        "--freq",
-        &f,
-        "--a-max-g",
-        &a,
-        "--sub-ratio",
-        &r,
-        "--dphi",
-        &d.dphi,
-        "--duration",
-        "10",
-        "--sync",
-        "--out",
-        &wav,
-    ])?;
-    step(&sim_args)?;
-    step(&["analyze", &sim, "--skip", "2"])?;
+    let drive_png = s("drive.png");
     let px = PX_PER_SIGMA.to_string();
-    step(&["render", &sim, "--out", &frames, "--px-per-sigma", &px])?;
     let overlay = s("tracks/overlay.png");
     let diameter = (3.0 * PX_PER_SIGMA).to_string();
     let search = (2.0 * PX_PER_SIGMA).to_string();
-    step(&[
-        "track",
-        &frames,
-        "--out",
-        &tracks,
-        "--diameter",
-        &diameter,
-        "--search-range",
-        &search,
-        "--overlay",
-        &overlay,
-    ])?;
+    let plan: Vec<(&'static str, Vec<&str>)> = vec![
+        (
+            "plate drive file",
+            vec![
+                "drive",
+                "--freq",
+                &f,
+                "--a-max-g",
+                &a,
+                "--sub-ratio",
+                &r,
+                "--dphi",
+                &d.dphi,
+                "--duration",
+                "10",
+                "--sync",
+                "--out",
+                &wav,
+                "--plot",
+                &drive_png,
+            ],
+        ),
+        ("DEM simulation", sim_args.clone()),
+        (
+            "analysis of the simulation",
+            vec!["analyze", &sim, "--skip", "2"],
+        ),
+        (
+            "synthetic camera frames",
+            vec!["render", &sim, "--out", &frames, "--px-per-sigma", &px],
+        ),
+        (
+            "tracking",
+            vec![
+                "track",
+                &frames,
+                "--out",
+                &tracks,
+                "--diameter",
+                &diameter,
+                "--search-range",
+                &search,
+                "--kink-period",
+                "1",
+                "--kink-periods",
+                "8",
+                "--kink-min-contrast",
+                "3",
+                "--overlay",
+                &overlay,
+            ],
+        ),
+    ];
+    let total = plan.len() + 3;
+    let mut stages = Vec::new();
+    for (k, (title, words)) in plan.iter().enumerate() {
+        eprintln!("\n[{}/{total}] {title}", k + 1);
+        let t = std::time::Instant::now();
+        step(words)?;
+        stages.push(Stage {
+            title,
+            command: format!("kinkseg {}", words.join(" ")),
+            seconds: t.elapsed().as_secs_f64(),
+        });
+    }
     let (recall, precision, rms, n) = score(
         &out.join("frames/truth_particles.csv"),
         &out.join("tracks/features.csv"),
     )?;
+    let kinks = score_kinks(
+        &out.join("frames/truth_kinks.csv"),
+        &out.join("tracks/kinks.csv"),
+    )?;
+    let tracker_kinks_ok = 2 * kinks.1 >= kinks.0 && kinks.2 <= KINK_TOLERANCE_SIGMA * PX_PER_SIGMA;
+    let truth_kinks = s("frames/truth_kinks.csv");
+    let mut analyze_words = vec!["analyze", &tracks];
+    let mut compare_words = vec!["compare", "--measured", &tracks, "--simulated", &sim];
+    if !tracker_kinks_ok {
+        analyze_words.extend(["--kinks", &truth_kinks]);
+        compare_words.extend(["--kinks", &truth_kinks]);
+    }
+    for (k, (title, words)) in [
+        ("trapping from the tracked video", &analyze_words),
+        ("measured vs simulated", &compare_words),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        eprintln!("\n[{}/{total}] {title}", plan.len() + k + 1);
+        let t = std::time::Instant::now();
+        step(words)?;
+        stages.push(Stage {
+            title,
+            command: format!("kinkseg {}", words.join(" ")),
+            seconds: t.elapsed().as_secs_f64(),
+        });
+    }
+    eprintln!("\n[{total}/{total}] report");
+    let wall = started.elapsed().as_secs_f64();
+    let facts = crate::demo_report::Facts {
+        wall_s: wall,
+        threads: args.threads.unwrap_or_else(rayon::current_num_threads),
+        grains: (recall, precision, rms, n),
+        kinks,
+        tracker_kinks_used: tracker_kinks_ok,
+        stages,
+    };
+    let report = out.join("report.html");
+    crate::demo_report::write(out, &facts, &report)?;
     let analysis: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(
         out.join("sim/analysis/analysis.json"),
     )?)?;
-    let wall = started.elapsed().as_secs_f64();
-    let mut html = String::new();
     let num = |k: &str| analysis.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
-    let _ = write!(
-        html,
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>kinkseg demo</title>\
-<style>body{{font-family:sans-serif;max-width:1250px;margin:2em auto}}td,th{{padding:2px 10px;text-align:left}}img{{max-width:100%;border:1px solid #ccc}}</style></head><body>\
-<h1>kinkseg demo</h1><p>The whole chain on the built-in <code>demo</code> scene: a kinked bidisperse layer simulated by the DEM, analysed, rendered into synthetic top-view frames and tracked. {wall:.0} s on {} threads.</p>\
-<h2>Simulation</h2><table>\
-<tr><th>trapping zone width</th><td>{:.3} mm ± {:.3} mm ({:.1} σ) at V<sub>max</sub> = {:.4} m/s</td></tr>\
-<tr><th>kink drift over the run</th><td>{:.3} mm</td></tr>\
-<tr><th>down-flow at the kink</th><td>{:.2} mm/s</td></tr>\
-<tr><th>roll circulation (estimate)</th><td>{:.0} T</td></tr>\
-<tr><th>large grains' mean distance to the kink</th><td>{:.2} mm at the start → {:.2} mm at the end</td></tr></table>\
-<p><img src=\"sim/analysis/u_field.png\" alt=\"u field\"></p><p><img src=\"sim/analysis/u2_profile.png\" alt=\"|u|² profile\"></p>\
-<h2>Tracking synthetic frames</h2><table>\
-<tr><th>truth grains (all frames)</th><td>{n}</td></tr><tr><th>recall</th><td>{recall:.3}</td></tr><tr><th>precision</th><td>{precision:.3}</td></tr><tr><th>RMS position error</th><td>{rms:.3} px</td></tr></table>\
-<p><img src=\"tracks/overlay.png\" alt=\"tracks over a frame\"></p>\
-<p>Files: <code>drive.wav</code> (the scene's plate drive, with the f/2 sync channel), <code>sim/</code> (scene.toml, series.csv, strobe.parquet, kinks.csv), <code>frames/</code> (frames, truth, camera.toml), <code>tracks/</code> (features.csv, tracks.csv, kinks.csv, track.toml).</p></body></html>",
-        rayon::current_num_threads(),
-        num("zone_width_m") * 1e3,
-        num("zone_width_err_m") * 1e3,
-        num("zone_width_sigma"),
-        num("v_max_m_s"),
-        num("kink_drift_m") * 1e3,
-        num("downflow_at_kink_m_s") * 1e3,
-        num("roll_circulation_periods"),
-        num("large_mean_distance_start_m") * 1e3,
-        num("large_mean_distance_end_m") * 1e3,
-    );
-    write_atomic(&out.join("report.html"), |w| {
-        Ok(w.write_all(html.as_bytes())?)
-    })?;
     println!(
-        "demo: {wall:.0} s; zone width {:.2} mm; tracker recall {recall:.3}, precision {precision:.3}, RMS {rms:.3} px; report: {}",
+        "demo: {wall:.0} s; zone width {:.2} mm; tracker recall {recall:.3}, precision {precision:.3}, RMS {rms:.3} px; kinks found in {}/{} frames (RMS {:.1} px); report: {}",
         num("zone_width_m") * 1e3,
-        out.join("report.html").display()
+        kinks.1,
+        kinks.0,
+        kinks.2,
+        report.display()
     );
     Ok(())
 }

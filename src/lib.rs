@@ -6,6 +6,7 @@
 //! |---|---|
 //! | [`cli`] | the command line: one subcommand per job |
 //! | [`demo_cmd`] | `kinkseg demo`: simulate → analyze → render → track → report.html |
+//! | [`demo_report`] | the demo's self-contained report.html |
 //! | [`drive_cmd`] | `kinkseg drive`: sample [`kinkseg_sim::drive`] into files |
 //! | [`drive_files`] | the WAV, CSV and Keysight .arb writers and the `<stem>.toml` sidecar |
 //! | [`plot`] | PNG plots with an embedded font |
@@ -37,6 +38,7 @@ pub mod bench_track;
 pub mod cli;
 pub mod compare_cmd;
 pub mod demo_cmd;
+pub mod demo_report;
 pub mod drive_cmd;
 pub mod drive_files;
 pub mod frames_out;

@@ -5,6 +5,7 @@ mod common;
 mod dem;
 mod drive;
 mod render;
+mod report;
 mod simulate;
 mod sweep;
 mod track;
