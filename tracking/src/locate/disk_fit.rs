@@ -17,6 +17,9 @@
 //! Positions are px in the image convention (x = column, y = row, origin at the centre of
 //! pixel (0, 0)); intensities in raw (inverted) counts.
 
+/// Parameters the reweighted stage still moves: cx, cy, a, b.
+const ROBUST_FREE: usize = 4;
+
 /// Lanes of the pixel loop (8 × f32: one AVX register, two SSE ones).
 pub const LANES: usize = 8;
 
@@ -77,6 +80,8 @@ pub struct FitScratch {
     abs: Vec<u32>,
     /// Weighted Jacobian column (normal equations).
     wj: Vec<f32>,
+    /// No neighbour's Voronoi cell cuts the last window gathered.
+    alone: bool,
     /// Model at the current point and at the trial point.
     cur: ModelEval,
     trial: ModelEval,
@@ -104,8 +109,8 @@ pub fn exp_f32(x: f32) -> f32 {
 }
 
 /// Solves the symmetric positive system `a · x = b` (6 × 6) by Cholesky; `None` if singular.
-fn solve_spd(a: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
-    let n = 6;
+/// Only the leading `n` ≤ 6 rows and columns are used; the rest of the solution is 0.
+fn solve_spd(a: &[[f64; 6]; 6], b: &[f64; 6], n: usize) -> Option<[f64; 6]> {
     let mut l = [[0.0f64; 6]; 6];
     for i in 0..n {
         for j in 0..=i {
@@ -203,14 +208,20 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
     acc.iter().map(|&x| x as f64).sum()
 }
 
-/// The normal equations Jᵀ W J and Jᵀ W r of `m` under the weights of `s` (`wj` scratch):
-/// (w·j_r)·j_c and (w·j_r)·r summed over 8 lanes, one vectorized dot product each.
-fn normal_equations(s: &FitScratch, m: &ModelEval, wj: &mut Vec<f32>) -> ([[f64; 6]; 6], [f64; 6]) {
+/// The normal equations Jᵀ W J and Jᵀ W r of `m` under the weights of `s` (`wj` scratch) for
+/// the first `free` parameters: (w·j_r)·j_c and (w·j_r)·r summed over 8 lanes, one vectorized
+/// dot product each.
+fn normal_equations(
+    s: &FitScratch,
+    m: &ModelEval,
+    wj: &mut Vec<f32>,
+    free: usize,
+) -> ([[f64; 6]; 6], [f64; 6]) {
     let n = s.v.len();
     let mut a = [[0.0f64; 6]; 6];
     let mut g = [0.0f64; 6];
     wj.resize(n, 0.0);
-    for r in 0..6 {
+    for r in 0..free {
         for ((o, &w), &j) in wj.iter_mut().zip(&s.w).zip(&m.jac[r]) {
             *o = w * j;
         }
@@ -277,6 +288,7 @@ fn gather(
         .filter(|&(ey, ex)| ey * ey + ex * ex < 4.0 * reach * reach)
         .map(|(ey, ex)| (ey, ex, 0.5 * (ey * ey + ex * ex)))
         .collect();
+    s.alone = cut.is_empty();
     let r2 = reach * reach;
     for y in ya..=yb {
         let ey = y as f64 - y0;
@@ -318,7 +330,14 @@ pub fn fit(
     s: &mut FitScratch,
 ) -> Option<DiskFit> {
     let radius = settings.radius;
-    let n = gather(raw, size, start, neighbours, radius + 2.5, s);
+    let reach = radius + 2.5;
+    let n = gather(raw, size, start, neighbours, reach, s);
+    // Alone (no neighbour's cell cuts the window) and inside the frame.
+    let inside = s.alone
+        && start.0 - reach >= 0.0
+        && start.1 - reach >= 0.0
+        && start.0 + reach <= (size.1 - 1) as f64
+        && start.1 + reach <= (size.0 - 1) as f64;
     if n < 12 {
         return None;
     }
@@ -371,7 +390,17 @@ pub fn fit(
             cost = weighted_sq(&s.w, &cur.res);
         }
         let mut wj = std::mem::take(&mut s.wj);
-        let (a, g) = normal_equations(s, &cur, &mut wj);
+        // The reweighted steps move only the centre and the two levels: the edge (R, k) is
+        // settled by the plain stage, and 14 sums instead of 27 make each step half as dear.
+        // Only for a grain alone and inside the frame: at the frame's edge the plain fit
+        // leaves R and k loose (measured: RMS 0.01 px → 0.2 px on grains half out of the
+        // frame), and in rafts of highlighted grains it lost 6 % of the grains.
+        let free = if it >= plain && inside {
+            ROBUST_FREE
+        } else {
+            6
+        };
+        let (a, g) = normal_equations(s, &cur, &mut wj, free);
         s.wj = wj;
         let mut improved = false;
         for _ in 0..6 {
@@ -380,7 +409,7 @@ pub fn fit(
                 row[r] *= 1.0 + lambda;
                 row[r] += 1e-12;
             }
-            let Some(step) = solve_spd(&d, &g) else {
+            let Some(step) = solve_spd(&d, &g, free) else {
                 lambda *= 10.0;
                 continue;
             };

@@ -262,8 +262,10 @@ pub fn candidates(frame: &Frame, p: &LocateParams) -> (Features, preprocess::Pre
     };
     // The fit and radial methods characterize after refinement; here they need only the
     // mass (for `minmass` and the separation rule), from row prefix sums.
-    let sums = (p.refine != RefineMethod::Centroid)
-        .then(|| characterize::MassSums::new(&prep.image, w, h, &mask));
+    let sums = (p.refine != RefineMethod::Centroid).then(|| match &prep.detect {
+        Some((det, bw, bh)) => characterize::MassSums::new_binned(det, (*bw, *bh), (w, h), &mask),
+        None => characterize::MassSums::new(&prep.image, w, h, &mask),
+    });
     let mut refined = Vec::with_capacity(maxima.len());
     for &(y, x, fy, fx) in &maxima {
         let r = if p.refine == RefineMethod::Centroid {
@@ -534,15 +536,17 @@ fn refine_again(
     let mut chars: Vec<Character> = pos
         .iter()
         .map(|&(y, x)| {
-            characterize(
-                &prep.raw,
-                &prep.image,
-                w,
-                h,
-                y.round() as i64,
-                x.round() as i64,
-                &mask,
-            )
+            let (cy, cx) = (y.round() as i64, x.round() as i64);
+            match &prep.detect {
+                Some((det, bw, bh)) => characterize::characterize_binned(
+                    &prep.raw,
+                    (det, *bw, *bh),
+                    (w, h),
+                    (cy, cx),
+                    &mask,
+                ),
+                None => characterize(&prep.raw, &prep.image, w, h, cy, cx, &mask),
+            }
         })
         .collect();
     // Duplicates: two maxima on one grain that converged together.

@@ -29,7 +29,9 @@ pub struct Prepared {
     /// The integer full scale used (255 or 65535).
     pub gamut: f32,
     /// With 2 × 2 binned detection: the half-resolution bandpassed image (width, height) on
-    /// which the maxima are found; `image` is then its nearest-neighbour upsampling.
+    /// which the maxima are found; `image` is then empty, and the full-resolution image is
+    /// the nearest-neighbour upsampling of this one, read in place
+    /// ([`super::characterize::characterize_binned`]).
     pub detect: Option<(Vec<f32>, usize, usize)>,
 }
 
@@ -298,7 +300,7 @@ pub fn prepare(
 
 /// [`prepare`] on 2 × 2 binned pixels (σ and box halved): four times less work for grains of
 /// 10 px and more, whose detection and characterization do not need full resolution (the
-/// sub-pixel fit uses the full-resolution raw counts). `image` is upsampled back to full size.
+/// sub-pixel fit uses the full-resolution raw counts). `image` is left empty (see `detect`).
 pub fn prepare_binned(
     pixels: &[f32],
     w: usize,
@@ -327,30 +329,11 @@ pub fn prepare_binned(
     let mut det = bandpass(&small, bw, bh, &half, false);
     let gamut = if max_value <= 255.0 { 255.0 } else { 65535.0 };
     let scale = to_gamut(&mut det, gamut);
-    // Nearest-neighbour upsampling: each binned row written twice into a full row, the odd
-    // last column and row repeating their neighbours.
-    let mut image = vec![0.0f32; w * h];
-    for y in 0..h {
-        let sy = (y / 2).min(bh - 1);
-        if y > 0 && y / 2 == (y - 1) / 2 || (y > 0 && sy != y / 2) {
-            image.copy_within((y - 1) * w..y * w, y * w);
-            continue;
-        }
-        let src = &det[sy * bw..(sy + 1) * bw];
-        let out = &mut image[y * w..(y + 1) * w];
-        for (pair, &v) in out.chunks_exact_mut(2).zip(src) {
-            pair[0] = v;
-            pair[1] = v;
-        }
-        if w % 2 == 1 {
-            out[w - 1] = src[bw - 1];
-        }
-    }
     Prepared {
         width: w,
         height: h,
         raw,
-        image,
+        image: Vec::new(),
         scale,
         gamut,
         detect: Some((det, bw, bh)),
