@@ -3,7 +3,8 @@
 //!
 //! `cargo bench -p kinkseg-sim --bench dem_layer -- [SCENE] [CYCLES] [THREADS,..] [half,gather]`
 //! (defaults: bench-layer 0.25 1,2 half,gather). Prints one line per run:
-//! `scheme=S threads=T grains=N steps=K particle_steps_per_s=X` and the stage shares.
+//! `scheme=S threads=T grains=N steps=K particle_steps_per_s=X per_cpu_s=Y` and the stage
+//! shares (Y: particle-steps per CPU second of all threads; the clock tick is 1/100 s).
 
 use std::time::Instant;
 
@@ -58,11 +59,13 @@ fn main() {
                 .unwrap();
             let (rate, w) = pool.install(|| {
                 let mut w = scene.driven_world(start.clone(), scheme).expect("world");
-                let t0 = Instant::now();
+                let (t0, c0) = (Instant::now(), cpu_seconds());
                 w.run_steps(steps).expect("runs");
-                let s = t0.elapsed().as_secs_f64();
-                (w.particles.len() as f64 * steps as f64 / s, w)
+                let (s, c) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
+                let ps = w.particles.len() as f64 * steps as f64;
+                ((ps / s, ps / c), w)
             });
+            let (rate, cpu_rate) = rate;
             let total = w.timings.total();
             let shares: Vec<String> = STAGES
                 .iter()
@@ -70,7 +73,7 @@ fn main() {
                 .map(|(n, s)| format!("{n} {:.0}%", 100.0 * s / total))
                 .collect();
             println!(
-                "scheme={scheme:?} threads={t} grains={} steps={steps} particle_steps_per_s={rate:.0} rebuilds={} bytes_per_grain={:.0} | {}",
+                "scheme={scheme:?} threads={t} grains={} steps={steps} particle_steps_per_s={rate:.0} per_cpu_s={cpu_rate:.0} rebuilds={} bytes_per_grain={:.0} | {}",
                 w.particles.len(),
                 w.neighbors.builds,
                 w.heap_bytes() as f64 / w.particles.len() as f64,
@@ -78,4 +81,22 @@ fn main() {
             );
         }
     }
+}
+
+/// CPU seconds (user + system, all threads) of this process so far, from `/proc/self/stat`
+/// (Linux; 0 elsewhere). On a loaded machine the CPU rate (particle-steps per CPU second)
+/// shows the engine's cost where the wall-clock rate shows the machine's load.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the `(comm)`: state is field 3, utime 14, stime 15 (1-based).
+    let rest = stat.rsplit_once(')').map_or("", |r| r.1);
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    f.iter().sum::<f64>() / 100.0
 }

@@ -16,6 +16,8 @@
 //! default. (Cell colouring would also compute each pair once, but needs grains sorted by
 //! cell and slabs written from two threads' ranges; not built.)
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -23,7 +25,7 @@ use super::contact::tangential_force;
 use super::contact::{Material, NormalArgs, PairCoeffs, TangentialArgs, normal_force};
 use super::integrate::NonFiniteAt;
 use super::neighbor::{ContactHistory, ListKind, NeighborList};
-use super::state::{Particles, Species};
+use super::state::{Body, Particles, Species, SpeciesTable};
 use super::walls::{GrainKin, WallsNow, plane_contact, planes};
 
 /// How pair forces are summed.
@@ -116,6 +118,8 @@ pub struct ForceEnv<'a> {
     pub gravity: f64,
     /// Where the walls are now.
     pub walls: WallsNow,
+    /// Radius, mass and inverses per species.
+    pub table: &'a SpeciesTable,
 }
 
 /// The result of a pair: force on i (mg), n × F_t (mg), overlap (σ).
@@ -125,6 +129,81 @@ pub struct PairForce {
     pub force: Vector3<f64>,
     /// n × F_t; torque on i is −a_i n × F_t, on j −a_j n × F_t.
     pub n_cross_ft: Vector3<f64>,
+}
+
+/// Each half-list entry's share for its partner grain j, laid out in the transposed order
+/// ([`NeighborList::t_pos`]) so that grain j reads its shares as one contiguous run. The pair
+/// stage writes them from the row blocks' tasks, each entry by exactly one task, through
+/// relaxed atomic stores (plain moves on x86; safe Rust for disjoint scattered writes); the
+/// gather stage reads them after the pair stage has joined. Invariant: an entry not touching
+/// holds zero, so the gather sums every share without looking at flags (`reset` at each
+/// rebuild, and a pair that stops touching writes its zero).
+#[derive(Debug, Default)]
+pub struct PartnerSlots {
+    /// Six f64 bit patterns per entry: force on i (j gets −force), then n × F_t.
+    bits: Vec<AtomicU64>,
+}
+
+impl Clone for PartnerSlots {
+    fn clone(&self) -> Self {
+        Self {
+            bits: self
+                .bits
+                .iter()
+                .map(|b| AtomicU64::new(b.load(Ordering::Relaxed)))
+                .collect(),
+        }
+    }
+}
+
+impl PartnerSlots {
+    /// Zero shares for `entries` entries.
+    pub fn reset(&mut self, entries: usize) {
+        self.bits.clear();
+        self.bits.resize_with(6 * entries, || AtomicU64::new(0));
+    }
+
+    /// Number of entries.
+    pub fn len(&self) -> usize {
+        self.bits.len() / 6
+    }
+
+    /// True with no entry.
+    pub fn is_empty(&self) -> bool {
+        self.bits.is_empty()
+    }
+
+    /// Bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.bits.capacity() * 8
+    }
+
+    #[inline(always)]
+    fn store(&self, t: usize, f: &PairForce) {
+        let b = &self.bits[6 * t..6 * t + 6];
+        let v = [
+            f.force.x,
+            f.force.y,
+            f.force.z,
+            f.n_cross_ft.x,
+            f.n_cross_ft.y,
+            f.n_cross_ft.z,
+        ];
+        for (a, x) in b.iter().zip(v) {
+            a.store(x.to_bits(), Ordering::Relaxed);
+        }
+    }
+
+    /// The shares of transposed positions `t0..t1` summed in order into (force, n × F_t):
+    /// force −= share, n × F_t += share.
+    #[inline(always)]
+    fn sum_into(&self, (t0, t1): (usize, usize), f: &mut Vector3<f64>, nx: &mut Vector3<f64>) {
+        for b in self.bits[6 * t0..6 * t1].chunks_exact(6) {
+            let g = |k: usize| f64::from_bits(b[k].load(Ordering::Relaxed));
+            *f -= Vector3::new(g(0), g(1), g(2));
+            *nx += Vector3::new(g(3), g(4), g(5));
+        }
+    }
 }
 
 /// The largest overlap seen in one evaluation (σ) and who had it.
@@ -147,36 +226,36 @@ fn max_overlap(a: MaxOverlap, b: MaxOverlap) -> MaxOverlap {
     }
 }
 
-/// The interaction of grains i and j (entry with image `shift`): updates the history and
-/// returns the force, or `None` (history cleared) when they do not touch.
+/// The interaction of grains i and j of species (s_i, s_j), j seen through the periodic image
+/// `shift` (dy = y_i − y_j − shift·Ly): updates the history and its `active` flag and returns
+/// the force, or `None` (flag cleared) when they do not touch.
 #[inline(always)]
 pub fn pair_interaction(
-    p: &Particles,
-    (i, j, shift): (usize, usize, i8),
+    (bi, bj): (&Body, &Body),
+    (si, sj): (u16, u16),
+    shift: i8,
     env: &ForceEnv,
-    hist: &mut ContactHistory,
+    (hist, active): (&mut ContactHistory, &mut bool),
 ) -> Option<(PairForce, f64)> {
-    let mut d = p.pos[i] - p.pos[j];
+    let mut d = bi.pos - bj.pos;
     d.y -= shift as f64 * env.ly;
-    let (ai, aj) = (p.radius[i], p.radius[j]);
+    let (ai, aj) = (bi.radius, bj.radius);
     let sum = ai + aj;
     let r2 = d.norm_squared();
     if r2 >= sum * sum {
-        if hist.active {
-            *hist = ContactHistory::default();
-        }
+        *active = false;
         return None;
     }
-    let c = env.coeffs.get(p.species[i], p.species[j]);
+    let c = env.coeffs.get(si, sj);
     let r = r2.sqrt();
     let n = d * (1.0 / r);
     let overlap = sum - r;
     // v_half moves the tangential spring; v_pred (at the force time) drives the dashpots.
-    let v_rel = p.vel[i] - p.vel[j];
-    let v_rel_f = p.vel_pred[i] - p.vel_pred[j];
+    let v_rel = bi.vel - bj.vel;
+    let v_rel_f = bi.vel_pred - bj.vel_pred;
     let v_n = v_rel_f.dot(&n);
-    if !hist.active {
-        hist.active = true;
+    if !*active {
+        *active = true;
         hist.gamma_n = c.gamma_n_at_impact((-v_n).max(0.0));
         hist.xi = Vector3::zeros();
     }
@@ -187,9 +266,9 @@ pub fn pair_interaction(
         m_eff: c.m_eff,
         gamma_n: hist.gamma_n,
     });
-    let v_c = v_rel - (p.omega[i] * ai + p.omega[j] * aj).cross(&n);
+    let v_c = v_rel - (bi.omega * ai + bj.omega * aj).cross(&n);
     let v_t = v_c - n * v_c.dot(&n);
-    let v_cf = v_rel_f - (p.omega_pred[i] * ai + p.omega_pred[j] * aj).cross(&n);
+    let v_cf = v_rel_f - (bi.omega_pred * ai + bj.omega_pred * aj).cross(&n);
     let (f_t, xi) = tangential_force(&TangentialArgs {
         xi: hist.xi,
         n,
@@ -210,73 +289,82 @@ pub fn pair_interaction(
     ))
 }
 
-/// Stage "pair forces" of the half-list scheme: every entry's [`PairForce`] into `slots`, and
-/// each grain's own-row sum (in entry order) into `rows`.
+/// Stage "pair forces" of the half-list scheme: each grain's own-row sums (in entry order) of
+/// the force and of n × F_t into `rows` (the grains' force and torque Vecs, free to reuse:
+/// the kick+drift stage has read them into the [`Body`] array), and every entry's share for
+/// its partner into `partner` (zero once it stops touching).
 pub fn pair_pass_half(
-    p: &Particles,
+    (bodies, species): (&[Body], &[u16]),
     list: &mut NeighborList,
     env: &ForceEnv,
-    (slots, rows): (&mut Vec<PairForce>, &mut Vec<PairForce>),
+    (partner, rows): (&PartnerSlots, RowSums),
 ) -> MaxOverlap {
-    slots.resize(list.len(), PairForce::default());
-    rows.resize(p.len(), PairForce::default());
-    let n = p.len();
-    const ROWS: usize = 128;
+    let n = bodies.len();
     // Split entries into fixed row blocks (independent of the thread count).
     let mut tasks = Vec::with_capacity(n.div_ceil(ROWS));
-    let (mut hist_rest, mut slot_rest) = (&mut list.contacts[..], &mut slots[..]);
-    let mut row_chunks = rows.chunks_mut(ROWS);
+    let (mut hist_rest, mut act_rest) = (&mut list.contacts[..], &mut list.active[..]);
+    let mut row_chunks = rows.0.chunks_mut(ROWS).zip(rows.1.chunks_mut(ROWS));
     let mut row0 = 0;
     while row0 < n {
         let row1 = (row0 + ROWS).min(n);
         let len = (list.start[row1] - list.start[row0]) as usize;
         let (h, hr) = std::mem::take(&mut hist_rest).split_at_mut(len);
-        let (s, sr) = std::mem::take(&mut slot_rest).split_at_mut(len);
-        hist_rest = hr;
-        slot_rest = sr;
-        tasks.push((
-            row0,
-            row1,
-            h,
-            s,
-            row_chunks.next().expect("one chunk per block"),
-        ));
+        let (a, ar) = std::mem::take(&mut act_rest).split_at_mut(len);
+        (hist_rest, act_rest) = (hr, ar);
+        let rs = row_chunks.next().expect("one chunk per block");
+        tasks.push((row0, (h, a), rs));
         row0 = row1;
     }
-    let (start, js, shift) = (&list.start, &list.j, &list.shift);
+    let (start, js, shift, t_pos) = (&list.start, &list.j, &list.shift, &list.t_pos);
     tasks
         .into_par_iter()
-        .map(|(r0, r1, h, s, rs)| {
+        .map(|(r0, (h, a), (rf, rn))| {
             let base = start[r0] as usize;
             let mut m = MaxOverlap::default();
-            for i in r0..r1 {
+            for (k, (row_f, row_n)) in rf.iter_mut().zip(rn.iter_mut()).enumerate() {
+                let i = r0 + k;
+                let (bi, si) = (&bodies[i], species[i]);
+                let (e0, e1) = (start[i] as usize, start[i + 1] as usize);
                 let mut sum = PairForce::default();
-                for e in start[i] as usize..start[i + 1] as usize {
-                    let k = e - base;
-                    let j = js[e] as usize;
-                    s[k] = match pair_interaction(p, (i, j, shift[e]), env, &mut h[k]) {
+                let entries = js[e0..e1]
+                    .iter()
+                    .zip(&shift[e0..e1])
+                    .zip(&t_pos[e0..e1])
+                    .zip(&mut h[e0 - base..e1 - base])
+                    .zip(&mut a[e0 - base..e1 - base]);
+                for ((((&j, &sh), &tp), hk), ak) in entries {
+                    let j = j as usize;
+                    let was = *ak;
+                    let pair = ((bi, &bodies[j]), (si, species[j]));
+                    match pair_interaction(pair.0, pair.1, sh, env, (hk, ak)) {
                         Some((f, ov)) => {
-                            m = max_overlap(
-                                m,
-                                MaxOverlap {
+                            if ov > m.overlap {
+                                m = MaxOverlap {
                                     overlap: ov,
                                     i,
                                     j: Some(j),
-                                },
-                            );
+                                };
+                            }
                             sum.force += f.force;
                             sum.n_cross_ft += f.n_cross_ft;
-                            f
+                            partner.store(tp as usize, &f);
                         }
-                        None => PairForce::default(),
-                    };
+                        None if was => partner.store(tp as usize, &PairForce::default()),
+                        None => {}
+                    }
                 }
-                rs[i - r0] = sum;
+                (*row_f, *row_n) = (sum.force, sum.n_cross_ft);
             }
             m
         })
         .reduce(MaxOverlap::default, max_overlap)
 }
+
+/// Per-grain outputs of [`pair_pass_half`]: the own-row sums of the force and of n × F_t.
+pub type RowSums<'a> = (&'a mut [Vector3<f64>], &'a mut [Vector3<f64>]);
+
+/// Rows per parallel task of the pair stage.
+const ROWS: usize = 256;
 
 /// Per-grain mutable outputs of the gather stage.
 pub struct GrainOut<'a> {
@@ -286,6 +374,8 @@ pub struct GrainOut<'a> {
     pub torque: &'a mut [Vector3<f64>],
     /// Wall histories [plate, left, right].
     pub walls: &'a mut [[ContactHistory; 3]],
+    /// Which wall histories are live: bit w for wall w.
+    pub wall_active: &'a mut [u8],
 }
 
 /// Grains per parallel task in the per-grain stages.
@@ -294,12 +384,14 @@ const GRAINS: usize = 256;
 /// Per-grain outputs of the half-list gather, with the closing half kick fused in (the gather
 /// reads no other grain's velocity, so each grain can be kicked as soon as its force is known).
 pub struct HalfOut<'a> {
-    /// Forces (mg).
+    /// Forces (mg): in, the row sums; out, the forces.
     pub force: &'a mut [Vector3<f64>],
-    /// Torques (mgσ).
+    /// Torques (mgσ): in, the row sums of n × F_t; out, the torques.
     pub torque: &'a mut [Vector3<f64>],
     /// Wall histories [plate, left, right].
     pub walls: &'a mut [[ContactHistory; 3]],
+    /// Which wall histories are live: bit w for wall w.
+    pub wall_active: &'a mut [u8],
     /// Velocities (√(gσ)), kicked in place.
     pub vel: &'a mut [Vector3<f64>],
     /// Angular velocities (1/τ), kicked in place.
@@ -308,58 +400,60 @@ pub struct HalfOut<'a> {
     pub half_dt: Option<f64>,
 }
 
-/// Stage "gather+walls+kick" of the half-list scheme: each grain sums its own row's slots and
-/// then its transposed entries (fixed order), adds walls and gravity, and is kicked. `p`'s
-/// force, torque, vel and omega are taken out (they are in `out`). Returns the largest overlap
-/// and the first non-finite value.
+/// Stage "gather+walls+kick" of the half-list scheme: each grain takes its own row's sums (in
+/// `out.force` and `out.torque`, from [`pair_pass_half`]), adds its partner shares (fixed
+/// order: by entry), walls and gravity, and is kicked.
+/// `p`'s force, torque, vel and omega are taken out (they are in `out`). Returns the largest
+/// overlap and the first non-finite value.
 pub fn gather_half(
-    p: &Particles,
+    (p, bodies): (&Particles, &[Body]),
     list: &NeighborList,
     env: &ForceEnv,
-    (slots, rows): (&[PairForce], &[PairForce]),
+    partner: &PartnerSlots,
     out: HalfOut,
 ) -> (MaxOverlap, Option<NonFiniteAt>) {
     use super::integrate::{CHUNK, check_finite, first_of};
-    let (t_start, t_entry) = (&list.t_start, &list.t_entry);
+    let t_start = &list.t_start;
     let half_dt = out.half_dt;
+    let t = env.table;
     out.force
         .par_chunks_mut(CHUNK)
         .zip(out.torque.par_chunks_mut(CHUNK))
         .zip(out.walls.par_chunks_mut(CHUNK))
+        .zip(out.wall_active.par_chunks_mut(CHUNK))
         .zip(out.vel.par_chunks_mut(CHUNK))
         .zip(out.omega.par_chunks_mut(CHUNK))
         .enumerate()
-        .map(|(c, ((((f, t), wh), v), w))| {
+        .map(|(c, (((((f, tq), wh), wa), v), w))| {
             let mut m = MaxOverlap::default();
             let mut bad = None;
-            for k in 0..f.len() {
-                let i = c * CHUNK + k;
-                let (mut fi, mut nxft) = (rows[i].force, rows[i].n_cross_ft);
-                for &e in &t_entry[t_start[i] as usize..t_start[i + 1] as usize] {
-                    let s = &slots[e as usize];
-                    fi -= s.force;
-                    nxft += s.n_cross_ft;
+            let base = c * CHUNK;
+            let len = f.len();
+            let (bs, sp) = (&bodies[base..base + len], &p.species[base..base + len]);
+            let ts = &t_start[base..base + len + 1];
+            for k in 0..len {
+                let i = base + k;
+                let (b, s) = (&bs[k], sp[k] as usize);
+                let (mut fi, mut nxft) = (f[k], tq[k]);
+                partner.sum_into((ts[k] as usize, ts[k + 1] as usize), &mut fi, &mut nxft);
+                let mut ti = -(nxft * b.radius);
+                if wa[k] != 0 || near_wall(env, &b.pos, b.radius) {
+                    let g = GrainKin::of(b);
+                    let o = walls(
+                        (i, p.species[i]),
+                        env,
+                        (&mut wh[k], &mut wa[k]),
+                        &g,
+                        (&mut fi, &mut ti),
+                    );
+                    m = max_overlap(m, o);
                 }
-                let mut ti = -(nxft * p.radius[i]);
-                if near_wall(env, &p.pos[i], p.radius[i]) {
-                    let g = GrainKin {
-                        pos: p.pos[i],
-                        vel: v[k],
-                        omega: w[k],
-                        vel_pred: p.vel_pred[i],
-                        omega_pred: p.omega_pred[i],
-                        radius: p.radius[i],
-                    };
-                    m = max_overlap(m, walls(p, i, env, &mut wh[k], &g, (&mut fi, &mut ti)));
-                } else {
-                    clear_walls(&mut wh[k]);
-                }
-                fi.z -= env.gravity * p.mass[i];
+                fi.z -= env.gravity * t.mass[s];
                 f[k] = fi;
-                t[k] = ti;
+                tq[k] = ti;
                 if let Some(h) = half_dt {
-                    v[k] += fi * (h * p.inv_mass[i]);
-                    w[k] += ti * (h * p.inv_inertia[i]);
+                    v[k] += fi * (h * t.inv_mass[s]);
+                    w[k] += ti * (h * t.inv_inertia[s]);
                     // A non-finite force, torque or position shows in v or ω: check those
                     // first, name the field only then.
                     if bad.is_none() && !(v[k].sum() + w[k].sum()).is_finite() {
@@ -385,36 +479,42 @@ pub fn gather_half(
 }
 
 /// Stage "gather+walls" of the full-list scheme: each grain computes its row's pairs (each
-/// pair twice), its walls and gravity. The closing half kick is a separate pass.
+/// pair twice), its walls and gravity, into `out`. The closing half kick is a separate pass.
 pub fn gather_full(
-    p: &Particles,
+    (p, bodies): (&Particles, &[Body]),
     list: &mut NeighborList,
     env: &ForceEnv,
     out: GrainOut,
 ) -> MaxOverlap {
     let (start, js, shift) = (&list.start, &list.j, &list.shift);
     // Each grain owns its row of histories.
-    let mut rows: Vec<&mut [ContactHistory]> = Vec::with_capacity(p.len());
-    let mut rest = &mut list.contacts[..];
+    let mut rows: Vec<(&mut [ContactHistory], &mut [bool])> = Vec::with_capacity(p.len());
+    let (mut rest, mut act) = (&mut list.contacts[..], &mut list.active[..]);
     for i in 0..p.len() {
         let len = (start[i + 1] - start[i]) as usize;
         let (h, r) = std::mem::take(&mut rest).split_at_mut(len);
-        rows.push(h);
-        rest = r;
+        let (a, ar) = std::mem::take(&mut act).split_at_mut(len);
+        rows.push((h, a));
+        (rest, act) = (r, ar);
     }
+    let t = env.table;
     out.force
         .par_iter_mut()
         .zip(out.torque.par_iter_mut())
         .zip(out.walls.par_iter_mut())
+        .zip(out.wall_active.par_iter_mut())
         .zip(rows.into_par_iter())
         .enumerate()
         .with_min_len(GRAINS)
-        .map(|(i, (((f, t), wh), hrow))| {
+        .map(|(i, ((((f, tq), wh), wa), (hrow, arow)))| {
             let mut m = MaxOverlap::default();
             let (mut fi, mut nxft) = (Vector3::zeros(), Vector3::zeros());
+            let (b, si) = (&bodies[i], p.species[i]);
             for (k, e) in (start[i] as usize..start[i + 1] as usize).enumerate() {
                 let j = js[e] as usize;
-                if let Some((pf, ov)) = pair_interaction(p, (i, j, shift[e]), env, &mut hrow[k]) {
+                let hk = (&mut hrow[k], &mut arow[k]);
+                let pair = ((b, &bodies[j]), (si, p.species[j]));
+                if let Some((pf, ov)) = pair_interaction(pair.0, pair.1, shift[e], env, hk) {
                     fi += pf.force;
                     nxft += pf.n_cross_ft;
                     let (a, b) = (i.min(j), i.max(j));
@@ -428,23 +528,14 @@ pub fn gather_full(
                     );
                 }
             }
-            let mut ti = -(nxft * p.radius[i]);
-            if near_wall(env, &p.pos[i], p.radius[i]) {
-                let g = GrainKin {
-                    pos: p.pos[i],
-                    vel: p.vel[i],
-                    omega: p.omega[i],
-                    vel_pred: p.vel_pred[i],
-                    omega_pred: p.omega_pred[i],
-                    radius: p.radius[i],
-                };
-                m = max_overlap(m, walls(p, i, env, wh, &g, (&mut fi, &mut ti)));
-            } else {
-                clear_walls(wh);
+            let mut ti = -(nxft * b.radius);
+            if *wa != 0 || near_wall(env, &b.pos, b.radius) {
+                let g = GrainKin::of(b);
+                m = max_overlap(m, walls((i, si), env, (wh, wa), &g, (&mut fi, &mut ti)));
             }
-            fi.z -= env.gravity * p.mass[i];
+            fi.z -= env.gravity * t.mass[si as usize];
             *f = fi;
-            *t = ti;
+            *tq = ti;
             m
         })
         .reduce(MaxOverlap::default, max_overlap)
@@ -460,37 +551,32 @@ fn near_wall(env: &ForceEnv, x: &Vector3<f64>, a: f64) -> bool {
             .is_some_and(|lx| x.x < a || lx - x.x < a)
 }
 
-/// Clears the wall histories of a grain that touches no wall.
-#[inline]
-fn clear_walls(wh: &mut [ContactHistory; 3]) {
-    for h in wh.iter_mut() {
-        if h.active {
-            *h = ContactHistory::default();
-        }
-    }
-}
-
-/// Adds grain i's wall and plate contacts to (force, torque).
+/// Adds grain i's wall and plate contacts to (force, torque); updates its wall histories and
+/// their live bits (bit w for wall w).
+#[inline(never)]
 fn walls(
-    p: &Particles,
-    i: usize,
+    (i, species): (usize, u16),
     env: &ForceEnv,
-    wh: &mut [ContactHistory; 3],
+    (wh, bits): (&mut [ContactHistory; 3], &mut u8),
     g: &GrainKin,
     (fi, ti): (&mut Vector3<f64>, &mut Vector3<f64>),
 ) -> MaxOverlap {
     let mut m = MaxOverlap::default();
-    let c = &env.coeffs.wall[p.species[i] as usize];
+    let c = &env.coeffs.wall[species as usize];
     for (w, plane) in planes(&env.walls, &g.pos) {
-        let h = &mut wh[w as usize];
-        let Some(plane) = plane else { continue };
-        if plane.distance >= g.radius {
-            if h.active {
-                *h = ContactHistory::default();
+        let bit = 1u8 << (w as u8);
+        let mut on = *bits & bit != 0;
+        let contact = match plane {
+            Some(plane) if plane.distance < g.radius => {
+                plane_contact(g, &plane, c, env.dt, (&mut wh[w as usize], &mut on))
             }
-            continue;
-        }
-        if let Some(o) = plane_contact(g, &plane, c, env.dt, h) {
+            _ => {
+                on = false;
+                None
+            }
+        };
+        *bits = if on { *bits | bit } else { *bits & !bit };
+        if let Some(o) = contact {
             *fi += o.force;
             *ti += o.torque;
             m = max_overlap(
@@ -511,7 +597,7 @@ fn walls(
 pub fn elastic_energy(
     p: &Particles,
     list: &NeighborList,
-    walls_hist: &[[ContactHistory; 3]],
+    (walls_hist, wall_active): (&[[ContactHistory; 3]], &[u8]),
     env: &ForceEnv,
 ) -> f64 {
     let mut e = 0.0;
@@ -526,7 +612,12 @@ pub fn elastic_energy(
             let ov = p.radius[i] + p.radius[j] - d.norm();
             if ov > 0.0 {
                 let c = env.coeffs.get(p.species[i], p.species[j]);
-                e += 0.5 * c.k_n * ov * ov + 0.5 * c.k_t * list.contacts[k].xi.norm_squared();
+                let xi = if list.active[k] {
+                    list.contacts[k].xi.norm_squared()
+                } else {
+                    0.0
+                };
+                e += 0.5 * c.k_n * ov * ov + 0.5 * c.k_t * xi;
             }
         }
         let c = &env.coeffs.wall[p.species[i] as usize];
@@ -534,7 +625,12 @@ pub fn elastic_energy(
             if let Some(plane) = plane {
                 let ov = p.radius[i] - plane.distance;
                 if ov > 0.0 {
-                    e += 0.5 * c.k_n * ov * ov + 0.5 * c.k_t * wh[w as usize].xi.norm_squared();
+                    let xi = if wall_active[i] & (1 << w as u8) != 0 {
+                        wh[w as usize].xi.norm_squared()
+                    } else {
+                        0.0
+                    };
+                    e += 0.5 * c.k_n * ov * ov + 0.5 * c.k_t * xi;
                 }
             }
         }

@@ -7,54 +7,92 @@
 //! still advances with v_half (the midpoint). The error of e is then O(dt²) instead of O(dt):
 //! measured at dt = t_c/50, e = 0.1 comes out 0.0959 with v_half (4 % low) and within 1.5 % with
 //! v_pred; e = 0.7 gives LAMMPS's 0.7076 with v_half (`kinkseg validate` shows ours).
+//! v_pred is not part of the state: the kick+drift stage writes it, with the positions and
+//! velocities, into the packed [`Body`] array that the force kernels read.
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::state::Particles;
+use super::state::{Body, Particles, SpeciesTable};
 
 /// Grains per parallel task (fixed, so the work split never depends on the thread count;
 /// these loops are per grain anyway).
-pub const CHUNK: usize = 256;
+pub const CHUNK: usize = 512;
 
-/// Stage "kick + drift": v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v; and the predicted
-/// v_pred = v + (dt/2) F/m, ω_pred likewise, for the dashpots. Returns the two largest squared
-/// displacements from `pos_at_build` (the neighbour list's criterion), or ∞ if it has no
-/// entry per grain.
-pub fn kick_drift(p: &mut Particles, dt: f64, pos_at_build: &[Vector3<f64>]) -> (f64, f64) {
+/// The velocity predicted to the force time, v + h F/m (h = dt/2 after the half kick).
+#[inline(always)]
+pub fn predicted(v: &Vector3<f64>, f: &Vector3<f64>, h_inv_m: f64) -> Vector3<f64> {
+    v + f * h_inv_m
+}
+
+/// The packed kinematics of every grain with v_pred = v, ω_pred = ω (a world's first force
+/// evaluation, where the velocities are exact).
+pub fn bodies_at_rest(p: &Particles, table: &SpeciesTable, bodies: &mut Vec<Body>) {
+    bodies.clear();
+    bodies.extend((0..p.len()).map(|i| Body {
+        pos: p.pos[i],
+        radius: table.radius[p.species[i] as usize],
+        vel: p.vel[i],
+        vel_pred: p.vel[i],
+        omega: p.omega[i],
+        omega_pred: p.omega[i],
+    }));
+}
+
+/// Stage "kick + drift": v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v, and each grain's packed
+/// [`Body`] with v_pred = v + (dt/2) F/m (ω_pred likewise) for the force kernels. Returns the
+/// two largest squared displacements from `pos_at_build` (the neighbour list's criterion), or
+/// ∞ if it has no entry per grain.
+pub fn kick_drift(
+    p: &mut Particles,
+    table: &SpeciesTable,
+    dt: f64,
+    pos_at_build: &[Vector3<f64>],
+    bodies: &mut Vec<Body>,
+) -> (f64, f64) {
     let h = 0.5 * dt;
     let n = p.len();
-    let (inv_m, inv_i) = (&p.inv_mass, &p.inv_inertia);
-    let (force, torque) = (&p.force, &p.torque);
+    bodies.resize(n, Body::default());
+    let (force, torque, species) = (&p.force, &p.torque, &p.species);
+    let (inv_m, inv_i, radius) = (&table.inv_mass, &table.inv_inertia, &table.radius);
     let have_build = pos_at_build.len() == n;
     let top = p
         .pos
         .par_chunks_mut(CHUNK)
         .zip(p.vel.par_chunks_mut(CHUNK))
         .zip(p.omega.par_chunks_mut(CHUNK))
-        .zip(p.vel_pred.par_chunks_mut(CHUNK))
-        .zip(p.omega_pred.par_chunks_mut(CHUNK))
+        .zip(bodies.par_chunks_mut(CHUNK))
         .enumerate()
-        .map(|(c, ((((x, v), w), vp), wp))| {
+        .map(|(c, (((x, v), w), b))| {
             let base = c * CHUNK;
+            let len = x.len();
+            let (f, t, sp) = (
+                &force[base..base + len],
+                &torque[base..base + len],
+                &species[base..base + len],
+            );
             let (mut d1, mut d2) = (0.0f64, 0.0f64);
-            for k in 0..x.len() {
-                let i = base + k;
-                let dv = force[i] * (h * inv_m[i]);
-                let dw = torque[i] * (h * inv_i[i]);
-                v[k] += dv;
-                w[k] += dw;
-                x[k] += v[k] * dt;
-                vp[k] = v[k] + dv;
-                wp[k] = w[k] + dw;
+            for k in 0..len {
+                let s = sp[k] as usize;
+                let dv = f[k] * (h * inv_m[s]);
+                let dw = t[k] * (h * inv_i[s]);
+                let vk = v[k] + dv;
+                let wk = w[k] + dw;
+                let xk = x[k] + vk * dt;
+                (v[k], w[k], x[k]) = (vk, wk, xk);
+                b[k] = Body {
+                    pos: xk,
+                    radius: radius[s],
+                    vel: vk,
+                    vel_pred: vk + dv,
+                    omega: wk,
+                    omega_pred: wk + dw,
+                };
                 if have_build {
-                    let d = (x[k] - pos_at_build[i]).norm_squared();
-                    if d > d1 {
-                        d2 = d1;
-                        d1 = d;
-                    } else if d > d2 {
-                        d2 = d;
-                    }
+                    let d = (xk - pos_at_build[base + k]).norm_squared();
+                    // Branch-free top two: d2 = max(d2, min(d, d1)), d1 = max(d1, d).
+                    d2 = d2.max(d.min(d1));
+                    d1 = d1.max(d);
                 }
             }
             (d1, d2)
@@ -118,10 +156,10 @@ pub fn first_of(a: Option<NonFiniteAt>, b: Option<NonFiniteAt>) -> Option<NonFin
 /// Stage "kick": v += (dt/2) F/m, ω += (dt/2) T/I; returns the first grain with a non-finite
 /// position, velocity, angular velocity, force or torque. (The half-list scheme does this
 /// inside its gather stage instead.)
-pub fn kick(p: &mut Particles, dt: f64) -> Option<NonFiniteAt> {
+pub fn kick(p: &mut Particles, table: &SpeciesTable, dt: f64) -> Option<NonFiniteAt> {
     let h = 0.5 * dt;
-    let (inv_m, inv_i) = (&p.inv_mass, &p.inv_inertia);
-    let (force, torque, pos) = (&p.force, &p.torque, &p.pos);
+    let (inv_m, inv_i) = (&table.inv_mass, &table.inv_inertia);
+    let (force, torque, pos, species) = (&p.force, &p.torque, &p.pos, &p.species);
     p.vel
         .par_chunks_mut(CHUNK)
         .zip(p.omega.par_chunks_mut(CHUNK))
@@ -130,8 +168,9 @@ pub fn kick(p: &mut Particles, dt: f64) -> Option<NonFiniteAt> {
             let mut bad = None;
             for k in 0..v.len() {
                 let i = c * CHUNK + k;
-                v[k] += force[i] * (h * inv_m[i]);
-                w[k] += torque[i] * (h * inv_i[i]);
+                let s = species[i] as usize;
+                v[k] += force[i] * (h * inv_m[s]);
+                w[k] += torque[i] * (h * inv_i[s]);
                 if bad.is_none() {
                     bad = check_finite(
                         i,

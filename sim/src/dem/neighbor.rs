@@ -16,15 +16,16 @@ use rayon::prelude::*;
 
 use super::state::Particles;
 
-/// The history of one contact (or of one listed pair not touching yet).
+/// The history of one contact (or of one listed pair not touching yet). Whether it is active
+/// (touched at the last force evaluation) is kept beside it, one byte per entry
+/// ([`NeighborList::active`]): the force loops read that byte for every listed pair and touch
+/// these 32 bytes only for pairs in contact.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ContactHistory {
     /// The tangential spring's extension ξ (σ), seen from the row's grain.
     pub xi: Vector3<f64>,
     /// γ_n (1/τ), fixed at first touch.
     pub gamma_n: f64,
-    /// Whether the pair touched at the last force evaluation.
-    pub active: bool,
 }
 
 /// Half (j > i) or full (j ≠ i) list.
@@ -52,10 +53,13 @@ pub struct NeighborList {
     pub shift: Vec<i8>,
     /// History of each entry.
     pub contacts: Vec<ContactHistory>,
+    /// Whether each entry touched at the last force evaluation (its history is live).
+    pub active: Vec<bool>,
     /// Transposed index offsets (half lists; empty for full).
     pub t_start: Vec<u32>,
-    /// Entries where the grain is the `j` (half lists).
-    pub t_entry: Vec<u32>,
+    /// Each entry's place in the transposed order (half lists): entry e = (i, j) is the
+    /// `t_pos[e] − t_start[j]`-th of grain j's entries as the `j`, counted in entry order.
+    pub t_pos: Vec<u32>,
     /// Positions at the last build (σ).
     pub pos_at_build: Vec<Vector3<f64>>,
     /// How many builds so far.
@@ -75,8 +79,9 @@ impl NeighborList {
             j: Vec::new(),
             shift: Vec::new(),
             contacts: Vec::new(),
+            active: Vec::new(),
             t_start: Vec::new(),
-            t_entry: Vec::new(),
+            t_pos: Vec::new(),
             pos_at_build: Vec::new(),
             builds: 0,
         }
@@ -98,8 +103,9 @@ impl NeighborList {
             + self.j.capacity() * 4
             + self.shift.capacity()
             + self.contacts.capacity() * std::mem::size_of::<ContactHistory>()
+            + self.active.capacity()
             + self.t_start.capacity() * 4
-            + self.t_entry.capacity() * 4
+            + self.t_pos.capacity() * 4
             + self.pos_at_build.capacity() * 24
     }
 }
@@ -236,14 +242,15 @@ pub fn rebuild(list: &mut NeighborList, p: &mut Particles, ly: f64) {
         js.extend(bj);
         shift.extend(bs);
     }
-    let contacts = carry_history(list, &start, &js);
+    let (contacts, active) = carry_history(list, &start, &js);
     list.start = start;
     list.j = js;
     list.shift = shift;
     list.contacts = contacts;
+    list.active = active;
     if full {
         list.t_start.clear();
-        list.t_entry.clear();
+        list.t_pos.clear();
     } else {
         transpose(list, n);
     }
@@ -292,8 +299,13 @@ fn collect_row(
 
 /// New histories: each entry takes its old history if the pair was listed before (rows are
 /// sorted by j, so a merge per row).
-fn carry_history(old: &NeighborList, start: &[u32], js: &[u32]) -> Vec<ContactHistory> {
+fn carry_history(
+    old: &NeighborList,
+    start: &[u32],
+    js: &[u32],
+) -> (Vec<ContactHistory>, Vec<bool>) {
     let mut out = vec![ContactHistory::default(); js.len()];
+    let mut active = vec![false; js.len()];
     let old_rows = old.start.len() - 1;
     for i in 0..start.len() - 1 {
         if i >= old_rows {
@@ -305,12 +317,13 @@ fn carry_history(old: &NeighborList, start: &[u32], js: &[u32]) -> Vec<ContactHi
             while k < ke && old.j[k] < js[e] {
                 k += 1;
             }
-            if k < ke && old.j[k] == js[e] {
+            if k < ke && old.j[k] == js[e] && old.active[k] {
                 out[e] = old.contacts[k];
+                active[e] = true;
             }
         }
     }
-    out
+    (out, active)
 }
 
 fn transpose(list: &mut NeighborList, n: usize) {
@@ -322,13 +335,13 @@ fn transpose(list: &mut NeighborList, n: usize) {
         t_start[k + 1] += t_start[k];
     }
     let mut fill = t_start.clone();
-    let mut t_entry = vec![0u32; list.j.len()];
+    let mut t_pos = vec![0u32; list.j.len()];
     for (e, &j) in list.j.iter().enumerate() {
-        t_entry[fill[j as usize] as usize] = e as u32;
+        t_pos[e] = fill[j as usize];
         fill[j as usize] += 1;
     }
     list.t_start = t_start;
-    list.t_entry = t_entry;
+    list.t_pos = t_pos;
 }
 
 #[cfg(test)]
@@ -455,7 +468,7 @@ mod tests {
         assert_eq!(l.j, vec![1]); // 0–1 across the periodic boundary
         assert_eq!(l.shift, vec![1]);
         l.contacts[0].xi = Vector3::new(1e-3, 0.0, 0.0);
-        l.contacts[0].active = true;
+        l.active[0] = true;
         // Grain 0 crosses y = Ly: wrapped to 0.1 with one image count, history kept.
         p.pos[0].y = 5.1;
         rebuild(&mut l, &mut p, ly);
@@ -463,11 +476,9 @@ mod tests {
         assert_eq!(l.j, vec![1]);
         assert_eq!(l.shift, vec![0]);
         assert_eq!(l.contacts[0].xi.x, 1e-3);
-        assert!(l.contacts[0].active);
+        assert!(l.active[0]);
         // Transposed index: grain 1 is the j of entry 0.
-        assert_eq!(
-            &l.t_entry[l.t_start[1] as usize..l.t_start[2] as usize],
-            &[0]
-        );
+        assert_eq!((l.t_start[1], l.t_start[2]), (0, 1));
+        assert_eq!(l.t_pos, vec![0]);
     }
 }

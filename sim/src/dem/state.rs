@@ -42,12 +42,8 @@ pub struct Particles {
     pub vel: Vec<Vector3<f64>>,
     /// Angular velocity (1/τ).
     pub omega: Vec<Vector3<f64>>,
-    /// Velocity predicted to the force evaluation's time, v + (dt/2) F_old/m (√(gσ)): what the
-    /// dashpots see (written by the half kick; see [`super::integrate`]).
-    pub vel_pred: Vec<Vector3<f64>>,
-    /// Angular velocity predicted likewise (1/τ).
-    pub omega_pred: Vec<Vector3<f64>>,
-    /// Force of the last evaluation (mg).
+    /// Force of the last evaluation (mg). Between the half kick and the new evaluation it also
+    /// gives the velocity the dashpots see, v + (dt/2) F/m ([`super::integrate`]).
     pub force: Vec<Vector3<f64>>,
     /// Torque of the last evaluation (mgσ).
     pub torque: Vec<Vector3<f64>>,
@@ -93,8 +89,6 @@ impl Particles {
         self.pos.push(pos);
         self.vel.push(vel);
         self.omega.push(Vector3::zeros());
-        self.vel_pred.push(vel);
-        self.omega_pred.push(Vector3::zeros());
         self.force.push(Vector3::zeros());
         self.torque.push(Vector3::zeros());
         self.radius.push(0.5 * species.diameter);
@@ -132,8 +126,6 @@ impl Particles {
         (self.pos.capacity()
             + self.vel.capacity()
             + self.omega.capacity()
-            + self.vel_pred.capacity()
-            + self.omega_pred.capacity()
             + self.force.capacity()
             + self.torque.capacity())
             * v3
@@ -144,6 +136,73 @@ impl Particles {
                 * 8
             + self.species.capacity() * 2
             + self.image_y.capacity() * 4
+    }
+}
+
+/// One grain's kinematics as the pair kernel reads them, packed in two cache lines (128 B):
+/// written by the kick+drift stage for every grain each step, so that a pair costs two loads
+/// of contiguous data instead of one per field and Vec. Derived data, never the state: the
+/// world rebuilds it from [`Particles`] each step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C, align(64))]
+pub struct Body {
+    /// Position (σ).
+    pub pos: Vector3<f64>,
+    /// Radius (σ).
+    pub radius: f64,
+    /// Half-step velocity v_half (√(gσ)): moves the tangential springs.
+    pub vel: Vector3<f64>,
+    /// Velocity predicted to the force time, v_half + (dt/2) F/m (√(gσ)): for the dashpots.
+    pub vel_pred: Vector3<f64>,
+    /// Half-step angular velocity (1/τ).
+    pub omega: Vector3<f64>,
+    /// Angular velocity predicted to the force time (1/τ).
+    pub omega_pred: Vector3<f64>,
+}
+
+/// Per-species radius, mass and inverses, read by the hot loops instead of the per-grain Vecs
+/// (2 bytes of species index per grain instead of 32 bytes of copies). Built from the grains,
+/// so it always agrees with them ([`SpeciesTable::of`] checks that it does).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SpeciesTable {
+    /// Radius a (σ) per species index.
+    pub radius: Vec<f64>,
+    /// Mass (m).
+    pub mass: Vec<f64>,
+    /// 1/mass (1/m).
+    pub inv_mass: Vec<f64>,
+    /// 1/I (1/(mσ²)).
+    pub inv_inertia: Vec<f64>,
+}
+
+impl SpeciesTable {
+    /// The table of `p`'s grains, or the first grain whose radius, mass or inertia differs from
+    /// an earlier grain of its species (every grain of a species must carry the same values).
+    pub fn of(p: &Particles) -> Result<Self, usize> {
+        let n = p.species.iter().map(|&s| s as usize + 1).max().unwrap_or(0);
+        let mut t = SpeciesTable {
+            radius: vec![f64::NAN; n],
+            mass: vec![f64::NAN; n],
+            inv_mass: vec![f64::NAN; n],
+            inv_inertia: vec![f64::NAN; n],
+        };
+        let mut seen = vec![false; n];
+        for i in 0..p.len() {
+            let s = p.species[i] as usize;
+            let v = [p.radius[i], p.mass[i], p.inv_mass[i], p.inv_inertia[i]];
+            if !seen[s] {
+                seen[s] = true;
+                (t.radius[s], t.mass[s], t.inv_mass[s], t.inv_inertia[s]) =
+                    (v[0], v[1], v[2], v[3]);
+            } else if [t.radius[s], t.mass[s], t.inv_mass[s], t.inv_inertia[s]]
+                .iter()
+                .zip(v)
+                .any(|(a, b)| a.to_bits() != b.to_bits())
+            {
+                return Err(i);
+            }
+        }
+        Ok(t)
     }
 }
 

@@ -47,6 +47,21 @@ pub struct GrainKin {
     pub radius: f64,
 }
 
+impl GrainKin {
+    /// From a grain's packed kinematics.
+    #[inline]
+    pub fn of(b: &crate::dem::state::Body) -> Self {
+        Self {
+            pos: b.pos,
+            vel: b.vel,
+            omega: b.omega,
+            vel_pred: b.vel_pred,
+            omega_pred: b.omega_pred,
+            radius: b.radius,
+        }
+    }
+}
+
 /// A wall as a plane: unit normal into the box, the grain centre's distance from the plane
 /// along it, the wall's velocity.
 #[derive(Debug, Clone, Copy)]
@@ -70,26 +85,27 @@ pub struct WallOut {
     pub overlap: f64,
 }
 
-/// Grain-plane contact: updates `hist` (cleared when apart) and returns the force if touching.
+/// Grain-plane contact: updates the history and its `active` flag (cleared when apart) and
+/// returns the force if touching.
 #[inline]
 pub fn plane_contact(
     g: &GrainKin,
     plane: &Plane,
     c: &PairCoeffs,
     dt: f64,
-    hist: &mut ContactHistory,
+    (hist, active): (&mut ContactHistory, &mut bool),
 ) -> Option<WallOut> {
     let overlap = g.radius - plane.distance;
     if overlap <= 0.0 {
-        *hist = ContactHistory::default();
+        *active = false;
         return None;
     }
     let n = plane.normal;
     let v_rel = g.vel - plane.velocity;
     let v_rel_f = g.vel_pred - plane.velocity;
     let v_n = v_rel_f.dot(&n);
-    if !hist.active {
-        hist.active = true;
+    if !*active {
+        *active = true;
         hist.gamma_n = c.gamma_n_at_impact((-v_n).max(0.0));
         hist.xi = Vector3::zeros();
     }
@@ -181,15 +197,15 @@ mod tests {
             sidewalls: Some(10.0),
         };
         let ps = planes(&w, &g.pos);
-        let mut h = ContactHistory::default();
-        let out = plane_contact(&g, &ps[0].1.unwrap(), &c, 1e-4, &mut h).unwrap();
+        let (mut h, mut on) = (ContactHistory::default(), false);
+        let out = plane_contact(&g, &ps[0].1.unwrap(), &c, 1e-4, (&mut h, &mut on)).unwrap();
         assert_relative_eq!(out.force.z, 3998.728 + 71.335, max_relative = 1e-5);
         assert_relative_eq!(out.overlap, 0.01, max_relative = 1e-12);
-        assert!(h.active);
+        assert!(on);
         // The sidewalls are far: no contact, history stays clear.
-        let mut h2 = ContactHistory::default();
-        assert!(plane_contact(&g, &ps[1].1.unwrap(), &c, 1e-4, &mut h2).is_none());
-        assert!(!h2.active);
+        let (mut h2, mut on2) = (ContactHistory::default(), false);
+        assert!(plane_contact(&g, &ps[1].1.unwrap(), &c, 1e-4, (&mut h2, &mut on2)).is_none());
+        assert!(!on2);
     }
 
     #[test]
@@ -214,8 +230,8 @@ mod tests {
         )[0]
         .1
         .unwrap();
-        let mut h = ContactHistory::default();
-        let out = plane_contact(&g, &plane, &c, 1e-4, &mut h).unwrap();
+        let (mut h, mut on) = (ContactHistory::default(), false);
+        let out = plane_contact(&g, &plane, &c, 1e-4, (&mut h, &mut on)).unwrap();
         assert!(out.force.x < 0.0);
         assert!(out.torque.y > 0.0);
         // Sliding from the first step: at the cap μ F_n.

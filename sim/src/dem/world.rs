@@ -8,12 +8,12 @@ use nalgebra::Vector3;
 
 use super::DemError;
 use super::forces::{
-    CoeffTable, ForceEnv, ForceScheme, GrainOut, HalfOut, MaxOverlap, PairForce, gather_full,
+    CoeffTable, ForceEnv, ForceScheme, GrainOut, HalfOut, MaxOverlap, PartnerSlots, gather_full,
     gather_half, pair_pass_half,
 };
 use super::integrate::{self, NonFiniteAt, kick_drift};
 use super::neighbor::{ContactHistory, NeighborList, exceeds_skin, rebuild};
-use super::state::{Particles, Species};
+use super::state::{Body, Particles, Species, SpeciesTable};
 use super::walls::WallsNow;
 use crate::drive::PlateDrive;
 use crate::units::Scales;
@@ -131,12 +131,17 @@ pub struct World {
     pub plate: Plate,
     /// Verlet list and pair histories.
     pub neighbors: NeighborList,
+    /// Radius, mass and inverses per species, from the grains (the hot loops read these).
+    pub table: SpeciesTable,
     /// Per-grain wall histories [plate, left, right].
     pub wall_hist: Vec<[ContactHistory; 3]>,
-    /// Per-entry pair forces of the half-list scheme.
-    pub slots: Vec<PairForce>,
-    /// Per-grain sums of their own rows' slots (half-list scheme).
-    pub row_sums: Vec<PairForce>,
+    /// Which of a grain's wall histories are live: bit w for wall w of `wall_hist`.
+    pub wall_active: Vec<u8>,
+    /// Every grain's packed kinematics for the force kernels (derived: rewritten each step).
+    pub bodies: Vec<Body>,
+    /// Each half-list entry's share for its partner, in transposed order (half-list scheme;
+    /// derived: zero at each rebuild and rewritten by the pair stage before it is read).
+    pub partner: PartnerSlots,
     /// Time (τ).
     pub time: f64,
     /// Steps taken.
@@ -149,6 +154,16 @@ pub struct World {
     pub overlap_max: f64,
     /// Stage timings.
     pub timings: StageTimes,
+}
+
+fn species_table(p: &Particles) -> Result<SpeciesTable, DemError> {
+    SpeciesTable::of(p).map_err(|i| DemError::BadScene {
+        name: "grains".to_string(),
+        reason: format!(
+            "grain {i} has a radius, mass or inertia unlike the earlier grains of its species {}",
+            p.species[i]
+        ),
+    })
 }
 
 impl World {
@@ -189,10 +204,7 @@ impl World {
             });
         }
         let n = particles.len();
-        let mut particles = particles;
-        // At the start the velocities are exact: the dashpots' prediction is the velocity.
-        particles.vel_pred.clone_from(&particles.vel);
-        particles.omega_pred.clone_from(&particles.omega);
+        let table = species_table(&particles)?;
         let mut w = World {
             particles,
             species,
@@ -201,9 +213,11 @@ impl World {
             config,
             plate_now: plate.at(t0),
             plate,
+            table,
             wall_hist: vec![[ContactHistory::default(); 3]; n],
-            slots: Vec::new(),
-            row_sums: Vec::new(),
+            wall_active: vec![0; n],
+            bodies: Vec::new(),
+            partner: PartnerSlots::default(),
             time: t0,
             steps: 0,
             overlap_now: MaxOverlap::default(),
@@ -211,6 +225,9 @@ impl World {
             timings: StageTimes::default(),
         };
         rebuild(&mut w.neighbors, &mut w.particles, w.config.ly);
+        w.partner.reset(w.neighbors.len());
+        // At the start the velocities are exact: the dashpots' prediction is the velocity.
+        integrate::bodies_at_rest(&w.particles, &w.table, &mut w.bodies);
         let _ = w.forces(false);
         w.timings = StageTimes::default();
         Ok(w)
@@ -226,7 +243,16 @@ impl World {
                 plate: self.plate_now,
                 sidewalls: self.config.sidewalls,
             },
+            table: &self.table,
         }
+    }
+
+    /// Re-derives the species table from the grains (after they were replaced wholesale, as a
+    /// checkpoint restore does); the error names the first grain that disagrees with its
+    /// species.
+    pub fn refresh_table(&mut self) -> Result<(), DemError> {
+        self.table = species_table(&self.particles)?;
+        Ok(())
     }
 
     /// Stages 4 and 5: pair forces, then gather + walls + gravity (+ the closing half kick
@@ -242,16 +268,17 @@ impl World {
                 plate: self.plate_now,
                 sidewalls: self.config.sidewalls,
             },
+            table: &self.table,
         };
         let p = &mut self.particles;
         let dt = self.config.dt;
         let (m1, t1, m2, bad) = match self.config.scheme {
             ForceScheme::HalfList => {
                 let m1 = pair_pass_half(
-                    p,
+                    (&self.bodies, &p.species),
                     &mut self.neighbors,
                     &env,
-                    (&mut self.slots, &mut self.row_sums),
+                    (&self.partner, (&mut p.force, &mut p.torque)),
                 );
                 let t1 = Instant::now();
                 let mut force = std::mem::take(&mut p.force);
@@ -259,14 +286,15 @@ impl World {
                 let mut vel = std::mem::take(&mut p.vel);
                 let mut omega = std::mem::take(&mut p.omega);
                 let (m2, bad) = gather_half(
-                    p,
+                    (p, &self.bodies),
                     &self.neighbors,
                     &env,
-                    (&self.slots, &self.row_sums),
+                    &self.partner,
                     HalfOut {
                         force: &mut force,
                         torque: &mut torque,
                         walls: &mut self.wall_hist,
+                        wall_active: &mut self.wall_active,
                         vel: &mut vel,
                         omega: &mut omega,
                         half_dt: kick.then_some(0.5 * dt),
@@ -280,18 +308,22 @@ impl World {
                 let mut force = std::mem::take(&mut p.force);
                 let mut torque = std::mem::take(&mut p.torque);
                 let m2 = gather_full(
-                    p,
+                    (p, &self.bodies),
                     &mut self.neighbors,
                     &env,
                     GrainOut {
                         force: &mut force,
                         torque: &mut torque,
                         walls: &mut self.wall_hist,
+                        wall_active: &mut self.wall_active,
                     },
                 );
-                p.force = force;
-                p.torque = torque;
-                let bad = if kick { integrate::kick(p, dt) } else { None };
+                (p.force, p.torque) = (force, torque);
+                let bad = if kick {
+                    integrate::kick(p, &self.table, dt)
+                } else {
+                    None
+                };
                 (MaxOverlap::default(), t1, m2, bad)
             }
         };
@@ -310,8 +342,8 @@ impl World {
 
     /// One time step of dt. The stages, in order (each timed into [`World::timings`]):
     ///
-    /// 1. **kick+drift**: v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v; the dashpots' predicted
-    ///    velocities; the two largest displacements since the last neighbour build.
+    /// 1. **kick+drift**: v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v; the two largest
+    ///    displacements since the last neighbour build.
     /// 2. **plate**: t += dt; the plate's height and exact velocity at the new time.
     /// 3. **neighbours**: rebuild the Verlet list if those two displacements add up to more
     ///    than the skin (histories carried over).
@@ -325,7 +357,13 @@ impl World {
     pub fn step(&mut self) -> Result<(), DemError> {
         let dt = self.config.dt;
         let t0 = Instant::now();
-        let disp = kick_drift(&mut self.particles, dt, &self.neighbors.pos_at_build);
+        let disp = kick_drift(
+            &mut self.particles,
+            &self.table,
+            dt,
+            &self.neighbors.pos_at_build,
+            &mut self.bodies,
+        );
         let t1 = Instant::now();
         self.steps += 1;
         self.time += dt;
@@ -333,6 +371,11 @@ impl World {
         let t2 = Instant::now();
         if exceeds_skin(&self.neighbors, disp) {
             rebuild(&mut self.neighbors, &mut self.particles, self.config.ly);
+            self.partner.reset(self.neighbors.len());
+            // The rebuild wrapped y into [0, Ly): the packed copies follow.
+            for (b, x) in self.bodies.iter_mut().zip(&self.particles.pos) {
+                b.pos = *x;
+            }
         }
         let t3 = Instant::now();
         let (s4, s5, bad) = self.forces(true);
@@ -389,7 +432,12 @@ impl World {
         }
         p.kinetic_energy()
             + pot
-            + super::forces::elastic_energy(p, &self.neighbors, &self.wall_hist, &self.env())
+            + super::forces::elastic_energy(
+                p,
+                &self.neighbors,
+                (&self.wall_hist, &self.wall_active),
+                &self.env(),
+            )
     }
 
     /// Unwrapped y of grain `i` (σ).
@@ -402,7 +450,9 @@ impl World {
         self.particles.heap_bytes()
             + self.neighbors.heap_bytes()
             + self.wall_hist.capacity() * std::mem::size_of::<[ContactHistory; 3]>()
-            + (self.slots.capacity() + self.row_sums.capacity()) * std::mem::size_of::<PairForce>()
+            + self.wall_active.capacity()
+            + self.bodies.capacity() * std::mem::size_of::<Body>()
+            + self.partner.heap_bytes()
     }
 
     /// A digest of positions, velocities and angular velocities (bitwise), for determinism

@@ -1,15 +1,17 @@
 //! Checkpoints of a run: the whole dynamic state of the [`World`] (grains, neighbour list with
-//! its contact histories, wall histories, per-pair forces, clock, overlap record) and of the
-//! runner, in the exact [`super::wire`] format, behind a header that names the scene it belongs
-//! to. Restoring rebuilds the static parts (species, coefficients, plate) from the scene and
+//! its contact histories and their live flags, wall histories, clock, overlap record) and of the runner, in the exact [`super::wire`] format, behind a header that names
+//! the scene it belongs to. Restoring rebuilds the static parts (species, coefficients, plate) from the scene and
 //! overwrites every dynamic field, so the continued run is bit-identical to an uninterrupted one.
 
 use crate::dem::neighbor::{ContactHistory, ListKind};
-use crate::dem::{Particles, World, forces::PairForce};
+use crate::dem::{Particles, World};
 use crate::run::wire::{Reader, Writer};
 
 /// First bytes of every checkpoint.
-pub const MAGIC: &str = "kinkseg checkpoint v1";
+/// v2: no predicted velocities and no per-pair forces (both are rewritten before they are
+/// read: the kick writes the one, the pair stage every touching pair's share of the other,
+/// and a pair not touching has a zero share); each history still carries its `active` flag.
+pub const MAGIC: &str = "kinkseg checkpoint v2";
 
 /// Why a checkpoint was refused.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -32,20 +34,22 @@ pub enum CheckpointError {
     },
 }
 
-fn hist(w: &mut Writer, h: &ContactHistory) {
+fn hist(w: &mut Writer, h: &ContactHistory, active: bool) {
     w.f64(h.xi.x);
     w.f64(h.xi.y);
     w.f64(h.xi.z);
     w.f64(h.gamma_n);
-    w.u64(u64::from(h.active));
+    w.u64(u64::from(active));
 }
 
-fn read_hist(r: &mut Reader) -> Option<ContactHistory> {
-    Some(ContactHistory {
-        xi: nalgebra::Vector3::new(r.f64()?, r.f64()?, r.f64()?),
-        gamma_n: r.f64()?,
-        active: r.u64()? == 1,
-    })
+fn read_hist(r: &mut Reader) -> Option<(ContactHistory, bool)> {
+    Some((
+        ContactHistory {
+            xi: nalgebra::Vector3::new(r.f64()?, r.f64()?, r.f64()?),
+            gamma_n: r.f64()?,
+        },
+        r.u64()? == 1,
+    ))
 }
 
 /// Writes the dynamic state of `world`.
@@ -53,15 +57,7 @@ pub fn write_world(w: &mut Writer, world: &World) {
     let p = &world.particles;
     w.f64(world.time);
     w.u64(world.steps);
-    for v in [
-        &p.pos,
-        &p.vel,
-        &p.omega,
-        &p.vel_pred,
-        &p.omega_pred,
-        &p.force,
-        &p.torque,
-    ] {
+    for v in [&p.pos, &p.vel, &p.omega, &p.force, &p.torque] {
         w.vecs(v);
     }
     for v in [&p.radius, &p.mass, &p.inv_mass, &p.inv_inertia] {
@@ -76,19 +72,17 @@ pub fn write_world(w: &mut Writer, world: &World) {
     w.ints(&n.j);
     w.ints(&n.shift);
     w.u64(n.contacts.len() as u64);
-    n.contacts.iter().for_each(|h| hist(w, h));
+    for (h, &a) in n.contacts.iter().zip(&n.active) {
+        hist(w, h, a);
+    }
     w.ints(&n.t_start);
-    w.ints(&n.t_entry);
+    w.ints(&n.t_pos);
     w.vecs(&n.pos_at_build);
     w.u64(n.builds);
     w.u64(world.wall_hist.len() as u64);
-    world.wall_hist.iter().flatten().for_each(|h| hist(w, h));
-    w.u64(world.slots.len() as u64);
-    for s in &world.slots {
-        for v in [s.force, s.n_cross_ft] {
-            w.f64(v.x);
-            w.f64(v.y);
-            w.f64(v.z);
+    for (hs, &bits) in world.wall_hist.iter().zip(&world.wall_active) {
+        for (k, h) in hs.iter().enumerate() {
+            hist(w, h, bits & (1 << k) != 0);
         }
     }
     match world.plate_now {
@@ -115,8 +109,6 @@ pub fn read_particles(r: &mut Reader) -> Result<(f64, u64, Particles), Checkpoin
         &mut p.pos,
         &mut p.vel,
         &mut p.omega,
-        &mut p.vel_pred,
-        &mut p.omega_pred,
         &mut p.force,
         &mut p.torque,
     ] {
@@ -136,8 +128,6 @@ pub fn read_particles(r: &mut Reader) -> Result<(f64, u64, Particles), Checkpoin
     let lens = [
         p.vel.len(),
         p.omega.len(),
-        p.vel_pred.len(),
-        p.omega_pred.len(),
         p.force.len(),
         p.torque.len(),
         p.radius.len(),
@@ -179,36 +169,30 @@ pub fn read_world(
     if k > r.remaining() / 40 {
         return Err(c("contacts"));
     }
-    nl.contacts = (0..k)
+    (nl.contacts, nl.active) = (0..k)
         .map(|_| read_hist(r))
-        .collect::<Option<_>>()
+        .collect::<Option<(Vec<_>, Vec<_>)>>()
         .ok_or(c("contacts"))?;
+    if nl.active.len() != nl.j.len() || nl.shift.len() != nl.j.len() {
+        return Err(c("list lengths"));
+    }
     nl.t_start = r.ints().ok_or(c("t_start"))?;
-    nl.t_entry = r.ints().ok_or(c("t_entry"))?;
+    nl.t_pos = r.ints().ok_or(c("t_pos"))?;
     nl.pos_at_build = r.vecs().ok_or(c("pos_at_build"))?;
     nl.builds = r.u64().ok_or(c("builds"))?;
     let k = r.u64().ok_or(c("wall histories"))? as usize;
     if k != n {
         return Err(c("wall histories"));
     }
-    world.wall_hist = (0..k)
-        .map(|_| Some([read_hist(r)?, read_hist(r)?, read_hist(r)?]))
-        .collect::<Option<_>>()
-        .ok_or(c("wall histories"))?;
-    let k = r.u64().ok_or(c("slots"))? as usize;
-    if k > r.remaining() / 48 {
-        return Err(c("slots"));
-    }
-    let mut v3 = || Some(nalgebra::Vector3::new(r.f64()?, r.f64()?, r.f64()?));
-    world.slots = (0..k)
+    (world.wall_hist, world.wall_active) = (0..k)
         .map(|_| {
-            Some(PairForce {
-                force: v3()?,
-                n_cross_ft: v3()?,
-            })
+            let (a, b, c) = (read_hist(r)?, read_hist(r)?, read_hist(r)?);
+            let bits = u8::from(a.1) | u8::from(b.1) << 1 | u8::from(c.1) << 2;
+            Some(([a.0, b.0, c.0], bits))
         })
-        .collect::<Option<_>>()
-        .ok_or(c("slots"))?;
+        .collect::<Option<(Vec<_>, Vec<_>)>>()
+        .ok_or(c("wall histories"))?;
+    world.partner.reset(nl.j.len());
     world.plate_now = match r.u64().ok_or(c("plate"))? {
         1 => Some((r.f64().ok_or(c("plate"))?, r.f64().ok_or(c("plate"))?)),
         _ => None,
@@ -218,5 +202,8 @@ pub fn read_world(
     let j = r.u64().ok_or(c("overlap"))?;
     world.overlap_now.j = (j != u64::MAX).then_some(j as usize);
     world.overlap_max = r.f64().ok_or(c("overlap"))?;
+    world
+        .refresh_table()
+        .map_err(|e| CheckpointError::Rebuild(e.to_string()))?;
     Ok(())
 }
