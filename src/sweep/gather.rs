@@ -305,7 +305,22 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
     let json = serde_json::to_string_pretty(&fj)?;
     write_atomic(&dir.join("fit.json"), |w| Ok(w.write_all(json.as_bytes())?))?;
     let plot = dir.join(&sweep.file.output.plot_png);
-    fig4_plot(&plot, &sweep.file.name, (&x, &y, &e), fit, sigma_m)?;
+    let mut footer = format!("{} of {} points", used.len(), sweep.points.len());
+    for status in ["failed", "unfinished", "missing", "unreadable", "ok"] {
+        // Short names (the index part) so that the line fits under the plot.
+        let names: Vec<&str> = fj
+            .points_not_used
+            .iter()
+            .filter(|n| n.status == status)
+            .map(|n| n.point.split('_').next().unwrap_or(&n.point))
+            .collect();
+        if !names.is_empty() {
+            let what = if status == "ok" { "no width" } else { status };
+            footer.push_str(&format!("; {what}: {}", names.join(", ")));
+        }
+    }
+    let title = (sweep.file.name.as_str(), footer.as_str());
+    fig4_plot(&plot, title, (&x, &y, &e), fit, sigma_m)?;
 
     println!(
         "gather {}: {} of {} points analysed",
@@ -337,7 +352,7 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
 
 fn fig4_plot(
     path: &Path,
-    name: &str,
+    (name, footer): (&str, &str),
     (x, y, e): (&[f64], &[f64], &[f64]),
     fit: Option<Line>,
     sigma_m: f64,
@@ -372,7 +387,11 @@ fn fig4_plot(
             ),
             None => format!("{name}: trapping-zone width (no fit)"),
         };
-        let mut c = ChartBuilder::on(&root)
+        let (main, foot) = root.split_vertically(h - 40);
+        let shown: String = footer.chars().take(150).collect();
+        foot.draw(&Text::new(shown, (12, 12), ("sans-serif", 12)))
+            .map_err(|e| anyhow!("{e}"))?;
+        let mut c = ChartBuilder::on(&main)
             .caption(caption, ("sans-serif", 17))
             .margin(12)
             .x_label_area_size(45)
