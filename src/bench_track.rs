@@ -215,7 +215,8 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
     let doc: toml::Table = toml::from_str(&toml_text)?;
     let t = doc["timings_s"].as_table().context("timings")?;
     let get = |k: &str| t[k].as_float().unwrap_or(0.0);
-    let locate_link = get("locate_and_profiles") + get("link") + get("resolve");
+    // trackpy's locate + link has no kink profiles: they are timed apart (in the whole run).
+    let locate_link = get("locate") + get("link") + get("resolve");
     let found = read_tracks(&out.join("tracks.csv"))?;
     let (recall, precision, rms, raft) = score(&truth, &found, args.frames);
     println!(
@@ -228,7 +229,9 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
     println!("|---|---|---|");
     for (name, s) in [
         ("read+decode", get("read")),
-        ("locate+kink profiles", get("locate_and_profiles")),
+        ("resolve (first frame)", get("resolve")),
+        ("locate", get("locate")),
+        ("kink profiles", get("kink_profiles")),
         ("link", get("link")),
         ("kinks", get("kinks")),
         ("write", get("write")),

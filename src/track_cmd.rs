@@ -288,9 +288,10 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     let t = &out.timings;
     let total = started.elapsed().as_secs_f64();
     println!(
-        "time: read {:.2} s, locate+profiles {:.2} s, link {:.2} s, kinks {:.2} s, write {:.2} s, total {:.2} s ({:.1} frames/s)",
+        "time: read {:.2} s, locate {:.2} s, kink profiles {:.2} s, link {:.2} s, kinks {:.2} s, write {:.2} s, total {:.2} s ({:.1} frames/s)",
         t.read_s,
         t.locate_s,
+        t.profiles_s,
         t.link_s,
         t.kinks_s,
         write_s,
@@ -346,7 +347,8 @@ struct CineToml {
 struct Timings {
     read: f64,
     resolve: f64,
-    locate_and_profiles: f64,
+    locate: f64,
+    kink_profiles: f64,
     link: f64,
     kinks: f64,
     write: f64,
@@ -407,7 +409,8 @@ fn track_toml(
         timings_s: Timings {
             read: t.read_s,
             resolve: t.resolve_s,
-            locate_and_profiles: t.locate_s,
+            locate: t.locate_s,
+            kink_profiles: t.profiles_s,
             link: t.link_s,
             kinks: t.kinks_s,
             write: write_s,

@@ -125,8 +125,15 @@ pub fn profile(frame: &Frame, p: &KinkParams, grains: &[(f64, f64)], radius: f64
     for r in 0..rows {
         for yy in r * by..(r + 1) * by {
             let line = &frame.pixels[yy * w..yy * w + cols * bx];
-            for (c, chunk) in line.chunks_exact(bx).enumerate() {
-                blocks[r * cols + c] += chunk.iter().sum::<f32>();
+            let out = &mut blocks[r * cols..(r + 1) * cols];
+            if bx == 2 {
+                for (o, pair) in out.iter_mut().zip(line.chunks_exact(2)) {
+                    *o += pair[0] + pair[1];
+                }
+            } else {
+                for (o, chunk) in out.iter_mut().zip(line.chunks_exact(bx)) {
+                    *o += chunk.iter().sum::<f32>();
+                }
             }
         }
     }
@@ -153,50 +160,73 @@ pub fn profile(frame: &Frame, p: &KinkParams, grains: &[(f64, f64)], radius: f64
     }
     let half = p.window / 2;
     let mut med = vec![f32::NAN; rows * cols];
-    let mut buf = Vec::with_capacity(p.window);
+    // Each window's values present, insertion-sorted as `total_cmp` keys (integers ordered as
+    // `f32::total_cmp` orders the floats): a handful per window, cheaper than a selection.
+    let key = |v: f32| {
+        let b = v.to_bits() as i32;
+        b ^ (((b >> 31) as u32) >> 1) as i32
+    };
+    let unkey = |k: i32| f32::from_bits((k ^ (((k >> 31) as u32) >> 1) as i32) as u32);
+    let mut buf: Vec<i32> = vec![0; 2 * half + 1];
     for r in 0..rows {
         let (lo, hi) = (
             r.saturating_sub(half),
             (r + half).min(rows.saturating_sub(1)),
         );
         for c in 0..cols {
-            buf.clear();
-            buf.extend(
-                (lo..=hi)
-                    .map(|rr| blocks[rr * cols + c])
-                    .filter(|v| !v.is_nan()),
-            );
-            if buf.is_empty() {
-                continue;
+            let mut n = 0;
+            for rr in lo..=hi {
+                let v = blocks[rr * cols + c];
+                if v.is_nan() {
+                    continue;
+                }
+                let k = key(v);
+                let mut i = n;
+                while i > 0 && buf[i - 1] > k {
+                    buf[i] = buf[i - 1];
+                    i -= 1;
+                }
+                buf[i] = k;
+                n += 1;
             }
-            let m = buf.len() / 2;
-            buf.select_nth_unstable_by(m, |a, b| a.total_cmp(b));
-            med[r * cols + c] = buf[m];
+            if n > 0 {
+                med[r * cols + c] = unkey(buf[n / 2]);
+            }
         }
     }
-    // Smooth along x (normalised over the values present).
+    // Smooth along x (normalised over the values present): the values (0 where absent) and
+    // the presence (1 or 0) are correlated with the kernel one tap at a time over the row.
     let sigma = p.smooth_px / bx as f64;
     if sigma > 0.3 {
         let k = crate::locate::preprocess::gaussian_kernel(sigma);
         let kr = k.len() / 2;
         let mut out = vec![f32::NAN; rows * cols];
+        let (mut val, mut has) = (vec![0.0f32; cols + 2 * kr], vec![0.0f32; cols + 2 * kr]);
+        let (mut s, mut ws) = (vec![0.0f32; cols], vec![0.0f32; cols]);
         for r in 0..rows {
+            let row = &med[r * cols..(r + 1) * cols];
+            for (c, &v) in row.iter().enumerate() {
+                let present = !v.is_nan();
+                val[kr + c] = if present { v } else { 0.0 };
+                has[kr + c] = if present { 1.0 } else { 0.0 };
+            }
+            s.iter_mut().for_each(|x| *x = 0.0);
+            ws.iter_mut().for_each(|x| *x = 0.0);
+            for (i, &kv) in k.iter().enumerate() {
+                for ((a, b), (&v, &hv)) in s
+                    .iter_mut()
+                    .zip(ws.iter_mut())
+                    .zip(val[i..i + cols].iter().zip(&has[i..i + cols]))
+                {
+                    *a += kv * v;
+                    *b += kv * hv;
+                }
+            }
+            let o = &mut out[r * cols..(r + 1) * cols];
             for c in 0..cols {
-                if med[r * cols + c].is_nan() {
-                    continue;
+                if !row[c].is_nan() {
+                    o[c] = s[c] / ws[c];
                 }
-                let (mut s, mut ws) = (0.0f32, 0.0f32);
-                for (i, &kv) in k.iter().enumerate() {
-                    let cc = c as isize + i as isize - kr as isize;
-                    if cc >= 0 && (cc as usize) < cols {
-                        let v = med[r * cols + cc as usize];
-                        if !v.is_nan() {
-                            s += kv * v;
-                            ws += kv;
-                        }
-                    }
-                }
-                out[r * cols + c] = s / ws;
             }
         }
         med = out;

@@ -4,8 +4,8 @@
 //! 1. **read**: the next batch of frames (decoded in parallel where the input allows);
 //! 2. on the first good frame only, **resolve** the automatic parameters (diameter, invert,
 //!    minmass; [`crate::locate::estimate`]) so that every frame uses the same, reported ones;
-//! 3. **locate** + kink **profile**, in parallel over the batch's frames (rayon; results kept in
-//!    frame order, so the output is identical for any thread count);
+//! 3. **locate**, then the kink **profiles**, each in parallel over the batch's frames (rayon;
+//!    results kept in frame order, so the output is identical for any thread count);
 //! 4. **link** the batch's features in frame order (streaming [`Linker`]);
 //! 5. **kinks**: detect (optionally on the difference with the frame `period_frames` earlier)
 //!    and give ids ([`KinkTracker`]);
@@ -143,8 +143,10 @@ pub struct Timings {
     pub read_s: f64,
     /// Resolving automatic parameters.
     pub resolve_s: f64,
-    /// Locate and kink profiles (parallel).
+    /// Locate (parallel).
     pub locate_s: f64,
+    /// Kink profiles (parallel).
+    pub profiles_s: f64,
     /// Linking.
     pub link_s: f64,
     /// Kink detection and ids.
@@ -295,21 +297,28 @@ pub fn track(
         };
         let t = Instant::now();
         let kp = &cfg.kinks;
-        let located: Vec<Option<(Features, Option<Profile>)>> = frames
+        // Locate, then the kink profiles (which mask the located grains), each parallel over
+        // the batch and timed apart (trackpy's locate has no kink profiles to compare with).
+        let feats: Vec<Option<Features>> = frames
             .par_iter()
-            .map(|f| {
-                f.as_ref().map(|f| {
-                    let feat = locate(f, &params);
-                    let grains: Vec<(f64, f64)> =
-                        feat.y.iter().copied().zip(feat.x.iter().copied()).collect();
-                    let prof = kp
-                        .enabled
-                        .then(|| profile(f, kp, &grains, 0.5 * params.diameter));
-                    (feat, prof)
-                })
-            })
+            .map(|f| f.as_ref().map(|f| locate(f, &params)))
             .collect();
         out.timings.locate_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let located: Vec<Option<(Features, Option<Profile>)>> = frames
+            .par_iter()
+            .zip(feats)
+            .map(|(f, feat)| {
+                let (f, feat) = (f.as_ref()?, feat?);
+                let grains: Vec<(f64, f64)> =
+                    feat.y.iter().copied().zip(feat.x.iter().copied()).collect();
+                let prof = kp
+                    .enabled
+                    .then(|| profile(f, kp, &grains, 0.5 * params.diameter));
+                Some((feat, prof))
+            })
+            .collect();
+        out.timings.profiles_s += t.elapsed().as_secs_f64();
         for ((number, frame), loc) in numbers.iter().zip(&frames).zip(located) {
             let this_slot = slot;
             slot += 1;
