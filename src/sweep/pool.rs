@@ -119,7 +119,8 @@ pub fn run_point(dir: &Path, index: usize, threads: Option<usize>) -> anyhow::Re
         Ok(())
     })();
     if let Err(e) = &result {
-        let text = format!("{e:#}\n");
+        // Paths relative to the sweep folder, so that sweep.csv names no machine's folders.
+        let text = format!("{e:#}\n").replace(&format!("{}/", dir.display()), "DIR/");
         write_atomic(&marker, |w| Ok(w.write_all(text.as_bytes())?))?;
     }
     result.with_context(|| format!("sweep point {} ({})", p.name, dir.display()))
