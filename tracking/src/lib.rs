@@ -23,9 +23,9 @@
 //! | case | centroid | radial | fit |
 //! |---|---|---|---|
 //! | isolated, clean: RMS | 0.97 px (edge grains pull it) | 0.014 px | 0.0014 px |
-//! | isolated, grainy + noisy + glass highlight: RMS | 1.31 px | 0.76 px | 0.076 px |
+//! | isolated, grainy + noisy + glass highlight: RMS | 1.31 px | 0.74 px | 0.072 px |
 //! | rafts of touching grains, grainy + noisy: recall / RMS | 1.00 / 1.7 px | 1.00 / 1.3 px | 1.00 / 0.14 px |
-//! | highlight's pull on the centre (mean shift) | 0.74 px | — | 0.007 px |
+//! | highlight's pull on the centre (mean shift) | 0.74 px | — | 0.015 px |
 //!
 //! so `fit` is the default; `centroid` exists for trackpy compatibility (with trackpy's own
 //! parameters it reproduces trackpy 0.7's features to 3 × 10⁻⁴ px and its trajectories).
@@ -37,9 +37,10 @@
 //! raft grains change id; without highlights 100 % and no id switch).
 //!
 //! Speed (`kinkseg bench track`, 1024×1024, 300 grains of 16 px, 2 threads): detection runs on
-//! 2 × 2 binned pixels for grains of 10 px and more; the robust fit is then most of the cost.
-//! Measured against trackpy 0.7 (numba) on the same frames, kinkseg is about 2× faster, not the
-//! 10× the issue targets (README has the table).
+//! 2 × 2 binned pixels for grains of 10 px and more, the robust fit in f32 over 8 lanes
+//! ([`locate::disk_fit`]); the two are now about equal shares of locate. Measured against
+//! trackpy 0.7 (numba) on the same frames, locate + link is about 6× faster, not the 10× the
+//! issue targets (README has the table and the command).
 
 // Numerical kernels index several arrays in step; index loops read clearer there.
 #![allow(clippy::needless_range_loop)]
