@@ -331,7 +331,7 @@ pub fn write_outputs(
         "kink_length_m": p.kink_length_m,
         "grains": r.grains.len(),
         "final_states": {"trapped": count(State::Trapped), "approaching": count(State::Approaching), "diffusing": count(State::Diffusing), "leaked": count(State::Leaked)},
-        "trapped_at_start": r.per_frame.first().map_or(0, |f| f.1),
+        "trapped_at_start": r.per_frame.iter().find(|f| f.2.is_finite()).map_or(0, |f| f.1),
         "trapped_at_end": last,
         "trapped_per_length_per_m": nan_null(r.trapped_per_length_per_m.0),
         "trapped_per_length_err_per_m": nan_null(r.trapped_per_length_per_m.1),

@@ -320,6 +320,10 @@ pub fn analyse(
             let distance_m: Vec<f64> = (0..tr.frame.len())
                 .map(|i| kink_distance(lines_of(tr.frame[i]), tr.x[i], tr.y[i], p.period_y_m))
                 .collect();
+            // Points before the grain's first frame with a kink line say nothing about its
+            // state (a simulation's detector needs 2T to see the kink): they are dropped.
+            let first = distance_m.iter().position(|d| d.is_finite()).unwrap_or(0);
+            let (t_s, distance_m) = (t_s[first..].to_vec(), distance_m[first..].to_vec());
             let abs: Vec<f64> = distance_m.iter().map(|d| d.abs()).collect();
             let radial_speed_m_s = (0..abs.len())
                 .map(|i| local_slope(&t_s, &abs, i, p.half_window))
@@ -328,8 +332,8 @@ pub fn analyse(
                 id: tr.id,
                 state: vec![State::Diffusing; t_s.len()],
                 t_s,
-                x_m: tr.x.clone(),
-                y_m: tr.y.clone(),
+                x_m: tr.x[first..].to_vec(),
+                y_m: tr.y[first..].to_vec(),
                 distance_m,
                 radial_speed_m_s,
                 time_to_trap_s: None,
