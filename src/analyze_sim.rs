@@ -448,6 +448,13 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         "wrote {}/analysis: analysis.json, u_field.png, u2_profile.png, u2_profile.csv",
         dir.display()
     );
+    if !large.is_empty() {
+        // The large grains' trapping by the rules used on tracked video (kinkseg compare).
+        crate::compare_cmd::sim_trapping(dir)?;
+        let out = dir.join("analysis/trapping");
+        let text = std::fs::read_to_string(out.join("analysis.json"))?;
+        crate::analyze_track::print_summary(&serde_json::from_str(&text)?, &out);
+    }
     Ok(())
 }
 

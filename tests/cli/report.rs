@@ -144,3 +144,36 @@ fn analyze_and_compare_refuse_bad_folders() {
         text(&out)
     );
 }
+
+/// The paper's trapping in the `demo` scene (a kinked bidisperse layer, 90 T): its large grains
+/// end nearer the kink than they started, and more of them are trapped at the end than at the
+/// first strobe with a kink line. Slow (2 minutes idle in release):
+/// `cargo test --release --test cli -- --ignored demo_scene_traps`.
+#[test]
+#[ignore]
+fn demo_scene_traps_its_large_grains() {
+    let dir = scratch("demo-traps");
+    let out = kinkseg(&dir, &["simulate", "--scene", "demo", "--out", "s"]);
+    assert!(out.status.success(), "{}", text(&out));
+    let out = kinkseg(&dir, &["analyze", "s", "--skip", "2"]);
+    assert!(out.status.success(), "{}", text(&out));
+    let read = |p: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(p)).unwrap()).unwrap()
+    };
+    let a = read("s/analysis/analysis.json");
+    let t = read("s/analysis/trapping/analysis.json");
+    let (d0, d1) = (
+        a["large_mean_distance_start_m"].as_f64().unwrap(),
+        a["large_mean_distance_end_m"].as_f64().unwrap(),
+    );
+    let (n0, n1) = (
+        t["trapped_at_start"].as_u64().unwrap(),
+        t["trapped_at_end"].as_u64().unwrap(),
+    );
+    eprintln!("mean distance {d0:.2e} → {d1:.2e} m; trapped {n0} → {n1}");
+    assert!(d1 < d0, "the large grains did not end nearer the kink");
+    assert!(
+        n1 > n0,
+        "no more grains trapped at the end than at the start"
+    );
+}
