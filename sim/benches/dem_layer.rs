@@ -60,8 +60,24 @@ fn main() {
             let (rate, w) = pool.install(|| {
                 let mut w = scene.driven_world(start.clone(), scheme).expect("world");
                 let (t0, c0) = (Instant::now(), cpu_seconds());
-                w.run_steps(steps).expect("runs");
+                // Stepped in pieces of 100 to sample the list: entries and pairs in contact.
+                let (mut entries, mut touching, mut samples) = (0usize, 0usize, 0usize);
+                let mut done = 0;
+                while done < steps {
+                    let k = 100.min(steps - done);
+                    w.run_steps(k).expect("runs");
+                    done += k;
+                    entries += w.neighbors.len();
+                    touching += w.neighbors.active.iter().filter(|a| **a).count();
+                    samples += 1;
+                }
                 let (s, c) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
+                let per = |x: usize| x as f64 / (samples.max(1) * w.particles.len()) as f64;
+                eprintln!(
+                    "mean per grain: {:.2} listed pairs, {:.2} in contact",
+                    per(entries),
+                    per(touching)
+                );
                 let ps = w.particles.len() as f64 * steps as f64;
                 ((ps / s, ps / c), w)
             });

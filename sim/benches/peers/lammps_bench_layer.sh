@@ -7,29 +7,34 @@
 #
 # CYCLES: drive cycles to run (default 1; one cycle = 34,830 steps). CORES (default 1): also
 # compare kinkseg on CORES threads against LAMMPS on CORES MPI ranks. REPEATS (environment,
-# default 3): each code runs that many times, interleaved, and the best rate counts (shared
-# machines are noisy; best-of-N is the least disturbed run).
+# default 5): each code runs that many times, interleaved (kinkseg, LAMMPS, kinkseg, ...), and
+# the median rate of each counts (shared machines are noisy; interleaving exposes both codes to
+# the same load, the median ignores the odd disturbed run; each run's rates and the load
+# average are printed to stderr).
 # Installs LAMMPS with apt-get if `lmp` is missing. Both codes start from the same settled start
 # (written by `kinkseg bench dem --write-lammps`, never timed) with every grain moving with the
 # plate. LAMMPS: pair_style gran/hooke/history (the pair's k_n, γ_n), sidewalls as wall/gran and
 # the plate as wall/gran/region on a moving plane (the walls' k = 2 k_pair so that e, t_c are the
 # same as grain-grain, as in kinkseg). One known difference: LAMMPS caps friction at μ|F_n|,
 # kinkseg at μ max(F_n, 0) (no friction in tension); the cost is the same.
-# Prints each code's particle-steps/s and, as the last line, the per-core ratio(s).
+# Prints each code's median particle-steps/s and, as the last line, the per-core ratio(s) of
+# the medians.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 cycles="${1:-1}"
 cores="${2:-1}"
-repeats="${REPEATS:-3}"
+repeats="${REPEATS:-5}"
 
 if ! command -v lmp >/dev/null 2>&1; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq lammps
 fi
 cargo build --release --bin kinkseg >&2
-kbin=target/release/kinkseg
-dir=target/lammps-bench
+tdir="${CARGO_TARGET_DIR:-target}"
+kbin="$tdir/release/kinkseg"
+dir="$tdir/lammps-bench"
 mkdir -p "$dir"
+dir="$(cd "$dir" && pwd)"
 "$kbin" bench dem --scene bench-layer --cycles "$cycles" --write-lammps "$dir" >&2
 
 cat > "$dir/in.bench" <<'LMP'
@@ -81,21 +86,21 @@ echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -
 echo "LAMMPS: $(lmp -h | grep -m1 'Large-scale' | sed 's/.*Simulator - //')"
 echo "kinkseg: $("$kbin" --version)"
 echo "scene bench-layer: $grains grains, $steps steps ($cycles cycles)"
-max() { awk -v a="$1" -v b="$2" 'BEGIN { print (a > b ? a : b) }'; }
-best() {  # $1 = cores: best of $repeats interleaved runs of each; prints "kinkseg lammps"
-  local bk=0 bl=0 k l r
+median() { tr ' ' '\n' | sed '/^$/d' | sort -g | awk '{ v[NR] = $1 } END { print (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }'; }
+best() {  # $1 = cores: medians of $repeats interleaved runs of each; prints "kinkseg lammps"
+  local ks="" ls="" k l r
   for r in $(seq 1 "$repeats"); do
     k=$(kinkseg_rate "$1")
     l=$(lammps_rate "$1")
-    echo "  run $r on $1 core(s): kinkseg $k, LAMMPS $l (load $(cut -d' ' -f1 /proc/loadavg))" >&2
-    bk=$(max "$bk" "$k")
-    bl=$(max "$bl" "$l")
+    echo "  run $r on $1 core(s): kinkseg $k, LAMMPS $l, ratio $(awk -v a="$k" -v b="$l" 'BEGIN { printf "%.2f", a / b }') (load $(cut -d' ' -f1 /proc/loadavg))" >&2
+    ks="$ks $k"
+    ls="$ls $l"
   done
-  echo "$bk $bl"
+  echo "$(echo "$ks" | median) $(echo "$ls" | median)"
 }
 read -r k1 l1 < <(best 1)
-echo "kinkseg 1 thread: particle_steps_per_s=$k1"
-echo "LAMMPS  1 rank:   particle_steps_per_s=$l1"
+echo "kinkseg 1 thread: particle_steps_per_s=$k1 (median of $repeats)"
+echo "LAMMPS  1 rank:   particle_steps_per_s=$l1 (median of $repeats)"
 line="ratio_per_core_1=$(awk -v a="$k1" -v b="$l1" 'BEGIN { printf "%.2f", a / b }')"
 if [ "$cores" -gt 1 ]; then
   read -r kn ln < <(best "$cores")

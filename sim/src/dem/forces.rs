@@ -1,22 +1,27 @@
 //! Force evaluation: the per-species-pair coefficient table, the pair interaction kernel, and
 //! the two deterministic parallel schemes (DESIGN §5.2). Reduced units.
 //!
-//! - [`ForceScheme::HalfList`]: each pair once (half list). Pass 1, parallel over rows, writes
-//!   each entry's force and n × F_t into its own slot; pass 2, parallel over grains, sums a
-//!   grain's own row then its transposed entries, in entry order. No atomics, no per-thread
-//!   buffers: the sums' order is fixed by the list, not by the threads.
+//! - [`ForceScheme::HalfList`]: each pair once (half list). Pass 1, parallel over fixed row
+//!   blocks, sums each grain's own row into its force and torque Vecs and writes each entry's
+//!   share for its partner j (force and n × F_t) into [`PartnerSlots`], laid out in transposed
+//!   order; pass 2, parallel over grains, adds a grain's partner shares (one contiguous run, in
+//!   entry order), walls and gravity, and kicks it. No atomic read-modify-write, no per-thread
+//!   buffers: each sum's order is fixed by the list, not by the threads.
 //! - [`ForceScheme::Gather`]: each pair twice (full list), each grain summing its row. The two
 //!   evaluations of a pair are exact mirror images in IEEE arithmetic (every step of the kernel
 //!   is antisymmetric under i ↔ j), so Newton's third law holds bitwise.
 //!
-//! Both are bit-identical for any thread count. Chosen by measurement: on `bench-layer`
-//! (3,200 grains, 1 thread, best of 3, `cargo bench -p kinkseg-sim --bench dem_layer --
-//! bench-layer 0.1 1 half,gather`, 2-core Xeon shared with other builds, load ≈ 5) the half
-//! list ran 10.8 M particle-steps/s and the gather 9.0 M: [`ForceScheme::HalfList`] is the
-//! default. (Cell colouring would also compute each pair once, but needs grains sorted by
-//! cell and slabs written from two threads' ranges; not built.)
+//! Both are bit-identical for any thread count. The kernels read each grain's packed
+//! [`Body`] (two cache lines) and one byte of live flag per listed pair; the 32-byte history
+//! and the partner share are touched only for pairs in contact (a pair that stops touching
+//! zeroes its share once). Chosen by measurement: the half list ran 10.8 M particle-steps/s and
+//! the gather 9.0 M on `bench-layer` (1 thread, `cargo bench -p kinkseg-sim --bench dem_layer
+//! -- bench-layer 0.1 1 half,gather`, before the packed layout): [`ForceScheme::HalfList`] is
+//! the default. (Cell colouring would also compute each pair once, but needs grains sorted by
+//! cell; not built: the packings number grains layer by layer, row by row, which keeps
+//! neighbours close in memory.)
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -138,10 +143,15 @@ pub struct PairForce {
 /// gather stage reads them after the pair stage has joined. Invariant: an entry not touching
 /// holds zero, so the gather sums every share without looking at flags (`reset` at each
 /// rebuild, and a pair that stops touching writes its zero).
+/// Beside the shares, one flag per grain: some share of its was written this evaluation (set
+/// by the pair stage, read and cleared by the gather), so that a grain with no pair in contact
+/// (most grains while the layer flies) skips its run of zeros.
 #[derive(Debug, Default)]
 pub struct PartnerSlots {
     /// Six f64 bit patterns per entry: force on i (j gets −force), then n × F_t.
     bits: Vec<AtomicU64>,
+    /// Per grain: a share was written since the last gather.
+    any: Vec<AtomicBool>,
 }
 
 impl Clone for PartnerSlots {
@@ -152,15 +162,22 @@ impl Clone for PartnerSlots {
                 .iter()
                 .map(|b| AtomicU64::new(b.load(Ordering::Relaxed)))
                 .collect(),
+            any: self
+                .any
+                .iter()
+                .map(|b| AtomicBool::new(b.load(Ordering::Relaxed)))
+                .collect(),
         }
     }
 }
 
 impl PartnerSlots {
-    /// Zero shares for `entries` entries.
-    pub fn reset(&mut self, entries: usize) {
+    /// Zero shares for `entries` entries and no flag for `grains` grains.
+    pub fn reset(&mut self, entries: usize, grains: usize) {
         self.bits.clear();
         self.bits.resize_with(6 * entries, || AtomicU64::new(0));
+        self.any.clear();
+        self.any.resize_with(grains, || AtomicBool::new(false));
     }
 
     /// Number of entries.
@@ -175,11 +192,13 @@ impl PartnerSlots {
 
     /// Bytes held.
     pub fn heap_bytes(&self) -> usize {
-        self.bits.capacity() * 8
+        self.bits.capacity() * 8 + self.any.capacity()
     }
 
+    /// Writes the share of transposed position `t` (grain j's) and flags grain j.
     #[inline(always)]
-    fn store(&self, t: usize, f: &PairForce) {
+    fn store(&self, (t, j): (usize, usize), f: &PairForce) {
+        self.any[j].store(true, Ordering::Relaxed);
         let b = &self.bits[6 * t..6 * t + 6];
         let v = [
             f.force.x,
@@ -194,10 +213,21 @@ impl PartnerSlots {
         }
     }
 
-    /// The shares of transposed positions `t0..t1` summed in order into (force, n × F_t):
-    /// force −= share, n × F_t += share.
+    /// Grain j's shares (transposed positions `t0..t1`) summed in order into (force, n × F_t):
+    /// force −= share, n × F_t += share; skipped when none was written (all zero); clears the
+    /// flag.
     #[inline(always)]
-    fn sum_into(&self, (t0, t1): (usize, usize), f: &mut Vector3<f64>, nx: &mut Vector3<f64>) {
+    fn sum_into(
+        &self,
+        (j, t0, t1): (usize, usize, usize),
+        f: &mut Vector3<f64>,
+        nx: &mut Vector3<f64>,
+    ) {
+        // A load and a store, not a swap: only the gather's task for j touches the flag now.
+        if !self.any[j].load(Ordering::Relaxed) {
+            return;
+        }
+        self.any[j].store(false, Ordering::Relaxed);
         for b in self.bits[6 * t0..6 * t1].chunks_exact(6) {
             let g = |k: usize| f64::from_bits(b[k].load(Ordering::Relaxed));
             *f -= Vector3::new(g(0), g(1), g(2));
@@ -347,9 +377,9 @@ pub fn pair_pass_half(
                             }
                             sum.force += f.force;
                             sum.n_cross_ft += f.n_cross_ft;
-                            partner.store(tp as usize, &f);
+                            partner.store((tp as usize, j), &f);
                         }
-                        None if was => partner.store(tp as usize, &PairForce::default()),
+                        None if was => partner.store((tp as usize, j), &PairForce::default()),
                         None => {}
                     }
                 }
@@ -435,7 +465,8 @@ pub fn gather_half(
                 let i = base + k;
                 let (b, s) = (&bs[k], sp[k] as usize);
                 let (mut fi, mut nxft) = (f[k], tq[k]);
-                partner.sum_into((ts[k] as usize, ts[k + 1] as usize), &mut fi, &mut nxft);
+                let run = (i, ts[k] as usize, ts[k + 1] as usize);
+                partner.sum_into(run, &mut fi, &mut nxft);
                 let mut ti = -(nxft * b.radius);
                 if wa[k] != 0 || near_wall(env, &b.pos, b.radius) {
                     let g = GrainKin::of(b);

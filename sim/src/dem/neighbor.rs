@@ -215,39 +215,50 @@ pub fn rebuild(list: &mut NeighborList, p: &mut Particles, ly: f64) {
     let full = list.kind == ListKind::Full;
     let n = p.len();
     let pp: &Particles = p;
-    let blocks: Vec<(Vec<u32>, Vec<u32>, Vec<i8>)> = (0..n.div_ceil(BLOCK))
+    let old: &NeighborList = list;
+    // Rows in fixed blocks, each with its histories carried over from the old list (a merge
+    // per row: rows are sorted by j), concatenated in block order.
+    let blocks: Vec<Block> = (0..n.div_ceil(BLOCK))
         .into_par_iter()
         .map(|b| {
-            let (mut lens, mut js, mut sh) = (Vec::new(), Vec::new(), Vec::new());
+            let mut out = Block::default();
             let mut row: Vec<(u32, i8)> = Vec::new();
             for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
                 row.clear();
                 collect_row(pp, &grid, ly, skin, full, i, &mut row);
                 row.sort_unstable_by_key(|e| e.0);
-                lens.push(row.len() as u32);
-                js.extend(row.iter().map(|e| e.0));
-                sh.extend(row.iter().map(|e| e.1));
+                out.lens.push(row.len() as u32);
+                carry_row(old, i, &row, &mut out);
+                out.js.extend(row.iter().map(|e| e.0));
+                out.shift.extend(row.iter().map(|e| e.1));
             }
-            (lens, js, sh)
+            out
         })
         .collect();
     let mut start = Vec::with_capacity(n + 1);
     start.push(0u32);
-    let total: usize = blocks.iter().map(|b| b.1.len()).sum();
-    let (mut js, mut shift) = (Vec::with_capacity(total), Vec::with_capacity(total));
-    for (lens, bj, bs) in blocks {
-        for l in lens {
+    let total: usize = blocks.iter().map(|b| b.js.len()).sum();
+    let mut cat = Block {
+        lens: Vec::new(),
+        js: Vec::with_capacity(total),
+        shift: Vec::with_capacity(total),
+        contacts: Vec::with_capacity(total),
+        active: Vec::with_capacity(total),
+    };
+    for b in blocks {
+        for l in b.lens {
             start.push(start.last().unwrap() + l);
         }
-        js.extend(bj);
-        shift.extend(bs);
+        cat.js.extend(b.js);
+        cat.shift.extend(b.shift);
+        cat.contacts.extend(b.contacts);
+        cat.active.extend(b.active);
     }
-    let (contacts, active) = carry_history(list, &start, &js);
     list.start = start;
-    list.j = js;
-    list.shift = shift;
-    list.contacts = contacts;
-    list.active = active;
+    list.j = cat.js;
+    list.shift = cat.shift;
+    list.contacts = cat.contacts;
+    list.active = cat.active;
     if full {
         list.t_start.clear();
         list.t_pos.clear();
@@ -297,33 +308,36 @@ fn collect_row(
     }
 }
 
-/// New histories: each entry takes its old history if the pair was listed before (rows are
-/// sorted by j, so a merge per row).
-fn carry_history(
-    old: &NeighborList,
-    start: &[u32],
-    js: &[u32],
-) -> (Vec<ContactHistory>, Vec<bool>) {
-    let mut out = vec![ContactHistory::default(); js.len()];
-    let mut active = vec![false; js.len()];
-    let old_rows = old.start.len() - 1;
-    for i in 0..start.len() - 1 {
-        if i >= old_rows {
-            break;
+/// One block of rows of a rebuild.
+#[derive(Default)]
+struct Block {
+    lens: Vec<u32>,
+    js: Vec<u32>,
+    shift: Vec<i8>,
+    contacts: Vec<ContactHistory>,
+    active: Vec<bool>,
+}
+
+/// Appends row i's histories to `out`: each entry takes its old history if the pair was listed
+/// and touching before (rows are sorted by j, so a merge).
+fn carry_row(old: &NeighborList, i: usize, row: &[(u32, i8)], out: &mut Block) {
+    let (mut k, ke) = if i + 1 < old.start.len() {
+        (old.start[i] as usize, old.start[i + 1] as usize)
+    } else {
+        (0, 0)
+    };
+    for &(j, _) in row {
+        while k < ke && old.j[k] < j {
+            k += 1;
         }
-        let (a, b) = (start[i] as usize, start[i + 1] as usize);
-        let (mut k, ke) = (old.start[i] as usize, old.start[i + 1] as usize);
-        for e in a..b {
-            while k < ke && old.j[k] < js[e] {
-                k += 1;
-            }
-            if k < ke && old.j[k] == js[e] && old.active[k] {
-                out[e] = old.contacts[k];
-                active[e] = true;
-            }
+        if k < ke && old.j[k] == j && old.active[k] {
+            out.contacts.push(old.contacts[k]);
+            out.active.push(true);
+        } else {
+            out.contacts.push(ContactHistory::default());
+            out.active.push(false);
         }
     }
-    (out, active)
 }
 
 fn transpose(list: &mut NeighborList, n: usize) {

@@ -225,7 +225,7 @@ impl World {
             timings: StageTimes::default(),
         };
         rebuild(&mut w.neighbors, &mut w.particles, w.config.ly);
-        w.partner.reset(w.neighbors.len());
+        w.partner.reset(w.neighbors.len(), w.particles.len());
         // At the start the velocities are exact: the dashpots' prediction is the velocity.
         integrate::bodies_at_rest(&w.particles, &w.table, &mut w.bodies);
         let _ = w.forces(false);
@@ -371,7 +371,8 @@ impl World {
         let t2 = Instant::now();
         if exceeds_skin(&self.neighbors, disp) {
             rebuild(&mut self.neighbors, &mut self.particles, self.config.ly);
-            self.partner.reset(self.neighbors.len());
+            self.partner
+                .reset(self.neighbors.len(), self.particles.len());
             // The rebuild wrapped y into [0, Ly): the packed copies follow.
             for (b, x) in self.bodies.iter_mut().zip(&self.particles.pos) {
                 b.pos = *x;

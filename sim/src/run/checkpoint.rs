@@ -192,7 +192,7 @@ pub fn read_world(
         })
         .collect::<Option<(Vec<_>, Vec<_>)>>()
         .ok_or(c("wall histories"))?;
-    world.partner.reset(nl.j.len());
+    world.partner.reset(nl.j.len(), n);
     world.plate_now = match r.u64().ok_or(c("plate"))? {
         1 => Some((r.f64().ok_or(c("plate"))?, r.f64().ok_or(c("plate"))?)),
         _ => None,
