@@ -205,6 +205,8 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
         format: crate::track_cmd::FormatArg::Csv,
         overlay: None,
         kink_period: 0,
+        kink_periods: 2,
+        kink_min_contrast: 5.0,
         no_kinks: false,
         threads: Some(threads),
     };

@@ -109,6 +109,14 @@ pub struct TrackArgs {
     /// Frames per drive period T: kinks from the change over one period (0: brightness only).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub kink_period: usize,
+    /// With --kink-period N: demodulate the f/2 alternation over this many periods (≥ 2; 2 is
+    /// the plain difference). More periods: more contrast against the grains' texture.
+    #[arg(long, default_value_t = 2, value_name = "M")]
+    pub kink_periods: usize,
+    /// Least domain contrast for a kink, in within-domain standard deviations of the profile
+    /// (pure noise gives about 2.7; lower finds weaker kinks and more false ones).
+    #[arg(long, default_value_t = 5.0, value_name = "C")]
+    pub kink_min_contrast: f64,
     /// Do not look for kinks.
     #[arg(long)]
     pub no_kinks: bool,
@@ -149,6 +157,8 @@ impl TrackArgs {
             min_length: self.min_length,
             kinks: KinkParams {
                 period_frames: self.kink_period,
+                periods: self.kink_periods,
+                min_contrast: self.kink_min_contrast,
                 enabled: !self.no_kinks,
                 ..KinkParams::default()
             },

@@ -8,7 +8,9 @@
 //!    to large grains that cover part of the window), smoothed along x by a Gaussian of
 //!    `smooth_px`;
 //! 2. with `period_frames` = N > 0 the profile used is this frame's minus the one N frames
-//!    earlier (the sign of the change tells the domains apart, independent of illumination);
+//!    earlier (the sign of the change tells the domains apart, independent of illumination),
+//!    or, with `periods` = M > 2, the f/2 demodulation over M periods (contrast against the
+//!    grains' texture grows as √M);
 //! 3. [`detect`]: the profile values split into two classes by Otsu's threshold; the split is
 //!    accepted as two domains only when the class means differ by more than `min_contrast`
 //!    within-class standard deviations. Each profile row is scanned for crossings of the
@@ -47,6 +49,12 @@ pub struct KinkParams {
     pub search_px: f64,
     /// Frames per drive period T for the difference method (0: brightness only).
     pub period_frames: usize,
+    /// With `period_frames` = N > 0: the profile used is the f/2 demodulation over this many
+    /// periods M ≥ 2, Σ_{j<M} (−1)^j P(k − jN) / M (M = 2: this frame minus the one a period
+    /// earlier). The grains' texture changes from period to period while the domains swap, so
+    /// the domain contrast grows as √M against the texture (a moving kink is blurred by its
+    /// displacement over M periods).
+    pub periods: usize,
     /// Detect kinks at all.
     pub enabled: bool,
 }
@@ -63,6 +71,7 @@ impl Default for KinkParams {
             max_step_px: 8.0,
             search_px: 40.0,
             period_frames: 0,
+            periods: 2,
             enabled: true,
         }
     }
@@ -91,6 +100,22 @@ impl Profile {
             *a -= b;
         }
         p
+    }
+    /// The f/2 demodulation Σ_j (−1)^j P_j / M of profiles one period apart, newest first.
+    pub fn demodulate(newest_first: &[&Profile]) -> Option<Profile> {
+        let first = newest_first.first()?;
+        let mut p = (*first).clone();
+        let m = newest_first.len() as f32;
+        for (j, q) in newest_first.iter().enumerate().skip(1) {
+            let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+            for (a, b) in p.v.iter_mut().zip(&q.v) {
+                *a += sign * b;
+            }
+        }
+        for a in &mut p.v {
+            *a /= m;
+        }
+        Some(p)
     }
     /// x (px) of the centre of block column `c` (fractional allowed).
     fn x_of(&self, c: f64) -> f64 {
@@ -357,6 +382,10 @@ pub fn detect(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
     if hi - lo < p.min_contrast * sw.max(1e-12) {
         return Vec::new();
     }
+    // A demodulated profile is +δ on one domain and −δ on the other (the domains swap every
+    // period), so the kink is its zero crossing: the centre of a wide transition, where Otsu's
+    // threshold, pulled by unequal domain areas, would sit to one side of it.
+    let t = if p.period_frames > 0 { 0.0 } else { t };
     let hyst = 0.25 * (hi - lo);
     let rows: Vec<Vec<Crossing>> = (0..prof.rows)
         .map(|r| row_crossings(&prof.v[r * prof.cols..(r + 1) * prof.cols], prof, t, hyst))

@@ -7,11 +7,12 @@
 //! 3. **locate**, then the kink **profiles**, each in parallel over the batch's frames (rayon;
 //!    results kept in frame order, so the output is identical for any thread count);
 //! 4. **link** the batch's features in frame order (streaming [`Linker`]);
-//! 5. **kinks**: detect (optionally on the difference with the frame `period_frames` earlier)
+//! 5. **kinks**: detect (optionally on the difference with the frame `period_frames` earlier,
+//!    or the f/2 demodulation over `periods` periods)
 //!    and give ids ([`KinkTracker`]);
 //! 6. after the last batch, mark trajectories shorter than `min_length` ([`filter_stubs`]).
 //!
-//! Memory holds one batch of frames, the kink profiles of the last `period_frames` frames, and
+//! Memory holds one batch of frames, the kink profiles of the last (periods − 1) × `period_frames` frames, and
 //! the feature table.
 
 use std::collections::VecDeque;
@@ -249,6 +250,7 @@ pub fn track(
     let mut link: Option<Linker> = None;
     let mut ktrack = KinkTracker::default();
     let mut history: VecDeque<Option<Profile>> = VecDeque::new();
+    let keep = cfg.kinks.period_frames * (cfg.kinks.periods.max(2) - 1);
     let mut slot = 0usize;
     let total = reader.total();
     loop {
@@ -324,7 +326,7 @@ pub fn track(
             slot += 1;
             let Some((feat, prof)) = loc else {
                 history.push_back(None);
-                if history.len() > kp.period_frames {
+                if history.len() > keep {
                     history.pop_front();
                 }
                 continue;
@@ -337,17 +339,27 @@ pub fn track(
             out.timings.link_s += t.elapsed().as_secs_f64();
             let t = Instant::now();
             if let Some(prof) = prof {
+                // The profiles one period apart, newest first: this one and M − 1 earlier.
                 let used = if kp.period_frames > 0 {
-                    if history.len() == kp.period_frames {
-                        history.front().cloned().flatten().map(|e| prof.minus(&e))
-                    } else {
-                        None
+                    let n = kp.period_frames;
+                    let mut set = vec![Some(&prof)];
+                    for j in 1..kp.periods.max(2) {
+                        let back = j * n; // history holds the last `keep` frames, newest last
+                        set.push(
+                            history
+                                .len()
+                                .checked_sub(back)
+                                .and_then(|i| history.get(i))
+                                .and_then(Option::as_ref),
+                        );
                     }
+                    let set: Option<Vec<&Profile>> = set.into_iter().collect();
+                    set.and_then(|s| Profile::demodulate(&s))
                 } else {
                     Some(prof.clone())
                 };
                 history.push_back(Some(prof));
-                if history.len() > kp.period_frames {
+                if history.len() > keep {
                     history.pop_front();
                 }
                 if let Some(used) = used {
