@@ -62,17 +62,20 @@ pub struct Track {
     pub y: Vec<f64>,
 }
 
+/// One kink line: its id and points (y m, x m) sorted by y.
+pub type KinkPoints = (u32, Vec<(f64, f64)>);
+
 /// The kink lines of every frame: `lines[frame]` = list of (kink id, points (y, x) m sorted by y).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct KinkLines {
     /// Per frame, each kink's id and points (y m, x m) sorted by y.
-    pub lines: Vec<Vec<(u32, Vec<(f64, f64)>)>>,
+    pub lines: Vec<Vec<KinkPoints>>,
 }
 
 impl KinkLines {
     /// Builds from (frame, kink, y, x) rows.
     pub fn from_rows(rows: &[(u64, u32, f64, f64)], frames: usize) -> Self {
-        let mut lines: Vec<Vec<(u32, Vec<(f64, f64)>)>> = vec![Vec::new(); frames];
+        let mut lines: Vec<Vec<KinkPoints>> = vec![Vec::new(); frames];
         for &(f, k, y, x) in rows {
             let Some(slot) = lines.get_mut(f as usize) else {
                 continue;
@@ -209,7 +212,7 @@ pub struct Trapping {
 
 /// Signed distance from (x, y) to the nearest kink of a frame (m); NaN without a kink.
 pub fn kink_distance(
-    lines: &[(u32, Vec<(f64, f64)>)],
+    lines: &[KinkPoints],
     x: f64,
     y: f64,
     period_y: Option<f64>,
