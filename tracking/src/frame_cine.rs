@@ -57,6 +57,18 @@ fn read_at(file: &mut File, path: &Path, offset: u64, len: usize) -> Result<Vec<
         path: path.to_path_buf(),
         error,
     };
+    // Check against the file's length before allocating: a corrupt header may ask for
+    // gigabytes (found by the `cine_reader` fuzz target).
+    let size = file.metadata().map_err(io)?.len();
+    if offset.checked_add(len as u64).is_none_or(|end| end > size) {
+        return Err(TrackError::Cine {
+            path: path.to_path_buf(),
+            reason: format!(
+                "file ends before byte {} (wanted {len} bytes at offset {offset}; the file has {size})",
+                offset.saturating_add(len as u64)
+            ),
+        });
+    }
     file.seek(SeekFrom::Start(offset)).map_err(io)?;
     let mut buf = vec![0u8; len];
     file.read_exact(&mut buf).map_err(|_| TrackError::Cine {
@@ -343,4 +355,24 @@ pub fn write_cine(path: &Path, c: &CineWrite<'_>) -> std::io::Result<()> {
         }
     }
     w.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression (found by the `cine_reader` fuzz target): a header whose image size asks for
+    /// 2 GB is refused with an error naming the file's length, not attempted.
+    #[test]
+    fn fuzz_cine_huge_image_is_refused_without_allocating() {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/fuzz-cine-huge-image.cine");
+        let info = read_cine_info(&path).expect("the headers themselves parse");
+        let n = info.offsets.len();
+        assert!(n > 0);
+        let last = read_cine_frame(&path, &info, n - 1);
+        let first = read_cine_frame(&path, &info, 0);
+        let msg = format!("{:?}{:?}", first.err(), last.err());
+        assert!(msg.contains("the file has"), "{msg}");
+    }
 }
