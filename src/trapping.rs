@@ -211,12 +211,7 @@ pub struct Trapping {
 }
 
 /// Signed distance from (x, y) to the nearest kink of a frame (m); NaN without a kink.
-pub fn kink_distance(
-    lines: &[KinkPoints],
-    x: f64,
-    y: f64,
-    period_y: Option<f64>,
-) -> f64 {
+pub fn kink_distance(lines: &[KinkPoints], x: f64, y: f64, period_y: Option<f64>) -> f64 {
     let mut best = f64::NAN;
     for (_, pts) in lines {
         if pts.is_empty() {
