@@ -215,6 +215,10 @@ pub fn compare(
     let mut q = Vec::new();
     let sim_side;
     let v_used;
+    let measured_zone = (
+        f(&mj, "zone_width_m") * 1e3,
+        f(&mj, "zone_width_err_m") * 1e3,
+    );
     if simulated.join("fit.json").exists() {
         let fit = read_json(&simulated.join("fit.json"))?;
         let Some(v) = v_max else {
@@ -235,10 +239,7 @@ pub fn compare(
         q.push(Quantity {
             name: "trapping zone width".into(),
             unit: "mm".into(),
-            measured: (
-                f(&mj, "zone_width_m") * 1e3,
-                f(&mj, "zone_width_err_m") * 1e3,
-            ),
+            measured: measured_zone,
             simulated: ((a * v + b) * 1e3, var.max(0.0).sqrt() * 1e3),
             simulated_from: format!("sweep fit at V_max = {v:.4} m/s ({})", simulated.display()),
         });
@@ -254,10 +255,7 @@ pub fn compare(
         q.push(Quantity {
             name: "trapping zone width".into(),
             unit: "mm".into(),
-            measured: (
-                f(&mj, "zone_width_m") * 1e3,
-                f(&mj, "zone_width_err_m") * 1e3,
-            ),
+            measured: measured_zone,
             simulated: (
                 f(&sj, "zone_width_m") * 1e3,
                 f(&sj, "zone_width_err_m") * 1e3,

@@ -249,9 +249,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         ),
     ];
     let total = plan.len() + 3;
-    let mut stages = Vec::new();
-    for (k, (title, words)) in plan.iter().enumerate() {
-        eprintln!("\n[{}/{total}] {title}", k + 1);
+    let mut stages: Vec<Stage> = Vec::new();
+    // Runs stage `k` (1-based) of `total`, timed, and records it for the report.
+    let mut run_stage = |k: usize, title: &'static str, words: &[&str]| -> anyhow::Result<()> {
+        eprintln!("\n[{k}/{total}] {title}");
         let t = std::time::Instant::now();
         step(words)?;
         stages.push(Stage {
@@ -259,6 +260,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             command: format!("kinkseg {}", words.join(" ")),
             seconds: t.elapsed().as_secs_f64(),
         });
+        Ok(())
+    };
+    for (k, (title, words)) in plan.iter().enumerate() {
+        run_stage(k + 1, title, words)?;
     }
     let (recall, precision, rms, n) = score(
         &out.join("frames/truth_particles.csv"),
@@ -276,22 +281,12 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         analyze_words.extend(["--kinks", &truth_kinks]);
         compare_words.extend(["--kinks", &truth_kinks]);
     }
-    for (k, (title, words)) in [
-        ("trapping from the tracked video", &analyze_words),
-        ("measured vs simulated", &compare_words),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        eprintln!("\n[{}/{total}] {title}", plan.len() + k + 1);
-        let t = std::time::Instant::now();
-        step(words)?;
-        stages.push(Stage {
-            title,
-            command: format!("kinkseg {}", words.join(" ")),
-            seconds: t.elapsed().as_secs_f64(),
-        });
-    }
+    run_stage(
+        plan.len() + 1,
+        "trapping from the tracked video",
+        &analyze_words,
+    )?;
+    run_stage(plan.len() + 2, "measured vs simulated", &compare_words)?;
     eprintln!("\n[{total}/{total}] report");
     let wall = started.elapsed().as_secs_f64();
     let facts = crate::demo_report::Facts {
