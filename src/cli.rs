@@ -40,6 +40,8 @@ pub enum Command {
     Track(crate::track_cmd::TrackArgs),
     /// A grid of scenes (e.g. a_max × f) run locally or as a Slurm job array, then gathered.
     Sweep(crate::sweep::SweepArgs),
+    /// Speed against accuracy: each knob's cost and error measured against a reference run.
+    Tradeoff(crate::tradeoff::TradeoffArgs),
 }
 
 /// Runs one parsed command line.
@@ -56,6 +58,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::KinkSpeed(args) => crate::kink_speed::run(&args),
         Command::Track(args) => crate::track_cmd::run(&args),
         Command::Sweep(args) => crate::sweep::run(&args),
+        Command::Tradeoff(args) => crate::tradeoff::run(&args),
     }
 }
 

@@ -28,6 +28,7 @@
 //! | [`track_cmd`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
 //! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
 //! | [`sweep`] | `kinkseg sweep`: a grid of scenes, local pool or Slurm array, gathered and fitted |
+//! | [`tradeoff`] | `kinkseg tradeoff`: speed against accuracy, one study per knob |
 //! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
 
 pub mod analyze_sim;
@@ -52,6 +53,7 @@ pub mod sim_out;
 pub mod simulate_cmd;
 pub mod sweep;
 pub mod track_cmd;
+pub mod tradeoff;
 pub mod trapping;
 pub mod validate_cmd;
 pub mod xyplot;

@@ -1,0 +1,57 @@
+//! `kinkseg tradeoff`: what each speed-for-accuracy knob costs and changes, measured against a
+//! reference run (issue #8). One study per subcommand, each in its own module; every study
+//! writes a table (CSV + Markdown, [`table`]) and a plot of error against cost into `--out`.
+//!
+//! | module | study |
+//! |---|---|
+//! | [`table`] | the study tables (CSV + Markdown) and the error-against-cost plot |
+//! | [`dem`] | DEM: contact time t_c × time step dt on one fixed scene |
+//! | [`fidelity`] | scene fidelity: 3-D vs thin periodic y, monodisperse vs bidisperse, rotation |
+//! | [`track`] | render and track: px per σ, noise, blur × refinement, against the Cramér–Rao bound |
+//! | [`kinematic`] | kinematic vs DEM frames as tracker test material |
+
+pub mod dem;
+pub mod fidelity;
+pub mod kinematic;
+pub mod table;
+pub mod track;
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+/// Arguments of `kinkseg tradeoff`.
+#[derive(Debug, Clone, Args)]
+pub struct TradeoffArgs {
+    /// Which study.
+    #[command(subcommand)]
+    pub study: Study,
+}
+
+/// The studies.
+#[derive(Debug, Clone, Subcommand)]
+pub enum Study {
+    /// DEM contact time × time step: error in e, overlap, flight time, kink drift, zone width, cost.
+    Dem(dem::DemArgs),
+    /// Scene fidelity: 3-D vs thin y, mono- vs bidisperse, rotation on/off at μ = 0.
+    Fidelity(fidelity::FidelityArgs),
+    /// Render and track: px per σ, noise and blur × refinement, error vs the Cramér–Rao bound.
+    Track(track::TrackArgs),
+    /// Kinematic vs DEM frames as tracker test material.
+    Kinematic(kinematic::KinematicArgs),
+}
+
+/// The folder a study writes into when `--out` is not given.
+pub fn default_out(study: &str) -> PathBuf {
+    PathBuf::from(format!("kinkseg-tradeoff/{study}"))
+}
+
+/// Runs one study.
+pub fn run(args: &TradeoffArgs) -> anyhow::Result<()> {
+    match &args.study {
+        Study::Dem(a) => dem::run(a),
+        Study::Fidelity(a) => fidelity::run(a),
+        Study::Track(a) => track::run(a),
+        Study::Kinematic(a) => kinematic::run(a),
+    }
+}
