@@ -624,7 +624,10 @@ fn walls(
 }
 
 /// Elastic energy stored in the listed contacts and wall contacts (mgσ): Σ ½ k_n δ² +
-/// ½ k_t |ξ|². For energy checks; not on the hot path.
+/// ½ k_t |ξ|², the tangential term only where friction can act (μ > 0): with μ = 0 the capped
+/// history still moves (ξ = −m_eff γ_t v_t/k_t, the LAMMPS rule at the cap) but never exerts a
+/// force, so it stores no energy (counting it showed a grain sliding into a sidewall at
+/// e = 0.05 "gaining" 1.8 mgσ in one step). For energy checks; not on the hot path.
 pub fn elastic_energy(
     p: &Particles,
     list: &NeighborList,
@@ -643,7 +646,7 @@ pub fn elastic_energy(
             let ov = p.radius[i] + p.radius[j] - d.norm();
             if ov > 0.0 {
                 let c = env.coeffs.get(p.species[i], p.species[j]);
-                let xi = if list.active[k] {
+                let xi = if list.active[k] && c.mu > 0.0 {
                     list.contacts[k].xi.norm_squared()
                 } else {
                     0.0
@@ -656,7 +659,7 @@ pub fn elastic_energy(
             if let Some(plane) = plane {
                 let ov = p.radius[i] - plane.distance;
                 if ov > 0.0 {
-                    let xi = if wall_active[i] & (1 << w as u8) != 0 {
+                    let xi = if wall_active[i] & (1 << w as u8) != 0 && c.mu > 0.0 {
                         wh[w as usize].xi.norm_squared()
                     } else {
                         0.0

@@ -64,6 +64,22 @@ pub enum DemError {
         /// The limit (σ).
         limit: f64,
     },
+    /// Grains (or a grain and a wall) overlap past the limit before the first step: the
+    /// starting positions are wrong, not the time step.
+    #[error(
+        "at the start grain {particle} overlaps {} by {overlap:.4} σ, past the limit {limit} σ: the initial positions overlap; place the grains apart (or settle them with softer contacts first)",
+        match other { Some(j) => format!("grain {j}"), None => "a wall or the plate".to_string() }
+    )]
+    InitialOverlap {
+        /// Grain index.
+        particle: usize,
+        /// The other grain, `None` for a wall or the plate.
+        other: Option<usize>,
+        /// The overlap (σ).
+        overlap: f64,
+        /// The limit (σ).
+        limit: f64,
+    },
     /// dt is not a positive finite number.
     #[error("time step dt = {dt} τ: must be a finite number > 0")]
     BadTimeStep {

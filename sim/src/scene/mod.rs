@@ -360,7 +360,7 @@ impl SceneFile {
             return Err(bad(
                 "contact.steps_per_contact",
                 c.steps_per_contact,
-                "≥ 10 (t_c/dt; fewer resolve a contact too coarsely)",
+                "≥ 10 (t_c/dt; dt above t_c/10 resolves a contact in under 10 steps, the engine refuses it): raise it, the default is 50",
             ));
         }
         if !(c.restitution > 0.0 && c.restitution <= 1.0) {
@@ -459,14 +459,17 @@ impl SceneFile {
             });
             counts.push(g.count);
         }
+        // The engine's rule (`DemError::BoxTooNarrow`): 3 cells of (largest diameter + skin)
+        // across the period, checked here so that the error names the field.
         let max_d = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
-        if ly < 3.0 * max_d {
+        let needed = 3.0 * (max_d + c.neighbor_skin);
+        if ly < needed {
             return Err(bad(
                 "layer.ly_m",
                 l.ly_m,
                 format!(
-                    "≥ 3 largest diameters = {} m (the cell list needs 3 cells across y)",
-                    3.0 * max_d * l.sigma_m
+                    "≥ 3 × (largest diameter + neighbour skin) = {:.6e} m (the periodic cell list needs 3 cells across y): widen the box or use smaller large grains",
+                    needed * l.sigma_m
                 ),
             ));
         }
@@ -474,7 +477,11 @@ impl SceneFile {
             return Err(bad(
                 "layer.depth",
                 l.depth,
-                "some grains (depth > 0 or large grains)",
+                format!(
+                    "some grains: depth · Lx · Ly / σ² = {:.3} rounds to 0 small grains and there are no large grains; give depth ≥ {:.3} (one grain) or a [[large]] species",
+                    l.depth * lx * ly,
+                    0.5 / (lx * ly)
+                ),
             ));
         }
         // The fastest contact (the lightest pair) sets dt: every pair has the same t_c here, so
@@ -488,6 +495,18 @@ impl SceneFile {
                     "kink.x_m",
                     x,
                     format!("inside the middle 80 % of the box (0.1–0.9 × {} m)", l.lx_m),
+                ));
+            }
+            // A kink is a few layer depths wide and needs the flat f/2 state on both sides: a
+            // layer deeper than the box is long on either side cannot hold one.
+            let side = x.min(l.lx_m - x) / l.sigma_m;
+            if side < l.depth {
+                return Err(bad(
+                    "layer.depth",
+                    l.depth,
+                    format!(
+                        "at most {side:.1} layers with a seeded kink at x = {x} m: the layer is deeper than the box is long on one side of the kink; make the box longer (layer.lx_m), the layer shallower, or set kink.seed = false"
+                    ),
                 ));
             }
             file.kink.x_m = Some(x);
@@ -506,7 +525,7 @@ impl SceneFile {
         if o.strobe_every_periods == 0 {
             return Err(bad("output.strobe_every_periods", 0, "≥ 1"));
         }
-        if !(o.checkpoint_every_cycles > 0.0) {
+        if o.checkpoint_every_cycles.is_nan() || o.checkpoint_every_cycles <= 0.0 {
             return Err(bad(
                 "output.checkpoint_every_cycles",
                 o.checkpoint_every_cycles,

@@ -109,19 +109,22 @@ fn binary_once(material: Material, dt: f64, v: f64, gap: f64) -> Result<[f64; 2]
     Ok([e, im.t_c])
 }
 
-/// Head-on collision of species `a` and `b` (constant e; `b = None`: `a` on the plate at rest)
-/// at closing speed 1 √(gσ): (e, t_c), phase mean.
+/// Head-on collision of species `a` and `b` (`b = None`: `a` on the plate at rest) at closing
+/// speed `v` (√(gσ)), dt = t_c/50: [e, t_c (τ)] of one onset. The box's periodic width is
+/// 3 (largest diameter + skin) + 1 σ, the least the cell list allows, plus room.
 fn mixed_once(
     material: Material,
-    a: Species,
-    b: Option<Species>,
+    (a, b): (Species, Option<Species>),
+    v: f64,
     gap: f64,
 ) -> Result<[f64; 2], DemError> {
     let species: Vec<Species> = std::iter::once(a).chain(b).collect();
     let coeffs = CoeffTable::uniform(&species, &material);
-    let (ra, v) = (0.5 * a.diameter, 1.0);
+    let ra = 0.5 * a.diameter;
+    let max_d = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+    let ly = 3.0 * (max_d + WorldConfig::DEFAULT.skin) + 1.0;
     let mut p = Particles::new();
-    let c = Vector3::new(10.0, 10.0, 10.0);
+    let c = Vector3::new(2.0 * max_d, 0.5 * ly, 2.0 * max_d);
     let plate = match b {
         Some(b) => {
             let rb = 0.5 * b.diameter;
@@ -143,14 +146,14 @@ fn mixed_once(
             Plate::None
         }
         None => {
-            p.push(&a, 0, Vector3::new(10.0, 10.0, ra + gap), -Vector3::z() * v);
+            p.push(&a, 0, Vector3::new(c.x, c.y, ra + gap), -Vector3::z() * v);
             Plate::Static { z: 0.0 }
         }
     };
     let config = WorldConfig {
         dt: material.t_c / 50.0,
         gravity: 0.0,
-        ly: 20.0,
+        ly,
         ..WorldConfig::DEFAULT
     };
     let w = World::new(p, species, coeffs, config, plate)?;
@@ -172,6 +175,63 @@ fn mixed_once(
     Ok([e, im.t_c])
 }
 
+/// Head-on collision of a grain of species `a` with one of species `b` (`None`: with the plate
+/// at rest), both built from one `material` by [`CoeffTable::uniform`], at closing speed `v`
+/// (√(gσ)), dt = t_c/50, no gravity: (e, t_c in τ), the mean over 8 onset phases (module
+/// docs). The harness behind [`mixture`]; public for the extreme-range tests.
+pub fn species_head_on(
+    material: Material,
+    a: Species,
+    b: Option<Species>,
+    v: f64,
+) -> Result<(f64, f64), DemError> {
+    let [e, t_c] = phase_mean(v, material.t_c / 50.0, |gap| {
+        mixed_once(material, (a, b), v, gap)
+    })?;
+    Ok((e, t_c))
+}
+
+/// Head-on collision of two unit grains at closing speed `v` (√(gσ)) with time step `dt` (τ),
+/// no gravity: (e, t_c in τ), the mean over 8 onset phases. The harness behind [`head_on`].
+pub fn unit_head_on(material: Material, dt: f64, v: f64) -> Result<(f64, f64), DemError> {
+    binary(material, dt, v)
+}
+
+/// What an oblique impact on the plate changed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObliqueImpact {
+    /// Normal restitution.
+    pub e: f64,
+    /// Contact time (τ).
+    pub t_c: f64,
+    /// Loss of tangential velocity of the centre, Δv_t (√(gσ)).
+    pub dv_t: f64,
+    /// Spin gained about the axis the sliding drives, |Δω| (1/τ).
+    pub d_omega: f64,
+    /// Tangential restitution of the contact point, β = −g_t'/g_t (Walton's convention).
+    pub beta: f64,
+}
+
+/// A unit grain without spin hitting the plate at rest with normal speed `v_n` and tangential
+/// speed `v_t` (√(gσ)), dt = t_c/50, no gravity: the mean over 8 onset phases. The harness
+/// behind [`oblique`]; public for the extreme-friction tests.
+pub fn oblique_plate_impact(
+    material: Material,
+    v_n: f64,
+    v_t: f64,
+) -> Result<ObliqueImpact, DemError> {
+    let [e, t_c, dv_t, d_omega] = on_wall(material, "plate", v_n, v_t)?;
+    // Contact-point slip after: v_t' − a ω' (ω about n × t = z × x = y, a = 1/2).
+    let g1 = v_t - dv_t - 0.5 * d_omega;
+    Ok(ObliqueImpact {
+        e,
+        t_c,
+        dv_t,
+        d_omega,
+        beta: if v_t != 0.0 { -g1 / v_t } else { f64::NAN },
+    })
+}
+
 /// Mixtures (DESIGN §5.2): per-pair coefficients make e and t_c the same for bronze-bronze,
 /// glass-bronze, glass-glass and glass-plate contacts. Glass: 650 µm, 2,500 kg/m³ against
 /// bronze σ = 165 µm, 8,300 kg/m³ (diameter 3.94 σ, mass 18.4 m). Constant e = 0.7, within
@@ -190,8 +250,8 @@ pub fn mixture(_quick: bool) -> Vec<Row> {
         ("glass-plate", glass, None),
     ] {
         let check = format!("mixture {name} v=1");
-        match phase_mean(1.0, m.t_c / 50.0, |gap| mixed_once(m, a, b, gap)) {
-            Ok([e, tc]) => {
+        match species_head_on(m, a, b, 1.0) {
+            Ok((e, tc)) => {
                 rows.push(Row::relative(format!("{check}: e"), 0.7, e, 0.015));
                 rows.push(Row::relative(format!("{check}: t_c (τ)"), m.t_c, tc, 0.01));
             }

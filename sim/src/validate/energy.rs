@@ -9,11 +9,35 @@ use rand::{RngExt, SeedableRng};
 use super::{Lab, Row};
 use crate::dem::{DemError, Material, Plate, Restitution};
 
-/// (largest |E − E0|/E0, |E_end − E0|/E0) over `steps` steps at dt = t_c/`div`.
-fn run(steps: u64, div: f64) -> Result<(f64, f64), DemError> {
+/// One sample of [`closed_box`]: time (τ), total energy and kinetic energy (mgσ).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnergySample {
+    /// Time (τ).
+    pub t: f64,
+    /// Total energy, kinetic + m g z + elastic (mgσ).
+    pub total: f64,
+    /// Kinetic energy, translational + rotational (mgσ).
+    pub kinetic: f64,
+    /// Total momentum along the periodic y (m√(gσ)): conserved with μ = 0, as the walls push
+    /// along x and z only and pair forces are central.
+    pub momentum_y: f64,
+    /// Total mass (m).
+    pub mass: f64,
+}
+
+/// The closed box of the energy check (36 unit grains with seeded velocities in ±1 √(gσ),
+/// plate at rest at z = 0, sidewalls at x = 0 and 6 σ, Ly = 4 σ, gravity) with constant
+/// restitution `e` and friction `mu`, run `steps` steps at dt = t_c/`div`: the energy every
+/// `every` steps, the start first.
+pub fn closed_box(
+    e: f64,
+    mu: f64,
+    (steps, div): (u64, f64),
+    every: u64,
+) -> Result<Vec<EnergySample>, DemError> {
     let m = Material {
-        restitution: Restitution::Constant(1.0),
-        mu: 0.0,
+        restitution: Restitution::Constant(e),
+        mu,
         ..Material::PAPER
     };
     let lab = Lab {
@@ -40,16 +64,35 @@ fn run(steps: u64, div: f64) -> Result<(f64, f64), DemError> {
         }
     }
     let mut w = lab.world(&grains)?;
-    let e0 = w.total_energy();
-    let mut dev = 0.0f64;
-    let every = (steps / 2000).max(1);
-    for k in 0..steps {
+    let sample = |w: &crate::dem::World| EnergySample {
+        t: w.time,
+        total: w.total_energy(),
+        kinetic: w.particles.kinetic_energy(),
+        momentum_y: (0..w.particles.len())
+            .map(|i| w.particles.mass[i] * w.particles.vel[i].y)
+            .sum(),
+        mass: w.particles.mass.iter().sum(),
+    };
+    let mut out = vec![sample(&w)];
+    let every = every.max(1);
+    for k in 1..=steps {
         w.step()?;
-        if k % every == 0 {
-            dev = dev.max((w.total_energy() - e0).abs() / e0);
+        if k % every == 0 || k == steps {
+            out.push(sample(&w));
         }
     }
-    let end = (w.total_energy() - e0).abs() / e0;
+    Ok(out)
+}
+
+/// (largest |E − E0|/E0, |E_end − E0|/E0) over `steps` steps at dt = t_c/`div`, e = 1, μ = 0.
+fn run(steps: u64, div: f64) -> Result<(f64, f64), DemError> {
+    let s = closed_box(1.0, 0.0, (steps, div), (steps / 2000).max(1))?;
+    let e0 = s[0].total;
+    let dev = s
+        .iter()
+        .map(|x| (x.total - e0).abs() / e0)
+        .fold(0.0, f64::max);
+    let end = (s[s.len() - 1].total - e0).abs() / e0;
     Ok((dev.max(end), end))
 }
 

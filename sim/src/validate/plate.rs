@@ -85,6 +85,26 @@ fn flights(mut w: World, cycles: f64) -> Result<Vec<(f64, f64)>, DemError> {
     Ok(out)
 }
 
+/// The drive frequency of the plate checks (Hz); σ = 165 µm, 8,300 kg/m³.
+pub const DRIVE_FREQUENCY_HZ: f64 = F_HZ;
+
+/// One drive period T of the plate checks (τ).
+pub fn drive_period() -> f64 {
+    period()
+}
+
+/// One unit grain of `material` resting on the plate driven at Γ = `gamma` (sub_ratio = 0,
+/// f = [`DRIVE_FREQUENCY_HZ`]), started co-moving at its equilibrium overlap, run `cycles`
+/// periods: its flights as (lift-off, landing) times (τ), interpolated between steps; flights
+/// under 0.02 T (rebounds) are dropped. The harness behind [`ball_on_plate`].
+pub fn ball_flights(
+    gamma: f64,
+    material: Material,
+    cycles: f64,
+) -> Result<Vec<(f64, f64)>, DemError> {
+    on_threads(1, || ball(gamma, material).and_then(|w| flights(w, cycles)))
+}
+
 /// Flight times (in T) of a completely inelastic hard ball on a plate z = A sin ωt at
 /// Γ = Aω²/g: it sticks until the plate's acceleration falls below −g, flies a parabola, lands
 /// with the plate's velocity. Returns `count` flights after `skip` transients.
