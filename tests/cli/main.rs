@@ -4,6 +4,7 @@
 mod common;
 mod dem;
 mod drive;
+mod extremes_sim;
 mod render;
 mod report;
 mod simulate;
