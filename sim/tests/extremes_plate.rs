@@ -147,11 +147,14 @@ fn a_max_10g_inelastic_ball_period_doubles_as_the_hard_ball() {
 }
 
 /// Γ = 10 on the thin layer for 6 T: the run stays within its guards (no error: every value
-/// finite, the largest overlap under the 5 % σ limit), the layer flies (no plate contact for
-/// most of each cycle: the completely inelastic ball flies 2.8–3.1 T of every ~3 T), and its
-/// energy stays bounded by what the plate can give: the kinetic energy per grain below
-/// ½ (2 V_max)² with V_max = Γ g/ω (a grain can leave a landing at most at the plate's speed
-/// plus its own rebound).
+/// finite, the largest overlap under the 5 % σ limit), and the layer flies as the completely
+/// inelastic ball does. The hard ball's orbit at Γ = 10: a 3.086 T flight landing where the
+/// plate already falls faster than g (off again at once), a 2.784 T flight, a short rest, back
+/// at the lift-off phase after a whole 6 T: in flight 5.870/6 = 0.978 of the time. The layer's
+/// share of samples with no grain on the plate must agree within 0.05 (it is not a point: its
+/// grains land one after another over a fraction of a period; measured 0.984). Its kinetic
+/// energy per grain stays below ½ (2 V_max)², V_max = Γ g/ω: a grain can leave a landing at
+/// most at the plate's speed plus its own rebound.
 #[test]
 fn a_max_10g_layer_stays_within_the_guards() {
     let mut w = thin_layer(10.0);
@@ -168,15 +171,21 @@ fn a_max_10g_layer_stays_within_the_guards() {
         ke_max = ke_max.max(w.particles.kinetic_energy() / w.particles.len() as f64);
     }
     assert!(w.overlap_max < w.config.overlap_limit);
+    let ball = inelastic_ball_flights(10.0, 400, 2);
+    let orbit: f64 = ball.iter().sum();
+    let ball_share = orbit / orbit.ceil();
     let share = flying as f64 / samples as f64;
-    assert!(share > 0.5, "in flight {share:.2} of the time");
+    eprintln!(
+        "Γ=10 layer: in flight {share:.3} (ball {ball_share:.3}), largest overlap {:.4} σ, KE max {ke_max:.2} (bound {:.2})",
+        w.overlap_max,
+        0.5 * (2.0 * v_max).powi(2)
+    );
+    assert!(
+        (share - ball_share).abs() < 0.05,
+        "in flight {share:.3} of the time, the ball {ball_share:.3}"
+    );
     assert!(
         ke_max < 0.5 * (2.0 * v_max).powi(2),
         "KE per grain {ke_max}"
-    );
-    eprintln!(
-        "Γ=10 layer: flying {share:.3}, largest overlap {:.4} σ, KE max {ke_max:.2} (bound {:.2})",
-        w.overlap_max,
-        0.5 * (2.0 * v_max).powi(2)
     );
 }
