@@ -207,6 +207,9 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
         kink_period: 0,
         kink_periods: 2,
         kink_min_contrast: 5.0,
+        kink_method: crate::track_cmd::KinkMethodArg::Crossing,
+        kink_max_width: 160.0,
+        kink_min_domain: 48.0,
         no_kinks: false,
         threads: Some(threads),
     };

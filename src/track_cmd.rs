@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use kinkseg_tracking::kinks::KinkParams;
+use kinkseg_tracking::kinks::{KinkMethod, KinkParams};
 use kinkseg_tracking::link::LinkParams;
 use kinkseg_tracking::locate::RefineMethod;
 use kinkseg_tracking::pipeline::{LocateOptions, TrackConfig, TrackOutput, track};
@@ -44,6 +44,16 @@ pub enum FormatArg {
     Csv,
     /// Apache Parquet.
     Parquet,
+}
+
+/// `--kink-method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum KinkMethodArg {
+    /// Threshold crossings chained along y: curved kinks, sharp transitions.
+    Crossing,
+    /// Least-squares domain model (two plateaus and a linear transition) over a window of
+    /// periods centred on the frame: wide transitions with grains on them; straight lines.
+    Ramp,
 }
 
 /// Arguments of `kinkseg track`.
@@ -117,6 +127,15 @@ pub struct TrackArgs {
     /// (pure noise gives about 2.7; lower finds weaker kinks and more false ones).
     #[arg(long, default_value_t = 5.0, value_name = "C")]
     pub kink_min_contrast: f64,
+    /// How kink lines are found in the (demodulated) profile.
+    #[arg(long, value_enum, default_value_t = KinkMethodArg::Crossing)]
+    pub kink_method: KinkMethodArg,
+    /// With --kink-method ramp: the widest domain transition fitted, px.
+    #[arg(long, default_value_t = 160.0, value_name = "PX")]
+    pub kink_max_width: f64,
+    /// With --kink-method ramp: the narrowest domain either side of a kink, px.
+    #[arg(long, default_value_t = 48.0, value_name = "PX")]
+    pub kink_min_domain: f64,
     /// Do not look for kinks.
     #[arg(long)]
     pub no_kinks: bool,
@@ -160,6 +179,12 @@ impl TrackArgs {
                 periods: self.kink_periods,
                 min_contrast: self.kink_min_contrast,
                 enabled: !self.no_kinks,
+                method: match self.kink_method {
+                    KinkMethodArg::Crossing => KinkMethod::Crossing,
+                    KinkMethodArg::Ramp => KinkMethod::Ramp,
+                },
+                ramp_max_px: self.kink_max_width,
+                min_domain_px: self.kink_min_domain,
                 ..KinkParams::default()
             },
             skip_bad: self.skip_bad,
@@ -181,6 +206,24 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
 
 fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
+    if !(args.kink_max_width.is_finite() && args.kink_max_width > 0.0) {
+        bail!(
+            "--kink-max-width {}: must be a positive width in px",
+            args.kink_max_width
+        );
+    }
+    if !(args.kink_min_domain.is_finite() && args.kink_min_domain >= 0.0) {
+        bail!(
+            "--kink-min-domain {}: must be a width ≥ 0 px",
+            args.kink_min_domain
+        );
+    }
+    if args.kink_periods < 2 {
+        bail!(
+            "--kink-periods {}: at least 2 (2 is the plain difference of two frames one period apart)",
+            args.kink_periods
+        );
+    }
     let selection = match &args.frames {
         Some(s) => FrameSelection::parse(s)?,
         None => FrameSelection::default(),
@@ -289,6 +332,11 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
         kinks.len(),
         out.bad_frames.len()
     );
+    if out.features.frame.is_empty() {
+        println!(
+            "no grains found in any frame: the tables are empty (if there are grains, check --invert, --minmass and --diameter)"
+        );
+    }
     if out.link_stats.oversize_subnets > 0 {
         println!(
             "note: {} linking subnetwork(s) larger than {} sources were split by shrinking the search range (largest {})",

@@ -24,9 +24,28 @@
 //!
 //! Points are written every `block_y` px of y (4 by default), at row centres; where grains
 //! hide the kink, the points are interpolated along y between the rows on either side.
+//!
+//! Steps 3–4 are the default [`KinkMethod::Crossing`]; [`KinkMethod::Ramp`] ([`ramp`]) fits a
+//! domain model (two plateaus and a linear transition) to the demodulated profile instead,
+//! for wide transitions such as a DEM layer's kink with a raft of large grains on it.
 
 use crate::frame::Frame;
 use crate::link::assign::hungarian;
+
+pub mod ramp;
+
+/// How a (demodulated) profile becomes kink lines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KinkMethod {
+    /// Threshold crossings chained along y (curved kinks, sharp transitions); the profile of
+    /// the last `periods` periods; located grains masked out.
+    Crossing,
+    /// Least-squares domain model across x (wide transitions; straight lines); the profile of
+    /// `periods` periods centred on the frame; grains not masked (a raft that does not
+    /// alternate is part of the transition).
+    Ramp,
+}
 
 /// Kink detection parameters (px, frames).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -57,6 +76,26 @@ pub struct KinkParams {
     pub periods: usize,
     /// Detect kinks at all.
     pub enabled: bool,
+    /// Crossing or ramp fit.
+    pub method: KinkMethod,
+    /// Ramp method: widest transition fitted, px.
+    pub ramp_max_px: f64,
+    /// Ramp method: height of the strips whose centres give the kink's tilt, px.
+    pub strip_px: f64,
+    /// Ramp method: narrowest domain either side of a kink, px.
+    pub min_domain_px: f64,
+}
+
+impl KinkParams {
+    /// Periods of profiles used before and after the frame's own: (back, ahead). The crossing
+    /// method uses the last M − 1; the ramp method a window centred on the frame.
+    pub fn window(&self) -> (usize, usize) {
+        let m = self.periods.max(2);
+        match self.method {
+            KinkMethod::Crossing => (m - 1, 0),
+            KinkMethod::Ramp => (m - 1 - m / 2, m / 2),
+        }
+    }
 }
 
 impl Default for KinkParams {
@@ -73,6 +112,10 @@ impl Default for KinkParams {
             period_frames: 0,
             periods: 2,
             enabled: true,
+            method: KinkMethod::Crossing,
+            ramp_max_px: 160.0,
+            strip_px: 20.0,
+            min_domain_px: 48.0,
         }
     }
 }
@@ -103,11 +146,25 @@ impl Profile {
     }
     /// The f/2 demodulation Σ_j (−1)^j P_j / M of profiles one period apart, newest first.
     pub fn demodulate(newest_first: &[&Profile]) -> Option<Profile> {
-        let first = newest_first.first()?;
-        let mut p = (*first).clone();
-        let m = newest_first.len() as f32;
-        for (j, q) in newest_first.iter().enumerate().skip(1) {
-            let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+        let signed: Vec<(i64, &Profile)> = newest_first
+            .iter()
+            .enumerate()
+            .map(|(j, p)| (j as i64, *p))
+            .collect();
+        Self::demodulate_at(&signed)
+    }
+    /// The f/2 demodulation Σ_j (−1)^j P_j / M of profiles j periods from the frame's own
+    /// (j signed: earlier or later; only its parity matters), with the sign of the frame's own
+    /// (j = 0), or of the first given when it is missing.
+    pub fn demodulate_at(profiles: &[(i64, &Profile)]) -> Option<Profile> {
+        let (j0, first) = *profiles.iter().find(|q| q.0 == 0).or(profiles.first())?;
+        let mut p = first.clone();
+        let m = profiles.len() as f32;
+        for &(j, q) in profiles {
+            if j == j0 {
+                continue;
+            }
+            let sign = if (j - j0) % 2 == 0 { 1.0 } else { -1.0 };
             for (a, b) in p.v.iter_mut().zip(&q.v) {
                 *a += sign * b;
             }
@@ -118,11 +175,11 @@ impl Profile {
         Some(p)
     }
     /// x (px) of the centre of block column `c` (fractional allowed).
-    fn x_of(&self, c: f64) -> f64 {
+    pub(crate) fn x_of(&self, c: f64) -> f64 {
         c * self.block_x as f64 + 0.5 * (self.block_x as f64 - 1.0)
     }
     /// y (px) of the centre of block row `r`.
-    fn y_of(&self, r: usize) -> f64 {
+    pub(crate) fn y_of(&self, r: usize) -> f64 {
         r as f64 * self.block_y as f64 + 0.5 * (self.block_y as f64 - 1.0)
     }
 }
@@ -374,8 +431,15 @@ fn row_crossings(row: &[f32], prof: &Profile, t: f64, hyst: f64) -> Vec<Crossing
     out
 }
 
-/// Steps 3–4: the kinks of one profile (a frame's, or a difference of two).
+/// Steps 3–4: the kinks of one profile (a frame's, or a difference of two), by `p.method`.
 pub fn detect(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
+    match p.method {
+        KinkMethod::Crossing => detect_crossings(prof, p),
+        KinkMethod::Ramp => ramp::detect_ramp(prof, p),
+    }
+}
+
+fn detect_crossings(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
     let Some((t, lo, hi, sw)) = otsu(&prof.v) else {
         return Vec::new();
     };

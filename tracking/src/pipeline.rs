@@ -8,12 +8,14 @@
 //!    results kept in frame order, so the output is identical for any thread count);
 //! 4. **link** the batch's features in frame order (streaming [`Linker`]);
 //! 5. **kinks**: detect (optionally on the difference with the frame `period_frames` earlier,
-//!    or the f/2 demodulation over `periods` periods)
+//!    or the f/2 demodulation over `periods` periods: the last ones for the crossing method,
+//!    a window centred on the frame for the ramp method, whose frames wait for the profiles
+//!    half a window later, and at the ends of the run use the periods there are)
 //!    and give ids ([`KinkTracker`]);
 //! 6. after the last batch, mark trajectories shorter than `min_length` ([`filter_stubs`]).
 //!
-//! Memory holds one batch of frames, the kink profiles of the last (periods − 1) × `period_frames` frames, and
-//! the feature table.
+//! Memory holds one batch of frames, the kink profiles of a demodulation window (`periods` ×
+//! `period_frames` frames), and the feature table.
 
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -23,7 +25,7 @@ use rayon::prelude::*;
 use crate::error::{Result, TrackError};
 use crate::frame::Frame;
 use crate::frame_input::FrameReader;
-use crate::kinks::{KinkParams, KinkTracker, Profile, detect, profile};
+use crate::kinks::{KinkMethod, KinkParams, KinkTracker, Profile, detect, profile};
 use crate::link::{LinkParams, LinkStats, Linker, filter_stubs};
 use crate::locate::estimate::{auto_minmass, dark_features, estimate_diameter};
 use crate::locate::{Features, LocateParams, RefineMethod, candidates, locate};
@@ -249,8 +251,7 @@ pub fn track(
     let mut out = TrackOutput::default();
     let mut link: Option<Linker> = None;
     let mut ktrack = KinkTracker::default();
-    let mut history: VecDeque<Option<Profile>> = VecDeque::new();
-    let keep = cfg.kinks.period_frames * (cfg.kinks.periods.max(2) - 1);
+    let mut window = KinkWindow::default();
     let mut slot = 0usize;
     let total = reader.total();
     loop {
@@ -294,7 +295,12 @@ pub fn track(
         }
         let Some(params) = out.params.clone() else {
             // Only bad frames so far: they are gaps too.
-            slot += frames.len();
+            for &number in &numbers {
+                if cfg.kinks.enabled {
+                    window.push(slot, number, None);
+                }
+                slot += 1;
+            }
             continue;
         };
         let t = Instant::now();
@@ -314,9 +320,15 @@ pub fn track(
                 let (f, feat) = (f.as_ref()?, feat?);
                 let grains: Vec<(f64, f64)> =
                     feat.y.iter().copied().zip(feat.x.iter().copied()).collect();
+                // The ramp method keeps the grains: a raft on the kink, which does not
+                // alternate, is part of the transition it fits.
+                let masked: &[(f64, f64)] = match kp.method {
+                    KinkMethod::Crossing => &grains,
+                    KinkMethod::Ramp => &[],
+                };
                 let prof = kp
                     .enabled
-                    .then(|| profile(f, kp, &grains, 0.5 * params.diameter));
+                    .then(|| profile(f, kp, masked, 0.5 * params.diameter));
                 Some((feat, prof))
             })
             .collect();
@@ -325,9 +337,8 @@ pub fn track(
             let this_slot = slot;
             slot += 1;
             let Some((feat, prof)) = loc else {
-                history.push_back(None);
-                if history.len() > keep {
-                    history.pop_front();
+                if kp.enabled {
+                    window.push(this_slot, *number, None);
                 }
                 continue;
             };
@@ -338,42 +349,9 @@ pub fn track(
                 .push(this_slot, &feat.y, &feat.x);
             out.timings.link_s += t.elapsed().as_secs_f64();
             let t = Instant::now();
-            if let Some(prof) = prof {
-                // The profiles one period apart, newest first: this one and M − 1 earlier.
-                let used = if kp.period_frames > 0 {
-                    let n = kp.period_frames;
-                    let mut set = vec![Some(&prof)];
-                    for j in 1..kp.periods.max(2) {
-                        let back = j * n; // history holds the last `keep` frames, newest last
-                        set.push(
-                            history
-                                .len()
-                                .checked_sub(back)
-                                .and_then(|i| history.get(i))
-                                .and_then(Option::as_ref),
-                        );
-                    }
-                    let set: Option<Vec<&Profile>> = set.into_iter().collect();
-                    set.and_then(|s| Profile::demodulate(&s))
-                } else {
-                    Some(prof.clone())
-                };
-                history.push_back(Some(prof));
-                if history.len() > keep {
-                    history.pop_front();
-                }
-                if let Some(used) = used {
-                    let lines = detect(&used, kp);
-                    let kid = ktrack.push(&lines, kp.search_px);
-                    for (l, id) in lines.iter().zip(kid) {
-                        for (y, x) in l.y.iter().zip(&l.x) {
-                            out.kinks.frame.push(*number);
-                            out.kinks.kink.push(id);
-                            out.kinks.y.push(*y);
-                            out.kinks.x.push(*x);
-                        }
-                    }
-                }
+            if kp.enabled {
+                window.push(this_slot, *number, prof);
+                window.detect_ready(kp, &mut ktrack, &mut out.kinks, false);
             }
             out.timings.kinks_s += t.elapsed().as_secs_f64();
             let ft = &mut out.features;
@@ -385,6 +363,11 @@ pub fn track(
         }
         progress(Progress { done: slot, total });
     }
+    if cfg.kinks.enabled {
+        let t = Instant::now();
+        window.detect_ready(&cfg.kinks, &mut ktrack, &mut out.kinks, true);
+        out.timings.kinks_s += t.elapsed().as_secs_f64();
+    }
     if out.params.is_none() {
         return Err(TrackError::NoFrames {
             input: format!("{reader:?}: no readable frame"),
@@ -393,6 +376,97 @@ pub fn track(
     out.features.keep = filter_stubs(&out.features.particle, cfg.min_length);
     out.link_stats = link.map(|l| l.stats).unwrap_or_default();
     Ok(out)
+}
+
+/// Kink profiles of consecutive slots (frames in reading order, gaps included) for the
+/// demodulation windows; a frame's kinks are detected once the profiles its window needs
+/// after it are in (or at the end of the run), in slot order.
+#[derive(Debug, Default)]
+struct KinkWindow {
+    /// Slot of `entries[0]`.
+    base: usize,
+    /// Frame number and profile (`None`: a gap or a frame without one) per slot.
+    entries: VecDeque<(usize, Option<Profile>)>,
+    /// Next slot whose kinks are to be detected.
+    next: usize,
+}
+
+impl KinkWindow {
+    fn push(&mut self, slot: usize, number: usize, prof: Option<Profile>) {
+        if self.entries.is_empty() {
+            self.base = slot;
+            self.next = self.next.max(slot);
+        }
+        debug_assert_eq!(
+            slot,
+            self.base + self.entries.len(),
+            "slots are consecutive"
+        );
+        self.entries.push_back((number, prof));
+    }
+
+    fn get(&self, slot: usize) -> Option<&Profile> {
+        self.entries.get(slot.checked_sub(self.base)?)?.1.as_ref()
+    }
+
+    /// Detects every frame whose window is complete (all remaining ones when `flush`).
+    fn detect_ready(
+        &mut self,
+        kp: &KinkParams,
+        ktrack: &mut KinkTracker,
+        kinks: &mut KinkTable,
+        flush: bool,
+    ) {
+        let n = kp.period_frames;
+        let (back, ahead) = if n > 0 { kp.window() } else { (0, 0) };
+        let end = self.base + self.entries.len(); // one past the last slot
+        while self.next < end && (flush || self.next + ahead * n < end) {
+            let k = self.next;
+            self.next += 1;
+            let (number, Some(own)) = (self.entries[k - self.base].0, self.get(k)) else {
+                continue;
+            };
+            let used = if n == 0 {
+                Some(own.clone())
+            } else {
+                let set: Vec<(i64, &Profile)> = (-(back as i64)..=ahead as i64)
+                    .filter_map(|j| {
+                        let s = k as i64 + j * n as i64;
+                        (s >= 0)
+                            .then_some(s as usize)
+                            .and_then(|s| self.get(s))
+                            .map(|p| (j, p))
+                    })
+                    .collect();
+                // The crossing method wants its M periods; the ramp method takes what the
+                // ends of the run give (at least two periods).
+                let full = kp.method == KinkMethod::Crossing;
+                if (full && set.len() < back + 1) || set.len() < 2 {
+                    None
+                } else {
+                    Profile::demodulate_at(&set)
+                }
+            };
+            if let Some(used) = used {
+                let lines = detect(&used, kp);
+                let ids = ktrack.push(&lines, kp.search_px);
+                for (l, id) in lines.iter().zip(ids) {
+                    for (y, x) in l.y.iter().zip(&l.x) {
+                        kinks.frame.push(number);
+                        kinks.kink.push(id);
+                        kinks.y.push(*y);
+                        kinks.x.push(*x);
+                    }
+                }
+            }
+        }
+        // Keep what the next frame's window reaches back to.
+        let keep_from = self.next.saturating_sub(back * n);
+        while self.base < keep_from && !self.entries.is_empty() {
+            self.entries.pop_front();
+            self.base += 1;
+        }
+    }
 }
 
 fn p_diameter(out: &TrackOutput) -> f64 {
