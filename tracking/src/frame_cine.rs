@@ -145,6 +145,11 @@ pub fn read_cine_info(path: &Path) -> Result<CineInfo> {
         0 => bit_count as u32,
         r => r,
     };
+    if real_bpp > u32::from(bit_count) {
+        return Err(cine(format!(
+            "RealBPP {real_bpp} is more bits than the {bit_count}-bit container holds"
+        )));
+    }
     let mut timestamps_s = Vec::new();
     let mut exposures_s = Vec::new();
     let mut pos = off_setup + setup_len;

@@ -402,7 +402,7 @@ impl FrameReader {
                             result: Err(bad(
                                 n,
                                 &format!("{} page {n}", path.display()),
-                                "unreachable after a broken page",
+                                "page directory unreadable (the file is truncated or broken at or before this page)",
                             )),
                         });
                     }
@@ -599,10 +599,12 @@ fn count_tiff_pages(path: &Path) -> Result<usize> {
     let mut dec = open_tiff(path)?;
     let mut n = 1;
     while dec.more_images() {
+        // A page the chain points to but whose directory cannot be read (a file cut short) is
+        // still a page: it is reported as unreadable, never silently dropped.
+        n += 1;
         if dec.next_image().is_err() {
             break;
         }
-        n += 1;
     }
     Ok(n)
 }

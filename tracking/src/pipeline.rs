@@ -208,7 +208,7 @@ pub fn resolve(frame: &Frame, o: &LocateOptions) -> Result<(LocateParams, bool, 
     let diameter = match o.diameter {
         Some(d) => d,
         None => {
-            let d = estimate_diameter(frame, invert);
+            let d = estimate_diameter(frame, invert)?;
             if invert_auto {
                 invert = dark_features(frame, d);
             }

@@ -14,6 +14,7 @@
 //!   grains); with no clear split, 0 (keep all).
 
 use super::preprocess::{feature_skew, gaussian_blur};
+use crate::error::{Result, TrackError};
 use crate::frame::Frame;
 
 /// Whether features are darker than the background.
@@ -36,8 +37,24 @@ fn downsample(p: &[f32], w: usize, h: usize) -> (Vec<f32>, usize, usize) {
     (out, nw, nh)
 }
 
-/// Estimates the grain diameter, px, from the frame; `dark` gives the polarity.
-pub fn estimate_diameter(frame: &Frame, dark: bool) -> f64 {
+/// Estimates the grain diameter, px, from the frame; `dark` gives the polarity. A frame with
+/// no blob at any scale (flat, or a plain gradient) or whose strongest blobs are under the
+/// 3 px the locator needs is refused: the error names the frame and asks for `--diameter`.
+pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
+    let refuse = |reason: String| TrackError::InvalidParameter {
+        name: "--diameter",
+        value: "auto".into(),
+        reason: format!("frame {} {reason}; give --diameter PX", frame.number),
+    };
+    let (lo, hi) = frame
+        .pixels
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    if lo == hi {
+        return Err(refuse(format!(
+            "is flat (every pixel is {lo}): there is no blob to estimate the diameter from"
+        )));
+    }
     let (mut p, mut w, mut h) = (frame.pixels.clone(), frame.width, frame.height);
     if dark {
         p.iter_mut().for_each(|v| *v = frame.max_value - *v);
@@ -99,11 +116,16 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> f64 {
         };
         scores.push(score);
     }
-    let (best, _) =
+    let (best, best_score) =
         scores.iter().enumerate().fold(
             (0, f64::MIN),
             |acc, (i, &s)| if s > acc.1 { (i, s) } else { acc },
         );
+    if best_score <= 0.0 {
+        return Err(refuse(
+            "has no blob at any scale to estimate the diameter from".into(),
+        ));
+    }
     let mid = |i: usize| (sigmas[i] * sigmas[i + 1]).sqrt().ln();
     let mut ls = mid(best);
     if best > 0 && best + 1 < scores.len() {
@@ -113,7 +135,13 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> f64 {
             ls += 0.5 * (a - c) / den * ratio.ln();
         }
     }
-    2.0 * std::f64::consts::SQRT_2 * ls.exp() * factor
+    let d = 2.0 * std::f64::consts::SQRT_2 * ls.exp() * factor;
+    if d < 3.0 {
+        return Err(refuse(format!(
+            "gives an estimated diameter of {d:.2} px, under the 3 px the locator needs (no grains, or only noise, in it?)"
+        )));
+    }
+    Ok(d)
 }
 
 /// The automatic `minmass` from candidate masses (see the module docs).
