@@ -4,13 +4,10 @@
 mod common;
 mod dem;
 mod drive;
-mod extremes_drive;
 mod extremes_sim;
-mod extremes_track;
 mod render;
 mod report;
 mod simulate;
 mod sweep;
 mod track;
-mod tradeoff_dem;
 mod tradeoff_track;
