@@ -169,8 +169,8 @@ fn species_table(p: &Particles) -> Result<SpeciesTable, DemError> {
 impl World {
     /// A world at time `t0` (τ): checks dt against t_c/10 and Ly against the cells, builds the
     /// neighbour list and evaluates the forces once (velocity Verlet's first half kick); refuses
-    /// a start whose largest overlap is already past the limit ([`DemError::InitialOverlap`])
-    /// or holds a non-finite value ([`DemError::NonFinite`], step 0).
+    /// a start whose largest overlap is already past the limit ([`DemError::InitialOverlap`]).
+    /// A non-finite start shows at the first step ([`DemError::NonFinite`]).
     pub fn new(
         particles: Particles,
         species: Vec<Species>,
@@ -230,7 +230,7 @@ impl World {
         w.partner.reset(w.neighbors.len(), w.particles.len());
         // At the start the velocities are exact: the dashpots' prediction is the velocity.
         integrate::bodies_at_rest(&w.particles, &w.table, &mut w.bodies);
-        let (_, _, bad) = w.forces(false);
+        let _ = w.forces(false);
         w.timings = StageTimes::default();
         // A start already past the overlap limit would stop at the first step with the advice
         // for a too-coarse dt; it is the positions that are wrong, so say that instead.
@@ -243,7 +243,6 @@ impl World {
                 limit: w.config.overlap_limit,
             });
         }
-        w.guard(bad)?;
         Ok(w)
     }
 
