@@ -136,10 +136,13 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
         row(
             "kink lines used for trapping",
             if f.tracker_kinks_used {
-                "the tracker's".into()
+                format!(
+                    "the tracker's (within {} σ of the truth in at least half the frames): the trapping below is measured from the video alone",
+                    crate::demo_cmd::KINK_TOLERANCE_SIGMA
+                )
             } else {
                 format!(
-                    "the render's truth (the tracker's kink lines miss it by more than {} σ or in over half the frames: DEM frames of a 10 σ wide box are a hard case for it; see README)",
+                    "the render's truth: the tracker's kink lines miss it by more than {} σ, or are found in under half the frames, so the trapping below takes its kink lines from the truth (grains still from the video)",
                     crate::demo_cmd::KINK_TOLERANCE_SIGMA
                 )
             },
