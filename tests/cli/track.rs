@@ -205,8 +205,8 @@ fn broken_frame_is_named_or_skipped() {
 /// wide with a raft of glass grains on it): the ramp fit finds one kink, with one id, in every
 /// frame (the first and last included: the demodulation window is centred and uses what the
 /// ends give), and the mean line is within 1 σ = 6 px RMS of the truth (the sim's own detector,
-/// itself a few px noisy). Measured 4.8 px; the crossing method on these frames found the kink
-/// in under half the frames, 29 px off.
+/// itself a few px noisy). Measured 4.8 px; the crossing method (`--kink-periods 8`, no
+/// `--kink-method`) finds a kink in 1 of these 20 frames, 35 px off.
 #[test]
 fn dem_frames_kink_lines_within_a_sigma_of_the_truth() {
     let dir = scratch("track-dem-kinks");
