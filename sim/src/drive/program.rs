@@ -313,8 +313,8 @@ pub fn read_table(path: &Path) -> Result<(Vec<f64>, Vec<f64>), DriveError> {
         line: 0,
         reason: format!("cannot read it: {e}"),
     })?;
-    let mut t_s = Vec::new();
-    let mut dphi = Vec::new();
+    let mut t_s: Vec<f64> = Vec::new();
+    let mut dphi: Vec<f64> = Vec::new();
     for (index, raw) in text.lines().enumerate() {
         let line = index + 1;
         let row = raw.trim();
@@ -346,6 +346,13 @@ pub fn read_table(path: &Path) -> Result<(Vec<f64>, Vec<f64>), DriveError> {
         {
             return Err(err(format!(
                 "t = {t} s does not increase (previous row t = {last} s); times must be strictly increasing"
+            )));
+        }
+        if let (Some(&t0), Some(&p0)) = (t_s.last(), dphi.last())
+            && !((p - p0) / (t - t0)).is_finite()
+        {
+            return Err(err(format!(
+                "Δφ goes from {p0} to {p} rad between t = {t0} and {t} s: the rate dΔφ/dt is not a finite number"
             )));
         }
         t_s.push(t);

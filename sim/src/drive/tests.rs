@@ -229,3 +229,29 @@ fn loop_seam_is_seamless() {
     let e = loop_length(&odd, 48_000.0).unwrap_err();
     assert!(e.to_string().contains("modulation period"), "{e}");
 }
+
+/// A table whose rows are finite but whose slope between them is not (Δφ from −1e308 to
+/// 1e308 rad in 1 s, or any step in 5e-324 s) made Δφ(t) infinite inside the segment and the
+/// drive's z NaN; it is refused naming the file, the line and the two rows.
+#[test]
+fn table_with_an_infinite_rate_is_refused() {
+    let dir = std::env::temp_dir().join(format!("kinkseg-drive-rate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, rows) in [
+        ("wide.csv", "t_s,dphi_rad\n0,-1e308\n1,1e308\n"),
+        ("close.csv", "0,0\n5e-324,1\n"),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, rows).unwrap();
+        let e = read_table(&path).unwrap_err().to_string();
+        assert!(
+            e.contains(name) && e.contains("line") && e.contains("not a finite number"),
+            "{e}"
+        );
+    }
+    // A steep but finite table is kept, and its phase is finite everywhere.
+    let path = dir.join("steep.csv");
+    std::fs::write(&path, "0,0\n1e-9,3\n1,3\n").unwrap();
+    let (t, p) = read_table(&path).unwrap();
+    assert_eq!((t.len(), p.len()), (3, 3));
+}
