@@ -98,6 +98,10 @@ pub enum DriveFormat {
 /// RIFF size field caps WAV at 4 GiB anyway, checked separately).
 pub const MAX_SAMPLES: f64 = 4.0e9;
 
+/// The fewest points a Keysight 33500-series arbitrary waveform holds (its manual,
+/// "Arbitrary Waveforms": 8 to 1,000,000 points).
+pub const ARB_MIN_POINTS: u64 = 8;
+
 /// Everything `kinkseg drive` will write, resolved and checked.
 #[derive(Debug, Clone)]
 pub struct DrivePlan {
@@ -127,7 +131,10 @@ pub fn plan(args: &DriveArgs) -> anyhow::Result<DrivePlan> {
     let program = DphiProgram::parse(&args.dphi, None)?;
     let mut drive = PlateDrive::new(args.freq, strength, args.sub_ratio, program)?;
     positive("--rate", args.rate)?;
-    if args.rate < 20.0 * args.freq {
+    // The rule is rate ≥ 20 f; 20 f computed in floating point can land one ulp above the
+    // decimal the user typed (20 × 10.06 = 201.20000000000002), so equality is taken to within
+    // rounding. rate = f, the subharmonic at the Nyquist limit, is far below.
+    if args.rate < 20.0 * args.freq * (1.0 - 4.0 * f64::EPSILON) {
         bail!(
             "--rate {} Hz is under 20 f = {} Hz: too few samples per period for a clean waveform",
             args.rate,
@@ -212,6 +219,11 @@ pub fn plan(args: &DriveArgs) -> anyhow::Result<DrivePlan> {
         }
         (n as u64, 0)
     };
+    if format == DriveFormat::Arb && samples < ARB_MIN_POINTS {
+        bail!(
+            "{samples} sample(s): a Keysight 33500 arbitrary waveform holds at least {ARB_MIN_POINTS} points; lengthen --duration or raise --rate"
+        );
+    }
     if samples as f64 > MAX_SAMPLES {
         bail!(
             "{samples} samples is more than the {MAX_SAMPLES} a drive file may hold; shorten it or lower --rate"

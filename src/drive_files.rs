@@ -116,7 +116,10 @@ pub fn signal(samples: &Samples, scaling: Scaling) -> anyhow::Result<Vec<f64>> {
         Scaling::Peak => {
             let peak = samples.peak_z();
             if peak == 0.0 {
-                bail!("the wave is zero everywhere: nothing to scale to full scale");
+                bail!(
+                    "the wave is zero at all {} sample(s) (from t = 0): nothing to put at full scale; give a longer --duration, a Δφ with z ≠ 0 there, or a fixed scale (--volts-per-m with --full-scale-v)",
+                    samples.len()
+                );
             }
             (0..samples.len())
                 .map(|n| PEAK_FRACTION * samples.z(n) / peak)

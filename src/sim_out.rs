@@ -314,9 +314,26 @@ pub fn read_strobe(dir: &Path) -> anyhow::Result<DataFrame> {
             dir.display()
         )
     })?;
-    let df = ParquetReader::new(f)
-        .finish()
-        .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+    let size = f.metadata().map(|m| m.len()).unwrap_or(0);
+    let failed = |e: &dyn std::fmt::Display| anyhow::anyhow!("reading {}: {e}", path.display());
+    let mut reader = ParquetReader::new(f);
+    // A column chunk past the end of the file (a file cut short) made polars panic on a slice
+    // (found by the `strobe_parquet` fuzz target): checked against the length first.
+    let meta = reader.get_metadata().map_err(|e| failed(&e))?;
+    for range in meta.row_groups.iter().flat_map(|g| g.byte_ranges_iter()) {
+        if range.start > range.end || range.end > size {
+            bail!(
+                "{}: truncated or corrupt: a column chunk spans bytes {}..{} but the file has {size}",
+                path.display(),
+                range.start,
+                range.end
+            );
+        }
+    }
+    // Whatever else a corrupt file makes the reader do, it ends as this error, not a panic.
+    let df = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| reader.finish()))
+        .map_err(|_| failed(&"the Parquet reader failed on it (a corrupt file?)"))?
+        .map_err(|e| failed(&e))?;
     for c in STROBE_COLUMNS {
         if df.column(c).is_err() {
             bail!(
@@ -351,7 +368,13 @@ pub fn mean_kink_x(dir: &Path) -> anyhow::Result<Vec<(u64, f64, f64)>> {
         .with_context(|| format!("{}: no kinks.csv", dir.display()))?;
     let mut out: Vec<(u64, f64, f64, usize)> = Vec::new();
     for (ln, line) in text.lines().enumerate().skip(1) {
-        let v: Vec<f64> = line.split(',').filter_map(|s| s.parse().ok()).collect();
+        // Every cell a finite number: a cell that does not parse must not shift the others
+        // into its column.
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|s| s.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+            .collect::<Option<_>>()
+            .unwrap_or_default();
         if v.len() != 5 {
             bail!(
                 "{} line {}: expected frame,t_s,kink,y_m,x_m",

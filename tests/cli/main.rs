@@ -4,7 +4,10 @@
 mod common;
 mod dem;
 mod drive;
+mod extremes_drive;
 mod extremes_sim;
+mod extremes_track;
+mod fuzz_tables;
 mod render;
 mod report;
 mod simulate;
