@@ -6,7 +6,8 @@
 //! 2. a kinematic scene matched to it ([`matching_scene`]: the same box, σ, large grains, kink
 //!    position, frame interval and pixel scale), rendered;
 //! 3. both tracked by `kinkseg track` twice: with the default kink lines (brightness of the two
-//!    domains) and with the f/2 demodulation over several periods (`--kink-period 1`);
+//!    domains) and as `kinkseg demo` does, with the ramp fit to the f/2 demodulation over 16
+//!    periods (`--kink-period 1 --kink-method ramp --kink-periods 16`; 2 periods under 32 frames);
 //! 4. both measured alike ([`measures`]): grain recall, precision and RMS, kink found and RMS,
 //!    how much of each large grain shows, the domains' contrast and its alternation, the
 //!    layer's texture and its correlation between frames, raft density, and the cost of making
@@ -213,6 +214,8 @@ fn measure(src: &Source, d_px: f64, render_s: f64) -> anyhow::Result<Measured> {
     words.extend([
         "--kink-period",
         "1",
+        "--kink-method",
+        "ramp",
         "--kink-periods",
         &p,
         "--kink-min-contrast",
@@ -281,12 +284,12 @@ fn rows(dem: &Measured, kin: &Measured, periods: usize) -> Vec<(String, &'static
             both(&|m| kink_rms(m.kinks_bright)),
         ),
         (
-            format!("kink found with the f/2 demodulation over {periods} periods"),
+            format!("kink found with the ramp fit to the f/2 demodulation over {periods} periods"),
             "fraction of frames",
             both(&|m| frac(m.kinks_demod)),
         ),
         (
-            "kink RMS with the demodulation".into(),
+            "kink RMS with the ramp fit".into(),
             "px",
             both(&|m| kink_rms(m.kinks_demod)),
         ),
@@ -331,7 +334,7 @@ fn rows(dem: &Measured, kin: &Measured, periods: usize) -> Vec<(String, &'static
             both(&|m| m.frames as f64 / m.render_s),
         ),
         (
-            "make the frames (simulation + render)".into(),
+            "make the frames (simulation run + render)".into(),
             "s per frame",
             both(&|m| (m.make_s + m.render_s) / m.frames.max(1) as f64),
         ),
@@ -372,8 +375,8 @@ pub fn run(args: &KinematicArgs) -> anyhow::Result<()> {
     let load = super::track::load_average();
     let t0 = Instant::now();
     let p = |s: &str| out.join(s).display().to_string();
-    let (sim, sim_s) = match &args.sim {
-        Some(dir) => (dir.clone(), 0.0),
+    let sim = match &args.sim {
+        Some(dir) => dir.clone(),
         None => {
             let (scene, cycles) = if args.quick {
                 let path = out.join("quick-scene.toml");
@@ -386,7 +389,7 @@ pub fn run(args: &KinematicArgs) -> anyhow::Result<()> {
                 ("demo".to_string(), args.cycles)
             };
             let c = cycles.to_string();
-            let s = cli(&[
+            cli(&[
                 "simulate",
                 "--scene",
                 &scene,
@@ -396,9 +399,15 @@ pub fn run(args: &KinematicArgs) -> anyhow::Result<()> {
                 &c,
                 "--force",
             ])?;
-            (out.join("sim"), s)
+            out.join("sim")
         }
     };
+    // The simulation's cost: its production run's wall time (`run.toml`; preparation not counted).
+    let sim_s = std::fs::read_to_string(sim.join("run.toml"))
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .and_then(|t| t.get("wall_s").and_then(toml::Value::as_float))
+        .unwrap_or(f64::NAN);
     let sim_text = std::fs::read_to_string(sim.join("scene.toml"))
         .with_context(|| format!("{}: no scene.toml", sim.display()))?;
     let f = SceneFile::from_toml(&sim_text)?;
@@ -449,7 +458,7 @@ pub fn run(args: &KinematicArgs) -> anyhow::Result<()> {
     let krun = kscene.run()?;
     let kcam = kscene.camera();
     let kin_drawn = drawn_lists(&kcam, &kscene.look(), n, &|k| krun.spheres(k));
-    let periods = if n >= 16 { 8 } else { 2 };
+    let periods = if n >= 32 { 16 } else { 2 };
     let d_px = f.large[0].diameter_m / dem.camera.m_per_px;
     let ly_mm = f.layer.ly_m * 1e3;
     let dem_dir = out.join("dem");

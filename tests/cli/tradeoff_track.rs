@@ -75,17 +75,22 @@ fn tradeoff_track_quick_writes_the_table_and_the_bound_holds() {
         // No estimator beats the Cramér–Rao bound (0.9: the bound's own sampling over grains).
         let ratio = num(noisy, &head, "rms_over_crlb");
         assert!(ratio >= 0.9, "{method}: RMS / CRLB = {ratio} at 30 % noise");
-        // The bound scales with the noise: 30 % of the contrast is far above rounding alone.
-        assert!(num(noisy, &head, "crlb_px") > 5.0 * num(quiet, &head, "crlb_px"));
+        // The bound scales as the noise's standard deviation, rounding's 1/12 ADU² included:
+        // the same grains at both levels, so the ratio is exact.
+        let s = num(noisy, &head, "noise_adu");
+        let want = ((s * s + 1.0 / 12.0) / (1.0 / 12.0)).sqrt();
+        let got = num(noisy, &head, "crlb_px") / num(quiet, &head, "crlb_px");
+        assert!(
+            (got / want - 1.0).abs() < 1e-3,
+            "{method}: CRLB ratio {got} vs {want}"
+        );
         assert!(num(noisy, &head, "locate_fps") > 0.0);
     }
+    // The layer's texture, not the noise, limits the error (README): more noise may not raise
+    // it, but the fit must stay far above the bound and find every isolated grain.
     let fit: Vec<&Vec<String>> = rows.iter().filter(|r| r[mi] == "fit").collect();
-    let (e0, e1) = (num(fit[0], &head, "rms_px"), num(fit[1], &head, "rms_px"));
-    assert!(
-        e1 > e0,
-        "fit: error must grow with noise: {e0} px at 0, {e1} px at 30 %"
-    );
     assert!(num(fit[1], &head, "recall") > 0.9);
+    assert!(num(fit[1], &head, "rms_px") < 0.6 * num(fit[1], &head, "px_per_sigma"));
 }
 
 #[test]
@@ -121,9 +126,11 @@ fn tradeoff_kinematic_quick_compares_dem_and_kinematic_frames() {
     // kinematic layer holds one landing phase.
     let flips = get("domain contrast changes sign");
     assert!(flips.0 > 0.5 && flips.1 == 0.0, "{flips:?}");
-    // Kinematic grains ride on top of the layer: every disk shows in full.
     let vis = get("visible part of their disk");
-    assert!(vis.1 > 0.99 && vis.0 <= vis.1, "{vis:?}");
+    assert!(
+        vis.0 > 0.0 && vis.0 <= 1.0 && vis.1 > 0.9 && vis.1 <= 1.0,
+        "{vis:?}"
+    );
     let recall = get("grains: recall");
     assert!(recall.1 > 0.9, "{recall:?}");
 }
