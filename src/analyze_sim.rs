@@ -2,8 +2,15 @@
 //!
 //! - Discrete velocity u(r, t) = (r(t + 2T) − r(t)) / 2T of every grain (strobes at one drive
 //!   phase, so both ends are at the same phase of the f/2 cycle), binned at the midpoint on an
-//!   (x, z) grid of 1 σ and averaged over y and time: the two counter-rotating rolls (Fig. 2).
-//! - The vertically integrated |u|² against x (Fig. 4's inset): I(x) = Σ_z ⟨|u|²⟩_bin Δz.
+//!   (x, h) grid of 1 σ, h the height above the local layer bottom (the lowest grain's bottom in
+//!   the grain's 1 σ column at that strobe), and averaged over y and time: the two
+//!   counter-rotating rolls (Fig. 2).
+//! - The vertically integrated |u|² against x (Fig. 4's inset): I(x) = ∫ φ(z) |u|² dz / φ₀, the
+//!   grains' volume-weighted sum Σ_column V_i |u_i|² / (φ₀ Ly Δx) per pair of strobes, φ₀ = 0.6
+//!   (a scale only: the zone rule is relative). No z bins enter, so I(x) does not depend on the
+//!   strobe phase: the earlier Σ_z ⟨|u|²⟩_bin Δz over lab-z bins counted a domain in flight
+//!   (dilated, more bins) more than a landed one, and the `demo` zone came out 1.32 mm strobed
+//!   at phase 0 and 0.66 mm at 2.2 rad.
 //! - Trapping zone width, by the rule of [`zone_width`]: the contiguous region around the kink
 //!   where I exceeds baseline + 10 % of (peak − baseline); the baseline is the median of I
 //!   between Lx/4 from the kink and 5 σ from the walls. Its uncertainty: the spread of the width
@@ -71,8 +78,33 @@ struct Strobe {
     x: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
+    radius: Vec<f64>,
     species: Vec<u32>,
 }
+
+impl Strobe {
+    /// The layer's bottom (m) in each of `nx` columns of `dx`: the lowest grain bottom, or
+    /// NaN for an empty column.
+    fn bottoms(&self, nx: usize, dx: f64) -> Vec<f64> {
+        let mut b = vec![f64::NAN; nx];
+        for i in 0..self.x.len() {
+            let ix = column(self.x[i], dx, nx);
+            let v = self.z[i] - self.radius[i];
+            if b[ix].is_nan() || v < b[ix] {
+                b[ix] = v;
+            }
+        }
+        b
+    }
+}
+
+/// The column of `x` on `nx` columns of `dx` (clamped to the box).
+fn column(x: f64, dx: f64, nx: usize) -> usize {
+    ((x / dx) as isize).clamp(0, nx as isize - 1) as usize
+}
+
+/// Solid fraction the |u|² profile is scaled to (module docs).
+const PHI_REF: f64 = 0.6;
 
 fn load(dir: &Path) -> anyhow::Result<(SceneFile, Vec<Strobe>)> {
     let text = std::fs::read_to_string(dir.join("scene.toml"))
@@ -85,12 +117,13 @@ fn load(dir: &Path) -> anyhow::Result<(SceneFile, Vec<Strobe>)> {
     let u = |n: &str| -> anyhow::Result<Vec<u32>> {
         Ok(df.column(n)?.u32()?.into_no_null_iter().collect())
     };
-    let (frame, t, x, y, z, sp) = (
+    let (frame, t, x, y, z, r, sp) = (
         u("frame")?,
         f("t_s")?,
         f("x_m")?,
         f("y_m")?,
         f("z_m")?,
+        f("radius_m")?,
         u("species")?,
     );
     let out = frame_ranges(&frame)
@@ -100,6 +133,7 @@ fn load(dir: &Path) -> anyhow::Result<(SceneFile, Vec<Strobe>)> {
             x: x[a..b].to_vec(),
             y: y[a..b].to_vec(),
             z: z[a..b].to_vec(),
+            radius: r[a..b].to_vec(),
             species: sp[a..b].to_vec(),
         })
         .collect();
@@ -117,61 +151,52 @@ fn kink_x(dir: &Path, frames: usize) -> anyhow::Result<Vec<f64>> {
     Ok(x)
 }
 
-/// The (x, z) grid of the u-field.
+/// The (x, h) grid of the u-field (h: height above the local layer bottom) and the
+/// volume-weighted |u|² of each x column.
 struct Grid {
     nx: usize,
     nz: usize,
     dx: f64,
     dz: f64,
-    z0: f64,
+    ly: f64,
     ux: Vec<f64>,
     uz: Vec<f64>,
-    u2: Vec<f64>,
     count: Vec<f64>,
+    /// Σ V_i |u_i|² per x column (m³ · m²/s²).
+    u2_volume: Vec<f64>,
 }
 
 impl Grid {
-    fn new(lx: f64, z0: f64, z1: f64, cell: f64) -> Self {
+    fn new(lx: f64, ly: f64, h1: f64, cell: f64) -> Self {
         let nx = ((lx / cell).round() as usize).max(1);
-        let nz = (((z1 - z0) / cell).ceil() as usize).max(1);
+        let nz = ((h1 / cell).ceil() as usize).max(1);
         let n = nx * nz;
         Self {
             nx,
             nz,
             dx: lx / nx as f64,
             dz: cell,
-            z0,
+            ly,
             ux: vec![0.0; n],
             uz: vec![0.0; n],
-            u2: vec![0.0; n],
             count: vec![0.0; n],
+            u2_volume: vec![0.0; nx],
         }
     }
-    fn add(&mut self, x: f64, z: f64, u: [f64; 3]) {
-        let ix = ((x / self.dx) as isize).clamp(0, self.nx as isize - 1) as usize;
-        let iz = (((z - self.z0) / self.dz) as isize).clamp(0, self.nz as isize - 1) as usize;
+    /// One grain's u at midpoint x and height h above the local bottom, of volume `vol`.
+    fn add(&mut self, x: f64, h: f64, u: [f64; 3], vol: f64) {
+        let ix = column(x, self.dx, self.nx);
+        let iz = ((h / self.dz) as isize).clamp(0, self.nz as isize - 1) as usize;
         let b = iz * self.nx + ix;
         self.ux[b] += u[0];
         self.uz[b] += u[2];
-        self.u2[b] += u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
         self.count[b] += 1.0;
+        self.u2_volume[ix] += vol * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
     }
-    /// I(x) = Σ_z ⟨|u|²⟩ Δz, with ⟨⟩ over the grains seen in each bin per pair of strobes.
+    /// I(x) = Σ_column V_i |u_i|² / (φ₀ Ly Δx) per pair of strobes (module docs).
     fn profile(&self, pairs: f64) -> Vec<f64> {
-        (0..self.nx)
-            .map(|i| {
-                (0..self.nz)
-                    .map(|k| {
-                        let b = k * self.nx + i;
-                        if self.count[b] > pairs * 0.05 {
-                            self.u2[b] / self.count[b] * self.dz
-                        } else {
-                            0.0
-                        }
-                    })
-                    .sum()
-            })
-            .collect()
+        let area = PHI_REF * self.ly * self.dx * pairs.max(1.0);
+        self.u2_volume.iter().map(|v| v / area).collect()
     }
 }
 
@@ -263,38 +288,45 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let kx = kink_x(dir, strobes.len())?;
     let sigma = file.layer.sigma_m;
     let used: Vec<usize> = (args.skip..strobes.len() - lag).collect();
-    let z0 = used
+    let (lx, ly) = (file.layer.lx_m, file.layer.ly_m);
+    let nx = ((lx / sigma).round() as usize).max(1);
+    let dx = lx / nx as f64;
+    // Each grain's height above its column's bottom, per strobe.
+    let heights: Vec<Vec<f64>> = strobes
         .iter()
-        .flat_map(|&k| strobes[k].z.iter())
-        .copied()
-        .fold(f64::MAX, f64::min)
-        - 0.5 * sigma;
-    let z1 = used
-        .iter()
-        .flat_map(|&k| strobes[k].z.iter())
-        .copied()
-        .fold(f64::MIN, f64::max)
-        + 0.5 * sigma;
-    let mut grid = Grid::new(file.layer.lx_m, z0, z1, sigma);
-    let blocks = 4usize;
-    let mut block_grids: Vec<Grid> = (0..blocks)
-        .map(|_| Grid::new(file.layer.lx_m, z0, z1, sigma))
+        .map(|s| {
+            let b = s.bottoms(nx, dx);
+            (0..s.x.len())
+                .map(|i| s.z[i] - b[column(s.x[i], dx, nx)])
+                .collect()
+        })
         .collect();
+    let h1 = used
+        .iter()
+        .flat_map(|&k| heights[k].iter())
+        .copied()
+        .fold(0.0, f64::max)
+        + 0.5 * sigma;
+    let mut grid = Grid::new(lx, ly, h1, sigma);
+    let blocks = 4usize;
+    let mut block_grids: Vec<Grid> = (0..blocks).map(|_| Grid::new(lx, ly, h1, sigma)).collect();
     for (n, &k) in used.iter().enumerate() {
         let (a, b) = (&strobes[k], &strobes[k + lag]);
         if a.x.len() != b.x.len() {
             bail!("strobes {k} and {} hold different grain counts", k + lag);
         }
         let dt = b.t - a.t;
+        let (ha, hb) = (&heights[k], &heights[k + lag]);
         for i in 0..a.x.len() {
             let u = [
                 (b.x[i] - a.x[i]) / dt,
                 (b.y[i] - a.y[i]) / dt,
                 (b.z[i] - a.z[i]) / dt,
             ];
-            let (xm, zm) = (0.5 * (a.x[i] + b.x[i]), 0.5 * (a.z[i] + b.z[i]));
-            grid.add(xm, zm, u);
-            block_grids[n * blocks / used.len()].add(xm, zm, u);
+            let (xm, hm) = (0.5 * (a.x[i] + b.x[i]), 0.5 * (ha[i] + hb[i]));
+            let vol = 4.0 / 3.0 * std::f64::consts::PI * a.radius[i].powi(3);
+            grid.add(xm, hm, u, vol);
+            block_grids[n * blocks / used.len()].add(xm, hm, u, vol);
         }
     }
     let pairs = used.len() as f64;
@@ -380,7 +412,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         zone_width_m: width,
         zone_width_err_m: err,
         zone_width_sigma: width / sigma,
-        zone_threshold_rule: "baseline + 10 % of (peak - baseline); baseline = median of I(x) farther than Lx/4 from the kink and 5 sigma from the walls; error = std of 4 time blocks / 2",
+        zone_threshold_rule: "I(x) = volume-weighted |u|^2 per unit area / 0.6 (no z bins: strobe-phase independent); zone where I > baseline + 10 % of (peak - baseline); baseline = median of I(x) farther than Lx/4 from the kink and 5 sigma from the walls; error = std of 4 time blocks / 2",
         u2_baseline_m3_s2: base,
         u2_peak_m3_s2: peak,
         v_max_m_s: scene.drive.v_max_m_s(),
@@ -478,7 +510,7 @@ fn quiver_plot(path: &Path, g: &Grid, pairs: f64, xk: f64, sigma: f64) -> anyhow
             .map_err(|e| anyhow!("{e}"))?;
         c.configure_mesh()
             .x_desc("x (σ)")
-            .y_desc("z (σ)")
+            .y_desc("height above the local layer bottom (σ)")
             .draw()
             .map_err(|e| anyhow!("{e}"))?;
         let mut vmax: f64 = 0.0;

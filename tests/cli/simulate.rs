@@ -130,3 +130,81 @@ fn sigkill_then_resume_matches_a_straight_run() {
         );
     }
 }
+
+/// The steering scene (48 σ × 6 σ, depth 5: 1,440 grains) without its subharmonic (r = 0:
+/// the kink has no preferred side), with the strobe at `phase` rad: the slow checks below.
+fn still_kink_scene(phase: f64, cycles: u32) -> String {
+    let base = include_str!("../../data/scenes/kink-steer.toml");
+    let s = base
+        .replace("sub_ratio = 0.1", "sub_ratio = 0.0")
+        .replace("cycles = 16", &format!("cycles = {cycles}"))
+        .replace(
+            "strobe_every_periods = 1",
+            &format!("strobe_every_periods = 1\nstrobe_phase_rad = {phase}"),
+        );
+    assert!(s.contains("sub_ratio = 0.0") && s.contains("ly_m = 0.00099"));
+    s
+}
+
+fn analysis(dir: &Path) -> serde_json::Value {
+    let p = dir.join("analysis/analysis.json");
+    serde_json::from_str(&String::from_utf8(read(&p)).unwrap()).unwrap()
+}
+
+/// The |u|² zone rule does not depend on the strobe phase, and a still kink does not drift.
+/// The same run (the trajectory does not depend on when it is strobed) strobed at phase 0 and
+/// at 2.2 rad (0.35 T: one domain landed, the other in flight) gives zone widths that agree
+/// within 2 combined standard errors plus one bin of σ (the width is counted in bins); and
+/// over the run the kink drifts by under a quarter of the zone width (the paper-fig2 check of
+/// issue 4 on a cheaper scene). Measured: 14.0 ± 1.1 σ at phase 0, 13.0 ± 1.1 σ at 2.2 rad,
+/// drifts 0.06 and −0.03 mm (the lab-z rule gave 7.0 ± 1.6 σ and 4.0 σ on the same runs).
+/// Slow (two 24-period runs of 1,440 grains: 17 min at a load average of 23 on 2 cores):
+/// `cargo test --release --test cli -- --ignored zone_width_does_not_depend`.
+#[test]
+#[ignore = "slow: two DEM runs"]
+fn zone_width_does_not_depend_on_the_strobe_phase() {
+    let dir = scratch("zone-phase");
+    let mut widths = Vec::new();
+    for (name, phase) in [("phase0", 0.0), ("phase2.2", 2.2)] {
+        std::fs::write(
+            dir.join(format!("{name}.toml")),
+            still_kink_scene(phase, 24),
+        )
+        .unwrap();
+        let sim = kinkseg(
+            &dir,
+            &[
+                "simulate",
+                "--scene",
+                &format!("{name}.toml"),
+                "--out",
+                name,
+            ],
+        );
+        assert!(sim.status.success(), "{}", text(&sim));
+        // The detector's first two windows after seeding are off (they hold more than 2T).
+        let an = kinkseg(&dir, &["analyze", name, "--skip", "4"]);
+        assert!(an.status.success(), "{}", text(&an));
+        let a = analysis(&dir.join(name));
+        let f = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
+        let (w, e, drift) = (f("zone_width_m"), f("zone_width_err_m"), f("kink_drift_m"));
+        eprintln!(
+            "{name}: zone {:.3} ± {:.3} mm, kink drift {:.3} mm",
+            w * 1e3,
+            e * 1e3,
+            drift * 1e3
+        );
+        assert!(w > 0.0 && e.is_finite(), "{a}");
+        assert!(
+            drift.abs() < 0.25 * w,
+            "{name}: the kink drifted {drift} m, not ≪ the zone width {w} m"
+        );
+        widths.push((w, e));
+    }
+    let sigma = 165e-6;
+    let ((w0, e0), (w1, e1)) = (widths[0], widths[1]);
+    assert!(
+        (w0 - w1).abs() <= 2.0 * e0.hypot(e1) + sigma,
+        "zone width {w0} ± {e0} m at phase 0 vs {w1} ± {e1} m at 2.2 rad"
+    );
+}

@@ -68,7 +68,9 @@ impl F2Accumulator {
         self.samples += 1;
     }
 
-    fn bin(&self, x: f64, y: f64) -> usize {
+    /// The index of the bin holding (x, y) (x clamped to the box, y periodic), as used by
+    /// [`F2Accumulator::signed_field`].
+    pub fn bin(&self, x: f64, y: f64) -> usize {
         let ix = ((x / self.lx * self.nx as f64).floor() as isize).clamp(0, self.nx as isize - 1)
             as usize;
         let iy =

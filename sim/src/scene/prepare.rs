@@ -4,11 +4,20 @@
 //!    a lattice of their own on top (`surface`) or under them on the plate (`bottom`).
 //! 2. **Settle** on the plate at rest with a soft, strongly damped material until the kinetic
 //!    energy is below [`SETTLED_KE`] a grain (at most 100 τ).
-//! 3. **f/2 state**: drive for `kink.f2_cycles` periods T (rounded up to whole 2T).
-//! 4. **Kink**: compose the two halves of the f/2 state one period T apart: grains left of x_k
-//!    from the state at t0 + T, grains right of it from the state at t0 (t0 a whole number of
-//!    2T, where the subharmonic term of z vanishes, so the plate agrees). Right-hand grains that
-//!    overlap a left-hand one at the seam are removed (their number is reported).
+//! 3. **f/2 state**: drive for `kink.f2_cycles` periods T (rounded up to whole 2T), then to the
+//!    composition instant t0 ([`composition_instant`]: the first where the subharmonic term
+//!    of z vanishes, θ = πft + Δφ ≡ 0 mod π, so that the plate stands at the same height at t0
+//!    and t0 + T; a whole 2T when r = 0 or Δφ = 0). The detector's f/2 field over the 2T before
+//!    t0 gives each (x, y) bin its domain (the phase at the left wall or the other).
+//! 4. **Kink**: compose the two halves of the f/2 state one period T apart. Left of x_k the layer
+//!    must end in the left wall's phase, right of it in the other: a grain in a bin already in
+//!    the phase its side wants is taken from t0 + T, one in the other phase from t0. In a
+//!    uniform f/2 state that is the plain composition (left from t0 + T, right from t0); kinks
+//!    the deposition formed by themselves (at 5.3 g in the narrow Fig. 4 box they did, so that
+//!    the check found 0 or 2 kinks) are painted over, so seeding does not depend on luck. The
+//!    right half is moved with the plate between the instants (its height and velocity
+//!    relative to the plate are kept). Grains of the t0 set that overlap one of the t0 + T set
+//!    are removed (their number is reported).
 //! 5. **Check**: over the next 2T the sim's own detector ([`crate::observe::kinks`]) must see
 //!    exactly one kink within Lx/8 of x_k; else the preparation fails with what it found.
 
@@ -35,8 +44,10 @@ pub const SETTLED_KE: f64 = 1e-4;
 /// What the preparation did, for the run's log and resolved scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prepared {
-    /// Grains removed at the kink's seam.
+    /// Grains removed at the kink's seam (and at the seams of painted-over kinks).
     pub removed_at_seam: usize,
+    /// Kinks the f/2 state had formed by itself before seeding, painted over (step 4).
+    pub painted_kinks: usize,
     /// The kink found by the check, if one was seeded.
     pub kink: Option<KinkLine>,
     /// Time at the end of preparation (τ).
@@ -166,11 +177,10 @@ pub fn run_to(w: &mut World, t: f64) -> Result<(), SceneError> {
     Ok(())
 }
 
-/// The kinks the detector sees over the next 2T of `w` (which it advances), 20 samples per T.
-pub fn detect(scene: &Scene, w: &mut World) -> Result<Vec<KinkLine>, SceneError> {
+/// The f/2 accumulator of the next 2T of `w` (which it advances), 20 samples per T.
+pub fn accumulate(scene: &Scene, w: &mut World) -> Result<F2Accumulator, SceneError> {
     let period = scene.period();
-    let f = 1.0 / period;
-    let mut acc = F2Accumulator::new(scene.lx, scene.ly, 1.0, 2.0, f);
+    let mut acc = F2Accumulator::new(scene.lx, scene.ly, 1.0, 2.0, 1.0 / period);
     let t0 = w.time;
     for k in 0..40 {
         run_to(w, t0 + k as f64 * period / 20.0)?;
@@ -180,14 +190,19 @@ pub fn detect(scene: &Scene, w: &mut World) -> Result<Vec<KinkLine>, SceneError>
         let z: Vec<f64> = p.pos.iter().map(|v| v.z).collect();
         acc.add(w.time, &x, &y, &z);
     }
+    Ok(acc)
+}
+
+/// The kink lines of an accumulated window (the detector's rule, as production uses it).
+pub fn lines_of(scene: &Scene, acc: &F2Accumulator) -> Vec<KinkLine> {
     let mut next = 0;
-    Ok(join_kinks(
-        &acc,
-        &acc.crossings(0.2),
-        &[],
-        scene.lx,
-        &mut next,
-    ))
+    join_kinks(acc, &acc.crossings(0.2), &[], scene.lx, &mut next)
+}
+
+/// The kinks the detector sees over the next 2T of `w` (which it advances), 20 samples per T.
+pub fn detect(scene: &Scene, w: &mut World) -> Result<Vec<KinkLine>, SceneError> {
+    let acc = accumulate(scene, w)?;
+    Ok(lines_of(scene, &acc))
 }
 
 /// Steps 1–5: a driven world in the f/2 state, with one checked kink when the scene asks.
@@ -200,34 +215,71 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
     }
     let mut w = driven(scene, p, 0.0)?;
     let two_t = 2.0 * scene.period();
-    let t0 = (scene.file.kink.f2_cycles * scene.period() / two_t)
+    let f2_end = (scene.file.kink.f2_cycles * scene.period() / two_t)
         .ceil()
         .max(1.0)
         * two_t;
-    run_to(&mut w, t0)?;
+    let t0 = if scene.kink_x.is_some() {
+        composition_instant(scene, f2_end)
+    } else {
+        f2_end
+    };
     let Some(xk) = scene.kink_x else {
+        run_to(&mut w, t0)?;
         let t = w.time;
         return Ok((
             w,
             Prepared {
                 removed_at_seam: 0,
+                painted_kinks: 0,
                 kink: None,
                 t_start: t,
             },
         ));
     };
-    let right = w.particles.clone();
+    // The domains of the f/2 state over the 2T before t0: the sign of each (x, y) bin's f/2
+    // component (+: the phase at the left wall). Kinks that formed by themselves from the
+    // deposition are painted over below.
+    run_to(&mut w, t0 - two_t)?;
+    let domains = accumulate(scene, &mut w)?;
+    run_to(&mut w, t0)?;
+    let painted_kinks = lines_of(scene, &domains).len();
+    let sign = domains.signed_field();
+    // Only a clear sign counts as the other phase (the detector's 0.2 of the median |s|):
+    // empty or faint bins, such as a kink's core, go with the left wall's.
+    let mut mags: Vec<f64> = sign.iter().map(|v| v.abs()).filter(|v| *v > 0.0).collect();
+    mags.sort_by(f64::total_cmp);
+    let floor = 0.2 * mags.get(mags.len() / 2).copied().unwrap_or(0.0);
+    let in_left_phase = |v: &Vector3<f64>| sign[domains.bin(v.x, v.y)] >= -floor;
+    let mut right = w.particles.clone();
+    let t_right = w.time;
     run_to(&mut w, t0 + scene.period())?;
     let left = w.particles.clone();
+    // The right half keeps its state relative to the plate: shifted by what the plate moved
+    // between the two instants (height: zero up to a step's travel at the chosen t0; velocity:
+    // the subharmonic's 2πrAf·|cos θ| changes sign over T).
+    let ((zr, vr), (zl, vl)) = (plate_at(scene, t_right), plate_at(scene, w.time));
+    if scene.drive.sub_ratio > 0.0 {
+        for i in 0..right.len() {
+            right.pos[i].z += zl - zr;
+            right.vel[i].z += vl - vr;
+        }
+    }
+    // Left of x_k the layer must end in the left wall's phase, right of it in the other. A
+    // grain whose bin is already in the phase its side wants is taken from t0 + T (the state
+    // the world continues from), one in the other phase from t0 (half a 2T cycle back, which
+    // looks like the other phase): the whole layer is then one domain either side of x_k,
+    // whatever kinks the f/2 state had. With no such kinks this is the plain composition:
+    // left of x_k from t0 + T, right of it from t0.
     let mut composed = Particles::new();
     let mut keep_right = Vec::new();
     for i in 0..left.len() {
-        if left.pos[i].x < xk {
+        if in_left_phase(&left.pos[i]) == (left.pos[i].x < xk) {
             push_copy(&mut composed, &left, i, scene);
         }
     }
     for i in 0..right.len() {
-        if right.pos[i].x >= xk {
+        if in_left_phase(&right.pos[i]) != (right.pos[i].x < xk) {
             keep_right.push(i);
         }
     }
@@ -273,10 +325,59 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
         w,
         Prepared {
             removed_at_seam: removed,
+            painted_kinks,
             kink,
             t_start: t,
         },
     ))
+}
+
+/// The first instant t0 ≥ `after` (τ) at which to compose the two halves of the f/2 state: the
+/// plate should stand at the same height at t0 and t0 + T. The fundamental repeats with T; the
+/// subharmonic r·A·sin θ(t), θ = πft + Δφ(t), changes sign over T, so it must vanish:
+/// θ(t0) ≡ 0 (mod π). With Δφ = 0 that is every whole 2T; with a constant Δφ it is
+/// t0 = (k − Δφ/π) T. (Composing at whole 2T for every Δφ, as before, put the right half
+/// 2rA·|sin Δφ| into the plate when sin Δφ < 0, about 0.03 σ at r = 0.01: the kick threw it out
+/// of step and the kink was gone within a few periods, the "no kink seen" of Δφ = 4.19 and
+/// 5.24 rad.) Found by bisection on sin θ over the first 2T after `after`, snapped to a step.
+pub fn composition_instant(scene: &Scene, after: f64) -> f64 {
+    let d = &scene.drive;
+    if d.sub_ratio == 0.0 {
+        return after;
+    }
+    let sin_theta = |t: f64| d.sub_phase(scene.scales.time_to_si(t)).phi.sin();
+    let n = 400;
+    let h = 2.0 * scene.period() / f64::from(n);
+    for k in 0..n {
+        let (a, b) = (after + f64::from(k) * h, after + f64::from(k + 1) * h);
+        let (mut lo, mut hi, mut flo) = (a, b, sin_theta(a));
+        if flo.abs() < 1e-9 {
+            return a;
+        }
+        if flo.signum() == sin_theta(b).signum() {
+            continue;
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            let fm = sin_theta(mid);
+            if fm.signum() == flo.signum() {
+                (lo, flo) = (mid, fm);
+            } else {
+                hi = mid;
+            }
+        }
+        return (0.5 * (lo + hi) / scene.dt).ceil() * scene.dt;
+    }
+    after
+}
+
+/// The plate's height and velocity at `t` (τ), reduced.
+fn plate_at(scene: &Scene, t: f64) -> (f64, f64) {
+    let ts = scene.scales.time_to_si(t);
+    (
+        scene.scales.length_to_red(scene.drive.z(ts)),
+        scene.scales.velocity_to_red(scene.drive.v(ts)),
+    )
 }
 
 fn push_copy(out: &mut Particles, from: &Particles, i: usize, scene: &Scene) {
@@ -311,6 +412,42 @@ steps_per_contact = 20
 seed = true
 f2_cycles = 16
 "#;
+
+    /// The composition instant puts the plate at the same height one period apart for any
+    /// constant Δφ (the old whole-2T instant missed by 2rA·|sin Δφ|), and is the whole 2T
+    /// itself at Δφ = 0.
+    #[test]
+    fn composition_instant_matches_the_plate_one_period_apart() {
+        for (k, dphi) in [0.0, 1.0, 2.0944, 4.18879, 5.23599].into_iter().enumerate() {
+            let text = KINK_TEST.replace(
+                "a_max_g = 5.2",
+                &format!("a_max_g = 5.0\nsub_ratio = 0.1\ndphi = \"const:{dphi}\""),
+            );
+            let scene = SceneFile::from_toml(&text).unwrap().resolve().unwrap();
+            let period = scene.period();
+            let after = 8.0 * period;
+            let t0 = composition_instant(&scene, after);
+            assert!(t0 >= after && t0 < after + period, "Δφ = {dphi}: t0 = {t0}");
+            let (z0, _) = plate_at(&scene, t0);
+            let (z1, _) = plate_at(&scene, t0 + period);
+            // Snapping to a step moves the subharmonic term by at most r·V_max·dt at each end.
+            let v = scene.scales.velocity_to_red(scene.drive.v_max_m_s());
+            assert!(
+                (z1 - z0).abs() <= v * scene.dt,
+                "Δφ = {dphi}: plate {z0} vs {z1} σ"
+            );
+            if k == 0 {
+                assert_eq!(t0, after);
+            } else {
+                let (zw0, _) = plate_at(&scene, after);
+                let (zw1, _) = plate_at(&scene, after + period);
+                assert!(
+                    (zw1 - zw0).abs() > 0.01,
+                    "Δφ = {dphi}: the old instant was fine?"
+                );
+            }
+        }
+    }
 
     /// A narrow, coarse kinked layer: the preparation seeds one kink where asked and the
     /// detector finds it. Slow (about a minute): `cargo test -p kinkseg-sim --release -- --ignored kink_seeding`.
