@@ -316,24 +316,27 @@ pub fn read_strobe(dir: &Path) -> anyhow::Result<DataFrame> {
     })?;
     let size = f.metadata().map(|m| m.len()).unwrap_or(0);
     let failed = |e: &dyn std::fmt::Display| anyhow::anyhow!("reading {}: {e}", path.display());
-    let mut reader = ParquetReader::new(f);
-    // A column chunk past the end of the file (a file cut short) made polars panic on a slice
-    // (found by the `strobe_parquet` fuzz target): checked against the length first.
-    let meta = reader.get_metadata().map_err(|e| failed(&e))?;
-    for range in meta.row_groups.iter().flat_map(|g| g.byte_ranges_iter()) {
-        if range.start > range.end || range.end > size {
-            bail!(
-                "{}: truncated or corrupt: a column chunk spans bytes {}..{} but the file has {size}",
-                path.display(),
-                range.start,
-                range.end
-            );
+    let read = || -> anyhow::Result<DataFrame> {
+        let mut reader = ParquetReader::new(f);
+        // A column chunk past the end of the file (a file cut short) made polars panic on a
+        // slice (found by the `strobe_parquet` fuzz target): checked against the length first.
+        let meta = reader.get_metadata().map_err(|e| failed(&e))?;
+        for range in meta.row_groups.iter().flat_map(|g| g.byte_ranges_iter()) {
+            if range.start > range.end || range.end > size {
+                bail!(
+                    "{}: truncated or corrupt: a column chunk spans bytes {}..{} but the file has {size}",
+                    path.display(),
+                    range.start,
+                    range.end
+                );
+            }
         }
-    }
-    // Whatever else a corrupt file makes the reader do, it ends as this error, not a panic.
-    let df = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| reader.finish()))
-        .map_err(|_| failed(&"the Parquet reader failed on it (a corrupt file?)"))?
-        .map_err(|e| failed(&e))?;
+        reader.finish().map_err(|e| failed(&e))
+    };
+    // Whatever else a corrupt file makes the reader do (its footer parser panics on some, also
+    // found by the fuzzer), it ends as this error, not a crash.
+    let df = std::panic::catch_unwind(std::panic::AssertUnwindSafe(read))
+        .map_err(|_| failed(&"corrupt Parquet: the reader failed on it"))??;
     for c in STROBE_COLUMNS {
         if df.column(c).is_err() {
             bail!(

@@ -64,3 +64,21 @@ fn sim_kinks_csv_takes_only_whole_rows_of_finite_numbers() {
         vec![(2, 0.13, 0.004)]
     );
 }
+
+/// Found by `strobe_parquet` in fork mode: a footer whose thrift statistics hold a byte where a
+/// bool belongs made polars-parquet panic while reading the metadata ("thrift bool field"); the
+/// reader's panics now end as an error naming the file.
+#[test]
+fn strobe_parquet_with_a_corrupt_footer_is_refused() {
+    let dir = scratch("fuzz-strobe-footer");
+    std::fs::copy(
+        fixture("fuzz-strobe-footer-bool.parquet"),
+        dir.join("strobe.parquet"),
+    )
+    .unwrap();
+    let e = kinkseg::sim_out::read_strobe(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("strobe.parquet") && e.contains("corrupt Parquet"),
+        "{e}"
+    );
+}
