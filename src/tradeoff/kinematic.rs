@@ -498,24 +498,29 @@ pub fn run(args: &KinematicArgs) -> anyhow::Result<()> {
     table.provenance = super::track::provenance(&command, &load, t0.elapsed().as_secs_f64());
     table.write(&out, "kinematic")?;
     let cost = |m: &Measured| 1e3 * (m.make_s + m.render_s) / m.frames.max(1) as f64;
+    // A kink error is plotted only where the ramp fit found the kink in half the frames or more.
+    let kink = |m: &Measured| {
+        let (n, found, rms) = m.kinks_demod;
+        if found > 0 && 2 * found >= n {
+            rms
+        } else {
+            f64::NAN
+        }
+    };
     let points = vec![
         ("DEM: grains".to_string(), cost(&dm), dm.grains.2),
         ("kinematic: grains".to_string(), cost(&km), km.grains.2),
+        ("DEM: kink (ramp fit)".to_string(), cost(&dm), kink(&dm)),
         (
-            "DEM: kink (demodulated)".to_string(),
-            cost(&dm),
-            dm.kinks_demod.2,
-        ),
-        (
-            "kinematic: kink (default)".to_string(),
+            "kinematic: kink (ramp fit)".to_string(),
             cost(&km),
-            km.kinks_bright.2,
+            kink(&km),
         ),
     ];
     error_cost_plot(
         &out.join("kinematic.png"),
         "tracker error on DEM and kinematic frames",
-        "ms per frame to make the frames (simulation + render)",
+        "ms per frame to make the frames (simulation run + render)",
         "RMS error, px",
         &points,
     )?;
