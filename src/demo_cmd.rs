@@ -5,7 +5,8 @@
 //! 2. `simulate --scene demo` → `sim/` (a kinked bidisperse layer);
 //! 3. `analyze sim` → `sim/analysis/` (rolls, |u|² profile, zone width);
 //! 4. `render sim` → `frames/` (synthetic top-view frames with truth);
-//! 5. `track frames` → `tracks/` (located and linked large grains; kink lines by the ramp fit,
+//! 5. `track frames` → `tracks/` (located and linked large grains, with the bandpass and least
+//!    mass of [`GRAIN_NOISE_SIZE_PX`], [`GRAIN_MINMASS`]; kink lines by the ramp fit,
 //!    a two-domain model, to the f/2 demodulation over [`KINK_PERIODS`] periods centred on each
 //!    frame);
 //! 6. the tracker held against the truth (grains: recall, precision, RMS; kinks: frames found,
@@ -44,6 +45,14 @@ pub struct DemoArgs {
 
 /// Pixels per σ of the demo's frames.
 pub const PX_PER_SIGMA: f64 = 6.0;
+
+/// Bandpass σ (px) and least mass for the demo's grains, chosen on the first half of a demo
+/// run's 90 frames against the render's truth and checked on the second half (recall 0.60 →
+/// 0.69 there at the same precision, 0.83–0.84; the automatic choices, σ = d/4 and an Otsu
+/// minmass, lose the partly buried grains). The mass is in the 8-bit render's counts.
+pub const GRAIN_NOISE_SIZE_PX: &str = "2";
+/// See [`GRAIN_NOISE_SIZE_PX`].
+pub const GRAIN_MINMASS: &str = "5500";
 
 /// Periods of the f/2 demodulation behind each frame's kink line (measured on the demo's
 /// frames: 8, 12, 16, 24, 32 periods gave 6.1, 5.1, 5.0, 5.5, 5.3 px RMS; see README).
@@ -212,6 +221,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 &diameter,
                 "--search-range",
                 &search,
+                "--noise-size",
+                GRAIN_NOISE_SIZE_PX,
+                "--minmass",
+                GRAIN_MINMASS,
                 "--kink-period",
                 "1",
                 "--kink-method",
