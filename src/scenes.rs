@@ -57,6 +57,14 @@ pub const DEM: &[BuiltIn] = &[
         name: "fig4-narrow",
         toml: include_str!("../data/scenes/fig4-narrow.toml"),
     },
+    BuiltIn {
+        name: "tradeoff-dem",
+        toml: include_str!("../data/scenes/tradeoff-dem.toml"),
+    },
+    BuiltIn {
+        name: "tradeoff-fidelity",
+        toml: include_str!("../data/scenes/tradeoff-fidelity.toml"),
+    },
 ];
 
 /// The built-in DEM scene called `name`.

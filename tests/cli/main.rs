@@ -13,4 +13,5 @@ mod report;
 mod simulate;
 mod sweep;
 mod track;
+mod tradeoff_dem;
 mod tradeoff_track;
