@@ -183,7 +183,7 @@ pub fn join_kinks(
     max_jump: f64,
     next_id: &mut u32,
 ) -> Vec<KinkLine> {
-    let mut counts = vec![0usize; 16];
+    let mut counts = [0usize; 16];
     for c in crossings {
         if c.len() < counts.len() {
             counts[c.len()] += 1;
