@@ -258,14 +258,11 @@ fn dt_above_t_c_over_10_is_refused_unless_forced() {
     assert!((e50 - 0.7).abs() / 0.7 < 0.015, "t_c/50: e = {e50}");
 }
 
-/// Two large species starting in the same band must not be packed into each other.
-/// Fails at present: `scene::prepare::pack` puts every large species on the same lattice sites
-/// (each from the same z floor), so their grains overlap by up to a diameter and the settling
-/// world refuses to start ([`DemError::InitialOverlap`]); before that refusal existed the run
-/// stopped at its first step with the advice to lower dt. Reported for the preparation's
-/// owner: `cargo test -p kinkseg-sim --test extremes_input -- --ignored two_large_species`.
+/// Two large species starting in the same band must not be packed into each other: each
+/// species fills its own band of the packing lattice (`scene::prepare::pack`; they once shared
+/// one, overlapped by up to a diameter, and the settling world refused to start with
+/// [`DemError::InitialOverlap`]).
 #[test]
-#[ignore]
 fn two_large_species_in_one_band_settle() {
     let text = scene(20.0, "2", "20", false)
         .replace("ly_m = 0.66e-3", "ly_m = 1.65e-3")

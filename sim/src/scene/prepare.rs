@@ -60,8 +60,11 @@ pub fn pack(scene: &Scene, z0: f64) -> Particles {
     let mut p = Particles::new();
     let mut z_base = z0;
     let place_large = |p: &mut Particles, rng: &mut ChaCha8Rng, z_floor: f64| -> f64 {
+        // Each large species fills its own band above the previous one: sharing one lattice
+        // would put two species' grains on the same sites.
         let mut top = z_floor;
         for (k, s) in scene.species.iter().enumerate().skip(1) {
+            let band = top;
             let g = &scene.file.large[k - 1];
             let to_red = |m: f64| scene.scales.length_to_red(m);
             let (x0, x1) = (
@@ -79,7 +82,7 @@ pub fn pack(scene: &Scene, z0: f64) -> Particles {
                     + ix as f64 * ((x1 - x0) - d) / (nx.max(2) - 1) as f64
                     + rng.random_range(-0.02..0.02);
                 let y = (iy as f64 + 0.5) * dy + rng.random_range(-0.02..0.02);
-                let z = z_floor + 0.5 * d + iz as f64 * d;
+                let z = band + 0.5 * d + iz as f64 * d;
                 top = top.max(z + 0.5 * d);
                 p.push(s, k as u16, Vector3::new(x, y, z), Vector3::zeros());
             }
