@@ -225,7 +225,8 @@ fn forced_head_on(material: Material, dt: f64, force_dt: bool) -> Result<f64, De
     Ok(w.particles.vel[1].x - w.particles.vel[0].x)
 }
 
-/// dt above t_c/10: the scene refuses `contact.steps_per_contact` below 10, saying to raise it;
+/// dt above t_c/10: the scene refuses `contact.steps_per_contact` below 10, saying to raise it
+/// or set `contact.force_dt`;
 /// the engine refuses dt > t_c/10 ([`DemError::TimeStepTooLarge`], which says to lower dt or
 /// force it) unless `force_dt` is set. Forced to dt = t_c/8 it runs, and e = 0.7 comes out
 /// within 10 %: at 8 steps a contact the dashpot and the contact's end are sampled coarsely
@@ -236,6 +237,17 @@ fn dt_above_t_c_over_10_is_refused_unless_forced() {
     let e = refusal(&scene(12.0, "3", "8", false));
     assert!(
         e.contains("contact.steps_per_contact") && e.contains("raise it"),
+        "{e}"
+    );
+    // Forced in the scene (`contact.force_dt`), the same layer resolves and settles; a contact
+    // shorter than one step stays refused.
+    let forced = scene(12.0, "3", "8", false).replace("[kink]", "force_dt = true\n[kink]");
+    let s = SceneFile::from_toml(&forced).unwrap().resolve().unwrap();
+    assert!(s.file.contact.force_dt);
+    prepare::settle(&s).expect("a forced dt = t_c/8 scene settles");
+    let e = refusal(&scene(12.0, "3", "0.5", false).replace("[kink]", "force_dt = true\n[kink]"));
+    assert!(
+        e.contains("contact.steps_per_contact") && e.contains("≥ 1"),
         "{e}"
     );
     let m = Material {

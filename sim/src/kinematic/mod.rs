@@ -4,9 +4,11 @@
 //! moves faster than the leak speed; the kink follows a program ([`kink::KinkProgram`]); the
 //! bronze layer is synthesised per frame ([`layer`]).
 //!
-//! What this model leaves out (and DEM frames have): grains in flight at the strobe phase, the
-//! real convection rolls' paths, partial burial of large grains, and the layer's own texture
-//! correlations from frame to frame.
+//! What this model leaves out (and DEM frames have; measured by `kinkseg tradeoff kinematic`):
+//! grains in flight at the strobe phase, the real convection rolls' paths, partial burial of
+//! large grains (43 % of them partly buried in the demo's DEM frames), the f/2 domains swapping
+//! brightness every period, and the surface's renewal: a DEM layer's texture decorrelates from
+//! one strobe to the next (correlation −0.01 one T apart) where this one keeps 0.4.
 //!
 //! Units: SI (m, s) in the scene file and here; the renderer turns them into px.
 

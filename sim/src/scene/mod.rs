@@ -153,6 +153,12 @@ pub struct ContactFile {
     /// more pairs (a speed knob only; results stay exact, see `kinkseg bench dem`).
     #[serde(default = "default_skin")]
     pub neighbor_skin: f64,
+    /// Run with dt above t_c/10 (`steps_per_contact` < 10), which the engine otherwise refuses:
+    /// contacts are then resolved in under 10 steps and e, t_c and the overlap drift (what
+    /// `kinkseg tradeoff dem` measures). Off by default; written to the resolved scene only
+    /// when on.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub force_dt: bool,
 }
 
 fn default_skin() -> f64 {
@@ -356,11 +362,19 @@ impl SceneFile {
             None => DEFAULT_T_C_TAU,
         };
         file.contact.contact_time_s = Some(t_c * tau);
-        if !(c.steps_per_contact.is_finite() && c.steps_per_contact >= 10.0) {
+        if c.force_dt {
+            if !(c.steps_per_contact.is_finite() && c.steps_per_contact >= 1.0) {
+                return Err(bad(
+                    "contact.steps_per_contact",
+                    c.steps_per_contact,
+                    "≥ 1 even with contact.force_dt (a contact shorter than one step is not resolved at all)",
+                ));
+            }
+        } else if !(c.steps_per_contact.is_finite() && c.steps_per_contact >= 10.0) {
             return Err(bad(
                 "contact.steps_per_contact",
                 c.steps_per_contact,
-                "≥ 10 (t_c/dt; dt above t_c/10 resolves a contact in under 10 steps, the engine refuses it): raise it, the default is 50",
+                "≥ 10 (t_c/dt; dt above t_c/10 resolves a contact in under 10 steps, the engine refuses it): raise it (the default is 50), or set contact.force_dt = true to run it anyway",
             ));
         }
         if !(c.restitution > 0.0 && c.restitution <= 1.0) {

@@ -124,6 +124,7 @@ fn config(scene: &Scene, dt: f64) -> WorldConfig {
         sidewalls: Some(scene.lx),
         overlap_limit: scene.file.contact.overlap_limit,
         skin: scene.file.contact.neighbor_skin,
+        force_dt: scene.file.contact.force_dt,
         ..WorldConfig::DEFAULT
     }
 }
