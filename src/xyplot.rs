@@ -89,7 +89,16 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         return if log { (1.0, 10.0) } else { (0.0, 1.0) };
     }
     if log {
-        return (lo / 1.5, hi * 1.5);
+        // Whole decades: plotters labels a log axis from the first power of ten inside it, so
+        // a range that starts between two would leave its lower part unlabelled.
+        let decade_lo = 10f64.powf(lo.log10().floor());
+        let decade_hi = 10f64.powf(hi.log10().ceil());
+        let hi = if decade_hi > decade_lo {
+            decade_hi
+        } else {
+            decade_lo * 10.0
+        };
+        return (decade_lo, hi);
     }
     let pad = ((hi - lo) * 0.08).max(1e-12 + lo.abs() * 0.05);
     (lo - pad, hi + pad)
@@ -208,4 +217,21 @@ pub fn panels(path: &Path, charts: &[Chart], (width, height): (u32, u32)) -> any
 /// Draws one chart into a PNG of 900 × 600 px.
 pub fn chart(path: &Path, c: &Chart) -> anyhow::Result<()> {
     panels(path, std::slice::from_ref(c), (900, 600))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::range;
+
+    #[test]
+    fn log_ranges_cover_whole_decades() {
+        assert_eq!(range([1.5, 52.0].into_iter(), true), (1.0, 100.0));
+        assert_eq!(range([10.0].into_iter(), true), (10.0, 100.0));
+        let (lo, hi) = range([0.002, 0.03, -1.0, f64::NAN].into_iter(), true);
+        assert!(
+            (lo - 1e-3).abs() < 1e-15 && (hi - 0.1).abs() < 1e-12,
+            "{lo} {hi}"
+        );
+        assert_eq!(range(std::iter::empty(), true), (1.0, 10.0));
+    }
 }
