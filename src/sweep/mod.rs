@@ -18,7 +18,7 @@
 //!
 //! | module | job |
 //! |---|---|
-//! | [`file`] | the sweep file, its checks and its points |
+//! | [`file`](mod@file) | the sweep file, its checks and its points |
 //! | [`pool`] | the local pool and `run-point` |
 //! | [`slurm`] | the job-array script and its submission |
 //! | [`gather`] | `sweep.csv`, the weighted fit, the plot |

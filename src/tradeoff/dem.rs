@@ -11,7 +11,7 @@
 //! ([`kinkseg_sim::scene::prepare::driven`], as a resume does); contact histories start empty. The first
 //! [`SKIP_STROBES`] strobes after the switch are left out of the analysis.
 //!
-//! **Per setting** (see [`run`] for the definitions): error in e (the engine's
+//! **Per setting** (see [`run`](mod@run) for the definitions): error in e (the engine's
 //! head-on binary collision, [`unit_head_on`], at that t_c and dt, at the layer's impact speed
 //! against the target restitution of the scene's rule), largest overlap, airborne time per T,
 //! kink drift, zone width, cost. Errors are relative to the finest run except e: airborne time

@@ -16,7 +16,7 @@
 //!
 //! Every row is prepared anew (the scenes differ in their grains), so each difference holds the
 //! chaotic spread of a fresh preparation as well: `tradeoff dem`'s nudged row measures that
-//! floor for the same observables. Measured per row (definitions in [`super::dem::run`]):
+//! floor for the same observables. Measured per row (definitions in [`super::dem::run`](mod@super::dem::run)):
 //! cost (particle-steps/s, wall per cycle, and its ratio to the full model's), zone width, kink
 //! drift, airborne time, down-flow at the kink. `--quick`: 24 σ × 4 σ, depth 3, 5 T, two rows
 //! (the monodisperse layer at μ = 0.5 and μ = 0).

@@ -6,9 +6,15 @@
 //! |---|---|
 //! | [`table`] | the study tables (CSV + Markdown) and the error-against-cost plot |
 //! | [`dem`] | DEM: contact time t_c × time step dt on one fixed scene |
-//! | [`fidelity`] | scene fidelity: 3-D vs thin periodic y, monodisperse vs bidisperse, rotation |
+//! | [`dem::run`](mod@dem::run) (`dem_run.rs`) | one setting run into a simulation folder and measured (shared with fidelity) |
+//! | [`fidelity`] | scene fidelity: large grains, thinner periodic y, μ = 0 |
 //! | [`track`] | render and track: px per σ, noise, blur × refinement, against the Cramér–Rao bound |
+//! | [`track::crlb`] (`track_crlb.rs`), [`track::frames`] (`track_frames.rs`) | the bound; the study's scenes and truth |
 //! | [`kinematic`] | kinematic vs DEM frames as tracker test material |
+//! | [`kinematic::measures`] (`kinematic_measures.rs`) | what the two kinds of frame are scored on |
+//!
+//! Each study's helper modules sit beside it as `STUDY_PART.rs`, declared inside the study's
+//! module with `#[path]`, so that a study is one prefix in this folder.
 
 pub mod dem;
 pub mod fidelity;
