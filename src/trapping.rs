@@ -20,7 +20,10 @@
 //!    **diffusing** (far away).
 //! 5. **Diffusion**: the 2-D mean-squared displacement of the diffusing stretches of tracks
 //!    against lag, fitted by MSD = 4 D t + c (c absorbs the localisation noise).
-//! 6. **Kink speed**: the mean x of each kink line per frame, slope over ±`half_window` frames;
+//! 6. **Trapped per unit kink length**: the mean count over the last fifth of the frames over
+//!    the kink length; its uncertainty adds the count's √N (another realisation of the layer)
+//!    to the standard error over those frames, in quadrature.
+//! 7. **Kink speed**: the mean x of each kink line per frame, slope over ±`half_window` frames;
 //!    the leak-out speed is the median |kink speed| at the leak events.
 
 use thiserror::Error;
@@ -195,7 +198,7 @@ pub struct Trapping {
     /// Per frame: time (s), trapped count, mean kink x (m; NaN without a kink), kink speed (m/s).
     pub per_frame: Vec<(f64, usize, f64, f64)>,
     /// Trapped grains per unit kink length over the last fifth of the frames (1/m) and its
-    /// standard error over those frames.
+    /// uncertainty: the standard error over those frames and the count's √N, in quadrature.
     pub trapped_per_length_per_m: (f64, f64),
     /// Monolayer bound over the zone per unit kink length (1/m), if the zone is known.
     pub monolayer_bound_per_m: Option<f64>,
@@ -459,6 +462,11 @@ pub fn analyse(
         .map(|r| r.1 as f64 / p.kink_length_m)
         .collect();
     let (tm, tse) = mean_se(&tail);
+    // Counting noise: the trapped count is a small integer, so another realisation of the same
+    // layer differs by about √N grains even where this one's count never changes in time (its
+    // standard error over frames is then 0); added in quadrature.
+    let tse = if tse.is_finite() { tse } else { 0.0 };
+    let tse = (tse.powi(2) + tm.max(0.0) / p.kink_length_m).sqrt();
     let area = std::f64::consts::PI * p.large_diameter_m.powi(2) / 4.0;
     let monolayer_bound_per_m =
         zone_width_m.map(|(w, _)| w * std::f64::consts::PI / (2.0 * 3f64.sqrt()) / area);
@@ -479,7 +487,7 @@ pub fn analyse(
         approach_profile,
         approach_speed_m_s: (approach_v.len() >= 2).then(|| mean_se(&approach_v)),
         per_frame,
-        trapped_per_length_per_m: (tm, if tse.is_finite() { tse } else { 0.0 }),
+        trapped_per_length_per_m: (tm, tse),
         monolayer_bound_per_m,
         diffusion_m2_s,
         msd,
@@ -642,6 +650,10 @@ mod tests {
         assert!((va + v).abs() < 0.1 * v, "approach {va}");
         assert!(r.grains[..8].iter().all(|g| g.time_to_trap_s.is_some()));
         assert_eq!(r.per_frame[frames - 1].1, 8);
+        // 8 trapped in every late frame: the error is the count's √8 alone, over the length.
+        let (n, err) = r.trapped_per_length_per_m;
+        assert!((n - 8.0 / p.kink_length_m).abs() < 1e-9, "{n}");
+        assert!((err - 8f64.sqrt() / p.kink_length_m).abs() < 1e-9, "{err}");
         let (dm, _) = r.diffusion_m2_s.unwrap();
         assert!((dm - d).abs() < 0.15 * d, "D = {dm}");
         assert!(r.leak_kink_speeds_m_s.is_empty());

@@ -163,8 +163,13 @@ impl RunState {
             if self.sample_time(scene, self.progress.next_sample) <= t + eps {
                 let row = self.sample();
                 let (x, y, z) = self.columns();
-                for (_, acc) in &mut self.progress.windows {
-                    acc.add(t, &x, &y, &z);
+                // Only windows that have started: the second one starts a strobe after the
+                // first, and filling it from the start of production made it span 3T (its
+                // kink line, the third strobe's, sat 4–16 σ off).
+                for (start, acc) in &mut self.progress.windows {
+                    if strobe_time(scene, *start) <= t + eps {
+                        acc.add(t, &x, &y, &z);
+                    }
                 }
                 obs.series(&row)?;
                 self.progress.next_sample += 1;
