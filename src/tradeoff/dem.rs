@@ -32,7 +32,8 @@ use kinkseg_sim::scene::{Scene, SceneFile};
 use kinkseg_sim::validate::collisions::unit_head_on;
 
 use super::table::{Cell, Table, error_cost_plot};
-use run::{Measured, Outcome, Start, load_average, prepare_start, provenance, run_setting};
+use super::table::{load_average, provenance};
+use run::{Measured, Outcome, Start, prepare_start, run_setting};
 
 #[path = "dem_run.rs"]
 pub mod run;
@@ -178,38 +179,11 @@ pub fn impact_speed(scene: &Scene) -> f64 {
 }
 
 /// Relative speed (m/s) at which a completely inelastic ball lands on a plate z = A sin ωt at
-/// Γ = Aω²/g (frequency `f_hz`, gravity `g` m/s²), in its steady state: the ball sticks until
-/// the plate's acceleration falls below −g, flies a parabola, lands. 40 flights from rest
-/// settle it into its cycle (f/2 at Γ = 5.2); the mean over the last 8 is returned.
+/// Γ = Aω²/g (frequency `f_hz`, gravity `g` m/s²), in its steady state: the mean of 8 landings
+/// after 32 transients of the validate module's exact orbit (f/2 at Γ = 5.2).
 pub fn inelastic_ball_impact_m_s(gamma: f64, f_hz: f64, g: f64) -> f64 {
-    use std::f64::consts::TAU;
-    // Units: time 1/ω, length g/ω², velocity g/ω; plate z = Γ sin φ, ball z'' = −1.
-    let off = (1.0 / gamma).asin();
-    let mut phi = off;
-    let step = TAU / 20_000.0;
-    let mut speeds = Vec::new();
-    for _ in 0..40 {
-        let (z0, v0) = (gamma * phi.sin(), gamma * phi.cos());
-        let h = |s: f64| z0 + v0 * (s - phi) - 0.5 * (s - phi).powi(2) - gamma * s.sin();
-        let mut a = phi + step;
-        while h(a + step) > 0.0 {
-            a += step;
-        }
-        let mut b = a + step;
-        for _ in 0..60 {
-            let m = 0.5 * (a + b);
-            if h(m) > 0.0 { a = m } else { b = m }
-        }
-        let land = 0.5 * (a + b);
-        speeds.push((v0 - (land - phi) - gamma * land.cos()).abs());
-        phi = if gamma * land.sin() > 1.0 {
-            land
-        } else {
-            off + TAU * ((land - off) / TAU).ceil()
-        };
-    }
-    let tail = &speeds[speeds.len() - 8..];
-    tail.iter().sum::<f64>() / tail.len() as f64 * g / (TAU * f_hz)
+    let tail = kinkseg_sim::validate::plate::inelastic_ball_impacts(gamma, 32, 8);
+    tail.iter().sum::<f64>() / tail.len() as f64 * g / (std::f64::consts::TAU * f_hz)
 }
 
 /// The restitution the scene's rule asks for at closing speed `v` (√(gσ)).
@@ -230,10 +204,7 @@ struct Done {
 
 /// Runs `kinkseg tradeoff dem`.
 pub fn run(args: &DemArgs) -> anyhow::Result<()> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
-    pool.install(|| study(args))
+    super::on_threads(args.threads, || study(args))
 }
 
 fn study(args: &DemArgs) -> anyhow::Result<()> {
@@ -243,16 +214,7 @@ fn study(args: &DemArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| super::default_out("dem"));
     let load_before = load_average();
     let started = Instant::now();
-    let mut command = String::from("kinkseg tradeoff dem");
-    if args.quick {
-        command.push_str(" --quick");
-    }
-    if let Some(c) = args.cycles {
-        command.push_str(&format!(" --cycles {c}"));
-    }
-    if let Some(t) = args.threads {
-        command.push_str(&format!(" --threads {t}"));
-    }
+    let command = super::command_line("dem", args.quick, args.cycles, args.threads);
     let cycles = args
         .cycles
         .unwrap_or(if args.quick { QUICK_CYCLES } else { CYCLES });

@@ -105,10 +105,11 @@ pub fn ball_flights(
     on_threads(1, || ball(gamma, material).and_then(|w| flights(w, cycles)))
 }
 
-/// Flight times (in T) of a completely inelastic hard ball on a plate z = A sin ωt at
-/// Γ = Aω²/g: it sticks until the plate's acceleration falls below −g, flies a parabola, lands
-/// with the plate's velocity. Returns `count` flights after `skip` transients.
-pub fn inelastic_ball_flights(gamma: f64, skip: usize, count: usize) -> Vec<f64> {
+/// The orbit of a completely inelastic hard ball on a plate z = A sin ωt at Γ = Aω²/g: it
+/// sticks until the plate's acceleration falls below −g, flies a parabola, lands with the
+/// plate's velocity. Returns `count` flights after `skip` transients as (lift-off, landing)
+/// phases ωt (rad).
+pub fn inelastic_ball_orbit(gamma: f64, skip: usize, count: usize) -> Vec<(f64, f64)> {
     // Units: time 1/ω, length g/ω²; plate z = Γ sin φ, ball z'' = −1.
     let off = (1.0 / gamma).asin();
     let mut phi = off;
@@ -128,7 +129,7 @@ pub fn inelastic_ball_flights(gamma: f64, skip: usize, count: usize) -> Vec<f64>
         }
         let land = 0.5 * (a + b);
         if k >= skip {
-            out.push((land - phi) / (2.0 * PI));
+            out.push((phi, land));
         }
         phi = if gamma * land.sin() > 1.0 {
             land // the plate falls away faster than g: off again at once
@@ -137,6 +138,24 @@ pub fn inelastic_ball_flights(gamma: f64, skip: usize, count: usize) -> Vec<f64>
         };
     }
     out
+}
+
+/// Flight times (in T) of the completely inelastic hard ball ([`inelastic_ball_orbit`]):
+/// `count` flights after `skip` transients.
+pub fn inelastic_ball_flights(gamma: f64, skip: usize, count: usize) -> Vec<f64> {
+    inelastic_ball_orbit(gamma, skip, count)
+        .iter()
+        .map(|(lift, land)| (land - lift) / (2.0 * PI))
+        .collect()
+}
+
+/// Landing speeds relative to the plate, in units of g/ω, of the completely inelastic hard
+/// ball ([`inelastic_ball_orbit`]): `count` landings after `skip` transients.
+pub fn inelastic_ball_impacts(gamma: f64, skip: usize, count: usize) -> Vec<f64> {
+    inelastic_ball_orbit(gamma, skip, count)
+        .iter()
+        .map(|(lift, land)| (gamma * lift.cos() - (land - lift) - gamma * land.cos()).abs())
+        .collect()
 }
 
 /// Distinct values of `xs` (relative spacing > 1 %).
