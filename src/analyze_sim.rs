@@ -72,6 +72,25 @@ pub struct AnalyzeArgs {
     pub kinks: Option<PathBuf>,
 }
 
+impl AnalyzeArgs {
+    /// `kinkseg analyze DIR --skip SKIP` with every calibration flag left out (a simulation
+    /// folder, or a track folder that carries its camera.toml), for callers inside kinkseg.
+    pub fn for_dir(dir: &Path, skip: usize) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+            skip,
+            m_per_px: None,
+            frame_interval_s: None,
+            drive_freq_hz: None,
+            layer_depth_m: None,
+            large_diameter_m: None,
+            trap_distance_m: None,
+            kink_length_m: None,
+            kinks: None,
+        }
+    }
+}
+
 /// One strobe: time and the grains' columns (m, s).
 struct Strobe {
     t: f64,

@@ -112,16 +112,8 @@ fn f(v: &Value, k: &str) -> f64 {
 
 fn analyze_args(dir: &Path, kinks: Option<&Path>) -> AnalyzeArgs {
     AnalyzeArgs {
-        dir: dir.to_path_buf(),
-        skip: 2,
-        m_per_px: None,
-        frame_interval_s: None,
-        drive_freq_hz: None,
-        layer_depth_m: None,
-        large_diameter_m: None,
-        trap_distance_m: None,
-        kink_length_m: None,
         kinks: kinks.map(Path::to_path_buf),
+        ..AnalyzeArgs::for_dir(dir, 2)
     }
 }
 

@@ -108,25 +108,28 @@ pub const KINK_TOLERANCE_SIGMA: f64 = 1.0;
 /// Tracker kinks against truth: (frames with truth, frames where the tracker found a kink,
 /// RMS of the mean-line x error over those frames, px).
 pub fn score_kinks(truth: &Path, found: &Path) -> anyhow::Result<(usize, usize, f64)> {
-    let mean_x = |path: &Path| -> anyhow::Result<BTreeMap<u64, (f64, usize)>> {
-        let c = read_columns(path, &["frame", "x"])?;
-        let mut m = BTreeMap::new();
-        for (frame, x) in c[0].iter().zip(&c[1]) {
-            let e = m.entry(*frame as u64).or_insert((0.0, 0));
-            e.0 += x;
-            e.1 += 1;
-        }
-        Ok(m)
-    };
-    let (t, f) = (mean_x(truth)?, mean_x(found)?);
+    let (t, f) = (mean_kink_x(truth)?, mean_kink_x(found)?);
     let (mut n, mut se) = (0usize, 0.0);
-    for (frame, (sx, c)) in &t {
-        if let Some((fx, fc)) = f.get(frame) {
+    for (frame, tx) in &t {
+        if let Some(fx) = f.get(frame) {
             n += 1;
-            se += (fx / *fc as f64 - sx / *c as f64).powi(2);
+            se += (fx - tx).powi(2);
         }
     }
     Ok((t.len(), n, (se / n.max(1) as f64).sqrt()))
+}
+
+/// The mean x (px) of every kink point per frame of a kinks CSV with `frame` and `x` columns
+/// (the tracker's `kinks.csv`, the render's `truth_kinks.csv`); frames without a kink absent.
+pub fn mean_kink_x(path: &Path) -> anyhow::Result<BTreeMap<u64, f64>> {
+    let c = read_columns(path, &["frame", "x"])?;
+    let mut m: BTreeMap<u64, (f64, usize)> = BTreeMap::new();
+    for (frame, x) in c[0].iter().zip(&c[1]) {
+        let e = m.entry(*frame as u64).or_insert((0.0, 0));
+        e.0 += x;
+        e.1 += 1;
+    }
+    Ok(m.into_iter().map(|(f, (s, n))| (f, s / n as f64)).collect())
 }
 
 /// One stage of the demo: its title and the command line it ran.

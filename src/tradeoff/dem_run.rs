@@ -20,7 +20,7 @@
 //! every other error (I/O) stops the study.
 
 use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -30,6 +30,7 @@ use kinkseg_sim::run::RunState;
 use kinkseg_sim::scene::{Scene, SceneError, prepare};
 
 use crate::analyze_sim::AnalyzeArgs;
+use crate::analyze_track::read_columns;
 use crate::atomic::write_atomic;
 use crate::sim_out::{SimFiles, finish_strobe};
 
@@ -176,18 +177,7 @@ fn nan() -> f64 {
 /// Runs the `kinkseg analyze SIMDIR` code on `dir`; a run too short for it, or without a
 /// zone, gives NaNs (and a line on stderr) rather than stopping the study.
 fn analyse(dir: &Path, skip: usize) -> anyhow::Result<Analysis> {
-    let args = AnalyzeArgs {
-        dir: PathBuf::from(dir),
-        skip,
-        m_per_px: None,
-        frame_interval_s: None,
-        drive_freq_hz: None,
-        layer_depth_m: None,
-        large_diameter_m: None,
-        trap_distance_m: None,
-        kink_length_m: None,
-        kinks: None,
-    };
+    let args = AnalyzeArgs::for_dir(dir, skip);
     if let Err(e) = crate::analyze_sim::run(&args) {
         eprintln!("  analyze {}: {e:#}", dir.display());
         return Ok(Analysis {
@@ -217,21 +207,8 @@ fn analyse(dir: &Path, skip: usize) -> anyhow::Result<Analysis> {
 
 /// The airborne time per period (in T) of the COM series in `series.csv` (module docs).
 pub fn airborne_per_period(series: &Path, scene: &Scene) -> anyhow::Result<f64> {
-    let text =
-        std::fs::read_to_string(series).with_context(|| format!("reading {}", series.display()))?;
-    let mut t = Vec::new();
-    let mut z = Vec::new();
-    for (n, line) in text.lines().enumerate().skip(1) {
-        let cells: Vec<&str> = line.split(',').collect();
-        let num = |k: usize| -> anyhow::Result<f64> {
-            cells
-                .get(k)
-                .and_then(|c| c.parse().ok())
-                .with_context(|| format!("{} line {}: column {k}", series.display(), n + 1))
-        };
-        t.push(num(0)?);
-        z.push(num(2)?);
-    }
+    let mut c = read_columns(series, &["t_s", "com_z_m"])?;
+    let (z, t) = (c.pop().unwrap_or_default(), c.pop().unwrap_or_default());
     let g = scene.scales.gravity_m_s2;
     Ok(airborne_fraction(&t, &z, AIRBORNE_ACCEL_G * g))
 }
@@ -253,60 +230,6 @@ pub fn airborne_fraction(t: &[f64], z: &[f64], a_limit: f64) -> f64 {
         }
     }
     if all > 0.0 { air / all } else { f64::NAN }
-}
-
-/// The provenance line of a study's table: the command, the date (UTC), kinkseg's version and
-/// git hash, the machine (cores, CPU), the 1-minute load average before and after, and the
-/// wall time.
-pub fn provenance(command: &str, load_before: &str, wall_s: f64) -> String {
-    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    format!(
-        "`{command}`, {} UTC, kinkseg {} (git {}), {cores} cores ({cpu}), load average {load_before} before and {} after, wall {wall_s:.0} s",
-        utc_now(),
-        env!("CARGO_PKG_VERSION"),
-        env!("KINKSEG_GIT_HASH"),
-        load_average()
-    )
-}
-
-/// The 1-minute load average (from /proc/loadavg), or `unknown`.
-pub fn load_average() -> String {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|t| t.split_whitespace().next().map(str::to_string))
-        .unwrap_or_else(|| "unknown".into())
-}
-
-/// Now as `YYYY-MM-DD HH:MM` (UTC) from the system clock (days to civil date, H. Hinnant's
-/// algorithm).
-pub fn utc_now() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs()) as i64;
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02} {:02}:{:02}",
-        rem / 3600,
-        rem % 3600 / 60
-    )
 }
 
 #[cfg(test)]

@@ -29,8 +29,9 @@ use clap::Args;
 use kinkseg_sim::scene::SceneFile;
 
 use super::dem::SKIP_STROBES;
-use super::dem::run::{Measured, Outcome, load_average, prepare_start, provenance, run_setting};
+use super::dem::run::{Measured, Outcome, prepare_start, run_setting};
 use super::table::{Cell, Table, error_cost_plot};
+use super::table::{load_average, provenance};
 
 /// Arguments of `kinkseg tradeoff fidelity`.
 #[derive(Debug, Clone, Args)]
@@ -152,10 +153,7 @@ struct Done {
 
 /// Runs `kinkseg tradeoff fidelity`.
 pub fn run(args: &FidelityArgs) -> anyhow::Result<()> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
-    pool.install(|| study(args))
+    super::on_threads(args.threads, || study(args))
 }
 
 fn study(args: &FidelityArgs) -> anyhow::Result<()> {
@@ -165,16 +163,7 @@ fn study(args: &FidelityArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| super::default_out("fidelity"));
     let load_before = load_average();
     let started = Instant::now();
-    let mut command = String::from("kinkseg tradeoff fidelity");
-    if args.quick {
-        command.push_str(" --quick");
-    }
-    if let Some(c) = args.cycles {
-        command.push_str(&format!(" --cycles {c}"));
-    }
-    if let Some(t) = args.threads {
-        command.push_str(&format!(" --threads {t}"));
-    }
+    let command = super::command_line("fidelity", args.quick, args.cycles, args.threads);
     let base = base_file(args.quick)?;
     let cycles = args.cycles.unwrap_or(if args.quick {
         super::dem::QUICK_CYCLES

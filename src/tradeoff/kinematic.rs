@@ -154,20 +154,9 @@ pub fn matching_scene(
 /// Mean truth kink column per frame (`truth_kinks.csv`: frame, kink, y, x px), `fallback`
 /// where a frame has none.
 fn kink_columns(path: &Path, frames: usize, fallback: f64) -> anyhow::Result<Vec<f64>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
-    let mut sum = vec![(0.0, 0usize); frames];
-    for line in text.lines().skip(1) {
-        let v: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
-        if let [k, _, _, x] = v[..]
-            && let Some(s) = sum.get_mut(k as usize)
-        {
-            s.0 += x;
-            s.1 += 1;
-        }
-    }
-    Ok(sum
-        .iter()
-        .map(|&(s, n)| if n > 0 { s / n as f64 } else { fallback })
+    let mean = crate::demo_cmd::mean_kink_x(path)?;
+    Ok((0..frames as u64)
+        .map(|f| mean.get(&f).copied().unwrap_or(fallback))
         .collect())
 }
 
@@ -372,7 +361,7 @@ pub fn run(args: &KinematicArgs) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| super::default_out("kinematic"));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let load = super::track::load_average();
+    let load = super::table::load_average();
     let t0 = Instant::now();
     let p = |s: &str| out.join(s).display().to_string();
     let sim = match &args.sim {
@@ -495,7 +484,7 @@ pub fn run(args: &KinematicArgs) -> anyhow::Result<()> {
         (None, true) => "kinkseg tradeoff kinematic --quick".into(),
         (None, false) => format!("kinkseg tradeoff kinematic --cycles {}", args.cycles),
     };
-    table.provenance = super::track::provenance(&command, &load, t0.elapsed().as_secs_f64());
+    table.provenance = super::table::provenance(&command, &load, t0.elapsed().as_secs_f64());
     table.write(&out, "kinematic")?;
     let cost = |m: &Measured| 1e3 * (m.make_s + m.render_s) / m.frames.max(1) as f64;
     // A kink error is plotted only where the ramp fit found the kink in half the frames or more.

@@ -52,6 +52,37 @@ pub fn default_out(study: &str) -> PathBuf {
     PathBuf::from(format!("kinkseg-tradeoff/{study}"))
 }
 
+/// The command line that reproduces a DEM study's table (for its provenance).
+pub fn command_line(
+    study: &str,
+    quick: bool,
+    cycles: Option<f64>,
+    threads: Option<usize>,
+) -> String {
+    let mut c = format!("kinkseg tradeoff {study}");
+    if quick {
+        c.push_str(" --quick");
+    }
+    if let Some(n) = cycles {
+        c.push_str(&format!(" --cycles {n}"));
+    }
+    if let Some(t) = threads {
+        c.push_str(&format!(" --threads {t}"));
+    }
+    c
+}
+
+/// Runs `f` on a pool of `threads` threads (all cores when `None`).
+pub fn on_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> anyhow::Result<T> + Send,
+) -> anyhow::Result<T> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()?
+        .install(f)
+}
+
 /// Runs one study.
 pub fn run(args: &TradeoffArgs) -> anyhow::Result<()> {
     match &args.study {

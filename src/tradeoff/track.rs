@@ -34,7 +34,7 @@ use kinkseg_tracking::pipeline::resolve;
 use kinkseg_tracking::{Invert, LocateOptions};
 use rayon::prelude::*;
 
-use super::table::{Cell, Table, error_cost_plot};
+use super::table::{Cell, Table, error_cost_plot, load_average, provenance};
 use frames::{DrawnFrame, Kind, SHIFT_PX};
 
 /// Arguments of `kinkseg tradeoff track`.
@@ -328,58 +328,6 @@ pub fn study(grid: &Grid, log: &mut dyn FnMut(&str)) -> anyhow::Result<Table> {
         ));
     }
     Ok(table)
-}
-
-/// The provenance line of a study table: the command, the date (UTC), the machine, the load
-/// average before and after, and the wall time.
-pub fn provenance(command: &str, load_before: &str, wall_s: f64) -> String {
-    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    format!(
-        "`{command}`, {} UTC, kinkseg {} (git {}), {cores} cores ({cpu}), load average {load_before} before and {} after, wall {wall_s:.0} s",
-        utc_now(),
-        env!("CARGO_PKG_VERSION"),
-        env!("KINKSEG_GIT_HASH"),
-        load_average()
-    )
-}
-
-/// The 1-minute load average (from /proc/loadavg), or `unknown`.
-pub fn load_average() -> String {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|t| t.split_whitespace().next().map(str::to_string))
-        .unwrap_or_else(|| "unknown".into())
-}
-
-/// Now as `YYYY-MM-DD HH:MM` (UTC), from the system clock (civil-from-days, H. Hinnant).
-pub fn utc_now() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs()) as i64;
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02} {:02}:{:02}",
-        rem / 3600,
-        (rem % 3600) / 60
-    )
 }
 
 /// Runs the study.
