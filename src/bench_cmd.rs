@@ -168,7 +168,7 @@ fn report(
     wall: f64,
     a: &DemBenchArgs,
 ) -> anyhow::Result<()> {
-    let n = w.particles.len();
+    let n = w.particles().len();
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
@@ -193,6 +193,13 @@ fn report(
         steps as f64 / w.neighbors.builds.max(1) as f64,
         w.overlap_max,
         w.heap_bytes() as f64 / n as f64
+    )?;
+    let touching = w.neighbors.active.iter().filter(|&&a| a).count();
+    writeln!(
+        out,
+        "listed pairs {:.2} per grain, touching at the end {:.2} per grain",
+        w.neighbors.len() as f64 / n as f64,
+        touching as f64 / n as f64
     )?;
     writeln!(
         out,

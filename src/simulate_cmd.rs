@@ -150,7 +150,7 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     spinner.finish_and_clear();
     eprintln!(
         "prepared {} grains in {:.1} s{}",
-        world.particles.len(),
+        world.particles().len(),
         started.elapsed().as_secs_f64(),
         match &prep.kink {
             Some(k) => format!(
@@ -229,7 +229,7 @@ fn drive(
     bar.finish_and_clear();
     files.flush()?;
     let wall = started.elapsed().as_secs_f64();
-    let psteps = (state.world.steps - steps0) as f64 * state.world.particles.len() as f64;
+    let psteps = (state.world.steps - steps0) as f64 * state.world.particles().len() as f64;
     let t = state.world.timings;
     let stages: Vec<String> = kinkseg_sim::dem::STAGES
         .iter()
@@ -248,7 +248,7 @@ fn drive(
             let rows = finish_strobe(dir)?;
             let run_toml = format!(
                 "grains = {}\nframes = {}\nstrobe_rows = {rows}\nwall_s = {wall}\nparticle_steps_per_s = {}\nthreads = {}\nlargest_overlap_m = {}\n",
-                state.world.particles.len(),
+                state.world.particles().len(),
                 state.progress.frames,
                 psteps / wall.max(1e-9),
                 rayon::current_num_threads(),
@@ -260,7 +260,7 @@ fn drive(
             println!(
                 "simulate: {} cycles of {} grains in {:.1} s ({:.3e} particle-steps/s, {} threads); {} strobes; largest overlap {:.2} % σ",
                 cycles,
-                state.world.particles.len(),
+                state.world.particles().len(),
                 wall,
                 psteps / wall.max(1e-9),
                 rayon::current_num_threads(),

@@ -72,13 +72,13 @@ fn main() {
                     samples += 1;
                 }
                 let (s, c) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
-                let per = |x: usize| x as f64 / (samples.max(1) * w.particles.len()) as f64;
+                let per = |x: usize| x as f64 / (samples.max(1) * w.particles().len()) as f64;
                 eprintln!(
                     "mean per grain: {:.2} listed pairs, {:.2} in contact",
                     per(entries),
                     per(touching)
                 );
-                let ps = w.particles.len() as f64 * steps as f64;
+                let ps = w.particles().len() as f64 * steps as f64;
                 ((ps / s, ps / c), w)
             });
             let (rate, cpu_rate) = rate;
@@ -90,9 +90,9 @@ fn main() {
                 .collect();
             println!(
                 "scheme={scheme:?} threads={t} grains={} steps={steps} particle_steps_per_s={rate:.0} per_cpu_s={cpu_rate:.0} rebuilds={} bytes_per_grain={:.0} | {}",
-                w.particles.len(),
+                w.particles().len(),
                 w.neighbors.builds,
-                w.heap_bytes() as f64 / w.particles.len() as f64,
+                w.heap_bytes() as f64 / w.particles().len() as f64,
                 shares.join(", ")
             );
         }

@@ -72,9 +72,9 @@ fn one_grain_prepares_and_stays_in_the_box() {
         .unwrap();
     assert_eq!(s.grains(), 1);
     let (w, prep) = prepare::prepare(&s).unwrap();
-    assert_eq!(w.particles.len(), 1);
+    assert_eq!(w.particles().len(), 1);
     assert!(prep.kink.is_none());
-    let x = w.particles.pos[0];
+    let x = w.particles().pos[0];
     let zp = w.plate_now.unwrap().0;
     assert!(x.x >= 0.5 - 0.05 && x.x <= s.lx - 0.5 + 0.05, "x = {}", x.x);
     assert!(
@@ -213,7 +213,7 @@ fn forced_head_on(material: Material, dt: f64, force_dt: bool) -> Result<f64, De
         },
         Plate::None,
     )?;
-    let gap = |w: &World| (w.particles.pos[1] - w.particles.pos[0]).norm() - 1.0;
+    let gap = |w: &World| (w.particles().pos[1] - w.particles().pos[0]).norm() - 1.0;
     let mut touched = false;
     for _ in 0..10_000 {
         w.step()?;
@@ -222,7 +222,7 @@ fn forced_head_on(material: Material, dt: f64, force_dt: bool) -> Result<f64, De
             break;
         }
     }
-    Ok(w.particles.vel[1].x - w.particles.vel[0].x)
+    Ok(w.particles().vel[1].x - w.particles().vel[0].x)
 }
 
 /// dt above t_c/10: the scene refuses `contact.steps_per_contact` below 10, saying to raise it

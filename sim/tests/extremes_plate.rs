@@ -68,7 +68,7 @@ fn a_max_0_8g_nothing_leaves_the_plate() {
     while w.time < 3.0 * drive_period() {
         w.run_steps(10).unwrap();
         assert!(on_plate(&w), "the layer left the plate at t = {} τ", w.time);
-        let p = &w.particles;
+        let p = &w.particles();
         let mass: f64 = p.mass.iter().sum();
         let v_com = (0..p.len()).map(|i| p.mass[i] * p.vel[i].z).sum::<f64>() / mass;
         if w.time > drive_period() {
@@ -168,7 +168,7 @@ fn a_max_10g_layer_stays_within_the_guards() {
         if !on_plate(&w) {
             flying += 1;
         }
-        ke_max = ke_max.max(w.particles.kinetic_energy() / w.particles.len() as f64);
+        ke_max = ke_max.max(w.particles().kinetic_energy() / w.particles().len() as f64);
     }
     assert!(w.overlap_max < w.config.overlap_limit);
     let ball = inelastic_ball_flights(10.0, 400, 2);

@@ -94,7 +94,7 @@ pub fn refusal(err: &anyhow::Error) -> Option<String> {
 pub fn prepare_start(scene: &Scene) -> anyhow::Result<Result<Start, String>> {
     match prepare::prepare(scene) {
         Ok((w, p)) => Ok(Ok(Start {
-            particles: w.particles,
+            particles: w.into_particles(),
             t0: p.t_start,
         })),
         Err(e) => {
@@ -142,7 +142,7 @@ pub fn run_setting(
     files.flush()?;
     drop(files);
     finish_strobe(dir)?;
-    let grains = state.world.particles.len();
+    let grains = state.world.particles().len();
     let psteps = (state.world.steps - steps0) as f64 * grains as f64;
     let airborne_t = airborne_per_period(&dir.join("series.csv"), scene)?;
     let a = analyse(dir, skip)?;

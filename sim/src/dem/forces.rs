@@ -28,7 +28,6 @@ use rayon::prelude::*;
 
 use super::contact::tangential_force;
 use super::contact::{Material, NormalArgs, PairCoeffs, TangentialArgs, normal_force};
-use super::integrate::NonFiniteAt;
 use super::neighbor::{ContactHistory, ListKind, NeighborList};
 use super::state::{Body, Particles, Species, SpeciesTable};
 use super::walls::{GrainKin, WallsNow, plane_contact, planes};
@@ -217,7 +216,7 @@ impl PartnerSlots {
     /// force −= share, n × F_t += share; skipped when none was written (all zero); clears the
     /// flag.
     #[inline(always)]
-    fn sum_into(
+    pub(crate) fn sum_into(
         &self,
         (j, t0, t1): (usize, usize, usize),
         f: &mut Vector3<f64>,
@@ -247,7 +246,7 @@ pub struct MaxOverlap {
     pub j: Option<usize>,
 }
 
-fn max_overlap(a: MaxOverlap, b: MaxOverlap) -> MaxOverlap {
+pub(crate) fn max_overlap(a: MaxOverlap, b: MaxOverlap) -> MaxOverlap {
     // Ties go to the smaller index: order-independent, so thread-count independent.
     if b.overlap > a.overlap || (b.overlap == a.overlap && (b.i, b.j) < (a.i, a.j)) {
         b
@@ -393,8 +392,9 @@ pub fn pair_pass_half(
 /// Per-grain outputs of [`pair_pass_half`]: the own-row sums of the force and of n × F_t.
 pub type RowSums<'a> = (&'a mut [Vector3<f64>], &'a mut [Vector3<f64>]);
 
-/// Rows per parallel task of the pair stage.
-const ROWS: usize = 256;
+/// Rows per parallel task of the pair stage: small, so that a thread late to wake (tens of µs
+/// on the 2-core test machine) costs little; see [`super::integrate::CHUNK`].
+const ROWS: usize = 128;
 
 /// Per-grain mutable outputs of the gather stage.
 pub struct GrainOut<'a> {
@@ -410,104 +410,6 @@ pub struct GrainOut<'a> {
 
 /// Grains per parallel task in the per-grain stages.
 const GRAINS: usize = 256;
-
-/// Per-grain outputs of the half-list gather, with the closing half kick fused in (the gather
-/// reads no other grain's velocity, so each grain can be kicked as soon as its force is known).
-pub struct HalfOut<'a> {
-    /// Forces (mg): in, the row sums; out, the forces.
-    pub force: &'a mut [Vector3<f64>],
-    /// Torques (mgσ): in, the row sums of n × F_t; out, the torques.
-    pub torque: &'a mut [Vector3<f64>],
-    /// Wall histories [plate, left, right].
-    pub walls: &'a mut [[ContactHistory; 3]],
-    /// Which wall histories are live: bit w for wall w.
-    pub wall_active: &'a mut [u8],
-    /// Velocities (√(gσ)), kicked in place.
-    pub vel: &'a mut [Vector3<f64>],
-    /// Angular velocities (1/τ), kicked in place.
-    pub omega: &'a mut [Vector3<f64>],
-    /// dt/2 for the closing half kick, or `None` (the world's first evaluation).
-    pub half_dt: Option<f64>,
-}
-
-/// Stage "gather+walls+kick" of the half-list scheme: each grain takes its own row's sums (in
-/// `out.force` and `out.torque`, from [`pair_pass_half`]), adds its partner shares (fixed
-/// order: by entry), walls and gravity, and is kicked.
-/// `p`'s force, torque, vel and omega are taken out (they are in `out`). Returns the largest
-/// overlap and the first non-finite value.
-pub fn gather_half(
-    (p, bodies): (&Particles, &[Body]),
-    list: &NeighborList,
-    env: &ForceEnv,
-    partner: &PartnerSlots,
-    out: HalfOut,
-) -> (MaxOverlap, Option<NonFiniteAt>) {
-    use super::integrate::{CHUNK, check_finite, first_of};
-    let t_start = &list.t_start;
-    let half_dt = out.half_dt;
-    let t = env.table;
-    out.force
-        .par_chunks_mut(CHUNK)
-        .zip(out.torque.par_chunks_mut(CHUNK))
-        .zip(out.walls.par_chunks_mut(CHUNK))
-        .zip(out.wall_active.par_chunks_mut(CHUNK))
-        .zip(out.vel.par_chunks_mut(CHUNK))
-        .zip(out.omega.par_chunks_mut(CHUNK))
-        .enumerate()
-        .map(|(c, (((((f, tq), wh), wa), v), w))| {
-            let mut m = MaxOverlap::default();
-            let mut bad = None;
-            let base = c * CHUNK;
-            let len = f.len();
-            let (bs, sp) = (&bodies[base..base + len], &p.species[base..base + len]);
-            let ts = &t_start[base..base + len + 1];
-            for k in 0..len {
-                let i = base + k;
-                let (b, s) = (&bs[k], sp[k] as usize);
-                let (mut fi, mut nxft) = (f[k], tq[k]);
-                let run = (i, ts[k] as usize, ts[k + 1] as usize);
-                partner.sum_into(run, &mut fi, &mut nxft);
-                let mut ti = -(nxft * b.radius);
-                if wa[k] != 0 || near_wall(env, &b.pos, b.radius) {
-                    let g = GrainKin::of(b);
-                    let o = walls(
-                        (i, p.species[i]),
-                        env,
-                        (&mut wh[k], &mut wa[k]),
-                        &g,
-                        (&mut fi, &mut ti),
-                    );
-                    m = max_overlap(m, o);
-                }
-                fi.z -= env.gravity * t.mass[s];
-                f[k] = fi;
-                tq[k] = ti;
-                if let Some(h) = half_dt {
-                    v[k] += fi * (h * t.inv_mass[s]);
-                    w[k] += ti * (h * t.inv_inertia[s]);
-                    // A non-finite force, torque or position shows in v or ω: check those
-                    // first, name the field only then.
-                    if bad.is_none() && !(v[k].sum() + w[k].sum()).is_finite() {
-                        bad = check_finite(
-                            i,
-                            [
-                                ("position", &p.pos[i]),
-                                ("velocity", &v[k]),
-                                ("angular velocity", &w[k]),
-                                ("force", &fi),
-                                ("torque", &ti),
-                            ],
-                        );
-                    }
-                }
-            }
-            (m, bad)
-        })
-        .reduce(
-            || (MaxOverlap::default(), None),
-            |a, b| (max_overlap(a.0, b.0), first_of(a.1, b.1)),
-        )
-}
 
 /// Stage "gather+walls" of the full-list scheme: each grain computes its row's pairs (each
 /// pair twice), its walls and gravity, into `out`. The closing half kick is a separate pass.
@@ -574,7 +476,7 @@ pub fn gather_full(
 
 /// Whether a grain at `x` with radius `a` may touch a wall or the plate now.
 #[inline]
-fn near_wall(env: &ForceEnv, x: &Vector3<f64>, a: f64) -> bool {
+pub(crate) fn near_wall(env: &ForceEnv, x: &Vector3<f64>, a: f64) -> bool {
     env.walls.plate.is_some_and(|(zp, _)| x.z - zp < a)
         || env
             .walls
@@ -585,7 +487,7 @@ fn near_wall(env: &ForceEnv, x: &Vector3<f64>, a: f64) -> bool {
 /// Adds grain i's wall and plate contacts to (force, torque); updates its wall histories and
 /// their live bits (bit w for wall w).
 #[inline(never)]
-fn walls(
+pub(crate) fn walls(
     (i, species): (usize, u16),
     env: &ForceEnv,
     (wh, bits): (&mut [ContactHistory; 3], &mut u8),

@@ -16,8 +16,10 @@ use rayon::prelude::*;
 use super::state::{Body, Particles, SpeciesTable};
 
 /// Grains per parallel task (fixed, so the work split never depends on the thread count;
-/// these loops are per grain anyway).
-pub const CHUNK: usize = 512;
+/// these loops are per grain anyway). Small, because on the 2-core test machine a rayon worker
+/// often wakes tens of µs after the region starts: with 512-grain chunks `bench-layer`'s 3,200
+/// grains made 7 tasks and the gather gained only 1.2× from the second thread; with 128, ~1.5×.
+pub const CHUNK: usize = 128;
 
 /// The velocity predicted to the force time, v + h F/m (h = dt/2 after the half kick).
 #[inline(always)]
@@ -37,6 +39,32 @@ pub fn bodies_at_rest(p: &Particles, table: &SpeciesTable, bodies: &mut Vec<Body
         omega: p.omega[i],
         omega_pred: p.omega[i],
     }));
+}
+
+/// One grain's half kick and drift from its state at a step, (x, v, ω) with (F, T): v' = v +
+/// (dt/2) F/m, ω' = ω + (dt/2) T/I, x' = x + dt v', and the packed [`Body`] at x' with
+/// v_pred = v' + (dt/2) F/m (ω_pred likewise). `h_inv` = ((dt/2)/m, (dt/2)/I). The one
+/// expression behind both [`kick_drift`] and the gather's look-ahead, so both give the same bits.
+#[inline(always)]
+pub fn advance(
+    (x, v, w): (&Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
+    (f, t): (&Vector3<f64>, &Vector3<f64>),
+    (h_inv_m, h_inv_i): (f64, f64),
+    dt: f64,
+    radius: f64,
+) -> Body {
+    let dv = f * h_inv_m;
+    let dw = t * h_inv_i;
+    let vk = v + dv;
+    let wk = w + dw;
+    Body {
+        pos: x + vk * dt,
+        radius,
+        vel: vk,
+        vel_pred: vk + dv,
+        omega: wk,
+        omega_pred: wk + dw,
+    }
 }
 
 /// Stage "kick + drift": v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v, and each grain's packed
@@ -71,37 +99,39 @@ pub fn kick_drift(
                 &torque[base..base + len],
                 &species[base..base + len],
             );
-            let (mut d1, mut d2) = (0.0f64, 0.0f64);
+            let mut top = (0.0f64, 0.0f64);
             for k in 0..len {
                 let s = sp[k] as usize;
-                let dv = f[k] * (h * inv_m[s]);
-                let dw = t[k] * (h * inv_i[s]);
-                let vk = v[k] + dv;
-                let wk = w[k] + dw;
-                let xk = x[k] + vk * dt;
-                (v[k], w[k], x[k]) = (vk, wk, xk);
-                b[k] = Body {
-                    pos: xk,
-                    radius: radius[s],
-                    vel: vk,
-                    vel_pred: vk + dv,
-                    omega: wk,
-                    omega_pred: wk + dw,
-                };
+                let hs = (h * inv_m[s], h * inv_i[s]);
+                b[k] = advance((&x[k], &v[k], &w[k]), (&f[k], &t[k]), hs, dt, radius[s]);
+                let xk = b[k].pos;
+                (v[k], w[k], x[k]) = (b[k].vel, b[k].omega, xk);
                 if have_build {
-                    let d = (xk - pos_at_build[base + k]).norm_squared();
-                    // Branch-free top two: d2 = max(d2, min(d, d1)), d1 = max(d1, d).
-                    d2 = d2.max(d.min(d1));
-                    d1 = d1.max(d);
+                    push_top_two(&mut top, (xk - pos_at_build[base + k]).norm_squared());
                 }
             }
-            (d1, d2)
+            top
         })
         .reduce(|| (0.0, 0.0), top_two);
     if have_build {
         top
     } else {
         (f64::INFINITY, f64::INFINITY)
+    }
+}
+
+/// Puts `d` into `top` = (largest, second largest). A branch taken only when `d` passes the
+/// second largest (rare once a chunk is under way): the branch-free form (d2 = max(d2,
+/// min(d, d1)), d1 = max(d1, d)) carried a chain of NaN-aware min/max blends from grain to grain
+/// that cost a fifth of the gather stage. NaN never enters (its comparisons are false).
+#[inline(always)]
+pub fn push_top_two(top: &mut (f64, f64), d: f64) {
+    if d > top.1 {
+        if d > top.0 {
+            *top = (d, top.0);
+        } else {
+            top.1 = d;
+        }
     }
 }
 

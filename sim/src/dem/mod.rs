@@ -17,6 +17,7 @@
 
 pub mod contact;
 pub mod forces;
+pub mod gather;
 pub mod integrate;
 pub mod neighbor;
 pub mod scenes;

@@ -202,12 +202,12 @@ impl LayerScene {
         let per_tau = (1.0 / config.dt).round() as u64;
         for tau in 0..200 {
             w.run_steps(per_tau)?;
-            let ke = w.particles.kinetic_energy() / w.particles.len() as f64;
+            let ke = w.particles().kinetic_energy() / w.particles().len() as f64;
             if tau >= 5 && ke < 1e-5 {
                 break;
             }
         }
-        let mut p = w.particles;
+        let mut p = w.into_particles();
         for i in 0..p.len() {
             p.vel[i] = Vector3::zeros();
             p.omega[i] = Vector3::zeros();

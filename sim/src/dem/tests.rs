@@ -1,5 +1,5 @@
-//! Engine-level tests: thread-count determinism (bitwise, both schemes), the two schemes
-//! agreeing, the guards (non-finite, overlap, dt), and the memory bound per grain.
+//! Engine-level tests: thread-count determinism (bitwise, both schemes), the gather's
+//! look-ahead giving the bits of a separate kick+drift, the two schemes agreeing, the guards (non-finite, overlap, dt), and the memory bound per grain.
 
 use nalgebra::Vector3;
 
@@ -37,7 +37,7 @@ fn bit_identical_for_1_2_3_threads_and_reruns() {
         assert_eq!(d1, d2, "{scheme:?}: 1 vs 2 threads");
         assert_eq!(d1, d3, "{scheme:?}: 1 vs 3 threads");
         assert_eq!(d1, d1b, "{scheme:?}: rerun");
-        assert_eq!(w1.particles.pos, w3.particles.pos);
+        assert_eq!(w1.particles().pos, w3.particles().pos);
     }
     // The digest sees summation order: the two schemes differ in it, and in the digest.
     assert_ne!(
@@ -47,13 +47,33 @@ fn bit_identical_for_1_2_3_threads_and_reruns() {
 }
 
 #[test]
+fn look_ahead_gives_the_bits_of_a_separate_kick_drift() {
+    // The half-list gather does the next step's kick and drift; touching the grains through
+    // `particles_mut` drops that look-ahead and the next step runs the separate kick+drift
+    // stage. Both orders must give the same bits: every 7th step dropped vs none.
+    let (straight, _) = run_on(1, ForceScheme::HalfList, 3000);
+    let scene = mini();
+    let mut w = scene
+        .driven_world(scene.pack_compressed(0.0), ForceScheme::HalfList)
+        .unwrap();
+    for k in 0..3000 {
+        if k % 7 == 3 {
+            let _ = w.particles_mut();
+        }
+        w.step().unwrap();
+    }
+    assert!(w.neighbors.builds > 1, "the run must rebuild its list");
+    assert_eq!(w.digest(), straight);
+}
+
+#[test]
 fn half_list_and_gather_agree_to_rounding() {
     // Different summation orders: not bitwise, but chaos needs many steps to amplify rounding.
     let (_, a) = run_on(2, ForceScheme::HalfList, 300);
     let (_, b) = run_on(2, ForceScheme::Gather, 300);
-    for i in 0..a.particles.len() {
+    for i in 0..a.particles().len() {
         assert!(
-            (a.particles.pos[i] - b.particles.pos[i]).norm() < 1e-9,
+            (a.particles().pos[i] - b.particles().pos[i]).norm() < 1e-9,
             "grain {i}"
         );
     }
@@ -146,7 +166,7 @@ fn non_finite_stops_naming_step_particle_field() {
     );
     let mut w = World::new(p, species, coeffs, WorldConfig::DEFAULT, Plate::None).unwrap();
     w.run_steps(3).unwrap();
-    w.particles.vel[1].x = f64::NAN;
+    w.particles_mut().vel[1].x = f64::NAN;
     let err = w.step().unwrap_err();
     assert!(
         matches!(
@@ -165,6 +185,6 @@ fn non_finite_stops_naming_step_particle_field() {
 #[test]
 fn memory_per_grain_is_under_1_kb() {
     let (_, w) = run_on(1, ForceScheme::HalfList, 200);
-    let per = w.heap_bytes() as f64 / w.particles.len() as f64;
+    let per = w.heap_bytes() as f64 / w.particles().len() as f64;
     assert!(per < 1024.0, "{per} bytes per grain");
 }

@@ -8,9 +8,10 @@ use nalgebra::Vector3;
 
 use super::DemError;
 use super::forces::{
-    CoeffTable, ForceEnv, ForceScheme, GrainOut, HalfOut, MaxOverlap, PartnerSlots, gather_full,
-    gather_half, pair_pass_half,
+    CoeffTable, ForceEnv, ForceScheme, GrainOut, MaxOverlap, PartnerSlots, gather_full,
+    pair_pass_half,
 };
+use super::gather::{Closing, HalfOut, gather_half};
 use super::integrate::{self, NonFiniteAt, kick_drift};
 use super::neighbor::{ContactHistory, NeighborList, exceeds_skin, rebuild};
 use super::state::{Body, Particles, Species, SpeciesTable};
@@ -96,7 +97,7 @@ pub const STAGES: [&str; 6] = [
     "plate",
     "neighbours",
     "pair forces",
-    "gather+walls+kick",
+    "gather+walls+kick+drift",
     "guards",
 ];
 
@@ -119,8 +120,9 @@ impl StageTimes {
 /// A DEM world.
 #[derive(Debug, Clone)]
 pub struct World {
-    /// The grains.
-    pub particles: Particles,
+    /// The grains at the current step (x_n, v_n, ω_n, F_n): read with [`World::particles`],
+    /// changed with [`World::particles_mut`] (which drops the look-ahead).
+    particles: Particles,
     /// The species, indexed by `particles.species`.
     pub species: Vec<Species>,
     /// Contact coefficients.
@@ -137,11 +139,16 @@ pub struct World {
     pub wall_hist: Vec<[ContactHistory; 3]>,
     /// Which of a grain's wall histories are live: bit w for wall w of `wall_hist`.
     pub wall_active: Vec<u8>,
-    /// Every grain's packed kinematics for the force kernels (derived: rewritten each step).
-    pub bodies: Vec<Body>,
+    /// Every grain's packed kinematics for the force kernels (derived: rewritten each step;
+    /// with a look-ahead, already kicked and drifted to the next step).
+    pub(crate) bodies: Vec<Body>,
     /// Each half-list entry's share for its partner, in transposed order (half-list scheme;
     /// derived: zero at each rebuild and rewritten by the pair stage before it is read).
-    pub partner: PartnerSlots,
+    pub(crate) partner: PartnerSlots,
+    /// Set when the last step's gather already did the next step's kick and drift into
+    /// `bodies` (half-list scheme): the time step it used and the two largest squared
+    /// displacements since the last build. Cleared by any change to the grains.
+    lookahead: Option<Lookahead>,
     /// Time (τ).
     pub time: f64,
     /// Steps taken.
@@ -154,6 +161,15 @@ pub struct World {
     pub overlap_max: f64,
     /// Stage timings.
     pub timings: StageTimes,
+}
+
+/// The next step's kick and drift, done by the last gather ([`World::step`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lookahead {
+    /// The time step it used (τ).
+    dt: f64,
+    /// The two largest squared displacements of the drifted positions since the last build.
+    disp: (f64, f64),
 }
 
 fn species_table(p: &Particles) -> Result<SpeciesTable, DemError> {
@@ -220,6 +236,7 @@ impl World {
             wall_active: vec![0; n],
             bodies: Vec::new(),
             partner: PartnerSlots::default(),
+            lookahead: None,
             time: t0,
             steps: 0,
             overlap_now: MaxOverlap::default(),
@@ -231,6 +248,7 @@ impl World {
         // At the start the velocities are exact: the dashpots' prediction is the velocity.
         integrate::bodies_at_rest(&w.particles, &w.table, &mut w.bodies);
         let _ = w.forces(false);
+        w.lookahead = None;
         w.timings = StageTimes::default();
         // A start already past the overlap limit would stop at the first step with the advice
         // for a too-coarse dt; it is the positions that are wrong, so say that instead.
@@ -265,11 +283,31 @@ impl World {
     /// species.
     pub fn refresh_table(&mut self) -> Result<(), DemError> {
         self.table = species_table(&self.particles)?;
+        self.lookahead = None;
         Ok(())
     }
 
+    /// The grains at the current step: positions, velocities, angular velocities, the forces
+    /// and torques of the last evaluation.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The grains, to change: the next step then starts from them (the look-ahead the last
+    /// step prepared is dropped).
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        self.lookahead = None;
+        &mut self.particles
+    }
+
+    /// The grains, taking the world apart.
+    pub fn into_particles(self) -> Particles {
+        self.particles
+    }
+
     /// Stages 4 and 5: pair forces, then gather + walls + gravity (+ the closing half kick
-    /// when `kick`); returns their durations and the first non-finite value.
+    /// when `kick`; the half-list scheme then also does the next step's kick and drift and
+    /// sets the look-ahead); returns their durations and the first non-finite value.
     fn forces(&mut self, kick: bool) -> (f64, f64, Option<NonFiniteAt>) {
         let t0 = Instant::now();
         let env = ForceEnv {
@@ -294,26 +332,32 @@ impl World {
                     (&self.partner, (&mut p.force, &mut p.torque)),
                 );
                 let t1 = Instant::now();
-                let mut force = std::mem::take(&mut p.force);
-                let mut torque = std::mem::take(&mut p.torque);
-                let mut vel = std::mem::take(&mut p.vel);
-                let mut omega = std::mem::take(&mut p.omega);
-                let (m2, bad) = gather_half(
-                    (p, &self.bodies),
+                let closing = if kick {
+                    Closing::KickDrift {
+                        dt,
+                        pos_at_build: &self.neighbors.pos_at_build,
+                    }
+                } else {
+                    Closing::Forces
+                };
+                let (m2, bad, disp) = gather_half(
+                    &p.species,
                     &self.neighbors,
                     &env,
                     &self.partner,
                     HalfOut {
-                        force: &mut force,
-                        torque: &mut torque,
+                        force: &mut p.force,
+                        torque: &mut p.torque,
                         walls: &mut self.wall_hist,
                         wall_active: &mut self.wall_active,
-                        vel: &mut vel,
-                        omega: &mut omega,
-                        half_dt: kick.then_some(0.5 * dt),
+                        pos: &mut p.pos,
+                        vel: &mut p.vel,
+                        omega: &mut p.omega,
+                        bodies: &mut self.bodies,
+                        closing,
                     },
                 );
-                (p.force, p.torque, p.vel, p.omega) = (force, torque, vel, omega);
+                self.lookahead = kick.then_some(Lookahead { dt, disp });
                 (m1, t1, m2, bad)
             }
             ForceScheme::Gather => {
@@ -356,33 +400,49 @@ impl World {
     /// One time step of dt. The stages, in order (each timed into [`World::timings`]):
     ///
     /// 1. **kick+drift**: v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v; the two largest
-    ///    displacements since the last neighbour build.
+    ///    displacements since the last neighbour build. Skipped when the last step's stage 5
+    ///    did it already (the look-ahead: always, for the half-list scheme, unless the grains
+    ///    were changed in between through [`World::particles_mut`]).
     /// 2. **plate**: t += dt; the plate's height and exact velocity at the new time.
     /// 3. **neighbours**: rebuild the Verlet list if those two displacements add up to more
     ///    than the skin (histories carried over).
     /// 4. **pair forces**: the pair kernel on every listed pair (half-list scheme; the gather
     ///    scheme does this in stage 5).
-    /// 5. **gather+walls+kick**: each grain's force and torque from its pairs, its wall and
-    ///    plate contacts and gravity; then v += (dt/2) F/m, ω += (dt/2) T/I, and a check that
-    ///    every value is finite.
+    /// 5. **gather+walls+kick+drift**: each grain's force and torque from its pairs, its wall
+    ///    and plate contacts and gravity; then v += (dt/2) F/m, ω += (dt/2) T/I, and a check
+    ///    that every value is finite; the half-list scheme then does the next step's stage 1
+    ///    for the grain (same expressions, same bits).
     /// 6. **guards**: stop on a non-finite value (naming step, grain, field) or on an overlap
     ///    past the limit.
     pub fn step(&mut self) -> Result<(), DemError> {
         let dt = self.config.dt;
         let t0 = Instant::now();
-        let disp = kick_drift(
-            &mut self.particles,
-            &self.table,
-            dt,
-            &self.neighbors.pos_at_build,
-            &mut self.bodies,
-        );
+        let ahead = self
+            .lookahead
+            .take()
+            .filter(|l| l.dt == dt && self.bodies.len() == self.particles.len());
+        let disp = match ahead {
+            Some(l) => l.disp,
+            None => kick_drift(
+                &mut self.particles,
+                &self.table,
+                dt,
+                &self.neighbors.pos_at_build,
+                &mut self.bodies,
+            ),
+        };
         let t1 = Instant::now();
         self.steps += 1;
         self.time += dt;
         self.plate_now = self.plate.at(self.time);
         let t2 = Instant::now();
         if exceeds_skin(&self.neighbors, disp) {
+            if ahead.is_some() {
+                // The drifted positions are in the bodies only: the list is built from them.
+                for (x, b) in self.particles.pos.iter_mut().zip(&self.bodies) {
+                    *x = b.pos;
+                }
+            }
             rebuild(&mut self.neighbors, &mut self.particles, self.config.ly);
             self.partner
                 .reset(self.neighbors.len(), self.particles.len());
@@ -395,6 +455,9 @@ impl World {
         let (s4, s5, bad) = self.forces(true);
         let t4 = Instant::now();
         let result = self.guard(bad);
+        if result.is_err() {
+            self.lookahead = None;
+        }
         let t5 = Instant::now();
         let s = &mut self.timings.seconds;
         s[0] += (t1 - t0).as_secs_f64();

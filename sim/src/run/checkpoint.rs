@@ -54,7 +54,7 @@ fn read_hist(r: &mut Reader) -> Option<(ContactHistory, bool)> {
 
 /// Writes the dynamic state of `world`.
 pub fn write_world(w: &mut Writer, world: &World) {
-    let p = &world.particles;
+    let p = &world.particles();
     w.f64(world.time);
     w.u64(world.steps);
     for v in [&p.pos, &p.vel, &p.omega, &p.force, &p.torque] {
@@ -153,8 +153,8 @@ pub fn read_world(
     let c = CheckpointError::Corrupt;
     world.time = time;
     world.steps = steps;
-    world.particles = particles;
-    let n = world.particles.len();
+    *world.particles_mut() = particles;
+    let n = world.particles().len();
     let nl = &mut world.neighbors;
     nl.kind = if r.u64().ok_or(c("list kind"))? == 1 {
         ListKind::Half

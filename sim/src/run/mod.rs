@@ -151,7 +151,7 @@ impl RunState {
         let period = scene.period();
         let every = u64::from(scene.file.output.strobe_every_periods);
         let ckpt_every = scene.file.output.checkpoint_every_cycles * period;
-        let grains = self.world.particles.len() as u64;
+        let grains = self.world.particles().len() as u64;
         let total = (self.progress.t_end - self.progress.t_start).max(1e-300);
         let mut next_ckpt =
             self.progress.t_start + (self.progress.checkpoints + 1) as f64 * ckpt_every;
@@ -226,7 +226,7 @@ impl RunState {
     }
 
     fn columns(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let p = &self.world.particles;
+        let p = &self.world.particles();
         (
             p.pos.iter().map(|v| v.x).collect(),
             p.pos.iter().map(|v| v.y).collect(),
@@ -235,7 +235,7 @@ impl RunState {
     }
 
     fn sample(&self) -> SeriesRow {
-        let p = &self.world.particles;
+        let p = &self.world.particles();
         SeriesRow {
             t: self.world.time,
             plate_z: self.world.plate_now.map_or(0.0, |(z, _)| z),

@@ -145,12 +145,12 @@ pub fn settle(scene: &Scene) -> Result<Particles, SceneError> {
     // The drive re-makes the packing within a few cycles, so a rough rest is enough.
     for tau in 0..100 {
         w.run_steps(per_tau)?;
-        let ke = w.particles.kinetic_energy() / w.particles.len().max(1) as f64;
+        let ke = w.particles().kinetic_energy() / w.particles().len().max(1) as f64;
         if tau >= 3 && ke < SETTLED_KE {
             break;
         }
     }
-    let mut p = w.particles;
+    let mut p = w.into_particles();
     for i in 0..p.len() {
         p.vel[i] = Vector3::zeros();
         p.omega[i] = Vector3::zeros();
@@ -188,7 +188,7 @@ pub fn accumulate(scene: &Scene, w: &mut World) -> Result<F2Accumulator, SceneEr
     let t0 = w.time;
     for k in 0..40 {
         run_to(w, t0 + k as f64 * period / 20.0)?;
-        let p = &w.particles;
+        let p = &w.particles();
         let x: Vec<f64> = p.pos.iter().map(|v| v.x).collect();
         let y: Vec<f64> = p.pos.iter().map(|v| v.y).collect();
         let z: Vec<f64> = p.pos.iter().map(|v| v.z).collect();
@@ -255,10 +255,10 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
     mags.sort_by(f64::total_cmp);
     let floor = 0.2 * mags.get(mags.len() / 2).copied().unwrap_or(0.0);
     let in_left_phase = |v: &Vector3<f64>| sign[domains.bin(v.x, v.y)] >= -floor;
-    let mut right = w.particles.clone();
+    let mut right = w.particles().clone();
     let t_right = w.time;
     run_to(&mut w, t0 + scene.period())?;
-    let left = w.particles.clone();
+    let left = w.particles().clone();
     // The right half keeps its state relative to the plate: shifted by what the plate moved
     // between the two instants (height: zero up to a step's travel at the chosen t0; velocity:
     // the subharmonic's 2πrAf·|cos θ| changes sign over T).
@@ -464,7 +464,7 @@ f2_cycles = 16
         let k = prep.kink.unwrap();
         eprintln!(
             "{} grains, removed {}, kink at {:.2} σ, {:.1} s",
-            w.particles.len(),
+            w.particles().len(),
             prep.removed_at_seam,
             k.mean_x(),
             t.elapsed().as_secs_f64()
@@ -508,7 +508,7 @@ f2_cycles = 16
             run_to(&mut w, next).unwrap();
             next += period;
             let mut layer = crate::render::Spheres::default();
-            for (i, p) in w.particles.pos.iter().enumerate() {
+            for (i, p) in w.particles().pos.iter().enumerate() {
                 layer.push(
                     i as u64,
                     0,
@@ -517,7 +517,7 @@ f2_cycles = 16
                         s.length_to_si(p.y.rem_euclid(scene.ly)),
                         s.length_to_si(p.z),
                     ],
-                    s.length_to_si(w.particles.radius[i]),
+                    s.length_to_si(w.particles().radius[i]),
                 );
             }
             let mut per_look = Vec::new();

@@ -27,7 +27,7 @@ struct Impact {
 /// Steps `w` through one contact, with `gap` > 0 while apart.
 fn impact(mut w: World, gap: impl Fn(&World) -> f64) -> Result<Impact, DemError> {
     let dt = w.config.dt;
-    let vel0 = w.particles.vel.clone();
+    let vel0 = w.particles().vel.clone();
     let mut g_prev = gap(&w);
     let mut t_start = None;
     for _ in 0..10_000_000u64 {
@@ -40,8 +40,8 @@ fn impact(mut w: World, gap: impl Fn(&World) -> f64) -> Result<Impact, DemError>
                 return Ok(Impact {
                     t_c: t1 - t0,
                     vel0,
-                    vel1: w.particles.vel.clone(),
-                    omega1: w.particles.omega.clone(),
+                    vel1: w.particles().vel.clone(),
+                    omega1: w.particles().omega.clone(),
                 });
             }
             _ => {}
@@ -102,7 +102,7 @@ fn binary_once(material: Material, dt: f64, v: f64, gap: f64) -> Result<[f64; 2]
         ),
     ])?;
     let im = impact(w, |w| {
-        let p = &w.particles;
+        let p = &w.particles();
         (p.pos[1] - p.pos[0]).norm() - 1.0
     })?;
     let e = (im.vel1[1].x - im.vel1[0].x) / (im.vel0[0].x - im.vel0[1].x);
@@ -160,7 +160,7 @@ fn mixed_once(
     let two = b.is_some();
     let sum = ra + b.map_or(0.0, |b| 0.5 * b.diameter);
     let im = impact(w, |w| {
-        let p = &w.particles;
+        let p = &w.particles();
         if two {
             (p.pos[1] - p.pos[0]).norm() - sum
         } else {
@@ -356,7 +356,7 @@ fn on_wall_once(
     };
     let w = lab.world(&[(pos, vel)])?;
     let im = impact(w, |w| {
-        let x = w.particles.pos[0];
+        let x = w.particles().pos[0];
         match wall {
             "plate" => x.z - 0.5,
             "left" => x.x - 0.5,
@@ -462,7 +462,7 @@ pub fn sliding_to_rolling(_quick: bool) -> Vec<Row> {
         Err(e) => return vec![Row::error(name, &e)],
     };
     let t_expect = 2.0 * v0 / (7.0 * m.mu);
-    let slip = |w: &World| w.particles.vel[0].x - 0.5 * w.particles.omega[0].y;
+    let slip = |w: &World| w.particles().vel[0].x - 0.5 * w.particles().omega[0].y;
     let (mut s_prev, mut t_star) = (slip(&w), None);
     let (mut v_sum, mut v_n) = (0.0, 0usize);
     while w.time < 2.5 * t_expect {
@@ -475,7 +475,7 @@ pub fn sliding_to_rolling(_quick: bool) -> Vec<Row> {
         }
         s_prev = s;
         if w.time > 1.5 * t_expect {
-            v_sum += w.particles.vel[0].x;
+            v_sum += w.particles().vel[0].x;
             v_n += 1;
         }
     }

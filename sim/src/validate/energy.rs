@@ -67,11 +67,11 @@ pub fn closed_box(
     let sample = |w: &crate::dem::World| EnergySample {
         t: w.time,
         total: w.total_energy(),
-        kinetic: w.particles.kinetic_energy(),
-        momentum_y: (0..w.particles.len())
-            .map(|i| w.particles.mass[i] * w.particles.vel[i].y)
+        kinetic: w.particles().kinetic_energy(),
+        momentum_y: (0..w.particles().len())
+            .map(|i| w.particles().mass[i] * w.particles().vel[i].y)
             .sum(),
-        mass: w.particles.mass.iter().sum(),
+        mass: w.particles().mass.iter().sum(),
     };
     let mut out = vec![sample(&w)];
     let every = every.max(1);

@@ -56,7 +56,7 @@ fn ball(gamma: f64, material: Material) -> Result<World, DemError> {
 
 /// Gap between the grain and the plate (σ).
 fn gap(w: &World) -> f64 {
-    w.particles.pos[0].z - 0.5 - w.plate_now.expect("a plate").0
+    w.particles().pos[0].z - 0.5 - w.plate_now.expect("a plate").0
 }
 
 /// Flights (lift-off, landing) in τ over `cycles` periods; flights shorter than 0.02 T
@@ -293,7 +293,7 @@ fn layer_com(gamma: f64, cycles: f64) -> Result<Vec<(f64, f64)>, DemError> {
     let mut out = Vec::new();
     while w.time < t_end {
         w.run_steps(10)?;
-        out.push((w.time, w.particles.com_z()));
+        out.push((w.time, w.particles().com_z()));
     }
     Ok(out)
 }
