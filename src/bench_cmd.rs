@@ -143,7 +143,9 @@ fn run_dem(a: &DemBenchArgs) -> anyhow::Result<()> {
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let chunk = (steps / 200).max(1);
+    // Progress in ~50 parts, at least 500 steps each: each `run_steps` call is one parallel
+    // region between neighbour rebuilds, and a region costs a wake-up of the other threads.
+    let chunk = (steps / 50).max(500);
     let t0 = std::time::Instant::now();
     pool.install(|| -> anyhow::Result<()> {
         let mut done = 0;

@@ -320,8 +320,8 @@ pub fn pair_interaction(
 
 /// Stage "pair forces" of the half-list scheme: each grain's own-row sums (in entry order) of
 /// the force and of n × F_t into `rows` (the grains' force and torque Vecs, free to reuse:
-/// the kick+drift stage has read them into the [`Body`] array), and every entry's share for
-/// its partner into `partner` (zero once it stops touching).
+/// the last gather has read them), and every entry's share for its partner into `partner`
+/// (zero once it stops touching).
 pub fn pair_pass_half(
     (bodies, species): (&[Body], &[u16]),
     list: &mut NeighborList,
@@ -331,12 +331,18 @@ pub fn pair_pass_half(
     let n = bodies.len();
     // Split entries into fixed row blocks (independent of the thread count).
     let mut tasks = Vec::with_capacity(n.div_ceil(ROWS));
+    let view = ListView {
+        start: &list.start,
+        j: &list.j,
+        shift: &list.shift,
+        t_pos: &list.t_pos,
+    };
     let (mut hist_rest, mut act_rest) = (&mut list.contacts[..], &mut list.active[..]);
     let mut row_chunks = rows.0.chunks_mut(ROWS).zip(rows.1.chunks_mut(ROWS));
     let mut row0 = 0;
     while row0 < n {
         let row1 = (row0 + ROWS).min(n);
-        let len = (list.start[row1] - list.start[row0]) as usize;
+        let len = (view.start[row1] - view.start[row0]) as usize;
         let (h, hr) = std::mem::take(&mut hist_rest).split_at_mut(len);
         let (a, ar) = std::mem::take(&mut act_rest).split_at_mut(len);
         (hist_rest, act_rest) = (hr, ar);
@@ -344,49 +350,76 @@ pub fn pair_pass_half(
         tasks.push((row0, (h, a), rs));
         row0 = row1;
     }
-    let (start, js, shift, t_pos) = (&list.start, &list.j, &list.shift, &list.t_pos);
     tasks
         .into_par_iter()
-        .map(|(r0, (h, a), (rf, rn))| {
-            let base = start[r0] as usize;
-            let mut m = MaxOverlap::default();
-            for (k, (row_f, row_n)) in rf.iter_mut().zip(rn.iter_mut()).enumerate() {
-                let i = r0 + k;
-                let (bi, si) = (&bodies[i], species[i]);
-                let (e0, e1) = (start[i] as usize, start[i + 1] as usize);
-                let mut sum = PairForce::default();
-                let entries = js[e0..e1]
-                    .iter()
-                    .zip(&shift[e0..e1])
-                    .zip(&t_pos[e0..e1])
-                    .zip(&mut h[e0 - base..e1 - base])
-                    .zip(&mut a[e0 - base..e1 - base]);
-                for ((((&j, &sh), &tp), hk), ak) in entries {
-                    let j = j as usize;
-                    let was = *ak;
-                    let pair = ((bi, &bodies[j]), (si, species[j]));
-                    match pair_interaction(pair.0, pair.1, sh, env, (hk, ak)) {
-                        Some((f, ov)) => {
-                            if ov > m.overlap {
-                                m = MaxOverlap {
-                                    overlap: ov,
-                                    i,
-                                    j: Some(j),
-                                };
-                            }
-                            sum.force += f.force;
-                            sum.n_cross_ft += f.n_cross_ft;
-                            partner.store((tp as usize, j), &f);
-                        }
-                        None if was => partner.store((tp as usize, j), &PairForce::default()),
-                        None => {}
-                    }
-                }
-                (*row_f, *row_n) = (sum.force, sum.n_cross_ft);
-            }
-            m
-        })
+        .map(|(r0, h, rs)| pair_rows(r0, h, rs, (bodies, species), &view, env, partner))
         .reduce(MaxOverlap::default, max_overlap)
+}
+
+/// The read-only part of a half list that the pair rows need.
+#[derive(Clone, Copy)]
+pub(crate) struct ListView<'a> {
+    /// Row offsets.
+    pub(crate) start: &'a [u32],
+    /// The other grain of each entry.
+    pub(crate) j: &'a [u32],
+    /// Periodic image of each entry.
+    pub(crate) shift: &'a [i8],
+    /// Each entry's place in the transposed order.
+    pub(crate) t_pos: &'a [u32],
+}
+
+/// The pair stage of the rows `r0..r0 + rf.len()`: `h` and `a` are those rows' histories and
+/// live flags; writes the row sums into (`rf`, `rn`) and the partner shares; returns the
+/// largest overlap (ties: the first in row order).
+#[inline]
+pub(crate) fn pair_rows(
+    r0: usize,
+    (h, a): (&mut [ContactHistory], &mut [bool]),
+    (rf, rn): (&mut [Vector3<f64>], &mut [Vector3<f64>]),
+    (bodies, species): (&[Body], &[u16]),
+    list: &ListView,
+    env: &ForceEnv,
+    partner: &PartnerSlots,
+) -> MaxOverlap {
+    let (start, js, shift, t_pos) = (list.start, list.j, list.shift, list.t_pos);
+    let base = start[r0] as usize;
+    let mut m = MaxOverlap::default();
+    for (k, (row_f, row_n)) in rf.iter_mut().zip(rn.iter_mut()).enumerate() {
+        let i = r0 + k;
+        let (bi, si) = (&bodies[i], species[i]);
+        let (e0, e1) = (start[i] as usize, start[i + 1] as usize);
+        let mut sum = PairForce::default();
+        let entries = js[e0..e1]
+            .iter()
+            .zip(&shift[e0..e1])
+            .zip(&t_pos[e0..e1])
+            .zip(&mut h[e0 - base..e1 - base])
+            .zip(&mut a[e0 - base..e1 - base]);
+        for ((((&j, &sh), &tp), hk), ak) in entries {
+            let j = j as usize;
+            let was = *ak;
+            let pair = ((bi, &bodies[j]), (si, species[j]));
+            match pair_interaction(pair.0, pair.1, sh, env, (hk, ak)) {
+                Some((f, ov)) => {
+                    if ov > m.overlap {
+                        m = MaxOverlap {
+                            overlap: ov,
+                            i,
+                            j: Some(j),
+                        };
+                    }
+                    sum.force += f.force;
+                    sum.n_cross_ft += f.n_cross_ft;
+                    partner.store((tp as usize, j), &f);
+                }
+                None if was => partner.store((tp as usize, j), &PairForce::default()),
+                None => {}
+            }
+        }
+        (*row_f, *row_n) = (sum.force, sum.n_cross_ft);
+    }
+    m
 }
 
 /// Per-grain outputs of [`pair_pass_half`]: the own-row sums of the force and of n × F_t.

@@ -56,6 +56,11 @@ pub enum Closing<'a> {
         dt: f64,
         /// Positions at the last neighbour build (σ).
         pos_at_build: &'a [Vector3<f64>],
+        /// Write the step's state (x, v, ω, F, T) into the grains' arrays. Inside a stretch of
+        /// steps nothing reads them (the next step starts from the bodies), so only a
+        /// stretch's last step does: that saves 120 written bytes per grain and step, a fifth
+        /// of this stage's memory traffic.
+        copies: bool,
     },
 }
 
@@ -120,22 +125,23 @@ pub fn gather_half(
     }
 }
 
-/// One chunk's per-grain slices for [`gather_chunk`].
-struct GatherChunk<'a> {
-    f: &'a mut [Vector3<f64>],
-    tq: &'a mut [Vector3<f64>],
-    wh: &'a mut [[ContactHistory; 3]],
-    wa: &'a mut [u8],
-    x: &'a mut [Vector3<f64>],
-    v: &'a mut [Vector3<f64>],
-    w: &'a mut [Vector3<f64>],
-    bs: &'a mut [Body],
+/// One chunk's per-grain slices for [`gather_chunk`]: force, torque (in, the row sums), wall
+/// histories and live bits, position, velocity, angular velocity, packed bodies.
+pub(crate) struct GatherChunk<'a> {
+    pub(crate) f: &'a mut [Vector3<f64>],
+    pub(crate) tq: &'a mut [Vector3<f64>],
+    pub(crate) wh: &'a mut [[ContactHistory; 3]],
+    pub(crate) wa: &'a mut [u8],
+    pub(crate) x: &'a mut [Vector3<f64>],
+    pub(crate) v: &'a mut [Vector3<f64>],
+    pub(crate) w: &'a mut [Vector3<f64>],
+    pub(crate) bs: &'a mut [Body],
 }
 
 /// The gather of the grains `base..base + len` (one chunk): `species` and `t_start` start at
 /// grain `base`.
 #[inline(always)]
-fn gather_chunk(
+pub(crate) fn gather_chunk(
     base: usize,
     (species, t_start): (&[u16], &[u32]),
     (env, partner, closing, have_build): (&ForceEnv, &PartnerSlots, Closing, bool),
@@ -175,9 +181,13 @@ fn gather_chunk(
             m = max_overlap(m, o);
         }
         fi.z -= env.gravity * t.mass[s];
-        f[k] = fi;
-        tq[k] = ti;
-        let Closing::KickDrift { dt, pos_at_build } = closing else {
+        let Closing::KickDrift {
+            dt,
+            pos_at_build,
+            copies,
+        } = closing
+        else {
+            (f[k], tq[k]) = (fi, ti);
             continue;
         };
         let h = 0.5 * dt;
@@ -187,9 +197,12 @@ fn gather_chunk(
         // Component by component: a whole-vector copy here compiled to a 16-byte load
         // of a value just stored as 8-byte halves (a store-forwarding stall that took a
         // third of this stage's time).
-        put(&mut x[k], &b.pos);
-        put(&mut v[k], &vk);
-        put(&mut w[k], &wk);
+        if copies {
+            (f[k], tq[k]) = (fi, ti);
+            put(&mut x[k], &b.pos);
+            put(&mut v[k], &vk);
+            put(&mut w[k], &wk);
+        }
         // A non-finite force, torque or position shows in v or ω: check those first,
         // name the field only then.
         if bad.is_none() && !(vk.sum() + wk.sum()).is_finite() {

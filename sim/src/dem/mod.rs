@@ -8,12 +8,13 @@
 //! | [`neighbor`] | cell list → Verlet list with skin, periodic y, histories carried |
 //! | [`forces`] | coefficient table, pair kernel, the two deterministic parallel schemes |
 //! | [`integrate`] | velocity Verlet (half kick, drift, half kick) |
-//! | [`world`] | [`World`] and [`World::step`], the timed list of stages; guards |
+//! | [`world`] | [`World`] and [`World::step`], the timed list of stages; guards; `World::run_steps`' parallel region (`world/team.rs`) |
 //! | [`scenes`] | built-in scenes (`bench-layer`, `paper-fig2`, `bench-mini`), packing, settling |
 //!
-//! Determinism contract: for the same inputs, [`World::step`] gives bit-identical results for
-//! any rayon thread count and from run to run (tested in `tests.rs` and by
-//! `kinkseg validate`). No atomics, no HashMap, every sum in a fixed order.
+//! Determinism contract: for the same inputs, [`World::step`] and [`World::run_steps`] give
+//! bit-identical results for any rayon thread count and from run to run (tested in `tests.rs`
+//! and by `kinkseg validate`). No atomic read-modify-write, no HashMap, every sum in a fixed
+//! order; the threads only decide who computes a grain, never how.
 
 pub mod contact;
 pub mod forces;

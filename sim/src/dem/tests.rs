@@ -46,6 +46,57 @@ fn bit_identical_for_1_2_3_threads_and_reruns() {
     );
 }
 
+/// A layer big enough for [`World::run_steps`]' parallel region (≥ 512 grains): 24 σ × 6 σ,
+/// depth 4, compressed start; `steps` steps on `threads`, either through `run_steps` in
+/// stretches of `stretch` or one `step` at a time (`stretch` 0). Returns the digest.
+fn region_run(threads: usize, steps: u64, stretch: u64) -> (u64, u64) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let scene = LayerScene {
+            lx: 24.0,
+            ly: 6.0,
+            depth: 4.0,
+            ..mini()
+        };
+        let mut w = scene
+            .driven_world(scene.pack_compressed(0.0), ForceScheme::HalfList)
+            .unwrap();
+        assert!(w.particles().len() >= 512);
+        let mut done = 0;
+        while done < steps {
+            if stretch == 0 {
+                w.step().unwrap();
+                done += 1;
+            } else {
+                let k = stretch.min(steps - done);
+                w.run_steps(k).unwrap();
+                done += k;
+            }
+        }
+        assert_eq!(w.steps, steps);
+        (w.digest(), w.neighbors.builds)
+    })
+}
+
+#[test]
+fn parallel_region_gives_the_bits_of_single_steps_for_any_thread_count() {
+    // One step at a time on 1 thread is the reference; run_steps on 2 and 3 threads runs the
+    // stretches between rebuilds as one parallel region, with the state arrays written only at
+    // a stretch's end (stretches of 700 and of 37 steps, the latter ending mid-region).
+    let (reference, builds) = region_run(1, 1400, 0);
+    assert!(
+        builds > 2,
+        "the run must rebuild its list ({builds} builds)"
+    );
+    for (threads, stretch) in [(2, 700), (3, 700), (2, 37), (1, 700)] {
+        let (d, _) = region_run(threads, 1400, stretch);
+        assert_eq!(d, reference, "{threads} threads, stretches of {stretch}");
+    }
+}
+
 #[test]
 fn look_ahead_gives_the_bits_of_a_separate_kick_drift() {
     // The half-list gather does the next step's kick and drift; touching the grains through

@@ -17,6 +17,8 @@ use super::neighbor::{ContactHistory, NeighborList, exceeds_skin, rebuild};
 use super::state::{Body, Particles, Species, SpeciesTable};
 use super::walls::WallsNow;
 use crate::drive::PlateDrive;
+
+mod team;
 use crate::units::Scales;
 
 /// The bottom of the container.
@@ -247,7 +249,7 @@ impl World {
         w.partner.reset(w.neighbors.len(), w.particles.len());
         // At the start the velocities are exact: the dashpots' prediction is the velocity.
         integrate::bodies_at_rest(&w.particles, &w.table, &mut w.bodies);
-        let _ = w.forces(false);
+        let _ = w.forces(false, true);
         w.lookahead = None;
         w.timings = StageTimes::default();
         // A start already past the overlap limit would stop at the first step with the advice
@@ -308,7 +310,7 @@ impl World {
     /// Stages 4 and 5: pair forces, then gather + walls + gravity (+ the closing half kick
     /// when `kick`; the half-list scheme then also does the next step's kick and drift and
     /// sets the look-ahead); returns their durations and the first non-finite value.
-    fn forces(&mut self, kick: bool) -> (f64, f64, Option<NonFiniteAt>) {
+    fn forces(&mut self, kick: bool, copies: bool) -> (f64, f64, Option<NonFiniteAt>) {
         let t0 = Instant::now();
         let env = ForceEnv {
             coeffs: &self.coeffs,
@@ -336,6 +338,7 @@ impl World {
                     Closing::KickDrift {
                         dt,
                         pos_at_build: &self.neighbors.pos_at_build,
+                        copies,
                     }
                 } else {
                     Closing::Forces
@@ -415,6 +418,13 @@ impl World {
     /// 6. **guards**: stop on a non-finite value (naming step, grain, field) or on an overlap
     ///    past the limit.
     pub fn step(&mut self) -> Result<(), DemError> {
+        self.step_inner(true)
+    }
+
+    /// [`World::step`]; with `copies` false the half-list scheme leaves the grains' arrays
+    /// (x, v, ω, F, T) at an earlier step (see [`Closing::KickDrift`]), for steps inside a
+    /// stretch of [`World::run_steps`].
+    fn step_inner(&mut self, copies: bool) -> Result<(), DemError> {
         let dt = self.config.dt;
         let t0 = Instant::now();
         let ahead = self
@@ -452,7 +462,7 @@ impl World {
             }
         }
         let t3 = Instant::now();
-        let (s4, s5, bad) = self.forces(true);
+        let (s4, s5, bad) = self.forces(true, copies);
         let t4 = Instant::now();
         let result = self.guard(bad);
         if result.is_err() {
@@ -492,10 +502,28 @@ impl World {
         Ok(())
     }
 
-    /// Runs `n` steps.
+    /// Runs `n` steps: the same bits as `n` calls of [`World::step`]. With more than one
+    /// thread, the half-list scheme runs the steps between neighbour rebuilds as one parallel
+    /// region ([`team`]). Only the last step writes the grains' state arrays (the ones
+    /// [`World::particles`] shows): after an error they may hold an earlier step's state (the
+    /// error names the step, grain, field and value).
     pub fn run_steps(&mut self, n: u64) -> Result<(), DemError> {
-        for _ in 0..n {
-            self.step()?;
+        let team = self.config.scheme == ForceScheme::HalfList
+            && rayon::current_num_threads() > 1
+            && self.particles.len() >= team::MIN_GRAINS;
+        let mut done = 0;
+        while done < n {
+            let ready = self.lookahead.is_some_and(|l| {
+                l.dt == self.config.dt
+                    && self.bodies.len() == self.particles.len()
+                    && !exceeds_skin(&self.neighbors, l.disp)
+            });
+            if team && ready && n - done > 1 {
+                done += self.run_region(n - done)?;
+            } else {
+                self.step_inner(done + 1 == n)?;
+                done += 1;
+            }
         }
         Ok(())
     }

@@ -214,7 +214,25 @@ impl RunState {
                     return Ok(Ending::Interrupted);
                 }
             }
-            self.world.step().map_err(SceneError::from)?;
+            // Up to the step before the next event, in one call (the engine runs such a
+            // stretch as one parallel region); the last steps before it one at a time, so that
+            // every event still fires at the first step at or after its time.
+            let next_event = [
+                self.sample_time(scene, self.progress.next_sample),
+                strobe_time(scene, self.progress.next_strobe),
+                next_ckpt,
+                self.progress.t_end,
+            ]
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+            let dt = self.world.config.dt;
+            let stretch = ((next_event - self.world.time) / dt).floor() - 2.0;
+            let stretch = if stretch >= 2.0 {
+                stretch.min(1e6) as u64
+            } else {
+                1
+            };
+            self.world.run_steps(stretch).map_err(SceneError::from)?;
             if self.world.steps - last_report >= 2000 {
                 obs.progress(
                     (self.world.time - self.progress.t_start) / total,

@@ -1,0 +1,394 @@
+//! Many half-list steps in one parallel region: each thread owns a fixed set of grain blocks
+//! for the whole region and the stages are separated by spin barriers, as an OpenMP
+//! `parallel` around the time loop. Used by [`World::run_steps`] with more than one thread.
+//!
+//! Why: a rayon region per stage (two per step) paid for waking the other worker every time.
+//! On the 2-core test machine a woken worker starts tens of µs late (a 2-task `par_iter` of
+//! 2 × 69 µs of arithmetic took 110 µs), against 50–400 µs of work per stage: the second
+//! thread gained 1.3–1.55× where two independent single-thread processes gained 1.9×.
+//!
+//! Determinism: which thread computes a grain never changes how: each row's pair sums and
+//! each grain's gather run in entry order inside one thread, exactly the kernels of
+//! [`World::step`]; the reductions across threads (largest overlap, first non-finite value,
+//! two largest displacements) are order-independent with ties to the lower index. So a region
+//! gives the bits of the same number of [`World::step`] calls (tested).
+//!
+//! The one `unsafe` of the workspace (lint `unsafe_code = "deny"` elsewhere) is
+//! [`PhaseShared`]: the bodies are read by every thread in the pair phase and written by their
+//! owners in the gather phase, with a barrier between. Safe alternatives were measured or
+//! weighed: relaxed-atomic bodies cost 25 % of the single-thread speed on `bench-layer`
+//! (21.8 vs 28.9 M particle-steps/s), and per-block locks put an extra indirection in the pair
+//! kernel's innermost load.
+//!
+//! Each thread takes one contiguous range of rows in the pair phase, cut so that the ranges
+//! hold equal numbers of list entries, and one contiguous range of grains in the gather phase,
+//! cut into equal grain counts ([`cuts`]): the packings number grains layer by layer, and the
+//! lower layers carry more half-list entries per row. Contiguous ranges, not interleaved
+//! blocks: a body written by one core and read by the other costs a cache-line transfer, and
+//! with contiguous ranges only the layer at a cut is read across (interleaved 128-grain blocks
+//! and slabs in x both ran slower, 32–39 vs 44 M particle-steps/s on `paper-fig2`).
+
+#![allow(unsafe_code)]
+
+use std::marker::PhantomData;
+use std::ops::Range;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use super::World;
+use crate::dem::DemError;
+use crate::dem::forces::{ForceEnv, ListView, MaxOverlap, max_overlap, pair_rows};
+use crate::dem::gather::{Closing, GatherChunk, gather_chunk};
+use crate::dem::integrate::{NonFiniteAt, first_of, top_two};
+use crate::dem::walls::WallsNow;
+
+/// The fewest grains for which a region is worth its barriers (below, [`World::step`]).
+pub const MIN_GRAINS: usize = 512;
+
+/// A per-grain array shared by the threads of a region in two kinds of phase, each element
+/// touched by one thread at a time: the bodies are read by every thread in the pair phase and
+/// written by their gather owners in the gather phase; the force and torque arrays are written
+/// by the row owners in the pair phase (the row sums) and by the gather owners in the gather
+/// phase. The barriers between phases (release/acquire) order the accesses.
+struct PhaseShared<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _life: PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: the pointer comes from a `&'a mut [T]` held for the region; all access goes through
+// `all` and `own`, whose contracts (within a phase, no element is written by one thread and
+// touched by another; phases separated by barriers with release/acquire ordering) rule out a
+// data race.
+unsafe impl<T: Send> Sync for PhaseShared<'_, T> {}
+unsafe impl<T: Send> Send for PhaseShared<'_, T> {}
+
+impl<'a, T> PhaseShared<'a, T> {
+    fn new(b: &'a mut [T]) -> Self {
+        Self {
+            ptr: b.as_mut_ptr(),
+            len: b.len(),
+            _life: PhantomData,
+        }
+    }
+
+    /// Every element, to read.
+    ///
+    /// # Safety
+    /// Only in a phase in which no thread writes any element; must not outlive the phase.
+    unsafe fn all(&self) -> &[T] {
+        // SAFETY: per the contract, nothing writes the elements while this lives.
+        unsafe { std::slice::from_raw_parts(self.ptr, self.len) }
+    }
+
+    /// The elements `r`, to read and write.
+    ///
+    /// # Safety
+    /// Only for a range that no other thread touches in this phase; must not outlive it.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn own(&self, r: Range<usize>) -> &mut [T] {
+        assert!(r.start <= r.end && r.end <= self.len);
+        // SAFETY: in bounds (checked); per the contract no other reference to these elements
+        // exists during the phase.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.len()) }
+    }
+}
+
+/// A reusable barrier that spins (then yields) instead of sleeping: the threads of a region
+/// arrive within microseconds of each other, far below a futex wake-up.
+struct SpinBarrier {
+    arrived: AtomicUsize,
+    generation: AtomicUsize,
+    threads: usize,
+}
+
+impl SpinBarrier {
+    fn new(threads: usize) -> Self {
+        Self {
+            arrived: AtomicUsize::new(0),
+            generation: AtomicUsize::new(0),
+            threads,
+        }
+    }
+
+    fn wait(&self) {
+        let generation = self.generation.load(Ordering::Acquire);
+        if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
+            self.arrived.store(0, Ordering::Relaxed);
+            self.generation.fetch_add(1, Ordering::Release);
+            return;
+        }
+        let mut spins = 0u32;
+        while self.generation.load(Ordering::Acquire) == generation {
+            if spins < 1 << 14 {
+                std::hint::spin_loop();
+                spins += 1;
+            } else {
+                std::thread::yield_now();
+            }
+        }
+    }
+}
+
+/// What one thread found in one step.
+#[derive(Debug, Clone, Copy, Default)]
+struct Found {
+    pair: MaxOverlap,
+    wall: MaxOverlap,
+    bad: Option<NonFiniteAt>,
+    disp: (f64, f64),
+}
+
+impl Found {
+    fn merge(self, o: Found) -> Found {
+        Found {
+            pair: max_overlap(self.pair, o.pair),
+            wall: max_overlap(self.wall, o.wall),
+            bad: first_of(self.bad, o.bad),
+            disp: top_two(self.disp, o.disp),
+        }
+    }
+}
+
+/// How a region ended, as thread 0 saw it (every thread sees the same).
+#[derive(Debug, Clone, Copy)]
+struct RegionEnd {
+    steps: u64,
+    time: f64,
+    plate_now: Option<(f64, f64)>,
+    last: Found,
+    overlap_max: f64,
+    seconds: [f64; 3],
+}
+
+impl World {
+    /// Runs up to `max_steps` steps as one parallel region on the current rayon pool; stops
+    /// early after a step whose displacements call for a neighbour rebuild (the next
+    /// [`World::step`] does it) or that failed a guard. Needs the look-ahead; returns the steps
+    /// run.
+    pub(super) fn run_region(&mut self, max_steps: u64) -> Result<u64, DemError> {
+        let threads = rayon::current_num_threads();
+        let dt = self.config.dt;
+        let n = self.particles.len();
+        let limit = self.config.overlap_limit;
+        let (time0, overlap_max0) = (self.time, self.overlap_max);
+        let (plate, sidewalls, ly) = (&self.plate, self.config.sidewalls, self.config.ly);
+        let (coeffs, table, gravity) = (&self.coeffs, &self.table, self.config.gravity);
+        let p = &mut self.particles;
+        let species = &p.species[..];
+        let list = &mut self.neighbors;
+        let view = ListView {
+            start: &list.start,
+            j: &list.j,
+            shift: &list.shift,
+            t_pos: &list.t_pos,
+        };
+        let (t_start, pos_at_build) = (&list.t_start[..], &list.pos_at_build[..]);
+        let (builds, skin) = (list.builds, list.skin);
+        let bodies = PhaseShared::new(&mut self.bodies[..]);
+        let force = PhaseShared::new(&mut p.force[..]);
+        let torque = PhaseShared::new(&mut p.torque[..]);
+        let partner = &self.partner;
+        let (rows, grains) = cuts(view.start, threads);
+        // Each thread's own slices: its rows' histories and live flags, its grains' walls and
+        // state arrays.
+        let mut tasks = Vec::with_capacity(threads);
+        {
+            let (mut h, mut a) = (&mut list.contacts[..], &mut list.active[..]);
+            let (mut wh, mut wa) = (&mut self.wall_hist[..], &mut self.wall_active[..]);
+            let (mut x, mut v, mut w) = (&mut p.pos[..], &mut p.vel[..], &mut p.omega[..]);
+            macro_rules! cut {
+                ($s:ident, $k:expr) => {{
+                    let (head, tail) = std::mem::take(&mut $s).split_at_mut($k);
+                    $s = tail;
+                    head
+                }};
+            }
+            for k in 0..threads {
+                let (r, g) = (rows[k].clone(), grains[k].clone());
+                let entries = (view.start[r.end] - view.start[r.start]) as usize;
+                let len = g.len();
+                let own = (cut!(h, entries), cut!(a, entries));
+                let state = (cut!(wh, len), cut!(wa, len), cut!(x, len), cut!(v, len));
+                tasks.push(Mutex::new(Some((r, g, own, state, cut!(w, len)))));
+            }
+        }
+        let barrier = SpinBarrier::new(threads);
+        // Each step's findings, double-buffered by step parity so that a thread can publish
+        // step s + 1 while another still reads step s.
+        let found: [Vec<Mutex<Found>>; 2] =
+            std::array::from_fn(|_| (0..threads).map(|_| Mutex::new(Found::default())).collect());
+        let ends = rayon::broadcast(|ctx| {
+            let k = ctx.index();
+            let (r, g, (hist, active), (wh, wa, x, v), w) = tasks[k]
+                .lock()
+                .expect("only this thread locks its task")
+                .take()
+                .expect("each task runs once");
+            let (mut time, mut overlap_max) = (time0, overlap_max0);
+            let mut seconds = [0.0; 3];
+            let mut end = None;
+            for s in 0..max_steps {
+                let t0 = Instant::now();
+                time += dt;
+                let plate_now = plate.at(time);
+                let env = ForceEnv {
+                    coeffs,
+                    ly,
+                    dt,
+                    gravity,
+                    walls: WallsNow {
+                        plate: plate_now,
+                        sidewalls,
+                    },
+                    table,
+                };
+                let t1 = Instant::now();
+                let mut mine = Found::default();
+                {
+                    // SAFETY: the pair phase: nobody writes a body (the gather phase's own
+                    // ranges ended at the last barrier), and this thread alone writes the row
+                    // sums of its rows. The references end with this block.
+                    let (all, rf, rn) =
+                        unsafe { (bodies.all(), force.own(r.clone()), torque.own(r.clone())) };
+                    mine.pair = pair_rows(
+                        r.start,
+                        (&mut *hist, &mut *active),
+                        (rf, rn),
+                        (all, species),
+                        &view,
+                        &env,
+                        partner,
+                    );
+                }
+                barrier.wait();
+                let t2 = Instant::now();
+                let closing = Closing::KickDrift {
+                    dt,
+                    pos_at_build,
+                    copies: s + 1 == max_steps,
+                };
+                let have_build = pos_at_build.len() == n;
+                {
+                    // SAFETY: the gather phase: the pair phase's references ended before the
+                    // barrier, and the grain range is this thread's own.
+                    let (bs, f, tq) = unsafe {
+                        (
+                            bodies.own(g.clone()),
+                            force.own(g.clone()),
+                            torque.own(g.clone()),
+                        )
+                    };
+                    let (m, bad, top) = gather_chunk(
+                        g.start,
+                        (&species[g.start..], &t_start[g.start..]),
+                        (&env, partner, closing, have_build),
+                        GatherChunk {
+                            f,
+                            tq,
+                            wh: &mut *wh,
+                            wa: &mut *wa,
+                            x: &mut *x,
+                            v: &mut *v,
+                            w: &mut *w,
+                            bs,
+                        },
+                    );
+                    mine.wall = m;
+                    mine.bad = bad;
+                    mine.disp = top;
+                }
+                if !have_build {
+                    mine.disp = (f64::INFINITY, f64::INFINITY);
+                }
+                let slot = &found[(s % 2) as usize];
+                *slot[k].lock().expect("no thread panics holding a slot") = mine;
+                barrier.wait();
+                let all = slot
+                    .iter()
+                    .map(|m| *m.lock().expect("no thread panics holding a slot"))
+                    .fold(Found::default(), Found::merge);
+                let t3 = Instant::now();
+                seconds[0] += (t1 - t0).as_secs_f64();
+                seconds[1] += (t2 - t1).as_secs_f64();
+                seconds[2] += (t3 - t2).as_secs_f64();
+                let m = larger_overlap(all.pair, all.wall);
+                overlap_max = overlap_max.max(m.overlap);
+                let stop = all.bad.is_some()
+                    || m.overlap > limit
+                    || exceeds_skin_at(builds, skin, all.disp);
+                if stop || s + 1 == max_steps {
+                    end = Some(RegionEnd {
+                        steps: s + 1,
+                        time,
+                        plate_now,
+                        last: all,
+                        overlap_max,
+                        seconds,
+                    });
+                    break;
+                }
+            }
+            end
+        });
+        let end = ends
+            .into_iter()
+            .next()
+            .flatten()
+            .expect("a region runs at least one step");
+        self.steps += end.steps;
+        self.time = end.time;
+        self.plate_now = end.plate_now;
+        self.overlap_now = larger_overlap(end.last.pair, end.last.wall);
+        self.overlap_max = end.overlap_max;
+        let s = &mut self.timings.seconds;
+        s[1] += end.seconds[0];
+        s[3] += end.seconds[1];
+        s[4] += end.seconds[2];
+        self.timings.steps += end.steps;
+        self.lookahead = Some(super::Lookahead {
+            dt,
+            disp: end.last.disp,
+        });
+        let result = self.guard(end.last.bad);
+        if result.is_err() {
+            self.lookahead = None;
+        }
+        result.map(|()| end.steps)
+    }
+}
+
+/// The threads' ranges: rows cut into equal numbers of list entries (`start` holds the row
+/// offsets), grains into equal counts.
+fn cuts(start: &[u32], threads: usize) -> (Vec<Range<usize>>, Vec<Range<usize>>) {
+    let n = start.len() - 1;
+    let entries = start[n] as usize;
+    let row_at = |k: usize| -> usize {
+        let target = (entries * k / threads) as u32;
+        start.partition_point(|&e| e < target).min(n)
+    };
+    let rows = (0..threads)
+        .map(|k| if k == 0 { 0 } else { row_at(k) }..if k + 1 == threads { n } else { row_at(k + 1) })
+        .collect();
+    let grains = (0..threads)
+        .map(|k| n * k / threads..n * (k + 1) / threads)
+        .collect();
+    (rows, grains)
+}
+
+/// The world's choice between the pair stage's and the walls' largest overlap.
+fn larger_overlap(pair: MaxOverlap, wall: MaxOverlap) -> MaxOverlap {
+    if wall.overlap > pair.overlap
+        || (wall.overlap == pair.overlap && (wall.i, wall.j) < (pair.i, pair.j))
+    {
+        wall
+    } else {
+        pair
+    }
+}
+
+/// [`crate::dem::neighbor::exceeds_skin`] from a list's build count and skin.
+fn exceeds_skin_at(builds: u64, skin: f64, (d1, d2): (f64, f64)) -> bool {
+    builds == 0 || d1.sqrt() + d2.sqrt() > skin
+}
