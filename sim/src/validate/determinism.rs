@@ -18,6 +18,29 @@ fn digest(threads: usize, scheme: ForceScheme, steps: u64) -> Result<u64, crate:
     })
 }
 
+/// The digest of a 576-grain layer (24 σ × 6 σ, depth 4, compressed start) after `steps`
+/// steps: one `step` at a time, or through `run_steps` (with more than one thread, the
+/// stretches between rebuilds run as one parallel region).
+fn region_digest(threads: usize, steps: u64, single: bool) -> Result<u64, crate::dem::DemError> {
+    on_threads(threads, || {
+        let scene = crate::dem::scenes::LayerScene {
+            lx: 24.0,
+            ly: 6.0,
+            depth: 4.0,
+            ..builtin("bench-mini").expect("built-in")
+        };
+        let mut w = scene.driven_world(scene.pack_compressed(0.0), ForceScheme::HalfList)?;
+        if single {
+            for _ in 0..steps {
+                w.step()?;
+            }
+        } else {
+            w.run_steps(steps)?;
+        }
+        Ok(w.digest())
+    })
+}
+
 /// Rows: 1 vs 3 threads and 1 vs 1 (rerun), per scheme, after 10,000 steps (40,000 in full);
 /// and half list vs gather, which must differ (different summation orders).
 pub fn thread_count(quick: bool) -> Vec<Row> {
@@ -53,6 +76,18 @@ pub fn thread_count(quick: bool) -> Vec<Row> {
             }
             Err(e) => rows.push(Row::error(&name, &e)),
         }
+    }
+    let name = format!("determinism: parallel region, 576 grains, {} steps", steps / 4);
+    match region_digest(1, steps / 4, true).and_then(|a| Ok((a, region_digest(2, steps / 4, false)?)))
+    {
+        Ok((a, b)) => rows.push(Row::text(
+            &format!("{name}: steps on 1 thread vs run_steps on 2"),
+            "bit-identical",
+            format!("{a:016x} vs {b:016x}"),
+            "exact",
+            a == b,
+        )),
+        Err(e) => rows.push(Row::error(&name, &e)),
     }
     if let [h, g] = first[..] {
         rows.push(Row::text(
