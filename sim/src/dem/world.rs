@@ -17,9 +17,9 @@ use super::neighbor::{ContactHistory, NeighborList, exceeds_skin, rebuild};
 use super::state::{Body, Particles, Species, SpeciesTable};
 use super::walls::WallsNow;
 use crate::drive::PlateDrive;
+use crate::units::Scales;
 
 mod team;
-use crate::units::Scales;
 
 /// The bottom of the container.
 #[derive(Debug, Clone, PartialEq)]

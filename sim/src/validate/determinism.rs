@@ -77,8 +77,12 @@ pub fn thread_count(quick: bool) -> Vec<Row> {
             Err(e) => rows.push(Row::error(&name, &e)),
         }
     }
-    let name = format!("determinism: parallel region, 576 grains, {} steps", steps / 4);
-    match region_digest(1, steps / 4, true).and_then(|a| Ok((a, region_digest(2, steps / 4, false)?)))
+    let name = format!(
+        "determinism: parallel region, 576 grains, {} steps",
+        steps / 4
+    );
+    match region_digest(1, steps / 4, true)
+        .and_then(|a| Ok((a, region_digest(2, steps / 4, false)?)))
     {
         Ok((a, b)) => rows.push(Row::text(
             &format!("{name}: steps on 1 thread vs run_steps on 2"),
