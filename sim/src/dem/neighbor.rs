@@ -152,7 +152,7 @@ impl Grid {
     }
 }
 
-fn build_grid(p: &Particles, ly: f64, cell: f64) -> Grid {
+fn build_grid(p: &Particles, ly: f64, cell: f64, large: &[u32]) -> Grid {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for x in &p.pos {
         for k in [0, 2] {
@@ -178,25 +178,74 @@ fn build_grid(p: &Particles, ly: f64, cell: f64) -> Grid {
         inv,
         n,
         start: vec![0; ncell + 1],
-        items: vec![0; p.len()],
+        items: Vec::with_capacity(p.len() - large.len()),
     };
+    // Only the small grains are binned; the large ones are searched for by brute force.
+    let mut is_large = vec![false; p.len()];
+    for &l in large {
+        is_large[l as usize] = true;
+    }
     let cells: Vec<usize> = p.pos.iter().map(|x| g.index(g.cell_of(x))).collect();
-    for &c in &cells {
-        g.start[c + 1] += 1;
+    for (i, &c) in cells.iter().enumerate() {
+        if !is_large[i] {
+            g.start[c + 1] += 1;
+        }
     }
     for c in 0..ncell {
         g.start[c + 1] += g.start[c];
     }
+    g.items.resize(g.start[ncell] as usize, 0);
     let mut fill = g.start.clone();
     for (i, &c) in cells.iter().enumerate() {
-        g.items[fill[c] as usize] = i as u32;
-        fill[c] += 1;
+        if !is_large[i] {
+            g.items[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
     }
     g
 }
 
-/// Rebuilds the list: wraps y into [0, Ly), bins grains into cells of side ≥ largest diameter +
-/// skin, lists every pair closer than a_i + a_j + skin, and carries the histories over.
+/// How a rebuild searches: grains up to `small_radius` are binned in cells of side
+/// 2 · small_radius + skin and found through the 27 cells around a grain; the `large` ones
+/// (radius above 1.5 × the smallest, when there are few) are found by brute force, and a large
+/// grain's small neighbours through a wider block of cells. Sizing the cells by the largest
+/// grain instead put ~18 small grains in each cell of the demo (3 σ tracers among 2,400 small
+/// grains): 480 candidates per grain per rebuild, and the rebuild was the demo's largest stage.
+struct Search {
+    small_radius: f64,
+    large: Vec<u32>,
+}
+
+impl Search {
+    fn of(p: &Particles) -> Self {
+        let a_min = p.radius.iter().fold(f64::INFINITY, |m, &r| m.min(r));
+        let large: Vec<u32> = (0..p.len() as u32)
+            .filter(|&i| p.radius[i as usize] > 1.5 * a_min)
+            .collect();
+        // Many large grains: brute force would cost more than big cells.
+        let few = large.len() <= 256 && large.len() * 8 <= p.len();
+        let a_max = p.radius.iter().fold(0.0f64, |m, &r| m.max(r));
+        if large.is_empty() || !few {
+            return Search {
+                small_radius: a_max,
+                large: Vec::new(),
+            };
+        }
+        let small_radius = p
+            .radius
+            .iter()
+            .filter(|&&r| r <= 1.5 * a_min)
+            .fold(0.0f64, |m, &r| m.max(r));
+        Search {
+            small_radius,
+            large,
+        }
+    }
+}
+
+/// Rebuilds the list: wraps y into [0, Ly), bins the grains into cells (see [`Search`]: a few
+/// large grains are searched for apart), lists every pair closer than a_i + a_j + skin, and
+/// carries the histories over.
 /// Needs Ly > 2 (largest diameter + skin), checked by the world.
 pub fn rebuild(list: &mut NeighborList, p: &mut Particles, ly: f64) {
     for i in 0..p.len() {
@@ -209,8 +258,8 @@ pub fn rebuild(list: &mut NeighborList, p: &mut Particles, ly: f64) {
             p.image_y[i] += w as i32;
         }
     }
-    let max_d = p.radius.iter().fold(0.0f64, |m, &r| m.max(2.0 * r));
-    let grid = build_grid(p, ly, max_d + list.skin);
+    let search = Search::of(p);
+    let grid = build_grid(p, ly, 2.0 * search.small_radius + list.skin, &search.large);
     let skin = list.skin;
     let full = list.kind == ListKind::Full;
     let n = p.len();
@@ -225,7 +274,7 @@ pub fn rebuild(list: &mut NeighborList, p: &mut Particles, ly: f64) {
             let mut row: Vec<(u32, i8)> = Vec::new();
             for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
                 row.clear();
-                collect_row(pp, &grid, ly, skin, full, i, &mut row);
+                collect_row(pp, (&grid, &search), ly, skin, full, i, &mut row);
                 row.sort_unstable_by_key(|e| e.0);
                 out.lens.push(row.len() as u32);
                 carry_row(old, i, &row, &mut out);
@@ -271,7 +320,7 @@ pub fn rebuild(list: &mut NeighborList, p: &mut Particles, ly: f64) {
 
 fn collect_row(
     p: &Particles,
-    g: &Grid,
+    (g, search): (&Grid, &Search),
     ly: f64,
     skin: f64,
     full: bool,
@@ -279,32 +328,56 @@ fn collect_row(
     row: &mut Vec<(u32, i8)>,
 ) {
     let xi = p.pos[i];
+    let mut consider = |j: usize| {
+        if j == i || (!full && j < i) {
+            return;
+        }
+        let mut d = xi - p.pos[j];
+        let s = (d.y / ly).round();
+        d.y -= s * ly;
+        let cut = p.radius[i] + p.radius[j] + skin;
+        if d.norm_squared() < cut * cut {
+            row.push((j as u32, s as i8));
+        }
+    };
+    // The small grains in the cells within reach: one cell each way for a small grain, more
+    // for a large one (its cut with a small grain is a_i + a_small + skin).
     let c = g.cell_of(&xi);
-    let range =
-        |k: usize| -> (usize, usize) { (c[k].saturating_sub(1), (c[k] + 1).min(g.n[k] - 1)) };
+    let reach_len = p.radius[i] + search.small_radius + skin;
+    let reach = |k: usize| -> usize {
+        if p.radius[i] <= search.small_radius {
+            1
+        } else {
+            ((reach_len * g.inv[k]).ceil() as usize).max(1)
+        }
+    };
+    let range = |k: usize| -> (usize, usize) {
+        let r = reach(k);
+        (c[k].saturating_sub(r), (c[k] + r).min(g.n[k] - 1))
+    };
     let (x0, x1) = range(0);
     let (z0, z1) = range(2);
     let ny = g.n[1];
+    let ry = reach(1);
+    // Distinct y cells, the period wrapped (a wide block may cover every cell once).
+    let (all_y, ny_span) = if 2 * ry + 1 >= ny {
+        (true, ny)
+    } else {
+        (false, 2 * ry + 1)
+    };
     for cz in z0..=z1 {
-        for dy in [ny - 1, 0, 1] {
-            let cy = (c[1] + dy) % ny;
+        for k in 0..ny_span {
+            let cy = if all_y { k } else { (c[1] + ny - ry + k) % ny };
             for cx in x0..=x1 {
                 let ci = g.index([cx, cy, cz]);
                 for &j in &g.items[g.start[ci] as usize..g.start[ci + 1] as usize] {
-                    let j = j as usize;
-                    if j == i || (!full && j < i) {
-                        continue;
-                    }
-                    let mut d = xi - p.pos[j];
-                    let s = (d.y / ly).round();
-                    d.y -= s * ly;
-                    let cut = p.radius[i] + p.radius[j] + skin;
-                    if d.norm_squared() < cut * cut {
-                        row.push((j as u32, s as i8));
-                    }
+                    consider(j as usize);
                 }
             }
         }
+    }
+    for &j in &search.large {
+        consider(j as usize);
     }
 }
 
@@ -425,6 +498,43 @@ mod tests {
             let mut l = NeighborList::new(kind, 0.2);
             rebuild(&mut l, &mut p, ly);
             assert_eq!(listed(&l), brute(&p, ly, 0.2), "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn list_equals_brute_force_with_a_few_large_grains() {
+        // The two-level search: 3 σ tracers (fewer than 1/8 of the grains) found by brute
+        // force and through a wide block of small cells, small grains through 27 cells; in a
+        // narrow periodic box (Ly = 10 σ: a tracer's block wraps) and a wide one.
+        for (ly, n) in [(10.0, 700), (14.0, 900)] {
+            for kind in [ListKind::Half, ListKind::Full] {
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+                let mut p = Particles::new();
+                let big = Species {
+                    diameter: 3.0,
+                    density: 1.0,
+                };
+                for k in 0..n {
+                    let x = Vector3::new(
+                        rng.random_range(0.0..16.0),
+                        rng.random_range(0.0..ly),
+                        rng.random_range(0.0..7.0),
+                    );
+                    let (s, idx) = if k % 90 == 4 {
+                        (big, 1)
+                    } else {
+                        (Species::UNIT, 0)
+                    };
+                    p.push(&s, idx, x, Vector3::zeros());
+                }
+                assert!(
+                    !Search::of(&p).large.is_empty(),
+                    "the two-level search runs"
+                );
+                let mut l = NeighborList::new(kind, 0.15);
+                rebuild(&mut l, &mut p, ly);
+                assert_eq!(listed(&l), brute(&p, ly, 0.15), "{kind:?}, Ly = {ly}");
+            }
         }
     }
 
