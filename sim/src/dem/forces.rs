@@ -352,8 +352,19 @@ pub fn pair_pass_half(
     }
     tasks
         .into_par_iter()
+        .with_min_len(unsplit())
         .map(|(r0, h, rs)| pair_rows(r0, h, rs, (bodies, species), &view, env, partner))
         .reduce(MaxOverlap::default, max_overlap)
+}
+
+/// The fewest tasks rayon may hand a thread at once: all of them on one thread (one sequential
+/// loop, no splitting and joining of 25-odd tasks per stage and step), else one.
+pub(crate) fn unsplit() -> usize {
+    if rayon::current_num_threads() == 1 {
+        usize::MAX
+    } else {
+        1
+    }
 }
 
 /// The read-only part of a half list that the pair rows need.

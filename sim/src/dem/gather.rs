@@ -14,7 +14,7 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::forces::{ForceEnv, MaxOverlap, PartnerSlots, max_overlap, near_wall, walls};
+use super::forces::{ForceEnv, MaxOverlap, PartnerSlots, max_overlap, near_wall, unsplit, walls};
 use super::integrate::{
     CHUNK, NonFiniteAt, advance, check_finite, first_of, push_top_two, top_two,
 };
@@ -96,6 +96,7 @@ pub fn gather_half(
         .zip(out.omega.par_chunks_mut(CHUNK))
         .zip(out.bodies.par_chunks_mut(CHUNK))
         .enumerate()
+        .with_min_len(unsplit())
         .map(|(c, (((((((f, tq), wh), wa), x), v), w), bs))| {
             let base = c * CHUNK;
             gather_chunk(
