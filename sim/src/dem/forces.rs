@@ -401,16 +401,28 @@ pub(crate) fn pair_rows(
         let (bi, si) = (&bodies[i], species[i]);
         let (e0, e1) = (start[i] as usize, start[i + 1] as usize);
         let mut sum = PairForce::default();
-        let entries = js[e0..e1]
-            .iter()
-            .zip(&shift[e0..e1])
-            .zip(&t_pos[e0..e1])
-            .zip(&mut h[e0 - base..e1 - base])
-            .zip(&mut a[e0 - base..e1 - base]);
-        for ((((&j, &sh), &tp), hk), ak) in entries {
-            let j = j as usize;
-            let was = *ak;
-            let pair = ((bi, &bodies[j]), (si, species[j]));
+        let len = e1 - e0;
+        let (jr, sr, tr) = (&js[e0..e1], &shift[e0..e0 + len], &t_pos[e0..e0 + len]);
+        let (hr, ar) = (
+            &mut h[e0 - base..e0 - base + len],
+            &mut a[e0 - base..e0 - base + len],
+        );
+        let (xi, ai, ly) = (bi.pos, bi.radius, env.ly);
+        for q in 0..len {
+            let (j, sh, was) = (jr[q] as usize, sr[q], ar[q]);
+            let bj = &bodies[j];
+            // The kernel's own test, first: most listed pairs are apart and were apart.
+            let d = Vector3::new(
+                xi.x - bj.pos.x,
+                (xi.y - bj.pos.y) - sh as f64 * ly,
+                xi.z - bj.pos.z,
+            );
+            let sum_r = ai + bj.radius;
+            if !was && d.norm_squared() >= sum_r * sum_r {
+                continue;
+            }
+            let (tp, hk, ak) = (tr[q], &mut hr[q], &mut ar[q]);
+            let pair = ((bi, bj), (si, species[j]));
             match pair_interaction(pair.0, pair.1, sh, env, (hk, ak)) {
                 Some((f, ov)) => {
                     if ov > m.overlap {
