@@ -334,6 +334,7 @@ pub fn pair_pass_half(
     let view = ListView {
         start: &list.start,
         j: &list.j,
+        row: &list.row,
         shift: &list.shift,
         t_pos: &list.t_pos,
     };
@@ -374,6 +375,8 @@ pub(crate) struct ListView<'a> {
     pub(crate) start: &'a [u32],
     /// The other grain of each entry.
     pub(crate) j: &'a [u32],
+    /// The row's grain of each entry.
+    pub(crate) row: &'a [u32],
     /// Periodic image of each entry.
     pub(crate) shift: &'a [i8],
     /// Each entry's place in the transposed order.
@@ -382,7 +385,14 @@ pub(crate) struct ListView<'a> {
 
 /// The pair stage of the rows `r0..r0 + rf.len()`: `h` and `a` are those rows' histories and
 /// live flags; writes the row sums into (`rf`, `rn`) and the partner shares; returns the
-/// largest overlap (ties: the first in row order).
+/// largest overlap (ties: the first in entry order).
+///
+/// Over entries, not rows, in two passes per run of [`PRE`] entries: the kernel's distance
+/// test on every entry without a branch, keeping the entries that touch or were touching (a
+/// compacted index list); then the kernel on those only, in entry order, each summed into its
+/// row. Most listed pairs are apart: per row, the loop set-up and a mispredicted exit cost
+/// more than the test itself (2–4 entries per row), and a branch on the test mispredicted on
+/// every pair that came into contact.
 #[inline]
 pub(crate) fn pair_rows(
     r0: usize,
@@ -393,37 +403,40 @@ pub(crate) fn pair_rows(
     env: &ForceEnv,
     partner: &PartnerSlots,
 ) -> MaxOverlap {
-    let (start, js, shift, t_pos) = (list.start, list.j, list.shift, list.t_pos);
-    let base = start[r0] as usize;
+    let r1 = r0 + rf.len();
+    let (lo, hi) = (list.start[r0] as usize, list.start[r1] as usize);
+    let len = hi - lo;
+    let (rows, js) = (&list.row[lo..hi], &list.j[lo..hi]);
+    let (shift, t_pos) = (&list.shift[lo..hi], &list.t_pos[lo..hi]);
+    let (h, a) = (&mut h[..len], &mut a[..len]);
+    rf.fill(Vector3::zeros());
+    rn.fill(Vector3::zeros());
+    let ly = env.ly;
     let mut m = MaxOverlap::default();
-    for (k, (row_f, row_n)) in rf.iter_mut().zip(rn.iter_mut()).enumerate() {
-        let i = r0 + k;
-        let (bi, si) = (&bodies[i], species[i]);
-        let (e0, e1) = (start[i] as usize, start[i + 1] as usize);
-        let mut sum = PairForce::default();
-        let len = e1 - e0;
-        let (jr, sr, tr) = (&js[e0..e1], &shift[e0..e0 + len], &t_pos[e0..e0 + len]);
-        let (hr, ar) = (
-            &mut h[e0 - base..e0 - base + len],
-            &mut a[e0 - base..e0 - base + len],
-        );
-        let (xi, ai, ly) = (bi.pos, bi.radius, env.ly);
-        for q in 0..len {
-            let (j, sh, was) = (jr[q] as usize, sr[q], ar[q]);
-            let bj = &bodies[j];
-            // The kernel's own test, first: most listed pairs are apart and were apart.
+    let mut keep = [0u32; PRE];
+    let mut e0 = 0;
+    while e0 < len {
+        let e1 = (e0 + PRE).min(len);
+        let mut n = 0;
+        for e in e0..e1 {
+            let (bi, bj) = (&bodies[rows[e] as usize], &bodies[js[e] as usize]);
             let d = Vector3::new(
-                xi.x - bj.pos.x,
-                (xi.y - bj.pos.y) - sh as f64 * ly,
-                xi.z - bj.pos.z,
+                bi.pos.x - bj.pos.x,
+                (bi.pos.y - bj.pos.y) - shift[e] as f64 * ly,
+                bi.pos.z - bj.pos.z,
             );
-            let sum_r = ai + bj.radius;
-            if !was && d.norm_squared() >= sum_r * sum_r {
-                continue;
-            }
-            let (tp, hk, ak) = (tr[q], &mut hr[q], &mut ar[q]);
-            let pair = ((bi, bj), (si, species[j]));
-            match pair_interaction(pair.0, pair.1, sh, env, (hk, ak)) {
+            let sum = bi.radius + bj.radius;
+            // The kernel's test (`!(r² >= sum²)`: a NaN goes on to the kernel, as there).
+            let near = !(d.norm_squared() >= sum * sum);
+            keep[n] = e as u32;
+            n += (a[e] | near) as usize;
+        }
+        for &e in &keep[..n] {
+            let e = e as usize;
+            let (i, j) = (rows[e] as usize, js[e] as usize);
+            let was = a[e];
+            let pair = ((&bodies[i], &bodies[j]), (species[i], species[j]));
+            match pair_interaction(pair.0, pair.1, shift[e], env, (&mut h[e], &mut a[e])) {
                 Some((f, ov)) => {
                     if ov > m.overlap {
                         m = MaxOverlap {
@@ -432,18 +445,21 @@ pub(crate) fn pair_rows(
                             j: Some(j),
                         };
                     }
-                    sum.force += f.force;
-                    sum.n_cross_ft += f.n_cross_ft;
-                    partner.store((tp as usize, j), &f);
+                    rf[i - r0] += f.force;
+                    rn[i - r0] += f.n_cross_ft;
+                    partner.store((t_pos[e] as usize, j), &f);
                 }
-                None if was => partner.store((tp as usize, j), &PairForce::default()),
+                None if was => partner.store((t_pos[e] as usize, j), &PairForce::default()),
                 None => {}
             }
         }
-        (*row_f, *row_n) = (sum.force, sum.n_cross_ft);
+        e0 = e1;
     }
     m
 }
+
+/// Entries per pass of [`pair_rows`] (its compacted index list lives on the stack).
+const PRE: usize = 256;
 
 /// Per-grain outputs of [`pair_pass_half`]: the own-row sums of the force and of n × F_t.
 pub type RowSums<'a> = (&'a mut [Vector3<f64>], &'a mut [Vector3<f64>]);

@@ -49,6 +49,8 @@ pub struct NeighborList {
     pub start: Vec<u32>,
     /// The other grain of each entry.
     pub j: Vec<u32>,
+    /// The row's grain of each entry (so that the pair stage runs over entries, not rows).
+    pub row: Vec<u32>,
     /// Periodic image of each entry: dy = y_i − y_j − shift·Ly.
     pub shift: Vec<i8>,
     /// History of each entry.
@@ -70,6 +72,17 @@ pub struct NeighborList {
 const BLOCK: usize = 256;
 
 impl NeighborList {
+    /// Fills [`NeighborList::row`] from the row offsets (derived data: a checkpoint restores
+    /// the offsets and calls this).
+    pub fn index_rows(&mut self) {
+        self.row.clear();
+        self.row.reserve(self.j.len());
+        for (i, w) in self.start.windows(2).enumerate() {
+            self.row
+                .extend(std::iter::repeat_n(i as u32, (w[1] - w[0]) as usize));
+        }
+    }
+
     /// An empty list that [`rebuild`] fills.
     pub fn new(kind: ListKind, skin: f64) -> Self {
         Self {
@@ -77,6 +90,7 @@ impl NeighborList {
             skin,
             start: vec![0],
             j: Vec::new(),
+            row: Vec::new(),
             shift: Vec::new(),
             contacts: Vec::new(),
             active: Vec::new(),
@@ -101,6 +115,7 @@ impl NeighborList {
     pub fn heap_bytes(&self) -> usize {
         self.start.capacity() * 4
             + self.j.capacity() * 4
+            + self.row.capacity() * 4
             + self.shift.capacity()
             + self.contacts.capacity() * std::mem::size_of::<ContactHistory>()
             + self.active.capacity()
@@ -303,11 +318,18 @@ pub fn rebuild(list: &mut NeighborList, p: &mut Particles, ly: f64) {
         cat.contacts.extend(b.contacts);
         cat.active.extend(b.active);
     }
+    list.row.clear();
+    list.row.reserve(total);
+    for (i, w) in start.windows(2).enumerate() {
+        list.row
+            .extend(std::iter::repeat_n(i as u32, (w[1] - w[0]) as usize));
+    }
     list.start = start;
     list.j = cat.js;
     list.shift = cat.shift;
     list.contacts = cat.contacts;
     list.active = cat.active;
+    list.index_rows();
     if full {
         list.t_start.clear();
         list.t_pos.clear();

@@ -165,6 +165,14 @@ pub fn read_world(
     nl.start = r.ints().ok_or(c("list start"))?;
     nl.j = r.ints().ok_or(c("list j"))?;
     nl.shift = r.ints().ok_or(c("list shift"))?;
+    let rows_ok = nl.start.len() == n + 1
+        && nl.start.first() == Some(&0)
+        && nl.start.windows(2).all(|w| w[0] <= w[1])
+        && nl.start.last().map(|&e| e as usize) == Some(nl.j.len());
+    if !rows_ok {
+        return Err(c("list start"));
+    }
+    nl.index_rows();
     let k = r.u64().ok_or(c("contacts"))? as usize;
     if k > r.remaining() / 40 {
         return Err(c("contacts"));

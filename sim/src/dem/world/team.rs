@@ -181,6 +181,7 @@ impl World {
         let view = ListView {
             start: &list.start,
             j: &list.j,
+            row: &list.row,
             shift: &list.shift,
             t_pos: &list.t_pos,
         };
