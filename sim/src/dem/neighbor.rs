@@ -355,7 +355,16 @@ fn collect_row(
             return;
         }
         let mut d = xi - p.pos[j];
-        let s = (d.y / ly).round();
+        // The nearest image: both y in [0, Ly), so |dy| < Ly. (At |dy| = Ly/2 exactly the
+        // choice may differ from round(dy/Ly), but such a pair is never listed: Ly > 3 cuts.)
+        // Compares, not a division and a libm round per candidate.
+        let s = if d.y > 0.5 * ly {
+            1.0
+        } else if d.y < -0.5 * ly {
+            -1.0
+        } else {
+            0.0
+        };
         d.y -= s * ly;
         let cut = p.radius[i] + p.radius[j] + skin;
         if d.norm_squared() < cut * cut {
