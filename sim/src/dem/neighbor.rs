@@ -318,12 +318,6 @@ pub fn rebuild(list: &mut NeighborList, p: &mut Particles, ly: f64) {
         cat.contacts.extend(b.contacts);
         cat.active.extend(b.active);
     }
-    list.row.clear();
-    list.row.reserve(total);
-    for (i, w) in start.windows(2).enumerate() {
-        list.row
-            .extend(std::iter::repeat_n(i as u32, (w[1] - w[0]) as usize));
-    }
     list.start = start;
     list.j = cat.js;
     list.shift = cat.shift;
