@@ -146,7 +146,7 @@ impl Observer for SimFiles {
 
     fn strobe(&mut self, frame: u64, w: &World) -> Result<(), SimFilesError> {
         let s = &self.scales;
-        let p = &w.particles();
+        let p = w.particles();
         let t = s.time_to_si(w.time);
         let vel = s.velocity_m_s();
         let mut buf = Vec::with_capacity(p.len() * 88);

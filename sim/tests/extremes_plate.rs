@@ -68,7 +68,7 @@ fn a_max_0_8g_nothing_leaves_the_plate() {
     while w.time < 3.0 * drive_period() {
         w.run_steps(10).unwrap();
         assert!(on_plate(&w), "the layer left the plate at t = {} τ", w.time);
-        let p = &w.particles();
+        let p = w.particles();
         let mass: f64 = p.mass.iter().sum();
         let v_com = (0..p.len()).map(|i| p.mass[i] * p.vel[i].z).sum::<f64>() / mass;
         if w.time > drive_period() {

@@ -427,6 +427,7 @@ pub(crate) fn pair_rows(
             );
             let sum = bi.radius + bj.radius;
             // The kernel's test (`!(r² >= sum²)`: a NaN goes on to the kernel, as there).
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let near = !(d.norm_squared() >= sum * sum);
             keep[n] = e as u32;
             n += (a[e] | near) as usize;

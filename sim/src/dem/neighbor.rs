@@ -140,8 +140,14 @@ pub fn needs_rebuild(list: &NeighborList, p: &Particles) -> bool {
 }
 
 /// The criterion on the two largest squared displacements (d1², d2²).
-pub fn exceeds_skin(list: &NeighborList, (d1, d2): (f64, f64)) -> bool {
-    list.builds == 0 || d1.sqrt() + d2.sqrt() > list.skin
+pub fn exceeds_skin(list: &NeighborList, disp: (f64, f64)) -> bool {
+    skin_exceeded((list.builds, list.skin), disp)
+}
+
+/// [`exceeds_skin`] from a list's build count and skin (for callers that hold parts of the
+/// list mutably).
+pub fn skin_exceeded((builds, skin): (u64, f64), (d1, d2): (f64, f64)) -> bool {
+    builds == 0 || d1.sqrt() + d2.sqrt() > skin
 }
 
 /// The cell grid of one build.

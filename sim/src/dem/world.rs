@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 use super::DemError;
 use super::forces::{
     CoeffTable, ForceEnv, ForceScheme, GrainOut, MaxOverlap, PartnerSlots, gather_full,
-    pair_pass_half,
+    max_overlap, pair_pass_half,
 };
 use super::gather::{Closing, HalfOut, gather_half};
 use super::integrate::{self, NonFiniteAt, kick_drift};
@@ -387,13 +387,7 @@ impl World {
                 (MaxOverlap::default(), t1, m2, bad)
             }
         };
-        let m = if m2.overlap > m1.overlap
-            || (m2.overlap == m1.overlap && (m2.i, m2.j) < (m1.i, m1.j))
-        {
-            m2
-        } else {
-            m1
-        };
+        let m = max_overlap(m1, m2);
         self.overlap_now = m;
         self.overlap_max = self.overlap_max.max(m.overlap);
         let t2 = Instant::now();
@@ -427,10 +421,8 @@ impl World {
     fn step_inner(&mut self, copies: bool) -> Result<(), DemError> {
         let dt = self.config.dt;
         let t0 = Instant::now();
-        let ahead = self
-            .lookahead
-            .take()
-            .filter(|l| l.dt == dt && self.bodies.len() == self.particles.len());
+        let ahead = self.usable_lookahead();
+        self.lookahead = None;
         let disp = match ahead {
             Some(l) => l.disp,
             None => kick_drift(
@@ -480,6 +472,12 @@ impl World {
         result
     }
 
+    /// The look-ahead, if it was made with the current dt for the current grains.
+    fn usable_lookahead(&self) -> Option<Lookahead> {
+        self.lookahead
+            .filter(|l| l.dt == self.config.dt && self.bodies.len() == self.particles.len())
+    }
+
     fn guard(&self, bad: Option<NonFiniteAt>) -> Result<(), DemError> {
         if let Some(b) = bad {
             return Err(DemError::NonFinite {
@@ -513,11 +511,9 @@ impl World {
             && self.particles.len() >= team::MIN_GRAINS;
         let mut done = 0;
         while done < n {
-            let ready = self.lookahead.is_some_and(|l| {
-                l.dt == self.config.dt
-                    && self.bodies.len() == self.particles.len()
-                    && !exceeds_skin(&self.neighbors, l.disp)
-            });
+            let ready = self
+                .usable_lookahead()
+                .is_some_and(|l| !exceeds_skin(&self.neighbors, l.disp));
             if team && ready && n - done > 1 {
                 done += self.run_region(n - done)?;
             } else {

@@ -54,7 +54,7 @@ fn read_hist(r: &mut Reader) -> Option<(ContactHistory, bool)> {
 
 /// Writes the dynamic state of `world`.
 pub fn write_world(w: &mut Writer, world: &World) {
-    let p = &world.particles();
+    let p = world.particles();
     w.f64(world.time);
     w.u64(world.steps);
     for v in [&p.pos, &p.vel, &p.omega, &p.force, &p.torque] {

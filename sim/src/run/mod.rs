@@ -244,7 +244,7 @@ impl RunState {
     }
 
     fn columns(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let p = &self.world.particles();
+        let p = self.world.particles();
         (
             p.pos.iter().map(|v| v.x).collect(),
             p.pos.iter().map(|v| v.y).collect(),
@@ -253,7 +253,7 @@ impl RunState {
     }
 
     fn sample(&self) -> SeriesRow {
-        let p = &self.world.particles();
+        let p = self.world.particles();
         SeriesRow {
             t: self.world.time,
             plate_z: self.world.plate_now.map_or(0.0, |(z, _)| z),

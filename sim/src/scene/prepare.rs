@@ -188,7 +188,7 @@ pub fn accumulate(scene: &Scene, w: &mut World) -> Result<F2Accumulator, SceneEr
     let t0 = w.time;
     for k in 0..40 {
         run_to(w, t0 + k as f64 * period / 20.0)?;
-        let p = &w.particles();
+        let p = w.particles();
         let x: Vec<f64> = p.pos.iter().map(|v| v.x).collect();
         let y: Vec<f64> = p.pos.iter().map(|v| v.y).collect();
         let z: Vec<f64> = p.pos.iter().map(|v| v.z).collect();

@@ -102,7 +102,7 @@ fn binary_once(material: Material, dt: f64, v: f64, gap: f64) -> Result<[f64; 2]
         ),
     ])?;
     let im = impact(w, |w| {
-        let p = &w.particles();
+        let p = w.particles();
         (p.pos[1] - p.pos[0]).norm() - 1.0
     })?;
     let e = (im.vel1[1].x - im.vel1[0].x) / (im.vel0[0].x - im.vel0[1].x);
@@ -160,7 +160,7 @@ fn mixed_once(
     let two = b.is_some();
     let sum = ra + b.map_or(0.0, |b| 0.5 * b.diameter);
     let im = impact(w, |w| {
-        let p = &w.particles();
+        let p = w.particles();
         if two {
             (p.pos[1] - p.pos[0]).norm() - sum
         } else {

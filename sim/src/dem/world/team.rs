@@ -41,6 +41,7 @@ use crate::dem::DemError;
 use crate::dem::forces::{ForceEnv, ListView, MaxOverlap, max_overlap, pair_rows};
 use crate::dem::gather::{Closing, GatherChunk, gather_chunk};
 use crate::dem::integrate::{NonFiniteAt, first_of, top_two};
+use crate::dem::neighbor::skin_exceeded;
 use crate::dem::walls::WallsNow;
 
 /// The fewest grains for which a region is worth its barriers (below, [`World::step`]).
@@ -314,11 +315,11 @@ impl World {
                 seconds[0] += (t1 - t0).as_secs_f64();
                 seconds[1] += (t2 - t1).as_secs_f64();
                 seconds[2] += (t3 - t2).as_secs_f64();
-                let m = larger_overlap(all.pair, all.wall);
+                let m = max_overlap(all.pair, all.wall);
                 overlap_max = overlap_max.max(m.overlap);
                 let stop = all.bad.is_some()
                     || m.overlap > limit
-                    || exceeds_skin_at(builds, skin, all.disp);
+                    || skin_exceeded((builds, skin), all.disp);
                 if stop || s + 1 == max_steps {
                     end = Some(RegionEnd {
                         steps: s + 1,
@@ -341,7 +342,7 @@ impl World {
         self.steps += end.steps;
         self.time = end.time;
         self.plate_now = end.plate_now;
-        self.overlap_now = larger_overlap(end.last.pair, end.last.wall);
+        self.overlap_now = max_overlap(end.last.pair, end.last.wall);
         self.overlap_max = end.overlap_max;
         let s = &mut self.timings.seconds;
         s[1] += end.seconds[0];
@@ -376,20 +377,4 @@ fn cuts(start: &[u32], threads: usize) -> (Vec<Range<usize>>, Vec<Range<usize>>)
         .map(|k| n * k / threads..n * (k + 1) / threads)
         .collect();
     (rows, grains)
-}
-
-/// The world's choice between the pair stage's and the walls' largest overlap.
-fn larger_overlap(pair: MaxOverlap, wall: MaxOverlap) -> MaxOverlap {
-    if wall.overlap > pair.overlap
-        || (wall.overlap == pair.overlap && (wall.i, wall.j) < (pair.i, pair.j))
-    {
-        wall
-    } else {
-        pair
-    }
-}
-
-/// [`crate::dem::neighbor::exceeds_skin`] from a list's build count and skin.
-fn exceeds_skin_at(builds: u64, skin: f64, (d1, d2): (f64, f64)) -> bool {
-    builds == 0 || d1.sqrt() + d2.sqrt() > skin
 }
