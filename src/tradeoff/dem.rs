@@ -312,7 +312,7 @@ fn one(
 }
 
 /// |x − r| / |r| (NaN when either is missing).
-fn rel(x: f64, r: f64) -> f64 {
+pub(super) fn rel(x: f64, r: f64) -> f64 {
     (x - r).abs() / r.abs()
 }
 

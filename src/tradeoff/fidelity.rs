@@ -28,8 +28,8 @@ use anyhow::Context as _;
 use clap::Args;
 use kinkseg_sim::scene::SceneFile;
 
-use super::dem::SKIP_STROBES;
 use super::dem::run::{Measured, Outcome, prepare_start, run_setting};
+use super::dem::{SKIP_STROBES, rel};
 use super::table::{Cell, Table, error_cost_plot};
 use super::table::{load_average, provenance};
 
@@ -233,10 +233,6 @@ fn one(m: &Model, base: &SceneFile, runs: &Path, cycles: f64, skip: usize) -> an
         outcome,
         prepare_s,
     })
-}
-
-fn rel(x: f64, r: f64) -> f64 {
-    (x - r).abs() / r.abs()
 }
 
 fn build_table(done: &[Done], base: &SceneFile, prov: &str, cycles: f64) -> Table {

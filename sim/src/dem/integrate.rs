@@ -21,12 +21,6 @@ use super::state::{Body, Particles, SpeciesTable};
 /// grains made 7 tasks and the gather gained only 1.2× from the second thread; with 128, ~1.5×.
 pub const CHUNK: usize = 128;
 
-/// The velocity predicted to the force time, v + h F/m (h = dt/2 after the half kick).
-#[inline(always)]
-pub fn predicted(v: &Vector3<f64>, f: &Vector3<f64>, h_inv_m: f64) -> Vector3<f64> {
-    v + f * h_inv_m
-}
-
 /// The packed kinematics of every grain with v_pred = v, ω_pred = ω (a world's first force
 /// evaluation, where the velocities are exact).
 pub fn bodies_at_rest(p: &Particles, table: &SpeciesTable, bodies: &mut Vec<Body>) {
