@@ -412,6 +412,9 @@ pub(crate) fn pair_rows(
     rf.fill(Vector3::zeros());
     rn.fill(Vector3::zeros());
     let ly = env.ly;
+    // shift·Ly by table (index: the shift's two low bits; −1, 0, 1 ↦ 3, 0, 1): the same
+    // values as the kernel's `shift as f64 * ly`, without an int-to-float conversion.
+    let image = [0.0, ly, 0.0, -ly];
     let mut m = MaxOverlap::default();
     let mut keep = [0u32; PRE];
     let mut e0 = 0;
@@ -422,14 +425,14 @@ pub(crate) fn pair_rows(
             let (bi, bj) = (&bodies[rows[e] as usize], &bodies[js[e] as usize]);
             let d = Vector3::new(
                 bi.pos.x - bj.pos.x,
-                (bi.pos.y - bj.pos.y) - shift[e] as f64 * ly,
+                (bi.pos.y - bj.pos.y) - image[(shift[e] as u8 & 3) as usize],
                 bi.pos.z - bj.pos.z,
             );
             let sum = bi.radius + bj.radius;
             // The kernel's test (`!(r² >= sum²)`: a NaN goes on to the kernel, as there).
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let near = !(d.norm_squared() >= sum * sum);
-            keep[n] = e as u32;
+            keep[n & (PRE - 1)] = e as u32;
             n += (a[e] | near) as usize;
         }
         for &e in &keep[..n] {

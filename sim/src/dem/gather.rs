@@ -15,10 +15,8 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::forces::{ForceEnv, MaxOverlap, PartnerSlots, max_overlap, near_wall, unsplit, walls};
-use super::integrate::{
-    CHUNK, NonFiniteAt, advance, check_finite, first_of, push_top_two, top_two,
-};
-use super::neighbor::{ContactHistory, NeighborList};
+use super::integrate::{CHUNK, NonFiniteAt, advance, first_of, name_non_finite};
+use super::neighbor::{ContactHistory, Moved, NeighborList};
 use super::state::Body;
 use super::walls::GrainKin;
 
@@ -64,9 +62,9 @@ pub enum Closing<'a> {
     },
 }
 
-/// What [`gather_half`] found: the largest wall overlap, the first non-finite value, and the
-/// two largest squared displacements of the next positions since the last build.
-pub type GatherFound = (MaxOverlap, Option<NonFiniteAt>, (f64, f64));
+/// What [`gather_half`] found: the largest wall overlap, the first non-finite value, and how
+/// far the next positions are from the last build's.
+pub type GatherFound = (MaxOverlap, Option<NonFiniteAt>, Moved);
 
 /// Stage "gather+walls+kick+drift": see the module doc. `species` per grain; `list` for the
 /// transposed index. The sums' order is fixed by the list, so any thread count gives the
@@ -116,13 +114,13 @@ pub fn gather_half(
             )
         })
         .reduce(
-            || (MaxOverlap::default(), None, (0.0, 0.0)),
-            |a, b| (max_overlap(a.0, b.0), first_of(a.1, b.1), top_two(a.2, b.2)),
+            || (MaxOverlap::default(), None, Moved::NONE),
+            |a, b| (max_overlap(a.0, b.0), first_of(a.1, b.1), a.2.merge(b.2)),
         );
     if have_build {
         found
     } else {
-        (found.0, found.1, (f64::INFINITY, f64::INFINITY))
+        (found.0, found.1, Moved::UNKNOWN)
     }
 }
 
@@ -160,7 +158,7 @@ pub(crate) fn gather_chunk(
     let t = env.table;
     let mut m = MaxOverlap::default();
     let mut bad = None;
-    let mut top = (0.0f64, 0.0f64);
+    let mut moved = Moved::NONE;
     let len = f.len();
     let (sp, ts) = (&species[..len], &t_start[..len + 1]);
     for k in 0..len {
@@ -172,13 +170,17 @@ pub(crate) fn gather_chunk(
         let mut ti = -(nxft * b.radius);
         if wa[k] != 0 || near_wall(env, &b.pos, b.radius) {
             let g = GrainKin::of(b);
+            // Through copies, so that fi and ti need no address on the common path (4 % of
+            // the step on `bench-layer`; see `name_non_finite` for what an address costs).
+            let (mut wf, mut wt) = (fi, ti);
             let o = walls(
                 (i, sp[k]),
                 env,
                 (&mut wh[k], &mut wa[k]),
                 &g,
-                (&mut fi, &mut ti),
+                (&mut wf, &mut wt),
             );
+            (fi, ti) = (wf, wt);
             m = max_overlap(m, o);
         }
         fi.z -= env.gravity * t.mass[s];
@@ -207,14 +209,14 @@ pub(crate) fn gather_chunk(
         // A non-finite force, torque or position shows in v or ω: check those first,
         // name the field only then.
         if bad.is_none() && !(vk.sum() + wk.sum()).is_finite() {
-            bad = check_finite(
+            bad = name_non_finite(
                 i,
                 [
-                    ("position", &b.pos),
-                    ("velocity", &vk),
-                    ("angular velocity", &wk),
-                    ("force", &fi),
-                    ("torque", &ti),
+                    ("position", b.pos),
+                    ("velocity", vk),
+                    ("angular velocity", wk),
+                    ("force", fi),
+                    ("torque", ti),
                 ],
             );
         }
@@ -226,10 +228,10 @@ pub(crate) fn gather_chunk(
             b.radius,
         );
         if have_build {
-            push_top_two(&mut top, (b.pos - pos_at_build[i]).norm_squared());
+            moved.push(&(b.pos - pos_at_build[i]));
         }
     }
-    (m, bad, top)
+    (m, bad, moved)
 }
 
 /// `*dst = *src`, written as three scalar stores.

@@ -13,6 +13,7 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
+use super::neighbor::Moved;
 use super::state::{Body, Particles, SpeciesTable};
 
 /// Grains per parallel task (fixed, so the work split never depends on the thread count;
@@ -63,22 +64,22 @@ pub fn advance(
 
 /// Stage "kick + drift": v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v, and each grain's packed
 /// [`Body`] with v_pred = v + (dt/2) F/m (ω_pred likewise) for the force kernels. Returns the
-/// two largest squared displacements from `pos_at_build` (the neighbour list's criterion), or
-/// ∞ if it has no entry per grain.
+/// displacements from `pos_at_build` (the neighbour list's criterion), or
+/// [`Moved::UNKNOWN`] if it has no entry per grain.
 pub fn kick_drift(
     p: &mut Particles,
     table: &SpeciesTable,
     dt: f64,
     pos_at_build: &[Vector3<f64>],
     bodies: &mut Vec<Body>,
-) -> (f64, f64) {
+) -> Moved {
     let h = 0.5 * dt;
     let n = p.len();
     bodies.resize(n, Body::default());
     let (force, torque, species) = (&p.force, &p.torque, &p.species);
     let (inv_m, inv_i, radius) = (&table.inv_mass, &table.inv_inertia, &table.radius);
     let have_build = pos_at_build.len() == n;
-    let top = p
+    let moved = p
         .pos
         .par_chunks_mut(CHUNK)
         .zip(p.vel.par_chunks_mut(CHUNK))
@@ -93,7 +94,7 @@ pub fn kick_drift(
                 &torque[base..base + len],
                 &species[base..base + len],
             );
-            let mut top = (0.0f64, 0.0f64);
+            let mut moved = Moved::NONE;
             for k in 0..len {
                 let s = sp[k] as usize;
                 let hs = (h * inv_m[s], h * inv_i[s]);
@@ -101,17 +102,13 @@ pub fn kick_drift(
                 let xk = b[k].pos;
                 (v[k], w[k], x[k]) = (b[k].vel, b[k].omega, xk);
                 if have_build {
-                    push_top_two(&mut top, (xk - pos_at_build[base + k]).norm_squared());
+                    moved.push(&(xk - pos_at_build[base + k]));
                 }
             }
-            top
+            moved
         })
-        .reduce(|| (0.0, 0.0), top_two);
-    if have_build {
-        top
-    } else {
-        (f64::INFINITY, f64::INFINITY)
-    }
+        .reduce(|| Moved::NONE, Moved::merge);
+    if have_build { moved } else { Moved::UNKNOWN }
 }
 
 /// Puts `d` into `top` = (largest, second largest). A branch taken only when `d` passes the
@@ -154,11 +151,21 @@ fn first_bad(v: &Vector3<f64>) -> Option<f64> {
 /// The first non-finite field of one grain, if any: one sum (NaN and ±∞ propagate through
 /// it), and only then a look at each field.
 #[inline]
-pub fn check_finite(i: usize, fields: [(&'static str, &Vector3<f64>); 5]) -> Option<NonFiniteAt> {
+pub fn check_finite(i: usize, fields: [(&'static str, Vector3<f64>); 5]) -> Option<NonFiniteAt> {
     let all: f64 = fields.iter().map(|(_, v)| v.sum()).sum();
     if all.is_finite() {
         return None;
     }
+    name_non_finite(i, fields)
+}
+
+/// The first non-finite field of grain `i` among `fields`. Out of line and by value: a
+/// reference to a hot loop's local (the gather's torque) kept that local on the stack for
+/// every grain, where a 16-byte reload of two 8-byte stores stalled store forwarding (a
+/// fifth of the gather stage).
+#[cold]
+#[inline(never)]
+pub fn name_non_finite(i: usize, fields: [(&'static str, Vector3<f64>); 5]) -> Option<NonFiniteAt> {
     fields.iter().find_map(|(field, x)| {
         first_bad(x).map(|value| NonFiniteAt {
             particle: i,
@@ -199,11 +206,11 @@ pub fn kick(p: &mut Particles, table: &SpeciesTable, dt: f64) -> Option<NonFinit
                     bad = check_finite(
                         i,
                         [
-                            ("position", &pos[i]),
-                            ("velocity", &v[k]),
-                            ("angular velocity", &w[k]),
-                            ("force", &force[i]),
-                            ("torque", &torque[i]),
+                            ("position", pos[i]),
+                            ("velocity", v[k]),
+                            ("angular velocity", w[k]),
+                            ("force", force[i]),
+                            ("torque", torque[i]),
                         ],
                     );
                 }

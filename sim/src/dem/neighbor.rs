@@ -3,9 +3,17 @@
 //! every contact's history carried across the rebuild. Reduced units (σ).
 //!
 //! Never missing a contact: a pair that touches now was, at the last build, at most
-//! d_i + d_j farther apart than now (d = displacement since the build). The list is rebuilt
-//! as soon as the two largest displacements add up to more than the skin, so every touching
-//! pair is in the list ([`needs_rebuild`]; tested against brute force).
+//! |Δx_i − Δx_j| farther apart than now (Δx = displacement since the build). Horizontally
+//! that is at most the sum of the two largest horizontal displacements, vertically at most the
+//! range of the vertical ones; the list is rebuilt as soon as the two together (in quadrature)
+//! pass the skin ([`Moved`]), so every touching pair is in the list ([`needs_rebuild`]; tested
+//! against brute force). The vertical range is what lets a flying layer keep its list: the
+//! whole layer moves up and down alike (flight, the plate's push), its grains' displacements
+//! pass half the skin within a few hundred steps while their range stays small (`bench-layer`:
+//! 133 → 53 rebuilds a cycle; `paper-fig2`: 49 → 18 in 0.2 cycles). The price: grains moving
+//! independently and alike in all directions are bounded about a fifth higher than by the two
+//! largest 3-D displacements (tracking those as well cost 7 % of the step on `bench-layer`:
+//! while the layer flies, nearly every grain passes the second largest).
 //!
 //! Determinism: rows are built in parallel in fixed blocks and concatenated in block order;
 //! each row is sorted by j; the transposed index is filled in entry order. Nothing depends on
@@ -125,29 +133,98 @@ impl NeighborList {
     }
 }
 
-/// True when the two largest displacements since the last build add up to more than the skin
-/// (or the grain count changed): a touching pair could then be missing from the list.
+/// How far the grains moved since the last neighbour build, as the criterion needs it: the two
+/// largest squared horizontal displacements, and the range of the vertical ones (its top and
+/// its bottom negated, so that both grow by `max`). A NaN never enters (its comparisons are
+/// false; the finite guard stops such a run). Merging is order-independent, so any thread
+/// count gives the same decision.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Moved {
+    /// (largest, second largest) Δx² + Δy² (σ²).
+    pub top_xy: (f64, f64),
+    /// max Δz (σ).
+    pub z_hi: f64,
+    /// max −Δz (σ).
+    pub neg_z_lo: f64,
+}
+
+impl Moved {
+    /// No grain seen yet.
+    pub const NONE: Moved = Moved {
+        top_xy: (0.0, 0.0),
+        z_hi: f64::NEG_INFINITY,
+        neg_z_lo: f64::NEG_INFINITY,
+    };
+
+    /// Unknown displacements (no build to measure from): calls for a rebuild.
+    pub const UNKNOWN: Moved = Moved {
+        top_xy: (f64::INFINITY, f64::INFINITY),
+        z_hi: f64::INFINITY,
+        neg_z_lo: f64::INFINITY,
+    };
+
+    /// Takes in one grain's displacement `d` (σ). The range grows by compare-and-select (one
+    /// `maxsd` each), not `f64::max`, whose NaN handling costs more instructions.
+    #[inline(always)]
+    pub fn push(&mut self, d: &Vector3<f64>) {
+        super::integrate::push_top_two(&mut self.top_xy, d.x * d.x + d.y * d.y);
+        self.z_hi = if d.z > self.z_hi { d.z } else { self.z_hi };
+        self.neg_z_lo = if -d.z > self.neg_z_lo {
+            -d.z
+        } else {
+            self.neg_z_lo
+        };
+    }
+
+    /// Both grain sets' displacements.
+    pub fn merge(self, o: Moved) -> Moved {
+        let big = |a: f64, b: f64| if b > a { b } else { a };
+        Moved {
+            top_xy: super::integrate::top_two(self.top_xy, o.top_xy),
+            z_hi: big(self.z_hi, o.z_hi),
+            neg_z_lo: big(self.neg_z_lo, o.neg_z_lo),
+        }
+    }
+
+    /// An upper bound (σ) on how much closer any two grains came since the build:
+    /// |Δx_i − Δx_j|² ≤ (|Δxy_i| + |Δxy_j|)² + (Δz range)². 0 with fewer than two grains seen.
+    pub fn pair_bound(&self) -> f64 {
+        let h = self.top_xy.0.sqrt() + self.top_xy.1.sqrt();
+        let z = (self.z_hi + self.neg_z_lo).max(0.0);
+        (h * h + z * z).sqrt()
+    }
+}
+
+impl Default for Moved {
+    /// [`Moved::NONE`].
+    fn default() -> Self {
+        Moved::NONE
+    }
+}
+
+/// True when the grains may have closed in on each other by more than the skin since the last
+/// build (or the grain count changed): a touching pair could then be missing from the list.
 /// (The world gets the displacements from its kick+drift stage; this is the standalone form.)
 pub fn needs_rebuild(list: &NeighborList, p: &Particles) -> bool {
     if list.pos_at_build.len() != p.len() || list.builds == 0 {
         return true;
     }
-    let mut top = (0.0, 0.0);
+    let mut moved = Moved::NONE;
     for (x, x0) in p.pos.iter().zip(&list.pos_at_build) {
-        top = super::integrate::top_two(top, ((x - x0).norm_squared(), 0.0));
+        moved.push(&(x - x0));
     }
-    exceeds_skin(list, top)
+    exceeds_skin(list, &moved)
 }
 
-/// The criterion on the two largest squared displacements (d1², d2²).
-pub fn exceeds_skin(list: &NeighborList, disp: (f64, f64)) -> bool {
-    skin_exceeded((list.builds, list.skin), disp)
+/// The criterion on the displacements since the last build.
+pub fn exceeds_skin(list: &NeighborList, moved: &Moved) -> bool {
+    skin_exceeded((list.builds, list.skin), moved)
 }
 
 /// [`exceeds_skin`] from a list's build count and skin (for callers that hold parts of the
 /// list mutably).
-pub fn skin_exceeded((builds, skin): (u64, f64), (d1, d2): (f64, f64)) -> bool {
-    builds == 0 || d1.sqrt() + d2.sqrt() > skin
+pub fn skin_exceeded((builds, skin): (u64, f64), moved: &Moved) -> bool {
+    builds == 0 || moved.pair_bound() > skin
 }
 
 /// The cell grid of one build.
@@ -594,6 +671,83 @@ mod tests {
         }
         // The criterion did its job with far fewer rebuilds than steps.
         assert!(rebuilds > 3 && rebuilds < 150, "{rebuilds} rebuilds");
+    }
+
+    #[test]
+    fn a_layer_flying_together_keeps_its_list_and_misses_no_pair() {
+        // Every grain moves with the layer (3 √(gσ) up, 0.5 sideways, as in a flight) plus a
+        // small random part. The two largest displacements pass the skin every 3 steps; the
+        // criterion must see that the grains hardly moved relative to each other, and still
+        // never miss a touching pair (brute force at every step).
+        let ly = 5.0;
+        let mut p = gas(300, 10.0, ly, 6.0, 5);
+        for v in p.vel.iter_mut() {
+            *v = Vector3::new(0.5, 0.0, 3.0) + *v * 0.05;
+        }
+        let mut l = NeighborList::new(ListKind::Half, 0.15);
+        let dt = 0.01;
+        let mut rebuilds = 0;
+        for _ in 0..300 {
+            if needs_rebuild(&l, &p) {
+                rebuild(&mut l, &mut p, ly);
+                rebuilds += 1;
+            }
+            let have = listed(&l);
+            for pair in brute(&p, ly, 0.0) {
+                assert!(have.binary_search(&pair).is_ok(), "missed {pair:?}");
+            }
+            for i in 0..p.len() {
+                let v = p.vel[i];
+                p.pos[i] += v * dt;
+            }
+        }
+        // Relative speeds up to 0.05·√3·2 ≈ 0.17 and the sideways 0.5 (counted twice in the
+        // horizontal bound): ~1.2 σ/τ·dt per step against a skin of 0.15 → a rebuild every
+        // ~12 steps at most, against every 3 from the displacements alone.
+        assert!(rebuilds <= 300 / 8, "{rebuilds} rebuilds");
+    }
+
+    #[test]
+    fn moved_bounds_every_pairs_relative_displacement() {
+        // Random displacements (each component within ±0.1) with a common part: the bound is
+        // never below the largest |Δx_i − Δx_j| (brute force), and merging two halves gives
+        // the same bound. A common vertical part drops out: the bound stays within
+        // √((2·0.1√2)² + 0.2²) = 0.346; a horizontal one does not (the layer flies vertically).
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for common in [
+            Vector3::zeros(),
+            Vector3::new(0.0, 0.0, 2.0),
+            Vector3::new(0.3, -0.2, 2.0),
+        ] {
+            let d: Vec<Vector3<f64>> = (0..200)
+                .map(|_| {
+                    common
+                        + Vector3::new(
+                            rng.random_range(-0.1..0.1),
+                            rng.random_range(-0.1..0.1),
+                            rng.random_range(-0.1..0.1),
+                        )
+                })
+                .collect();
+            let (mut all, mut a, mut b) = (Moved::NONE, Moved::NONE, Moved::NONE);
+            for (k, x) in d.iter().enumerate() {
+                all.push(x);
+                if k < 77 { a.push(x) } else { b.push(x) }
+            }
+            assert_eq!(a.merge(b), all);
+            assert_eq!(b.merge(a), all);
+            let worst = d
+                .iter()
+                .flat_map(|x| d.iter().map(move |y| (x - y).norm()))
+                .fold(0.0, f64::max);
+            let bound = all.pair_bound();
+            assert!(bound >= worst, "bound {bound} < {worst}");
+            if common.x == 0.0 && common.y == 0.0 {
+                assert!(bound <= 0.346, "bound {bound}");
+            }
+        }
+        assert_eq!(Moved::NONE.pair_bound(), 0.0);
+        assert!(Moved::UNKNOWN.pair_bound().is_infinite());
     }
 
     #[test]

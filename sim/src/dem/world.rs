@@ -13,7 +13,7 @@ use super::forces::{
 };
 use super::gather::{Closing, HalfOut, gather_half};
 use super::integrate::{self, NonFiniteAt, kick_drift};
-use super::neighbor::{ContactHistory, NeighborList, exceeds_skin, rebuild};
+use super::neighbor::{ContactHistory, Moved, NeighborList, exceeds_skin, rebuild};
 use super::state::{Body, Particles, Species, SpeciesTable};
 use super::walls::WallsNow;
 use crate::drive::PlateDrive;
@@ -170,8 +170,8 @@ pub struct World {
 struct Lookahead {
     /// The time step it used (τ).
     dt: f64,
-    /// The two largest squared displacements of the drifted positions since the last build.
-    disp: (f64, f64),
+    /// How far the drifted positions are from the last build's.
+    disp: Moved,
 }
 
 fn species_table(p: &Particles) -> Result<SpeciesTable, DemError> {
@@ -438,7 +438,7 @@ impl World {
         self.time += dt;
         self.plate_now = self.plate.at(self.time);
         let t2 = Instant::now();
-        if exceeds_skin(&self.neighbors, disp) {
+        if exceeds_skin(&self.neighbors, &disp) {
             if ahead.is_some() {
                 // The drifted positions are in the bodies only: the list is built from them.
                 for (x, b) in self.particles.pos.iter_mut().zip(&self.bodies) {
@@ -513,7 +513,7 @@ impl World {
         while done < n {
             let ready = self
                 .usable_lookahead()
-                .is_some_and(|l| !exceeds_skin(&self.neighbors, l.disp));
+                .is_some_and(|l| !exceeds_skin(&self.neighbors, &l.disp));
             if team && ready && n - done > 1 {
                 done += self.run_region(n - done)?;
             } else {

@@ -40,8 +40,8 @@ use super::World;
 use crate::dem::DemError;
 use crate::dem::forces::{ForceEnv, ListView, MaxOverlap, max_overlap, pair_rows};
 use crate::dem::gather::{Closing, GatherChunk, gather_chunk};
-use crate::dem::integrate::{NonFiniteAt, first_of, top_two};
-use crate::dem::neighbor::skin_exceeded;
+use crate::dem::integrate::{NonFiniteAt, first_of};
+use crate::dem::neighbor::{Moved, skin_exceeded};
 use crate::dem::walls::WallsNow;
 
 /// The fewest grains for which a region is worth its barriers (below, [`World::step`]).
@@ -138,7 +138,7 @@ struct Found {
     pair: MaxOverlap,
     wall: MaxOverlap,
     bad: Option<NonFiniteAt>,
-    disp: (f64, f64),
+    disp: Moved,
 }
 
 impl Found {
@@ -147,7 +147,7 @@ impl Found {
             pair: max_overlap(self.pair, o.pair),
             wall: max_overlap(self.wall, o.wall),
             bad: first_of(self.bad, o.bad),
-            disp: top_two(self.disp, o.disp),
+            disp: self.disp.merge(o.disp),
         }
     }
 }
@@ -302,7 +302,7 @@ impl World {
                     mine.disp = top;
                 }
                 if !have_build {
-                    mine.disp = (f64::INFINITY, f64::INFINITY);
+                    mine.disp = Moved::UNKNOWN;
                 }
                 let slot = &found[(s % 2) as usize];
                 *slot[k].lock().expect("no thread panics holding a slot") = mine;
@@ -319,7 +319,7 @@ impl World {
                 overlap_max = overlap_max.max(m.overlap);
                 let stop = all.bad.is_some()
                     || m.overlap > limit
-                    || skin_exceeded((builds, skin), all.disp);
+                    || skin_exceeded((builds, skin), &all.disp);
                 if stop || s + 1 == max_steps {
                     end = Some(RegionEnd {
                         steps: s + 1,
