@@ -412,8 +412,9 @@ pub(crate) fn pair_rows(
     rf.fill(Vector3::zeros());
     rn.fill(Vector3::zeros());
     let ly = env.ly;
-    // shift·Ly by table (index: the shift's two low bits; −1, 0, 1 ↦ 3, 0, 1): the same
-    // values as the kernel's `shift as f64 * ly`, without an int-to-float conversion.
+    // shift·Ly by table (index: the shift's two low bits; −1, 0, 1 ↦ 3, 0, 1; a list holds
+    // nothing else, a checkpoint is checked for it): the same values as the kernel's
+    // `shift as f64 * ly`, without an int-to-float conversion (3 % of the step).
     let image = [0.0, ly, 0.0, -ly];
     let mut m = MaxOverlap::default();
     let mut keep = [0u32; PRE];

@@ -165,6 +165,10 @@ pub fn read_world(
     nl.start = r.ints().ok_or(c("list start"))?;
     nl.j = r.ints().ok_or(c("list j"))?;
     nl.shift = r.ints().ok_or(c("list shift"))?;
+    // The nearest image only (the pair stage's table knows −1, 0 and 1).
+    if nl.shift.iter().any(|s| !(-1..=1).contains(s)) {
+        return Err(c("list shift"));
+    }
     let rows_ok = nl.start.len() == n + 1
         && nl.start.first() == Some(&0)
         && nl.start.windows(2).all(|w| w[0] <= w[1])
@@ -214,4 +218,30 @@ pub fn read_world(
         .refresh_table()
         .map_err(|e| CheckpointError::Rebuild(e.to_string()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{SceneFile, prepare};
+
+    const TINY: &str = include_str!("../../../data/fixtures/tiny-scene.toml");
+
+    #[test]
+    fn a_list_entry_beyond_the_nearest_image_is_refused() {
+        let scene = SceneFile::from_toml(TINY).unwrap().resolve().unwrap();
+        let (mut world, _) = prepare::prepare(&scene).unwrap();
+        world.step().unwrap();
+        let restore = |from: &World| {
+            let mut w = Writer::default();
+            write_world(&mut w, from);
+            let (mut fresh, _) = prepare::prepare(&scene).unwrap();
+            let mut r = Reader::new(&w.bytes);
+            let head = read_particles(&mut r)?;
+            read_world(&mut r, &mut fresh, head).map(|()| fresh.digest())
+        };
+        assert_eq!(restore(&world), Ok(world.digest()));
+        world.neighbors.shift[0] = 2;
+        assert_eq!(restore(&world), Err(CheckpointError::Corrupt("list shift")));
+    }
 }
