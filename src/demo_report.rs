@@ -60,9 +60,17 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
     let sim = json(&out.join("sim/analysis/analysis.json"))?;
     let trk = json(&out.join("tracks/analysis/analysis.json"))?;
     let cmp = json(&out.join("tracks/compare/compare.json"))?;
+    // The scene asks for 10; composing the kink removes grains that clash at its seam.
+    let large = json(&out.join("sim/analysis/trapping/analysis.json"))
+        .map_or(f64::NAN, |v| num(&v, "grains"));
+    let left = if large.is_finite() {
+        format!(", {large:.0} of them left after the kink's seam")
+    } else {
+        String::new()
+    };
     let mut b = String::new();
     b.push_str(&format!(
-        "<h1>kinkseg demo</h1><p>The whole chain on the built-in <code>demo</code> scene (a kinked bidisperse layer: 48 σ × 10 σ, 5 grains deep, 10 glass grains of 3 σ started on the surface near the kink): drive file, DEM simulation, its analysis, synthetic top-view frames, tracking, trapping measured from the frames, and the comparison with the simulation. {:.0} s on {} threads.</p>",
+        "<h1>kinkseg demo</h1><p>The whole chain on the built-in <code>demo</code> scene (a kinked bidisperse layer: 48 σ × 10 σ, 5 grains deep, 10 glass grains of 3 σ started on the surface near the kink{left}): drive file, DEM simulation, its analysis, synthetic top-view frames, tracking, trapping measured from the frames, and the comparison with the simulation. {:.0} s on {} threads.</p>",
         f.wall_s, f.threads
     ));
     b.push_str("<h2>Drive</h2>");

@@ -239,3 +239,49 @@ fn memory_per_grain_is_under_1_kb() {
     let per = w.heap_bytes() as f64 / w.particles().len() as f64;
     assert!(per < 1024.0, "{per} bytes per grain");
 }
+
+#[test]
+fn a_driven_layer_never_has_a_touching_pair_outside_its_list() {
+    // bench-mini (96 grains, Γ = 5) from a compressed start over one period T: it is pressed
+    // by the plate, flies, lands. After every step each touching pair (brute force, nearest
+    // image in y) must be listed. The list is rebuilt only by the displacement criterion.
+    let scene = mini();
+    let mut w = scene
+        .driven_world(scene.pack_compressed(0.0), ForceScheme::HalfList)
+        .unwrap();
+    let (ly, n) = (scene.ly, w.particles().len());
+    let steps = scene.steps_per_cycle().ceil() as u64;
+    let (mut touching, builds0) = (0usize, w.neighbors.builds);
+    for _ in 0..steps {
+        w.step().unwrap();
+        let l = &w.neighbors;
+        let mut listed: Vec<(usize, usize)> = (0..n)
+            .flat_map(|i| {
+                (l.start[i] as usize..l.start[i + 1] as usize)
+                    .map(move |e| (i.min(l.j[e] as usize), i.max(l.j[e] as usize)))
+            })
+            .collect();
+        listed.sort_unstable();
+        let p = w.particles();
+        for i in 0..n {
+            for j in i + 1..n {
+                let mut d = p.pos[i] - p.pos[j];
+                d.y -= (d.y / ly).round() * ly;
+                if d.norm() < p.radius[i] + p.radius[j] {
+                    touching += 1;
+                    assert!(
+                        listed.binary_search(&(i, j)).is_ok(),
+                        "step {}: touching pair ({i}, {j}) not listed",
+                        w.steps
+                    );
+                }
+            }
+        }
+    }
+    let builds = w.neighbors.builds - builds0;
+    assert!(builds >= 3, "{builds} rebuilds: the criterion must act");
+    assert!(
+        touching > steps as usize,
+        "{touching} touching pairs checked"
+    );
+}

@@ -8,6 +8,7 @@
 use std::f64::consts::PI;
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 use super::{Lab, Row, on_threads};
 use crate::dem::scenes::{BENCH_MATERIAL, LayerScene};
@@ -272,8 +273,9 @@ fn ball_rows(quick: bool) -> Vec<Row> {
     rows
 }
 
-/// The thin layer's COM heights sampled every 10 steps over `cycles` T: (t, z) in τ, σ.
-fn layer_com(gamma: f64, cycles: f64) -> Result<Vec<(f64, f64)>, DemError> {
+/// The thin layer's COM heights sampled every 10 steps over `cycles` T: (t, z) in τ, σ;
+/// `seed` places the grains before settling.
+fn layer_com(gamma: f64, cycles: f64, seed: u64) -> Result<Vec<(f64, f64)>, DemError> {
     let scene = LayerScene {
         name: "validate-layer",
         lx: 8.0,
@@ -286,7 +288,7 @@ fn layer_com(gamma: f64, cycles: f64) -> Result<Vec<(f64, f64)>, DemError> {
         density_kg_m3: 8300.0,
         material: BENCH_MATERIAL,
         dt: 1e-4,
-        seed: 3,
+        seed,
     };
     let mut w = scene.driven_world(scene.settle()?, ForceScheme::HalfList)?;
     let t_end = cycles * period();
@@ -318,11 +320,17 @@ fn lag_mismatch(s: &[(f64, f64)], lag: f64, t0: f64, t1: f64) -> f64 {
     (d2 / var).sqrt()
 }
 
-/// The thin layer (128 grains, 8 σ × 4 σ, depth 4, bench material): after 18 T, the
-/// centre of mass over 6 T compared with itself one and two periods later: D(lag) = rms of
-/// COM(t + lag) − COM(t) over the COM's standard deviation. The grains' noise sets a floor that
-/// is the same for both lags, so the test is their ratio: Γ = 3, T-periodic: D(T)/D(2T) < 2;
-/// Γ = 5, 2T-periodic (the f/2 state): D(T)/D(2T) > 5 and D(2T) < 0.2. Full set only.
+/// Seeds of the thin layers: one layer of 128 grains is too few for a single run's D to settle
+/// (at Γ = 3, D(T)/D(2T) ranged 0.6–2.4 over seeds 1–8, its mean 1.4; at Γ = 5, D(2T)
+/// 0.05–0.31), so the check pools four.
+const LAYER_SEEDS: [u64; 4] = [3, 4, 5, 6];
+
+/// The thin layer (128 grains, 8 σ × 4 σ, depth 4, bench material; four seeds): after 18 T,
+/// the centre of mass over 6 T compared with itself one and two periods later: D(lag) = rms of
+/// COM(t + lag) − COM(t) over the COM's standard deviation, pooled over the seeds (rms). The
+/// grains' noise sets a floor that is the same for both lags, so the test is their ratio:
+/// Γ = 3, T-periodic: D(T)/D(2T) < 2; Γ = 5, 2T-periodic (the f/2 state): D(T)/D(2T) > 5 and
+/// D(2T) < 0.2. Full set only; the layers run side by side.
 pub fn thin_layer(quick: bool) -> Vec<Row> {
     if quick {
         return Vec::new();
@@ -330,40 +338,55 @@ pub fn thin_layer(quick: bool) -> Vec<Row> {
     let t = period();
     let mut rows = Vec::new();
     for g in [3.0, 5.0] {
-        let name = format!("thin layer Γ={g}");
-        match layer_com(g, 26.0) {
-            Ok(s) => {
+        let name = format!("thin layer Γ={g}, {} seeds", LAYER_SEEDS.len());
+        let runs: Result<Vec<(f64, f64)>, DemError> = LAYER_SEEDS
+            .into_par_iter()
+            .map(|seed| {
+                let s = layer_com(g, 26.0, seed)?;
                 let t_last = s.last().map_or(0.0, |p| p.0);
                 let (t0, t1) = (t_last - 8.0 * t, t_last - 2.0 * t);
-                let d1 = lag_mismatch(&s, t, t0, t1);
-                let d2 = lag_mismatch(&s, 2.0 * t, t0, t1);
-                let r = d1 / d2;
-                if g < 4.0 {
-                    rows.push(Row::text(
-                        &format!("{name}: D(T)/D(2T) (D(T)={d1:.3}, D(2T)={d2:.3})"),
-                        "periodic with T: ≈ 1",
-                        format!("{r:.2}"),
-                        "< 2",
-                        r < 2.0,
-                    ));
-                } else {
-                    rows.push(Row::text(
-                        &format!("{name}: D(T)/D(2T) (D(T)={d1:.3}, D(2T)={d2:.3})"),
-                        "periodic with 2T only: ≫ 1",
-                        format!("{r:.2}"),
-                        "> 5",
-                        r > 5.0,
-                    ));
-                    rows.push(Row::text(
-                        &format!("{name}: D(2T)"),
-                        "periodic with 2T: ≈ noise",
-                        format!("{d2:.3}"),
-                        "< 0.2",
-                        d2 < 0.2,
-                    ));
-                }
+                Ok((
+                    lag_mismatch(&s, t, t0, t1),
+                    lag_mismatch(&s, 2.0 * t, t0, t1),
+                ))
+            })
+            .collect();
+        let d = match runs {
+            Ok(d) => d,
+            Err(e) => {
+                rows.push(Row::error(&name, &e));
+                continue;
             }
-            Err(e) => rows.push(Row::error(&name, &e)),
+        };
+        let rms = |f: fn(&(f64, f64)) -> f64| {
+            (d.iter().map(|x| f(x).powi(2)).sum::<f64>() / d.len() as f64).sqrt()
+        };
+        let (d1, d2) = (rms(|x| x.0), rms(|x| x.1));
+        let r = d1 / d2;
+        let what = format!("{name}: D(T)/D(2T) (D(T)={d1:.3}, D(2T)={d2:.3})");
+        if g < 4.0 {
+            rows.push(Row::text(
+                &what,
+                "periodic with T: ≈ 1",
+                format!("{r:.2}"),
+                "< 2",
+                r < 2.0,
+            ));
+        } else {
+            rows.push(Row::text(
+                &what,
+                "periodic with 2T only: ≫ 1",
+                format!("{r:.2}"),
+                "> 5",
+                r > 5.0,
+            ));
+            rows.push(Row::text(
+                &format!("{name}: D(2T)"),
+                "periodic with 2T: ≈ noise",
+                format!("{d2:.3}"),
+                "< 0.2",
+                d2 < 0.2,
+            ));
         }
     }
     rows
