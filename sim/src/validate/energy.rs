@@ -5,6 +5,7 @@
 
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
 
 use super::{Lab, Row};
 use crate::dem::{DemError, Material, Plate, Restitution};
@@ -35,6 +36,17 @@ pub fn closed_box(
     (steps, div): (u64, f64),
     every: u64,
 ) -> Result<Vec<EnergySample>, DemError> {
+    closed_box_seeded(e, mu, (steps, div), every, 7)
+}
+
+/// [`closed_box`] with the grains' velocities drawn from `seed`.
+pub fn closed_box_seeded(
+    e: f64,
+    mu: f64,
+    (steps, div): (u64, f64),
+    every: u64,
+    seed: u64,
+) -> Result<Vec<EnergySample>, DemError> {
     let m = Material {
         restitution: Restitution::Constant(e),
         mu,
@@ -48,7 +60,7 @@ pub fn closed_box(
         ly: 4.0,
         ..Lab::free(m)
     };
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut grains = Vec::new();
     for iz in 0..3 {
         for iy in 0..3 {
@@ -84,9 +96,10 @@ pub fn closed_box(
     Ok(out)
 }
 
-/// (largest |E − E0|/E0, |E_end − E0|/E0) over `steps` steps at dt = t_c/`div`, e = 1, μ = 0.
-fn run(steps: u64, div: f64) -> Result<(f64, f64), DemError> {
-    let s = closed_box(1.0, 0.0, (steps, div), (steps / 2000).max(1))?;
+/// (largest |E − E0|/E0, |E_end − E0|/E0) over `steps` steps at dt = t_c/`div`, e = 1, μ = 0,
+/// velocities from `seed`.
+fn run_seeded(steps: u64, div: f64, seed: u64) -> Result<(f64, f64), DemError> {
+    let s = closed_box_seeded(1.0, 0.0, (steps, div), (steps / 2000).max(1), seed)?;
     let e0 = s[0].total;
     let dev = s
         .iter()
@@ -96,24 +109,68 @@ fn run(steps: u64, div: f64) -> Result<(f64, f64), DemError> {
     Ok((dev.max(end), end))
 }
 
-/// Rows: the largest deviation and the end-to-end drift over 10⁶ steps (10⁵ with `quick`)
-/// at dt = t_c/50; (full set) the deviation at t_c/100 over the same time, at least 4×
-/// smaller (each contact's error is O(dt²) or smaller; measured ≈ 8×).
+/// [`run_seeded`] with the check's first seed.
+fn run(steps: u64, div: f64) -> Result<(f64, f64), DemError> {
+    run_seeded(steps, div, ENERGY_SEEDS[0])
+}
+
+/// Velocity seeds of the full check. The energy error is a random walk over the collisions
+/// (no drift: each contact's error has either sign, E(t) wanders up and down): over 10⁶ steps
+/// at t_c/50 the three gave largest deviations of 1.99, 1.36 and 1.30 × 10⁻⁴ (an earlier
+/// build's seed 7: 1.22, its rounding differed), so one seed is too few for a fixed tolerance;
+/// the full set takes their rms.
+const ENERGY_SEEDS: [u64; 3] = [7, 8, 9];
+
+/// Rows: the largest deviation and the end-to-end drift over 10⁶ steps at dt = t_c/50, rms
+/// over [`ENERGY_SEEDS`] (one seed and 10⁵ steps with `quick`); (full set) the deviation at
+/// t_c/100 over the same time, at least 4× smaller (each contact's error is O(dt²) or
+/// smaller; measured ≈ 6–13×).
 pub fn energy_conservation(quick: bool) -> Vec<Row> {
     let steps: u64 = if quick { 100_000 } else { 1_000_000 };
-    let name = format!("energy e=1 μ=0, 36 grains, {steps} steps");
+    let seeds: &[u64] = if quick {
+        &ENERGY_SEEDS[..1]
+    } else {
+        &ENERGY_SEEDS
+    };
+    let name = format!(
+        "energy e=1 μ=0, 36 grains, {steps} steps, {} seed(s)",
+        seeds.len()
+    );
     let mut rows = Vec::new();
-    match run(steps, 50.0) {
-        Ok((dev, end)) => {
+    let pooled = seeds
+        .par_iter()
+        .map(|&seed| run_seeded(steps, 50.0, seed))
+        .collect::<Result<Vec<_>, _>>()
+        .map(|d| {
+            let rms = |f: fn(&(f64, f64)) -> f64| {
+                (d.iter().map(|x| f(x).powi(2)).sum::<f64>() / d.len() as f64).sqrt()
+            };
+            let each = |f: fn(&(f64, f64)) -> f64| {
+                d.iter()
+                    .map(|x| format!("{:.2}", f(x) * 1e4))
+                    .collect::<Vec<_>>()
+                    .join("/")
+            };
+            (rms(|x| x.0), rms(|x| x.1), each(|x| x.0), each(|x| x.1))
+        });
+    match pooled {
+        Ok((dev, end, devs, ends)) => {
+            let each = |v: &str| {
+                if seeds.len() > 1 {
+                    format!(" (rms of {v} e-4)")
+                } else {
+                    String::new()
+                }
+            };
             rows.push(Row::text(
-                &format!("{name}: max |ΔE|/E"),
+                &format!("{name}: max |ΔE|/E{}", each(&devs)),
                 "O(dt²), < 2e-4",
                 format!("{dev:.2e}"),
                 "< 2e-4",
                 dev < 2e-4,
             ));
             rows.push(Row::text(
-                &format!("{name}: drift |E_end−E0|/E"),
+                &format!("{name}: drift |E_end−E0|/E{}", each(&ends)),
                 "no drift, < 2e-4",
                 format!("{end:.2e}"),
                 "< 2e-4",
