@@ -60,7 +60,8 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
     let sim = json(&out.join("sim/analysis/analysis.json"))?;
     let trk = json(&out.join("tracks/analysis/analysis.json"))?;
     let cmp = json(&out.join("tracks/compare/compare.json"))?;
-    // The scene asks for 10; composing the kink removes grains that clash at its seam.
+    // The scene asks for 10; composing the kink from two instants, clashes at its seam
+    // removed, can leave fewer.
     let large = json(&out.join("sim/analysis/trapping/analysis.json"))
         .map_or(f64::NAN, |v| num(&v, "grains"));
     let left = if large.is_finite() {

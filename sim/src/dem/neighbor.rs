@@ -11,9 +11,10 @@
 //! whole layer moves up and down alike (flight, the plate's push), its grains' displacements
 //! pass half the skin within a few hundred steps while their range stays small (`bench-layer`:
 //! 133 → 53 rebuilds a cycle; `paper-fig2`: 49 → 18 in 0.2 cycles). The price: grains moving
-//! independently and alike in all directions are bounded about a fifth higher than by the two
-//! largest 3-D displacements (tracking those as well cost 7 % of the step on `bench-layer`:
-//! while the layer flies, nearly every grain passes the second largest).
+//! independently with Gaussian displacements are bounded a quarter higher than by the two
+//! largest 3-D displacements (1.17–1.33×, 20 draws of 3,200; uniform in a cube 1.02–1.07×);
+//! tracking those as well, to take the smaller bound, cost 7 % of the step on `bench-layer`
+//! (while the layer flies, nearly every grain passes the second largest).
 //!
 //! Determinism: rows are built in parallel in fixed blocks and concatenated in block order;
 //! each row is sorted by j; the transposed index is filled in entry order. Nothing depends on
