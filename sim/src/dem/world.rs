@@ -148,8 +148,8 @@ pub struct World {
     /// derived: zero at each rebuild and rewritten by the pair stage before it is read).
     pub(crate) partner: PartnerSlots,
     /// Set when the last step's gather already did the next step's kick and drift into
-    /// `bodies` (half-list scheme): the time step it used and the two largest squared
-    /// displacements since the last build. Cleared by any change to the grains.
+    /// `bodies` (half-list scheme): the time step it used and how far the grains moved since
+    /// the last build ([`Moved`]). Cleared by any change to the grains.
     lookahead: Option<Lookahead>,
     /// Time (τ).
     pub time: f64,
@@ -396,13 +396,13 @@ impl World {
 
     /// One time step of dt. The stages, in order (each timed into [`World::timings`]):
     ///
-    /// 1. **kick+drift**: v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v; the two largest
-    ///    displacements since the last neighbour build. Skipped when the last step's stage 5
+    /// 1. **kick+drift**: v += (dt/2) F/m, ω += (dt/2) T/I, x += dt v; the displacements
+    ///    since the last neighbour build ([`Moved`]). Skipped when the last step's stage 5
     ///    did it already (the look-ahead: always, for the half-list scheme, unless the grains
     ///    were changed in between through [`World::particles_mut`]).
     /// 2. **plate**: t += dt; the plate's height and exact velocity at the new time.
-    /// 3. **neighbours**: rebuild the Verlet list if those two displacements add up to more
-    ///    than the skin (histories carried over).
+    /// 3. **neighbours**: rebuild the Verlet list if the grains may have closed in by more
+    ///    than the skin ([`Moved::pair_bound`]; histories carried over).
     /// 4. **pair forces**: the pair kernel on every listed pair (half-list scheme; the gather
     ///    scheme does this in stage 5).
     /// 5. **gather+walls+kick+drift**: each grain's force and torque from its pairs, its wall

@@ -10,7 +10,7 @@
 //! Determinism: which thread computes a grain never changes how: each row's pair sums and
 //! each grain's gather run in entry order inside one thread, exactly the kernels of
 //! [`World::step`]; the reductions across threads (largest overlap, first non-finite value,
-//! two largest displacements) are order-independent with ties to the lower index. So a region
+//! displacements since the build) are order-independent with ties to the lower index. So a region
 //! gives the bits of the same number of [`World::step`] calls (tested).
 //!
 //! The one `unsafe` of the workspace (lint `unsafe_code = "deny"` elsewhere) is
