@@ -392,7 +392,8 @@ pub(crate) struct ListView<'a> {
 /// compacted index list); then the kernel on those only, in entry order, each summed into its
 /// row. Most listed pairs are apart and a row holds 2–4 entries, so the per-row loop set-up
 /// and a branch on each test weighed as much as the tests: over entries the stage took 10 %
-/// less time on `bench-layer` (1.345 → 1.217 s a cycle, one thread).
+/// less time on `bench-layer` (1.345 → 1.217 s a cycle, one thread). The test zips the entry
+/// arrays instead of indexing them (their bounds checks gone: 1.10 → 1.04 s a cycle).
 #[inline]
 pub(crate) fn pair_rows(
     r0: usize,
@@ -422,11 +423,15 @@ pub(crate) fn pair_rows(
     while e0 < len {
         let e1 = (e0 + PRE).min(len);
         let mut n = 0;
-        for e in e0..e1 {
-            let (bi, bj) = (&bodies[rows[e] as usize], &bodies[js[e] as usize]);
+        let entries = rows[e0..e1]
+            .iter()
+            .zip(&js[e0..e1])
+            .zip(shift[e0..e1].iter().zip(&a[e0..e1]));
+        for (e, ((&i, &j), (&s, &was))) in (e0..e1).zip(entries) {
+            let (bi, bj) = (&bodies[i as usize], &bodies[j as usize]);
             let d = Vector3::new(
                 bi.pos.x - bj.pos.x,
-                (bi.pos.y - bj.pos.y) - image[(shift[e] as u8 & 3) as usize],
+                (bi.pos.y - bj.pos.y) - image[(s as u8 & 3) as usize],
                 bi.pos.z - bj.pos.z,
             );
             let sum = bi.radius + bj.radius;
@@ -434,7 +439,7 @@ pub(crate) fn pair_rows(
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let near = !(d.norm_squared() >= sum * sum);
             keep[n & (PRE - 1)] = e as u32;
-            n += (a[e] | near) as usize;
+            n += (was | near) as usize;
         }
         for &e in &keep[..n] {
             let e = e as usize;
