@@ -151,6 +151,9 @@ pub struct World {
     /// `bodies` (half-list scheme): the time step it used and how far the grains moved since
     /// the last build ([`Moved`]). Cleared by any change to the grains.
     lookahead: Option<Lookahead>,
+    /// The parallel region's work shares per thread, learned from its threads' busy times
+    /// (any shares give the same bits; they only change who computes what).
+    balance: team::Balance,
     /// Time (τ).
     pub time: f64,
     /// Steps taken.
@@ -239,6 +242,7 @@ impl World {
             bodies: Vec::new(),
             partner: PartnerSlots::default(),
             lookahead: None,
+            balance: team::Balance::default(),
             time: t0,
             steps: 0,
             overlap_now: MaxOverlap::default(),

@@ -20,10 +20,12 @@
 //! (21.8 vs 28.9 M particle-steps/s), and per-block locks put an extra indirection in the pair
 //! kernel's innermost load.
 //!
-//! Each thread takes one contiguous range of rows in the pair phase, cut so that the ranges
-//! hold equal numbers of list entries, and one contiguous range of grains in the gather phase,
-//! cut into equal grain counts ([`cuts`]): the packings number grains layer by layer, and the
-//! lower layers carry more half-list entries per row. Contiguous ranges, not interleaved
+//! Each thread takes one contiguous range of rows in the pair phase and one contiguous range of
+//! grains in the gather phase ([`cuts`]), sized by its share of the list entries and of the
+//! grains. The shares start equal and are learned ([`Balance`]): after each region every
+//! thread's share is moved halfway towards what its busy time says it can do. Equal entries
+//! left the thread of the lower layers (more contacts) 0.14 s a cycle behind in the pair phase
+//! on `paper-fig2`, the other 0.07 s behind in the gather. Contiguous ranges, not interleaved
 //! blocks: a body written by one core and read by the other costs a cache-line transfer, and
 //! with contiguous ranges only the layer at a cut is read across (interleaved 128-grain blocks
 //! and slabs in x both ran slower, 32–39 vs 44 M particle-steps/s on `paper-fig2`).
@@ -152,6 +154,52 @@ impl Found {
     }
 }
 
+/// Per thread, the share of the pair phase's list entries and of the gather phase's grains it
+/// takes in the next region. Learned from busy times, so it varies from run to run; the results
+/// do not (which thread computes a row or a grain never changes how).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Balance {
+    pair: Vec<f64>,
+    gather: Vec<f64>,
+}
+
+/// Regions shorter than this many steps teach [`Balance`] nothing (their times are noise).
+const LEARN_STEPS: u64 = 16;
+
+impl Balance {
+    /// The shares for `threads` threads (equal after a change of thread count).
+    fn shares(&mut self, threads: usize) -> (&[f64], &[f64]) {
+        if self.pair.len() != threads {
+            self.pair = vec![1.0 / threads as f64; threads];
+            self.gather = self.pair.clone();
+        }
+        (&self.pair, &self.gather)
+    }
+
+    /// Moves each share halfway towards the one that would have made every thread as busy as
+    /// the others, given its busy seconds in each phase.
+    fn learn(&mut self, busy: &[(f64, f64)]) {
+        fn towards(share: &mut [f64], busy: impl Iterator<Item = f64>) {
+            let rate: Vec<f64> = share.iter().zip(busy).map(|(s, b)| s / b).collect();
+            let total: f64 = rate.iter().sum();
+            if !rate.iter().all(|r| r.is_finite() && *r > 0.0) || !total.is_finite() {
+                return;
+            }
+            let n = share.len() as f64;
+            for (s, r) in share.iter_mut().zip(&rate) {
+                // Halfway, and never below a fifth of an equal share.
+                *s = (0.5 * (*s + r / total)).max(0.2 / n);
+            }
+            let sum: f64 = share.iter().sum();
+            share.iter_mut().for_each(|s| *s /= sum);
+        }
+        if busy.len() == self.pair.len() {
+            towards(&mut self.pair, busy.iter().map(|b| b.0));
+            towards(&mut self.gather, busy.iter().map(|b| b.1));
+        }
+    }
+}
+
 /// How a region ended, as thread 0 saw it (every thread sees the same).
 #[derive(Debug, Clone, Copy)]
 struct RegionEnd {
@@ -192,7 +240,10 @@ impl World {
         let force = PhaseShared::new(&mut p.force[..]);
         let torque = PhaseShared::new(&mut p.torque[..]);
         let partner = &self.partner;
-        let (rows, grains) = cuts(view.start, threads);
+        let (rows, grains) = {
+            let (pair, gather) = self.balance.shares(threads);
+            cuts(view.start, pair, gather)
+        };
         // Each thread's own slices: its rows' histories and live flags, its grains' walls and
         // state arrays.
         let mut tasks = Vec::with_capacity(threads);
@@ -230,6 +281,8 @@ impl World {
                 .expect("each task runs once");
             let (mut time, mut overlap_max) = (time0, overlap_max0);
             let mut seconds = [0.0; 3];
+            // This thread's busy seconds in the pair and the gather phases (waits excluded).
+            let mut busy = (0.0, 0.0);
             let mut end = None;
             for s in 0..max_steps {
                 let t0 = Instant::now();
@@ -264,6 +317,7 @@ impl World {
                         partner,
                     );
                 }
+                busy.0 += t1.elapsed().as_secs_f64();
                 barrier.wait();
                 let t2 = Instant::now();
                 let closing = Closing::KickDrift {
@@ -306,6 +360,7 @@ impl World {
                 }
                 let slot = &found[(s % 2) as usize];
                 *slot[k].lock().expect("no thread panics holding a slot") = mine;
+                busy.1 += t2.elapsed().as_secs_f64();
                 barrier.wait();
                 let all = slot
                     .iter()
@@ -332,13 +387,16 @@ impl World {
                     break;
                 }
             }
-            end
+            (end, busy)
         });
         let end = ends
-            .into_iter()
-            .next()
-            .flatten()
+            .first()
+            .and_then(|e| e.0)
             .expect("a region runs at least one step");
+        if end.steps >= LEARN_STEPS {
+            let busy: Vec<(f64, f64)> = ends.iter().map(|e| e.1).collect();
+            self.balance.learn(&busy);
+        }
         self.steps += end.steps;
         self.time = end.time;
         self.plate_now = end.plate_now;
@@ -361,20 +419,123 @@ impl World {
     }
 }
 
-/// The threads' ranges: rows cut into equal numbers of list entries (`start` holds the row
-/// offsets), grains into equal counts.
-fn cuts(start: &[u32], threads: usize) -> (Vec<Range<usize>>, Vec<Range<usize>>) {
+/// The threads' ranges: rows cut at the shares `pair` of the list entries (`start` holds the
+/// row offsets), grains at the shares `gather` of the grains; contiguous, in thread order,
+/// covering everything.
+fn cuts(start: &[u32], pair: &[f64], gather: &[f64]) -> (Vec<Range<usize>>, Vec<Range<usize>>) {
     let n = start.len() - 1;
-    let entries = start[n] as usize;
-    let row_at = |k: usize| -> usize {
-        let target = (entries * k / threads) as u32;
-        start.partition_point(|&e| e < target).min(n)
+    let entries = start[n] as f64;
+    let bounds = |shares: &[f64], at: &dyn Fn(f64) -> usize| -> Vec<Range<usize>> {
+        let mut cum = 0.0;
+        let mut lo = 0;
+        let threads = shares.len();
+        (0..threads)
+            .map(|k| {
+                cum += shares[k];
+                let hi = if k + 1 == threads {
+                    n
+                } else {
+                    at(cum).clamp(lo, n)
+                };
+                let r = lo..hi;
+                lo = hi;
+                r
+            })
+            .collect()
     };
-    let rows = (0..threads)
-        .map(|k| if k == 0 { 0 } else { row_at(k) }..if k + 1 == threads { n } else { row_at(k + 1) })
-        .collect();
-    let grains = (0..threads)
-        .map(|k| n * k / threads..n * (k + 1) / threads)
-        .collect();
-    (rows, grains)
+    let row_at = |f: f64| start.partition_point(|&e| (e as f64) < entries * f).min(n);
+    let grain_at = |f: f64| (n as f64 * f) as usize;
+    (bounds(pair, &row_at), bounds(gather, &grain_at))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cuts_cover_every_row_and_grain_in_order_for_any_shares() {
+        // 10 rows with 0..9 entries each (45 in all).
+        let mut start = vec![0u32];
+        for k in 0..10 {
+            start.push(start[k] + k as u32);
+        }
+        for shares in [
+            vec![1.0],
+            vec![0.5, 0.5],
+            vec![0.2, 0.3, 0.5],
+            vec![0.9, 0.05, 0.05],
+        ] {
+            let (rows, grains) = cuts(&start, &shares, &shares);
+            for r in [&rows, &grains] {
+                assert_eq!(r.len(), shares.len());
+                assert_eq!(r[0].start, 0);
+                assert_eq!(r[r.len() - 1].end, 10);
+                assert!(r.windows(2).all(|w| w[0].end == w[1].start), "{r:?}");
+            }
+        }
+        // Equal shares of 45 entries: the cut is at the first row that starts at or past 22.5
+        // entries (row 7 starts at 21, row 8 at 28).
+        let (rows, grains) = cuts(&start, &[0.5, 0.5], &[0.5, 0.5]);
+        assert_eq!(rows, vec![0..8, 8..10]);
+        assert_eq!(grains, vec![0..5, 5..10]);
+    }
+
+    #[test]
+    fn skewed_shares_give_the_same_bits() {
+        // A 576-grain layer, 600 steps one at a time on 1 thread, against regions on 2 threads
+        // that start from lopsided shares (the learning then moves them): the same bits.
+        let scene = crate::dem::scenes::LayerScene {
+            lx: 24.0,
+            ly: 6.0,
+            depth: 4.0,
+            ..crate::dem::scenes::builtin("bench-mini").unwrap()
+        };
+        let world = || {
+            scene
+                .driven_world(
+                    scene.pack_compressed(0.0),
+                    crate::dem::ForceScheme::HalfList,
+                )
+                .unwrap()
+        };
+        let mut one = world();
+        for _ in 0..600 {
+            one.step().unwrap();
+        }
+        for (pair, gather) in [([0.9, 0.1], [0.1, 0.9]), ([0.15, 0.85], [0.8, 0.2])] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(2)
+                .build()
+                .unwrap();
+            let two = pool.install(|| {
+                let mut w = world();
+                w.balance = Balance {
+                    pair: pair.to_vec(),
+                    gather: gather.to_vec(),
+                };
+                w.run_steps(600).unwrap();
+                w
+            });
+            assert_eq!(two.digest(), one.digest(), "shares {pair:?} {gather:?}");
+        }
+    }
+
+    #[test]
+    fn balance_moves_work_to_the_thread_that_finishes_first() {
+        let mut b = Balance::default();
+        assert_eq!(b.shares(2), (&[0.5, 0.5][..], &[0.5, 0.5][..]));
+        // Busy in proportion to the shares: already balanced, nothing moves.
+        b.learn(&[(1.0, 2.0), (1.0, 2.0)]);
+        assert_eq!(b.pair, vec![0.5, 0.5]);
+        // Thread 0 took 3 s for the pair phase, thread 1 1 s: the balanced shares would be
+        // 1/4 and 3/4, and the shares go halfway there.
+        b.learn(&[(3.0, 2.0), (1.0, 2.0)]);
+        assert!((b.pair[0] - 0.375).abs() < 1e-12, "{:?}", b.pair);
+        assert!((b.pair[1] - 0.625).abs() < 1e-12);
+        assert_eq!(b.gather, vec![0.5, 0.5]);
+        // A zero or non-finite time teaches nothing; another thread count starts equal again.
+        b.learn(&[(0.0, 1.0), (1.0, 1.0)]);
+        assert!((b.pair[0] - 0.375).abs() < 1e-12);
+        assert_eq!(b.shares(3).0, &[1.0 / 3.0; 3][..]);
+    }
 }
