@@ -23,9 +23,10 @@
 //! Each thread takes one contiguous range of rows in the pair phase and one contiguous range of
 //! grains in the gather phase ([`cuts`]), sized by its share of the list entries and of the
 //! grains. The shares start equal and are learned ([`Balance`]): after each region every
-//! thread's share is moved halfway towards what its busy time says it can do. Equal entries
-//! left the thread of the lower layers (more contacts) 0.14 s a cycle behind in the pair phase
-//! on `paper-fig2`, the other 0.07 s behind in the gather. Contiguous ranges, not interleaved
+//! thread's share is moved halfway towards what its busy time says it can do. With equal
+//! shares, over 0.2 cycles of `paper-fig2` the other thread waited 0.14 s longer for the one
+//! of the lower layers (more contacts) after the pair phase, and that one 0.07 s longer after
+//! the gather: 12 % of the 1.5 s. Contiguous ranges, not interleaved
 //! blocks: a body written by one core and read by the other costs a cache-line transfer, and
 //! with contiguous ranges only the layer at a cut is read across (interleaved 128-grain blocks
 //! and slabs in x both ran slower, 32–39 vs 44 M particle-steps/s on `paper-fig2`).
