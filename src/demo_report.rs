@@ -61,9 +61,8 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
     let trk = json(&out.join("tracks/analysis/analysis.json"))?;
     let cmp = json(&out.join("tracks/compare/compare.json"))?;
     // The scene asks for 10; composing the kink from two instants, clashes at its seam
-    // removed, can leave fewer.
-    let large = json(&out.join("sim/analysis/trapping/analysis.json"))
-        .map_or(f64::NAN, |v| num(&v, "grains"));
+    // removed, can leave fewer (the analysis counts them).
+    let large = num(&sim, "large_grains");
     let left = if large.is_finite() {
         format!(", {large:.0} of them left after the kink's seam")
     } else {

@@ -331,14 +331,7 @@ pub fn pair_pass_half(
     let n = bodies.len();
     // Split entries into fixed row blocks (independent of the thread count).
     let mut tasks = Vec::with_capacity(n.div_ceil(ROWS));
-    let view = ListView {
-        start: &list.start,
-        j: &list.j,
-        row: &list.row,
-        shift: &list.shift,
-        t_pos: &list.t_pos,
-    };
-    let (mut hist_rest, mut act_rest) = (&mut list.contacts[..], &mut list.active[..]);
+    let (view, mut hist_rest, mut act_rest) = ListView::split(list);
     let mut row_chunks = rows.0.chunks_mut(ROWS).zip(rows.1.chunks_mut(ROWS));
     let mut row0 = 0;
     while row0 < n {
@@ -368,7 +361,7 @@ pub(crate) fn unsplit() -> usize {
     }
 }
 
-/// The read-only part of a half list that the pair rows need.
+/// The read-only part of a half list that the pair and gather stages need.
 #[derive(Clone, Copy)]
 pub(crate) struct ListView<'a> {
     /// Row offsets.
@@ -381,6 +374,28 @@ pub(crate) struct ListView<'a> {
     pub(crate) shift: &'a [i8],
     /// Each entry's place in the transposed order.
     pub(crate) t_pos: &'a [u32],
+    /// Each grain's first place in the transposed order.
+    pub(crate) t_start: &'a [u32],
+    /// Positions at the last build (σ).
+    pub(crate) pos_at_build: &'a [Vector3<f64>],
+}
+
+impl<'a> ListView<'a> {
+    /// `list` split into its read-only part and its histories and live flags (mutable).
+    pub(crate) fn split(
+        list: &'a mut NeighborList,
+    ) -> (Self, &'a mut [ContactHistory], &'a mut [bool]) {
+        let view = ListView {
+            start: &list.start,
+            j: &list.j,
+            row: &list.row,
+            shift: &list.shift,
+            t_pos: &list.t_pos,
+            t_start: &list.t_start,
+            pos_at_build: &list.pos_at_build,
+        };
+        (view, &mut list.contacts, &mut list.active)
+    }
 }
 
 /// The pair stage of the rows `r0..r0 + rf.len()`: `h` and `a` are those rows' histories and

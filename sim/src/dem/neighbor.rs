@@ -647,22 +647,20 @@ mod tests {
         }
     }
 
-    #[test]
-    fn displacement_criterion_never_misses_a_touching_pair() {
-        // Grains drift with random velocities (no forces); at every step each touching pair
-        // (brute force) must be in the list, rebuilt only by the criterion.
-        let ly = 5.0;
-        let mut p = gas(300, 10.0, ly, 6.0, 11);
+    /// Drifts the grains `steps` steps of dt = 0.01 with their velocities (no forces), the
+    /// half list (skin 0.15) rebuilt only by the criterion, and asserts after every step that
+    /// each touching pair (brute force) is listed. Returns the rebuilds.
+    fn drift_checking_every_step(p: &mut Particles, ly: f64, steps: usize) -> usize {
         let mut l = NeighborList::new(ListKind::Half, 0.15);
         let dt = 0.01;
         let mut rebuilds = 0;
-        for _ in 0..300 {
-            if needs_rebuild(&l, &p) {
-                rebuild(&mut l, &mut p, ly);
+        for _ in 0..steps {
+            if needs_rebuild(&l, p) {
+                rebuild(&mut l, p, ly);
                 rebuilds += 1;
             }
             let have = listed(&l);
-            for pair in brute(&p, ly, 0.0) {
+            for pair in brute(p, ly, 0.0) {
                 assert!(have.binary_search(&pair).is_ok(), "missed {pair:?}");
             }
             for i in 0..p.len() {
@@ -670,6 +668,16 @@ mod tests {
                 p.pos[i] += v * dt;
             }
         }
+        rebuilds
+    }
+
+    #[test]
+    fn displacement_criterion_never_misses_a_touching_pair() {
+        // Grains drift with random velocities (no forces); at every step each touching pair
+        // (brute force) must be in the list, rebuilt only by the criterion.
+        let ly = 5.0;
+        let mut p = gas(300, 10.0, ly, 6.0, 11);
+        let rebuilds = drift_checking_every_step(&mut p, ly, 300);
         // The criterion did its job with far fewer rebuilds than steps.
         assert!(rebuilds > 3 && rebuilds < 150, "{rebuilds} rebuilds");
     }
@@ -685,23 +693,7 @@ mod tests {
         for v in p.vel.iter_mut() {
             *v = Vector3::new(0.5, 0.0, 3.0) + *v * 0.05;
         }
-        let mut l = NeighborList::new(ListKind::Half, 0.15);
-        let dt = 0.01;
-        let mut rebuilds = 0;
-        for _ in 0..300 {
-            if needs_rebuild(&l, &p) {
-                rebuild(&mut l, &mut p, ly);
-                rebuilds += 1;
-            }
-            let have = listed(&l);
-            for pair in brute(&p, ly, 0.0) {
-                assert!(have.binary_search(&pair).is_ok(), "missed {pair:?}");
-            }
-            for i in 0..p.len() {
-                let v = p.vel[i];
-                p.pos[i] += v * dt;
-            }
-        }
+        let rebuilds = drift_checking_every_step(&mut p, ly, 300);
         // Relative speeds up to 0.05·√3·2 ≈ 0.17 and the sideways 0.5 (counted twice in the
         // horizontal bound): ~1.2 σ/τ·dt per step against a skin of 0.15 → a rebuild every
         // ~12 steps at most, against every 3 from the displacements alone.

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 
-use super::{Lab, Row};
+use super::{Lab, Row, rms_pairs};
 use crate::dem::{DemError, Material, Plate, Restitution};
 
 /// One sample of [`closed_box`]: time (τ), total energy and kinetic energy (mgσ).
@@ -142,16 +142,14 @@ pub fn energy_conservation(quick: bool) -> Vec<Row> {
         .map(|&seed| run_seeded(steps, 50.0, seed))
         .collect::<Result<Vec<_>, _>>()
         .map(|d| {
-            let rms = |f: fn(&(f64, f64)) -> f64| {
-                (d.iter().map(|x| f(x).powi(2)).sum::<f64>() / d.len() as f64).sqrt()
-            };
+            let (dev, end) = rms_pairs(&d);
             let each = |f: fn(&(f64, f64)) -> f64| {
                 d.iter()
                     .map(|x| format!("{:.2}", f(x) * 1e4))
                     .collect::<Vec<_>>()
                     .join("/")
             };
-            (rms(|x| x.0), rms(|x| x.1), each(|x| x.0), each(|x| x.1))
+            (dev, end, each(|x| x.0), each(|x| x.1))
         });
     match pooled {
         Ok((dev, end, devs, ends)) => {

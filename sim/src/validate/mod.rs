@@ -250,6 +250,15 @@ impl Lab {
     }
 }
 
+/// The rms of each component of `d` over its entries (for checks pooled over seeds).
+pub(crate) fn rms_pairs(d: &[(f64, f64)]) -> (f64, f64) {
+    let n = d.len() as f64;
+    let (a, b) = d
+        .iter()
+        .fold((0.0, 0.0), |(a, b), x| (a + x.0 * x.0, b + x.1 * x.1));
+    ((a / n).sqrt(), (b / n).sqrt())
+}
+
 /// Runs `f` on a private pool of `threads` threads.
 pub(crate) fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new()

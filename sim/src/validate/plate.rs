@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::{Lab, Row, on_threads};
+use super::{Lab, Row, on_threads, rms_pairs};
 use crate::dem::scenes::{BENCH_MATERIAL, LayerScene};
 use crate::dem::{DemError, ForceScheme, Material, PairCoeffs, Plate, Restitution, World};
 use crate::drive::{DphiProgram, PlateDrive, Strength};
@@ -358,10 +358,7 @@ pub fn thin_layer(quick: bool) -> Vec<Row> {
                 continue;
             }
         };
-        let rms = |f: fn(&(f64, f64)) -> f64| {
-            (d.iter().map(|x| f(x).powi(2)).sum::<f64>() / d.len() as f64).sqrt()
-        };
-        let (d1, d2) = (rms(|x| x.0), rms(|x| x.1));
+        let (d1, d2) = rms_pairs(&d);
         let r = d1 / d2;
         let what = format!("{name}: D(T)/D(2T) (D(T)={d1:.3}, D(2T)={d2:.3})");
         if g < 4.0 {

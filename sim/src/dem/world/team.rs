@@ -227,16 +227,9 @@ impl World {
         let (coeffs, table, gravity) = (&self.coeffs, &self.table, self.config.gravity);
         let p = &mut self.particles;
         let species = &p.species[..];
-        let list = &mut self.neighbors;
-        let view = ListView {
-            start: &list.start,
-            j: &list.j,
-            row: &list.row,
-            shift: &list.shift,
-            t_pos: &list.t_pos,
-        };
-        let (t_start, pos_at_build) = (&list.t_start[..], &list.pos_at_build[..]);
-        let (builds, skin) = (list.builds, list.skin);
+        let (builds, skin) = (self.neighbors.builds, self.neighbors.skin);
+        let (view, mut h, mut a) = ListView::split(&mut self.neighbors);
+        let (t_start, pos_at_build) = (view.t_start, view.pos_at_build);
         let bodies = PhaseShared::new(&mut self.bodies[..]);
         let force = PhaseShared::new(&mut p.force[..]);
         let torque = PhaseShared::new(&mut p.torque[..]);
@@ -249,7 +242,6 @@ impl World {
         // state arrays.
         let mut tasks = Vec::with_capacity(threads);
         {
-            let (mut h, mut a) = (&mut list.contacts[..], &mut list.active[..]);
             let (mut wh, mut wa) = (&mut self.wall_hist[..], &mut self.wall_active[..]);
             let (mut x, mut v, mut w) = (&mut p.pos[..], &mut p.vel[..], &mut p.omega[..]);
             macro_rules! cut {
