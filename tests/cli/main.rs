@@ -2,6 +2,7 @@
 //! subcommand.
 
 mod common;
+mod data_loss;
 mod dem;
 mod drive;
 mod extremes_drive;
