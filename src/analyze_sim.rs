@@ -32,6 +32,7 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::atomic::write_atomic;
+use crate::outdir::{Existing, OutputDir};
 use crate::plot::{register_font, save_rgb_png};
 use crate::sim_out::{frame_ranges, mean_kink_x, read_strobe};
 
@@ -292,6 +293,8 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             dir.display()
         );
     }
+    let out_dir = dir.join("analysis");
+    OutputDir::preflight(&out_dir, "analyze", Existing::Replace, false)?;
     let (file, strobes) = load(dir)?;
     let scene = file.resolve()?;
     let period = 1.0 / file.drive.frequency_hz;
@@ -418,8 +421,16 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         .copied()
         .find(|v| v.is_finite())
         .unwrap_or(f64::NAN);
-    let out_dir = dir.join("analysis");
-    std::fs::create_dir_all(&out_dir)?;
+    let mut od = OutputDir::claim(&out_dir, "analyze", Existing::Replace, false)?;
+    od.files([
+        "analysis.json",
+        "u2_profile.csv",
+        "u_field.png",
+        "u2_profile.png",
+    ])?;
+    if !large.is_empty() {
+        od.subdir("trapping")?;
+    }
     let a = Analysis {
         simdir: dir.display().to_string(),
         strobes: strobes.len(),
@@ -499,6 +510,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
         "wrote {}/analysis: analysis.json, u_field.png, u2_profile.png, u2_profile.csv",
         dir.display()
     );
+    drop(od);
     if !large.is_empty() {
         // The large grains' trapping by the rules used on tracked video (kinkseg compare).
         crate::compare_cmd::sim_trapping(dir)?;

@@ -13,6 +13,7 @@ use serde_json::json;
 
 use crate::analyze_sim::AnalyzeArgs;
 use crate::atomic::write_atomic;
+use crate::outdir::{Existing, OutputDir};
 use crate::trapping::{KinkLines, State, Track, Trapping, TrappingParams, analyse};
 use crate::xyplot::{Chart, Mark, PALETTE, Series, chart, panels};
 
@@ -172,8 +173,9 @@ pub fn read_columns(path: &Path, names: &[&str]) -> anyhow::Result<Vec<Vec<f64>>
 
 /// Runs `kinkseg analyze TRACKDIR`.
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
-    let (result, params) = analyse_dir(args)?;
     let out = args.dir.join("analysis");
+    OutputDir::preflight(&out, "analyze", Existing::Replace, false)?;
+    let (result, params) = analyse_dir(args)?;
     let summary = write_outputs(
         &out,
         &format!("tracks: {}", args.dir.display()),
@@ -289,14 +291,27 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Writes analysis.json, grains.csv and the plots of `r` into `out`; returns the JSON.
+/// The files of a trapping analysis folder.
+pub const TRAPPING_FILES: [&str; 6] = [
+    "analysis.json",
+    "grains.csv",
+    "trajectories.png",
+    "distance.png",
+    "kink_position.png",
+    "msd.png",
+];
+
+/// Writes analysis.json, grains.csv and the plots of `r` into `out` (claimed as `analyze`
+/// output: an earlier analysis there is replaced, a folder kinkseg did not write refused);
+/// returns the JSON.
 pub fn write_outputs(
     out: &Path,
     source: &str,
     r: &Trapping,
     p: &TrappingParams,
 ) -> anyhow::Result<serde_json::Value> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut od = OutputDir::claim(out, "analyze", Existing::Replace, false)?;
+    od.files(TRAPPING_FILES)?;
     let per_2t = 2.0 * p.period_s / p.layer_depth_m; // m/s → layer depths per 2T
     let leak = median(r.leak_kink_speeds_m_s.clone());
     let times: Vec<f64> = r.grains.iter().filter_map(|g| g.time_to_trap_s).collect();

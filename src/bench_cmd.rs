@@ -214,7 +214,14 @@ fn report(
 
 /// `DIR/start.data` (LAMMPS `read_data`, atom_style sphere) and `DIR/params.lmp` (variables).
 fn write_lammps(scene: &LayerScene, p: &Particles, cycles: f64, dir: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    // A deck folder: an earlier deck there is replaced, a folder kinkseg did not write refused.
+    let mut od = crate::outdir::OutputDir::claim(
+        dir,
+        "bench dem --write-lammps",
+        crate::outdir::Existing::Replace,
+        false,
+    )?;
+    od.files(["start.data", "params.lmp"])?;
     let zmax = p.pos.iter().fold(0.0f64, |m, x| m.max(x.z));
     let mut d = format!(
         "kinkseg {} settled start (reduced units: sigma, m, tau)\n\n{} atoms\n1 atom types\n\n\

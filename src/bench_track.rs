@@ -53,7 +53,13 @@ pub type TruthRow = (usize, usize, f64, f64, bool);
 /// Writes the frames and the truth into `dir/frames`; returns the truth rows.
 fn generate(dir: &Path, frames: usize) -> anyhow::Result<Vec<TruthRow>> {
     let fdir = dir.join("frames");
-    std::fs::create_dir_all(&fdir)?;
+    let mut od = crate::outdir::OutputDir::claim(
+        &fdir,
+        "bench track",
+        crate::outdir::Existing::Replace,
+        false,
+    )?;
+    od.files((0..frames).map(|k| format!("frame_{k:05}.png")))?;
     // Three rafts of 4×5 touching grains on the kink, 240 loose grains away from it.
     let mut rafts: Vec<Grain> = Vec::new();
     for (k, y0) in [60.0, 400.0, 740.0].into_iter().enumerate() {
@@ -176,7 +182,15 @@ fn read_tracks(path: &Path) -> anyhow::Result<Vec<(usize, f64, f64)>> {
 /// Runs `kinkseg bench track`.
 pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
     let threads = args.threads.unwrap_or_else(rayon::current_num_threads);
-    std::fs::create_dir_all(&args.dir)?;
+    let mut od = crate::outdir::OutputDir::claim(
+        &args.dir,
+        "bench track",
+        crate::outdir::Existing::Replace,
+        false,
+    )?;
+    od.file("bench_truth.csv")?;
+    od.subdir("frames")?;
+    od.subdir("kinkseg-out")?;
     eprintln!(
         "generating {} frames of {SIDE}×{SIDE} with {GRAINS} grains in {} …",
         args.frames,
@@ -187,6 +201,7 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
     let targs = crate::track_cmd::TrackArgs {
         input: args.dir.join("frames").to_string_lossy().into_owned(),
         out: out.clone(),
+        force: true,
         diameter: Some(2.0 * RADIUS),
         invert: crate::track_cmd::InvertArg::Yes,
         separation: None,

@@ -361,7 +361,14 @@ pub fn html_section(c: &Comparison, out: &Path) -> String {
 
 /// Writes compare.json, the plots and report.html into `out`.
 pub fn write(c: &Comparison, out: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out)?;
+    let mut od =
+        crate::outdir::OutputDir::claim(out, "compare", crate::outdir::Existing::Replace, false)?;
+    od.files([
+        "compare.json",
+        "compare.png",
+        "distance_side_by_side.png",
+        "report.html",
+    ])?;
     let js = json!({
         "measured": c.dirs.0.display().to_string(),
         "simulated": c.dirs.1.display().to_string(),

@@ -28,11 +28,13 @@ use clap::{Args, Parser};
 
 use crate::analyze_track::read_columns;
 use crate::cli::{Cli, run as run_cli};
+use crate::outdir::{Existing, OutputDir};
 
 /// Arguments of `kinkseg demo`.
 #[derive(Debug, Clone, Args)]
 pub struct DemoArgs {
-    /// Output folder (replaced on a rerun).
+    /// Output folder (an earlier demo's output in it is replaced on a rerun; a folder that
+    /// kinkseg did not write is refused).
     #[arg(long, default_value = "kinkseg-demo")]
     pub out: PathBuf,
     /// Production cycles of the simulation (default: the demo scene's).
@@ -145,17 +147,22 @@ pub struct Stage {
 /// Runs `kinkseg demo`.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let out = &args.out;
-    if out.exists() {
-        if !out.join("report.html").exists() && std::fs::read_dir(out)?.next().is_some() {
-            bail!(
-                "{} exists and is not a kinkseg demo folder (no report.html): choose another --out",
-                out.display()
-            );
-        }
-        eprintln!("replacing the earlier demo in {}", out.display());
-        std::fs::remove_dir_all(out).with_context(|| format!("replacing {}", out.display()))?;
+    // Every argument first: nothing on disk is touched before they hold.
+    if let Some(c) = args.cycles
+        && !(c.is_finite() && c > 0.0)
+    {
+        bail!("--cycles {c}: production cycles must be a positive number of periods T");
     }
-    std::fs::create_dir_all(out)?;
+    if args.threads == Some(0) {
+        bail!("--threads 0: give at least 1 (or leave it out for all cores)");
+    }
+    // Replaces only an earlier demo's output (the files its manifest lists); a folder that
+    // kinkseg did not write is refused.
+    let mut od = OutputDir::claim(out, "demo", Existing::Replace, false)?;
+    od.files(["drive.wav", "drive.toml", "drive.png", "report.html"])?;
+    for d in ["sim", "frames", "tracks"] {
+        od.subdir(d)?;
+    }
     let started = std::time::Instant::now();
     let s = |p: &str| out.join(p).display().to_string();
     let (sim, frames, tracks) = (s("sim"), s("frames"), s("tracks"));

@@ -81,6 +81,10 @@ pub struct DriveArgs {
     /// Also draw z(t) over the first 2T periods and Δφ(t) over the run into this PNG.
     #[arg(long, value_name = "FILE.png")]
     pub plot: Option<PathBuf>,
+    /// Replace a drive file (and its sidecar and plot) that an earlier `kinkseg drive` wrote;
+    /// a file that kinkseg did not write is never replaced.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// The file formats of `kinkseg drive`.
@@ -247,9 +251,115 @@ pub fn plan(args: &DriveArgs) -> anyhow::Result<DrivePlan> {
     })
 }
 
+/// The sidecar at `side`, if it is one that kinkseg wrote.
+fn own_sidecar(side: &Path) -> Option<toml::Table> {
+    let text = std::fs::read_to_string(side).ok()?;
+    let t: toml::Table = toml::from_str(&text).ok()?;
+    (t.contains_key("kinkseg_version") && t.get("file").is_some_and(|f| f.is_str())).then_some(t)
+}
+
+/// Whether `a` and `b` name files in the same folder.
+fn same_folder(a: &Path, b: &Path) -> bool {
+    let dir = |p: &Path| {
+        let d = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        d.canonicalize().unwrap_or_else(|_| d.to_path_buf())
+    };
+    dir(a) == dir(b)
+}
+
+/// The files `drive` writes (--out, its sidecar, --plot), checked before any is written:
+/// each either does not exist or was written by an earlier `kinkseg drive` for this same
+/// --out (its sidecar says so) and --force is given. Returns the plot's name for the sidecar.
+fn check_outputs(args: &DriveArgs) -> anyhow::Result<Option<String>> {
+    let side = sidecar_path(&args.out);
+    let name = |p: &Path| {
+        p.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let out_name = name(&args.out);
+    if args.out.is_dir() {
+        bail!(
+            "--out {}: is a folder; give a file name",
+            args.out.display()
+        );
+    }
+    let own = own_sidecar(&side);
+    let owns = |t: &toml::Table, key: &str, value: &str| {
+        t.get(key).and_then(|v| v.as_str()) == Some(value)
+    };
+    let forced = |what: &Path| -> anyhow::Result<()> {
+        if args.force {
+            Ok(())
+        } else {
+            bail!(
+                "{}: exists (written by an earlier kinkseg drive): give --force to replace it",
+                what.display()
+            )
+        }
+    };
+    if side.exists() {
+        match &own {
+            Some(t) if owns(t, "file", &out_name) => forced(&side)?,
+            Some(t) => bail!(
+                "{}: is the sidecar of {} (written by kinkseg drive), and --out {} would need the same name: choose another --out name",
+                side.display(),
+                t.get("file").and_then(|v| v.as_str()).unwrap_or("?"),
+                args.out.display()
+            ),
+            None => bail!(
+                "{}: exists and was not written by kinkseg (it is not a drive sidecar); --out {} writes its sidecar there: move it away or choose another --out",
+                side.display(),
+                args.out.display()
+            ),
+        }
+    }
+    if args.out.exists() {
+        match &own {
+            Some(t) if owns(t, "file", &out_name) => forced(&args.out)?,
+            _ => bail!(
+                "{}: exists and was not written by kinkseg (no sidecar {} names it); refusing to replace it",
+                args.out.display(),
+                side.display()
+            ),
+        }
+    }
+    let Some(png) = &args.plot else {
+        return Ok(None);
+    };
+    if png.is_dir() {
+        bail!(
+            "--plot {}: is a folder; give a .png file name",
+            png.display()
+        );
+    }
+    if !png
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        bail!("--plot {}: give a .png file name", png.display());
+    }
+    let beside = same_folder(png, &args.out);
+    if png.exists() {
+        match &own {
+            Some(t) if beside && owns(t, "plot", &name(png)) => forced(png)?,
+            _ => bail!(
+                "{}: exists and was not written by kinkseg drive for {}; refusing to replace it",
+                png.display(),
+                args.out.display()
+            ),
+        }
+    }
+    Ok(beside.then(|| name(png)))
+}
+
 /// Runs `kinkseg drive`.
 pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
     let plan = plan(args)?;
+    let plot_name = check_outputs(args)?;
     let drive = &plan.drive;
     let samples = Samples::take(drive, args.rate, plan.samples as usize);
     let duration_s = plan.samples as f64 / args.rate;
@@ -312,6 +422,7 @@ pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
         events_s: events.clone(),
         step_requested_at_s: plan.step_move.map(|(from, _)| from),
         kinkseg_version: env!("CARGO_PKG_VERSION").into(),
+        plot: plot_name,
     };
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;

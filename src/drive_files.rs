@@ -365,6 +365,10 @@ pub struct Sidecar {
     pub step_requested_at_s: Option<f64>,
     /// kinkseg's version.
     pub kinkseg_version: String,
+    /// The `--plot` PNG written with this file, when it lies beside it (its file name), so
+    /// that a rerun with --force may replace it.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub plot: Option<String>,
 }
 
 /// The sidecar's path: `<stem>.toml` beside `out`.

@@ -294,7 +294,14 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
         );
     }
     let base = crate::simulate_cmd::load_scene(&args.scene)?;
-    std::fs::create_dir_all(&args.out)?;
+    // Resumable: an earlier kink-speed output here is kept and reused value by value.
+    let mut od = crate::outdir::OutputDir::claim(
+        &args.out,
+        "kink-speed",
+        crate::outdir::Existing::Continue,
+        false,
+    )?;
+    od.files(["kink_speed.csv", "kink_speed_fit.json", "kink_speed.png"])?;
     let mut rows = Vec::new();
     for k in (0..args.values).filter(|k| args.only.is_empty() || args.only.contains(k)) {
         let phi = 2.0 * std::f64::consts::PI * k as f64 / args.values as f64;
@@ -311,9 +318,10 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
             );
         }
         scene.cycles = args.cycles;
-        let file = args.out.join(format!("dphi-{k}.toml"));
-        std::fs::write(&file, scene.to_toml())?;
-        let dir = args.out.join(format!("dphi-{k}"));
+        let file = od.file(&format!("dphi-{k}.toml"))?;
+        let text = scene.to_toml();
+        write_atomic(&file, |w| Ok(w.write_all(text.as_bytes())?))?;
+        let dir = od.subdir(&format!("dphi-{k}"))?;
         let argv = [
             "kinkseg",
             "simulate",
@@ -337,7 +345,11 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
         } else {
             eprintln!("\nΔφ = {phi:.4} rad ({} of {})", k + 1, args.values);
             crate::cli::run(crate::cli::Cli::try_parse_from(&argv)?)?;
-            std::fs::write(dir.join("dphi.toml"), scene.to_toml())?;
+            let text = scene.to_toml();
+            write_atomic(
+                &dir.join("dphi.toml"),
+                |w| Ok(w.write_all(text.as_bytes())?),
+            )?;
         }
         let m = measure(&dir, &scene, phi, args)?;
         match m.speed.is_finite() {
@@ -549,7 +561,10 @@ fn trace(dir: &Path, margin_sigma: f64) -> anyhow::Result<()> {
     );
     let dphi = |t: f64| scene.drive.dphi.state(t).phi;
     let out = dir.join("analysis");
-    std::fs::create_dir_all(&out)?;
+    // Beside an `analyze` output, if there is one: its files are kept, these two added.
+    let mut od =
+        crate::outdir::OutputDir::claim(&out, "analyze", crate::outdir::Existing::Continue, false)?;
+    od.files(["kink_trace.csv", "kink_trace.png"])?;
     write_atomic(&out.join("kink_trace.csv"), |w| {
         writeln!(w, "t_s,kink_x_m,kinks_seen,dphi_rad")?;
         for f in &frames {

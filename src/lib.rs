@@ -30,6 +30,7 @@
 //! | [`sweep`] | `kinkseg sweep`: a grid of scenes, local pool or Slurm array, gathered and fitted |
 //! | [`tradeoff`] | `kinkseg tradeoff`: speed against accuracy, one study per knob |
 //! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
+//! | [`outdir`] | output folders: manifest, lock, replace only the tool's own files |
 
 pub mod analyze_sim;
 pub mod analyze_track;
@@ -44,6 +45,7 @@ pub mod drive_cmd;
 pub mod drive_files;
 pub mod frames_out;
 pub mod kink_speed;
+pub mod outdir;
 pub mod plot;
 pub mod render_cmd;
 pub mod render_dem;

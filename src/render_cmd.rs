@@ -17,6 +17,7 @@ use serde::Serialize;
 
 use crate::atomic::write_atomic;
 use crate::frames_out::{FrameFormat, StackWriter, frame_path, write_frame};
+use crate::outdir::{Existing, OutputDir};
 
 /// Arguments of `kinkseg render`.
 #[derive(Debug, Clone, Args)]
@@ -86,29 +87,37 @@ fn load_scene(spec: &str) -> anyhow::Result<KinematicScene> {
     KinematicScene::from_toml(&text).with_context(|| format!("in {from}"))
 }
 
-fn prepare_out(out: &Path, force: bool) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let old: Vec<PathBuf> = std::fs::read_dir(out)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("frame_") || n == "frames.tif")
-        })
-        .collect();
-    if !old.is_empty() {
-        if !force {
-            bail!(
-                "{} already holds {} frame files; use --force to replace them",
-                out.display(),
-                old.len()
-            );
-        }
-        for p in old {
-            std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
-        }
+/// Claims `--out` for `frames` frames (every file named before any is written: a file in the
+/// way that kinkseg did not write is refused, and `--force` removes only an earlier render's
+/// files).
+fn prepare_out(args: &RenderArgs, frames: usize, with_scene: bool) -> anyhow::Result<OutputDir> {
+    let mut od = OutputDir::claim(
+        &args.out,
+        "render",
+        Existing::RefuseUnlessForced,
+        args.force,
+    )?;
+    let mut names: Vec<String> = if args.stack {
+        vec!["frames.tif".into()]
+    } else {
+        (0..frames)
+            .map(|k| {
+                frame_path(Path::new(""), k, args.format)
+                    .to_string_lossy()
+                    .into_owned()
+            })
+            .collect()
+    };
+    names.extend(
+        ["truth_particles.csv", "truth_kinks.csv", "camera.toml"]
+            .into_iter()
+            .map(String::from),
+    );
+    if with_scene {
+        names.push("scene.toml".into());
     }
-    Ok(())
+    od.files(&names)?;
+    Ok(od)
 }
 
 /// Runs `kinkseg render`.
@@ -129,8 +138,14 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             );
         }
         let sensor = adjust_sensor(kinkseg_sim::render::Sensor::lab_8bit(), args)?;
-        prepare_out(&args.out, args.force)?;
+        OutputDir::preflight(
+            &args.out,
+            "render",
+            Existing::RefuseUnlessForced,
+            args.force,
+        )?;
         let source = crate::render_dem::DemFrames::load(dir, args.frames, args.px_per_sigma)?;
+        let _od = prepare_out(args, source.frames(), false)?;
         // A DEM surface is a random packing, rougher than the kinematic lattice: occlusion over
         // 1.5 σ and more ambient light keep the top grains' texture bright, as in the lab.
         let look = kinkseg_sim::render::Look {
@@ -166,7 +181,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let sensor = adjust_sensor(scene.sensor(), args)?;
     scene.sensor = Some(sensor);
     scene.validate()?;
-    prepare_out(&args.out, args.force)?;
+    let _od = prepare_out(args, scene.frames, true)?;
     let run = scene.run()?;
     let camera = scene.camera();
     let meta = CameraMeta {

@@ -24,6 +24,9 @@ pub const STROBE_COLUMNS: [&str; 11] = [
     "frame", "t_s", "id", "species", "radius_m", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s",
 ];
 
+/// Bytes of one spooled strobe row (11 little-endian f64).
+pub const STROBE_ROW_BYTES: u64 = 88;
+
 /// The spool of strobe rows while a run goes.
 pub const SPOOL: &str = "strobe.spool";
 
@@ -149,7 +152,7 @@ impl Observer for SimFiles {
         let p = w.particles();
         let t = s.time_to_si(w.time);
         let vel = s.velocity_m_s();
-        let mut buf = Vec::with_capacity(p.len() * 88);
+        let mut buf = Vec::with_capacity(p.len() * STROBE_ROW_BYTES as usize);
         for i in 0..p.len() {
             let y = p.pos[i].y + f64::from(p.image_y[i]) * self.ly;
             let row = [
@@ -195,17 +198,10 @@ impl Observer for SimFiles {
         let path = self.dir.join("checkpoint.bin");
         let tmp = temp_path(&path);
         let mut f = BufWriter::new(File::create(&tmp).map_err(anyhow::Error::from)?);
-        let write = |f: &mut BufWriter<File>| -> std::io::Result<()> {
-            f.write_all(b"KSCK")?;
-            for l in lengths {
-                f.write_all(&l.to_le_bytes())?;
-            }
-            f.write_all(&(state.len() as u64).to_le_bytes())?;
-            f.write_all(&state)?;
-            f.flush()?;
-            f.get_ref().sync_all()
-        };
-        write(&mut f).map_err(anyhow::Error::from)?;
+        f.write_all(&checkpoint_bytes(lengths, &state))
+            .and_then(|()| f.flush())
+            .and_then(|()| f.get_ref().sync_all())
+            .map_err(anyhow::Error::from)?;
         drop(f);
         finish_atomic(&tmp, &path)?;
         Ok(())
@@ -216,30 +212,124 @@ impl Observer for SimFiles {
     }
 }
 
-/// Reads `checkpoint.bin`: the output lengths and the sim's bytes.
+/// The magic of a checkpoint file with a checksum.
+const CHECKPOINT_MAGIC: &[u8; 4] = b"KSC2";
+/// The magic of the earlier layout, without one (still read, with a warning).
+const CHECKPOINT_MAGIC_V1: &[u8; 4] = b"KSCK";
+
+/// CRC-32 (IEEE 802.3, reflected, the one of zlib and PNG): detects every error of up to
+/// three bits and every burst of up to 32 in a checkpoint.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    const TABLE: [u32; 256] = {
+        let mut t = [0u32; 256];
+        let mut i = 0;
+        while i < 256 {
+            let mut c = i as u32;
+            let mut k = 0;
+            while k < 8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+                k += 1;
+            }
+            t[i] = c;
+            i += 1;
+        }
+        t
+    };
+    let mut c = !0u32;
+    for &b in bytes {
+        c = TABLE[((c ^ u32::from(b)) & 0xff) as usize] ^ (c >> 8);
+    }
+    !c
+}
+
+/// `checkpoint.bin`: `KSC2`, the three output lengths, the state's length, the state, then
+/// the CRC-32 of everything before it (all little-endian).
+pub fn checkpoint_bytes(lengths: [u64; 3], state: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(40 + state.len());
+    out.extend_from_slice(CHECKPOINT_MAGIC);
+    for l in lengths {
+        out.extend_from_slice(&l.to_le_bytes());
+    }
+    out.extend_from_slice(&(state.len() as u64).to_le_bytes());
+    out.extend_from_slice(state);
+    let crc = crc32(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+/// Reads `checkpoint.bin`: the output lengths and the sim's bytes, once its checksum holds.
 pub fn read_checkpoint(dir: &Path) -> anyhow::Result<([u64; 3], Vec<u8>)> {
     let path = dir.join("checkpoint.bin");
     let mut bytes = Vec::new();
     File::open(&path)
         .with_context(|| format!("{}: no checkpoint to resume from", path.display()))?
         .read_to_end(&mut bytes)?;
-    let corrupt = || anyhow::anyhow!("{}: corrupt or truncated checkpoint", path.display());
-    if bytes.len() < 36 || &bytes[..4] != b"KSCK" {
-        return Err(corrupt());
+    parse_checkpoint(&bytes).map_err(|what| {
+        anyhow::anyhow!(
+            "{}: corrupt checkpoint ({what}); nothing was touched: rerun with --force, or restore the file",
+            path.display()
+        )
+    })
+}
+
+fn parse_checkpoint(bytes: &[u8]) -> Result<([u64; 3], Vec<u8>), String> {
+    if bytes.len() < 36 {
+        return Err(format!("{} bytes, shorter than its header", bytes.len()));
     }
     let u = |k: usize| u64::from_le_bytes(bytes[4 + 8 * k..12 + 8 * k].try_into().unwrap());
-    let (lengths, n) = ([u(0), u(1), u(2)], u(3) as usize);
-    if bytes.len() != 36 + n {
-        return Err(corrupt());
+    let (lengths, n) = ([u(0), u(1), u(2)], u(3));
+    let body = match &bytes[..4] {
+        m if m == CHECKPOINT_MAGIC => {
+            let (body, tail) = bytes.split_at(bytes.len().saturating_sub(4).max(36));
+            if tail.len() != 4 {
+                return Err("no checksum".into());
+            }
+            let (want, got) = (u32::from_le_bytes(tail.try_into().unwrap()), crc32(body));
+            if want != got {
+                return Err(format!(
+                    "checksum {got:08x}, the file records {want:08x}: a changed or damaged byte"
+                ));
+            }
+            body
+        }
+        m if m == CHECKPOINT_MAGIC_V1 => {
+            eprintln!(
+                "warning: a checkpoint of an earlier kinkseg, without a checksum: its bytes cannot be verified"
+            );
+            bytes
+        }
+        _ => return Err("not a kinkseg checkpoint (bad magic)".into()),
+    };
+    if body.len() as u64 != 36 + n {
+        return Err(format!(
+            "{} state bytes recorded, {} present",
+            n,
+            body.len() as u64 - 36
+        ));
     }
-    Ok((lengths, bytes[36..].to_vec()))
+    Ok((lengths, body[36..].to_vec()))
 }
 
 /// Converts the spool into `strobe.parquet` (atomically), in batches, and removes the spool.
+///
+/// Idempotent: with the spool gone and strobe.parquet there (a kill between the two), it
+/// returns the rows of the file already written.
 pub fn finish_strobe(dir: &Path) -> anyhow::Result<u64> {
     let spool = dir.join(SPOOL);
-    let mut f = File::open(&spool).with_context(|| format!("opening {}", spool.display()))?;
     let out = dir.join("strobe.parquet");
+    if !spool.exists() && out.is_file() {
+        let f = File::open(&out).with_context(|| format!("opening {}", out.display()))?;
+        let rows = ParquetReader::new(f)
+            .get_metadata()
+            .map(|m| m.num_rows as u64)
+            .map_err(|e| anyhow::anyhow!("reading {}: {e}", out.display()))?;
+        return Ok(rows);
+    }
+    let mut f = File::open(&spool).with_context(|| format!("opening {}", spool.display()))?;
     let tmp = temp_path(&out);
     let schema = Schema::from_iter([
         Field::new("frame".into(), DataType::UInt32),

@@ -15,6 +15,7 @@ use kinkseg_sim::run::{Ending, RunState};
 use kinkseg_sim::scene::{Scene, SceneFile, prepare};
 
 use crate::atomic::write_atomic;
+use crate::outdir::{self, Existing, OutDirError, OutputDir};
 use crate::sim_out::{SimFiles, finish_strobe, read_checkpoint};
 
 /// Arguments of `kinkseg simulate`.
@@ -43,7 +44,10 @@ pub struct SimulateArgs {
     pub list: bool,
 }
 
-/// The files a simulation folder holds (cleared by --force).
+/// The command's name in a folder's manifest.
+const COMMAND: &str = "simulate";
+
+/// The files a simulation folder holds (the only ones --force removes).
 const SIM_FILES: [&str; 7] = [
     "scene.toml",
     "series.csv",
@@ -110,30 +114,27 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     );
     let mut file = load_scene(spec)?;
     if let Some(c) = args.cycles {
+        if !(c.is_finite() && c > 0.0) {
+            bail!("--cycles {c}: production cycles must be a positive number of periods T");
+        }
         file.cycles = c;
     }
     let scene = file.resolve()?;
-    if out.exists() && std::fs::read_dir(out)?.next().is_some() {
-        if !args.force {
-            bail!(
-                "{} already exists and is not empty: use --resume {} to continue it, or --force to replace it",
-                out.display(),
-                out.display()
-            );
-        }
-        for f in SIM_FILES {
-            let p = out.join(f);
-            if p.exists() {
-                std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
-            }
-        }
-        let analysis = out.join("analysis");
-        if analysis.is_dir() {
-            std::fs::remove_dir_all(&analysis)
-                .with_context(|| format!("removing {}", analysis.display()))?;
-        }
+    // Everything is validated: only now is the folder looked at. A scene file inside the
+    // folder that --force replaces would be rewritten by its resolved copy: refused.
+    if args.force && Path::new(spec).is_file() {
+        outdir::refuse_input_inside(Path::new(spec), out)?;
     }
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut od = OutputDir::claim(out, COMMAND, Existing::RefuseUnlessForced, args.force)
+        .map_err(|e| match e {
+            OutDirError::Own { dir, .. } => anyhow::anyhow!(
+                "{} already holds a simulation: use --resume {} to continue it, or --force to replace it",
+                dir.display(),
+                dir.display()
+            ),
+            e => e.into(),
+        })?;
+    od.files(SIM_FILES)?;
     let text = resolved_text(&scene);
     write_atomic(&out.join("scene.toml"), |w| {
         Ok(w.write_all(text.as_bytes())?)
@@ -163,42 +164,156 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     );
     let state = RunState::start(&scene, world, scene.file.cycles);
     let files = SimFiles::open(out, &scene, None)?;
-    drive(&scene, state, files, out, &stop)
+    drive(&scene, state, files, od, &stop)
+}
+
+/// What a resume found in the folder, all checked before any file is opened for writing.
+enum Resumable {
+    /// A run to continue from its checkpoint, each output cut back to the recorded length.
+    Continue(RunState, [u64; 3]),
+    /// A run killed after its spool became strobe.parquet, before run.toml: only the last
+    /// step of finishing is left.
+    Finishing(RunState),
+}
+
+/// Checks the checkpoint's recorded lengths against the files (a line boundary in the two
+/// CSVs, whole strobe rows of every grain in the spool) before anything is touched.
+fn check_lengths(dir: &Path, lengths: [u64; 3], state: &RunState) -> anyhow::Result<bool> {
+    let ckpt = dir.join("checkpoint.bin");
+    for (name, len) in [("series.csv", lengths[0]), ("kinks.csv", lengths[1])] {
+        let path = dir.join(name);
+        let have = std::fs::metadata(&path)
+            .with_context(|| {
+                format!(
+                    "{}: missing (the checkpoint records {len} bytes)",
+                    path.display()
+                )
+            })?
+            .len();
+        if have < len {
+            bail!(
+                "{}: {have} bytes, shorter than the {len} that {} records: the folder was changed; nothing was touched",
+                path.display(),
+                ckpt.display()
+            );
+        }
+        if len > 0 {
+            use std::io::{Read, Seek, SeekFrom};
+            let mut f = std::fs::File::open(&path)?;
+            f.seek(SeekFrom::Start(len - 1))?;
+            let mut b = [0u8];
+            f.read_exact(&mut b)?;
+            if b[0] != b'\n' {
+                bail!(
+                    "{}: the checkpoint's length for {} ({len} bytes) is not at the end of a line: corrupt checkpoint; nothing was touched",
+                    ckpt.display(),
+                    path.display()
+                );
+            }
+        }
+    }
+    let rows = state.progress.frames * state.world.particles().len() as u64;
+    let expected = rows * crate::sim_out::STROBE_ROW_BYTES;
+    if lengths[2] != expected {
+        bail!(
+            "{}: the checkpoint records {} spool bytes, but {} strobes of {} grains are {expected} bytes ({} bytes a row): corrupt checkpoint; nothing was touched",
+            ckpt.display(),
+            lengths[2],
+            state.progress.frames,
+            state.world.particles().len(),
+            crate::sim_out::STROBE_ROW_BYTES
+        );
+    }
+    let spool = dir.join(crate::sim_out::SPOOL);
+    match std::fs::metadata(&spool) {
+        Ok(m) if m.len() >= lengths[2] => Ok(false),
+        Ok(m) => bail!(
+            "{}: {} bytes, shorter than the {} that {} records: the folder was changed; nothing was touched",
+            spool.display(),
+            m.len(),
+            lengths[2],
+            ckpt.display()
+        ),
+        Err(_) if state.finished() && dir.join("strobe.parquet").is_file() => Ok(true),
+        Err(_) => bail!(
+            "{}: missing, and the run has not finished (t = {:.6} of {:.6}): nothing to resume from",
+            spool.display(),
+            state.world.time,
+            state.progress.t_end
+        ),
+    }
 }
 
 fn resume(dir: &Path) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(dir.join("scene.toml"))
+    let scene_path = dir.join("scene.toml");
+    let text = std::fs::read_to_string(&scene_path)
         .with_context(|| format!("{}: no scene.toml (not a simulation folder)", dir.display()))?;
     let scene = SceneFile::from_toml(&text)
-        .with_context(|| format!("in {}/scene.toml", dir.display()))?
+        .with_context(|| format!("in {}", scene_path.display()))?
         .resolve()?;
+    // A folder written before manifests existed is taken as is (force: nothing is removed);
+    // its files are adopted only once the checkpoint's checksum has held.
+    let legacy = outdir::Manifest::read(dir)?.is_none();
+    let mut od = OutputDir::claim(dir, COMMAND, Existing::Continue, legacy)?;
     if dir.join("run.toml").exists() {
-        bail!(
+        println!(
             "{}: this run has finished (run.toml is there); nothing to resume",
             dir.display()
         );
+        return Ok(());
     }
     let (lengths, bytes) = read_checkpoint(dir)?;
     let state = RunState::from_bytes(&scene, |p, t| prepare::driven(&scene, p, t), &bytes)
         .with_context(|| format!("{}/checkpoint.bin", dir.display()))?;
-    eprintln!(
-        "resuming {} at t = {:.6} s (checkpoint {})",
-        dir.display(),
-        scene.scales.time_to_si(state.world.time),
-        state.progress.checkpoints
-    );
-    let files = SimFiles::open(dir, &scene, Some(lengths))?;
-    let stop = stop_flag()?;
-    drive(&scene, state, files, dir, &stop)
+    let what = if check_lengths(dir, lengths, &state)? {
+        Resumable::Finishing(state)
+    } else {
+        Resumable::Continue(state, lengths)
+    };
+    if legacy {
+        od.adopt(&SIM_FILES)?;
+    }
+    od.files(SIM_FILES)?;
+    match what {
+        Resumable::Finishing(state) => {
+            eprintln!(
+                "{}: the run had finished its strobe file; writing run.toml",
+                dir.display()
+            );
+            let ran = Ran {
+                wall_s: 0.0,
+                particle_steps: 0.0,
+            };
+            finish(&scene, &state, &od, ran)
+        }
+        Resumable::Continue(state, lengths) => {
+            eprintln!(
+                "resuming {} at t = {:.6} s (checkpoint {})",
+                dir.display(),
+                scene.scales.time_to_si(state.world.time),
+                state.progress.checkpoints
+            );
+            let files = SimFiles::open(dir, &scene, Some(lengths))?;
+            let stop = stop_flag()?;
+            drive(&scene, state, files, od, &stop)
+        }
+    }
+}
+
+/// The production a call of [`drive`] ran (for run.toml).
+struct Ran {
+    wall_s: f64,
+    particle_steps: f64,
 }
 
 fn drive(
     scene: &Scene,
     mut state: RunState,
     mut files: SimFiles,
-    dir: &Path,
+    od: OutputDir,
     stop: &AtomicBool,
 ) -> anyhow::Result<()> {
+    let dir = od.path().to_path_buf();
     let cycles = (state.progress.t_end - state.progress.t_start) / scene.period();
     let bar = ProgressBar::new(1000);
     bar.set_style(ProgressStyle::with_template(
@@ -242,21 +357,17 @@ fn drive(
                 "interrupted: checkpoint written; continue with `kinkseg simulate --resume {}`",
                 dir.display()
             );
+            drop(files);
+            drop(od); // releases the lock: process::exit runs no destructors
             std::process::exit(130);
         }
         Ending::Finished => {
-            let rows = finish_strobe(dir)?;
-            let run_toml = format!(
-                "grains = {}\nframes = {}\nstrobe_rows = {rows}\nwall_s = {wall}\nparticle_steps_per_s = {}\nthreads = {}\nlargest_overlap_m = {}\n",
-                state.world.particles().len(),
-                state.progress.frames,
-                psteps / wall.max(1e-9),
-                rayon::current_num_threads(),
-                scene.scales.length_to_si(state.world.overlap_max)
-            );
-            write_atomic(&dir.join("run.toml"), |w| {
-                Ok(w.write_all(run_toml.as_bytes())?)
-            })?;
+            drop(files);
+            let ran = Ran {
+                wall_s: wall,
+                particle_steps: psteps,
+            };
+            finish(scene, &state, &od, ran)?;
             println!(
                 "simulate: {} cycles of {} grains in {:.1} s ({:.3e} particle-steps/s, {} threads); {} strobes; largest overlap {:.2} % σ",
                 cycles,
@@ -275,4 +386,23 @@ fn drive(
         }
     }
     Ok(())
+}
+
+/// Finishes a run: the spool into strobe.parquet (skipped when a kill came after that and
+/// before run.toml: finishing is idempotent), then run.toml, last.
+fn finish(scene: &Scene, state: &RunState, od: &OutputDir, ran: Ran) -> anyhow::Result<()> {
+    let dir = od.path();
+    let rows = finish_strobe(dir)?;
+    let run_toml = format!(
+        "grains = {}\nframes = {}\nstrobe_rows = {rows}\nwall_s = {}\nparticle_steps_per_s = {}\nthreads = {}\nlargest_overlap_m = {}\n",
+        state.world.particles().len(),
+        state.progress.frames,
+        ran.wall_s,
+        ran.particle_steps / ran.wall_s.max(1e-9),
+        rayon::current_num_threads(),
+        scene.scales.length_to_si(state.world.overlap_max)
+    );
+    write_atomic(&dir.join("run.toml"), |w| {
+        Ok(w.write_all(run_toml.as_bytes())?)
+    })
 }

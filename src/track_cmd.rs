@@ -7,6 +7,7 @@
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
+use crate::outdir::{Existing, OutputDir};
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use kinkseg_tracking::kinks::{KinkMethod, KinkParams};
@@ -62,9 +63,12 @@ pub struct TrackArgs {
     /// Frames: a folder of PNG/TIFF, a glob ('frames/*.png'), a multi-page TIFF, a .cine, or a
     /// video (read through the ffmpeg command line).
     pub input: String,
-    /// Output folder (created; files in it are replaced).
+    /// Output folder (created; a folder of an earlier track run is replaced only with --force).
     #[arg(long, value_name = "TRACKDIR")]
     pub out: PathBuf,
+    /// Replace an earlier `kinkseg track` output in --out (only the files it wrote).
+    #[arg(long)]
+    pub force: bool,
     /// Grain diameter, px (default: estimated from the first frame and reported).
     #[arg(long, value_name = "PX")]
     pub diameter: Option<f64>,
@@ -234,8 +238,22 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     };
     let mut reader =
         FrameReader::open(&args.input, &opts).with_context(|| format!("opening {}", args.input))?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let overlay_inside = match &args.overlay {
+        Some(p) => overlay_name(p, &args.out)?,
+        None => None,
+    };
+    let mut od = OutputDir::claim(&args.out, "track", Existing::RefuseUnlessForced, args.force)?;
+    let ext = match args.format {
+        FormatArg::Csv => "csv",
+        FormatArg::Parquet => "parquet",
+    };
+    let mut names: Vec<String> = ["features", "tracks", "kinks"]
+        .iter()
+        .map(|n| format!("{n}.{ext}"))
+        .collect();
+    names.extend(["track.toml".into(), "camera.toml".into()]);
+    names.extend(overlay_inside);
+    od.files(&names)?;
     let cfg = args.config();
     let tty = std::io::stderr().is_terminal();
     let bar = if tty {
@@ -266,10 +284,6 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     )?;
     bar.finish_and_clear();
     let t_write = std::time::Instant::now();
-    let ext = match args.format {
-        FormatArg::Csv => "csv",
-        FormatArg::Parquet => "parquet",
-    };
     write_tables(&out, &args.out, args.format)?;
     let camera = folder.join("camera.toml");
     let camera_copied = camera.is_file();
@@ -476,6 +490,31 @@ fn track_toml(
         },
     };
     Ok(toml::to_string(&doc)?)
+}
+
+/// The overlay's name inside `out` (named in its manifest), or `None` for a path elsewhere,
+/// which must not exist: kinkseg keeps no record of files outside an output folder, so it never
+/// replaces one (even with --force).
+fn overlay_name(path: &Path, out: &Path) -> anyhow::Result<Option<String>> {
+    let parent = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let same = match (parent.canonicalize(), out.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => parent == out,
+    };
+    if same && let Some(name) = path.file_name() {
+        return Ok(Some(name.to_string_lossy().into_owned()));
+    }
+    if path.exists() {
+        bail!(
+            "--overlay {}: exists, outside --out {} (where kinkseg keeps a record of what it wrote): choose a new file, or a name inside --out",
+            path.display(),
+            out.display()
+        );
+    }
+    Ok(None)
 }
 
 /// Writes features, tracks and kinks in the chosen format.

@@ -221,7 +221,7 @@ fn study(args: &DemArgs) -> anyhow::Result<()> {
     let skip = if args.quick { 0 } else { SKIP_STROBES };
     let base = scene_file(args.quick)?;
     let base_scene = base.resolve().context("the study's scene")?;
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let _od = super::claim_out(&out, &["dem.csv", "dem.md", "dem.png"], &["runs"])?;
     eprintln!(
         "tradeoff dem: preparing the kinked layer once ({} grains, t_c = {:.4} τ, t_c/{})",
         base_scene.grains(),

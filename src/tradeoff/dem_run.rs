@@ -113,10 +113,18 @@ pub fn run_setting(
     cycles: f64,
     skip: usize,
 ) -> anyhow::Result<Outcome> {
-    if dir.exists() {
-        std::fs::remove_dir_all(dir).with_context(|| format!("removing {}", dir.display()))?;
-    }
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    // The study's own earlier run of this setting is replaced (only the files it wrote).
+    let mut od =
+        crate::outdir::OutputDir::claim(dir, "tradeoff", crate::outdir::Existing::Replace, false)?;
+    od.files([
+        "scene.toml",
+        "series.csv",
+        "kinks.csv",
+        crate::sim_out::SPOOL,
+        "strobe.parquet",
+        "checkpoint.bin",
+    ])?;
+    od.subdir("analysis")?;
     let mut file = scene.file.clone();
     file.cycles = cycles;
     let text = file.to_toml();

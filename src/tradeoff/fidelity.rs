@@ -24,7 +24,6 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Context as _;
 use clap::Args;
 use kinkseg_sim::scene::SceneFile;
 
@@ -171,7 +170,11 @@ fn study(args: &FidelityArgs) -> anyhow::Result<()> {
         base.cycles
     });
     let skip = if args.quick { 0 } else { SKIP_STROBES };
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let _od = super::claim_out(
+        &out,
+        &["fidelity.csv", "fidelity.md", "fidelity.png"],
+        &["runs"],
+    )?;
     let list = models(args.quick);
     let mut done = Vec::new();
     for (k, m) in list.iter().enumerate() {

@@ -360,7 +360,17 @@ pub fn run(args: &KinematicArgs) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| super::default_out("kinematic"));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let _od = super::claim_out(
+        &out,
+        &[
+            "kinematic.csv",
+            "kinematic.md",
+            "kinematic.png",
+            "quick-scene.toml",
+            "kinematic-scene.toml",
+        ],
+        &["sim", "dem", "kinematic"],
+    )?;
     let load = super::table::load_average();
     let t0 = Instant::now();
     let p = |s: &str| out.join(s).display().to_string();

@@ -22,7 +22,7 @@ pub mod kinematic;
 pub mod table;
 pub mod track;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
 
@@ -48,6 +48,24 @@ pub enum Study {
 }
 
 /// The folder a study writes into when `--out` is not given.
+/// Claims a study's output folder. Studies may share one folder (each writes its own
+/// `STEM.csv`, `.md`, `.png`), so an earlier study's output is kept and its files replaced name
+/// by name; a folder that kinkseg did not write is refused (docs/output-folders.md).
+pub fn claim_out(
+    out: &Path,
+    files: &[&str],
+    dirs: &[&str],
+) -> anyhow::Result<crate::outdir::OutputDir> {
+    let mut od =
+        crate::outdir::OutputDir::claim(out, "tradeoff", crate::outdir::Existing::Continue, false)?;
+    od.files(files)?;
+    for d in dirs {
+        od.subdir(d)?;
+    }
+    Ok(od)
+}
+
+/// A study's default output folder.
 pub fn default_out(study: &str) -> PathBuf {
     PathBuf::from(format!("kinkseg-tradeoff/{study}"))
 }

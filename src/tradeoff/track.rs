@@ -336,6 +336,7 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| super::default_out("track"));
+    let _od = super::claim_out(&out, &["track.csv", "track.md", "track.png"], &[])?;
     let grid = if args.quick {
         Grid::quick()
     } else {

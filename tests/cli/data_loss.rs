@@ -18,7 +18,8 @@ use crate::common::{kinkseg, scratch, text};
 
 const TINY: &str = include_str!("../../data/fixtures/tiny-scene.toml");
 
-/// Every file under `dir` with its bytes (the state a refusal must leave as it was).
+/// Every file under `dir` with its bytes (the state a refusal must leave as it was), but the
+/// writer's lock: a killed run leaves a stale one, which the next writer takes over.
 fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     let mut out = BTreeMap::new();
     let mut stack = vec![dir.to_path_buf()];
@@ -27,7 +28,7 @@ fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
             let p = e.unwrap().path();
             if p.is_dir() {
                 stack.push(p);
-            } else {
+            } else if p.file_name().is_some_and(|n| n != ".kinkseg-lock") {
                 out.insert(
                     p.strip_prefix(dir).unwrap().to_path_buf(),
                     std::fs::read(&p).unwrap(),
@@ -222,13 +223,55 @@ fn demo_validates_first_and_refuses_a_folder_it_did_not_write() {
     );
 }
 
+/// A folder as an earlier `kinkseg simulate` left it: its manifest (docs/output-folders.md)
+/// and the files it lists (written by hand: one simulation per test keeps each under 2 s).
+fn earlier_simulation(dir: &Path, name: &str) -> PathBuf {
+    let d = dir.join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    let files = [
+        "scene.toml",
+        "series.csv",
+        "kinks.csv",
+        "strobe.parquet",
+        "checkpoint.bin",
+        "run.toml",
+    ];
+    for f in files {
+        std::fs::write(d.join(f), format!("earlier {f}")).unwrap();
+    }
+    let listed: Vec<String> = files.iter().map(|f| format!("\"{f}\"")).collect();
+    std::fs::write(
+        d.join(".kinkseg-output"),
+        format!(
+            "command = \"simulate\"\nversion = \"0.1.0\"\ncreated = \"2026-12-18T00:00:00Z\"\nfiles = [{}]\n",
+            listed.join(", ")
+        ),
+    )
+    .unwrap();
+    d
+}
+
 #[test]
 fn simulate_force_sets_a_stale_analysis_aside_and_keeps_the_users_notes() {
     let dir = scratch("loss-sim-analysis");
-    let run = tiny_run(&dir, "run");
+    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
+    let run = earlier_simulation(&dir, "run");
     std::fs::create_dir_all(run.join("analysis")).unwrap();
     std::fs::write(run.join("analysis/notes.txt"), "seen a roll at 12 σ").unwrap();
     std::fs::write(run.join("lab-notes.txt"), "run on the old shaker").unwrap();
+    let refused = kinkseg(
+        &dir,
+        &[
+            "simulate",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            "run",
+            "--cycles",
+            "1",
+        ],
+    );
+    fails_with(&refused, &["--resume", "--force"]);
     let again = kinkseg(
         &dir,
         &[
@@ -257,13 +300,18 @@ fn simulate_force_sets_a_stale_analysis_aside_and_keeps_the_users_notes() {
         std::fs::read_to_string(run.join("lab-notes.txt")).unwrap(),
         "run on the old shaker"
     );
-    assert!(run.join("run.toml").exists());
+    assert!(
+        std::fs::read_to_string(run.join("run.toml"))
+            .unwrap()
+            .contains("grains")
+    );
 }
 
 #[test]
 fn simulate_force_refuses_a_scene_inside_the_folder_it_replaces() {
     let dir = scratch("loss-sim-scene");
-    let run = tiny_run(&dir, "run");
+    let run = earlier_simulation(&dir, "run");
+    std::fs::write(run.join("scene.toml"), TINY).unwrap();
     let before = snapshot(&run);
     let out = kinkseg(
         &dir,
@@ -362,7 +410,7 @@ fn render_refuses_a_folder_holding_a_users_camera_scene_and_truth() {
 #[test]
 fn track_refuses_a_simulation_folder_even_with_force() {
     let dir = scratch("loss-track-sim");
-    let run = tiny_run(&dir, "run");
+    let run = earlier_simulation(&dir, "run");
     frames(&dir, "fr");
     let before = snapshot(&run);
     let out = kinkseg(&dir, &["track", "fr", "--out", "run", "--diameter", "15"]);
@@ -450,61 +498,79 @@ fn track_force_from_frames_without_a_camera_leaves_no_old_camera() {
     fails_with(&analyze, &["m_per_px"]);
 }
 
-#[test]
-fn writers_refuse_a_live_lock_and_take_over_a_stale_one() {
-    let dir = scratch("loss-lock");
-    frames(&dir, "fr");
-    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
+/// `args` is refused while `dir` is locked by a live process and runs once the lock is stale.
+fn refuses_a_live_lock_and_takes_over_a_stale_one(dir: &Path, out: &str, args: &[&str]) {
     let live = std::process::id();
-    let cases: [(&str, Vec<&str>); 3] = [
-        ("t", vec!["track", "fr", "--out", "t", "--diameter", "15"]),
-        (
+    lock(&dir.join(out), live);
+    fails_with(&kinkseg(dir, args), &[&format!("pid {live}")]);
+    lock(&dir.join(out), dead_pid());
+    let ran = kinkseg(dir, args);
+    assert!(
+        ran.status.success(),
+        "a stale lock must be taken over\n{}",
+        text(&ran)
+    );
+    assert!(
+        !dir.join(out).join(".kinkseg-lock").exists(),
+        "the lock is released"
+    );
+}
+
+#[test]
+fn track_and_render_refuse_a_live_lock_and_take_over_a_stale_one() {
+    let dir = scratch("loss-lock-track");
+    frames(&dir, "fr");
+    refuses_a_live_lock_and_takes_over_a_stale_one(
+        &dir,
+        "t",
+        &["track", "fr", "--out", "t", "--diameter", "15"],
+    );
+    refuses_a_live_lock_and_takes_over_a_stale_one(
+        &dir,
+        "r",
+        &[
+            "render",
+            "--scene",
+            "kin-still",
+            "--frames",
+            "1",
+            "--out",
             "r",
-            vec![
-                "render",
-                "--scene",
-                "kin-still",
-                "--frames",
-                "1",
-                "--out",
-                "r",
-            ],
-        ),
-        (
+        ],
+    );
+}
+
+#[test]
+fn simulate_refuses_a_live_lock_and_takes_over_a_stale_one() {
+    let dir = scratch("loss-lock-sim");
+    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
+    refuses_a_live_lock_and_takes_over_a_stale_one(
+        &dir,
+        "s",
+        &[
+            "simulate",
+            "--scene",
+            "tiny.toml",
+            "--out",
             "s",
-            vec![
-                "simulate",
-                "--scene",
-                "tiny.toml",
-                "--out",
-                "s",
-                "--cycles",
-                "1",
-            ],
-        ),
-    ];
-    for (name, args) in &cases {
-        lock(&dir.join(name), live);
-        let out = kinkseg(&dir, args);
-        fails_with(&out, &[&format!("pid {live}")]);
-        lock(&dir.join(name), dead_pid());
-        let out = kinkseg(&dir, args);
-        assert!(
-            out.status.success(),
-            "a stale lock must be taken over\n{}",
-            text(&out)
-        );
-        assert!(
-            !dir.join(name).join(".kinkseg-lock").exists(),
-            "the lock is released"
-        );
-    }
-    // Two resumes of one folder: the second is refused while the first holds the lock.
+            "--cycles",
+            "1",
+        ],
+    );
+}
+
+#[test]
+fn a_second_resume_of_one_folder_is_refused() {
+    let dir = scratch("loss-lock-resume");
     let run = tiny_run(&dir, "run");
     std::fs::remove_file(run.join("run.toml")).unwrap();
+    let live = std::process::id();
     lock(&run, live);
-    let out = kinkseg(&dir, &["simulate", "--resume", "run"]);
-    fails_with(&out, &[&format!("pid {live}")]);
+    fails_with(
+        &kinkseg(&dir, &["simulate", "--resume", "run"]),
+        &[&format!("pid {live}")],
+    );
+    assert!(!run.join("run.toml").exists());
 }
 
 #[test]

@@ -189,11 +189,11 @@ fn a_table_of_one_row_is_a_constant_phase() {
             "0.1",
             "--sync",
             "--out",
-            "t.wav",
+            "t-sync.wav",
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
-    let (_, ch) = wav_channels(&dir.join("t.wav"));
+    let (_, ch) = wav_channels(&dir.join("t-sync.wav"));
     let first_marker = ch[1].iter().position(|&s| s == 1.0).unwrap();
     assert_eq!(first_marker, (0.05f64 * 48_000.0).ceil() as usize);
     assert_eq!(
@@ -291,11 +291,11 @@ fn durations_of_one_sample() {
             "--duration",
             &one,
             "--out",
-            "one.csv",
+            "one-csv.csv",
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
-    let rows = csv_rows(&dir.join("one.csv"));
+    let rows = csv_rows(&dir.join("one-csv.csv"));
     let drive = PlateDrive::new(
         92.0,
         Strength::AMaxG(5.0),

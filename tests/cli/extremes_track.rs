@@ -59,6 +59,8 @@ fn track(dir: &Path, input: &Path, extra: &[&str]) -> (Output, PathBuf) {
         "--out",
         out.to_str().unwrap(),
         "--no-kinks",
+        // The cases rerun into one folder: each replaces the last (only its own files).
+        "--force",
     ];
     args.extend(extra);
     (kinkseg(dir, &args), out)

@@ -263,6 +263,11 @@ impl RunState {
         }
     }
 
+    /// Whether the run has reached its end (what [`RunState::run`] stops at).
+    pub fn finished(&self) -> bool {
+        self.world.time >= self.progress.t_end - 1e-9 * self.world.config.dt
+    }
+
     /// The run's checkpoint bytes (header with the scene's digest, world, progress).
     pub fn to_bytes(&self, scene: &Scene) -> Vec<u8> {
         let mut w = Writer::default();
