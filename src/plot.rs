@@ -1,5 +1,5 @@
 //! PNG plots drawn with plotters on a bitmap and encoded by `image`, with DejaVu Sans embedded
-//! (no system font library needed: ../shared/notes/crates.md).
+//! (no system font library needed: docs/notes.md, "Plots without system fonts").
 
 use std::path::Path;
 use std::sync::Once;

@@ -10,7 +10,7 @@ use kinkseg_tracking::synth::{Style, render, scatter};
 use crate::common::{kinkseg, scratch, text};
 
 fn real_frames() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/trackpy-image-sequence")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/trackpy-image-sequence")
 }
 
 fn csv_rows(path: &Path) -> Vec<Vec<String>> {

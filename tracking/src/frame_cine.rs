@@ -1,4 +1,4 @@
-//! Phantom `.cine` files, read directly (layout: `shared/notes/cine-format.md`, after the
+//! Phantom `.cine` files, read directly (layout: docs/notes.md, "Phantom .cine layout", after the
 //! maker's "Cine File Format" document): CINEFILEHEADER (44 bytes), BITMAPINFOHEADER, SETUP,
 //! tagged blocks (1002 time stamps, 1003 exposures), the image offset table, then per image an
 //! annotation and the pixels. Uncompressed 8/16-bit grey only. Raw counts are kept (no

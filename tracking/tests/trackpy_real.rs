@@ -1,5 +1,5 @@
 //! `centroid` mode against trackpy 0.7 on real microscope frames
-//! (`shared/data/trackpy-image-sequence/`, trackpy's own test images): with trackpy's
+//! (`data/trackpy-image-sequence/`, trackpy's own test images): with trackpy's
 //! parameters (diameter 9, minmass 140, invert) the features must match trackpy's answers
 //! (count within 1 %, matched positions within 0.05 px) and linking with search range 5,
 //! memory 2 must give the same trajectories.
@@ -12,12 +12,12 @@ use kinkseg_tracking::locate::{LocateParams, locate};
 use kinkseg_tracking::{FrameReader, InputOptions};
 
 fn data() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/trackpy-image-sequence")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/trackpy-image-sequence")
 }
 
 /// Rows of a trackpy CSV as maps column → value.
 fn read_csv(name: &str) -> Vec<BTreeMap<String, f64>> {
-    let text = std::fs::read_to_string(data().join(name)).expect("trackpy answers in shared/data");
+    let text = std::fs::read_to_string(data().join(name)).expect("trackpy answers in data/");
     let mut lines = text.lines();
     let head: Vec<String> = lines
         .next()

@@ -1,6 +1,6 @@
 //! Sampling a drive into a seamless loop: a whole number of 2T periods (and of the Δφ
 //! modulation period, when there is one) that is also a whole number of samples, so that the
-//! sample after the last equals the first (../shared/notes/drive-signals.md §1).
+//! sample after the last equals the first (docs/notes.md, "Drive signals: seamless loops").
 
 use crate::drive::{DriveError, PlateDrive};
 
