@@ -3,6 +3,8 @@
 //! (`<exe dir>/kinkseg-cache/`, or `$KINKSEG_CACHE`), never timed. Prints the per-stage times,
 //! then as the very last line of output `particle_steps_per_s=X threads=T grains=N`.
 //! `--write-lammps DIR` writes the same scene for LAMMPS (`sim/benches/peers/`) and exits.
+//! `--contend N` runs N busy processes (`kinkseg bench busy`, a hidden subcommand) beside the
+//! timed run, to measure the defaults on a busy machine.
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -27,6 +29,13 @@ pub enum BenchWhat {
     Dem(DemBenchArgs),
     /// The whole `kinkseg track` run on synthetic 1024×1024 frames, scored against truth.
     Track(crate::bench_track::TrackBenchArgs),
+    /// A CPU-bound busy loop for SECONDS (the competitor that `bench dem --contend` starts).
+    #[command(hide = true)]
+    Busy {
+        /// How long to spin.
+        #[arg(long, default_value_t = 3600.0)]
+        seconds: f64,
+    },
 }
 
 /// The pair-force scheme (see `kinkseg_sim::dem::forces`).
@@ -36,6 +45,17 @@ pub enum SchemeArg {
     Half,
     /// Full list, each grain gathers (each pair twice).
     Gather,
+}
+
+/// How the parallel regions pick their width (`kinkseg_sim::dem::Width`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum WidthArg {
+    /// Measure both and take the faster (the default of every command).
+    Auto,
+    /// Always every thread of the pool (the behaviour before the width was measured).
+    Pool,
+    /// Always one thread.
+    One,
 }
 
 /// Arguments of `kinkseg bench dem`.
@@ -56,6 +76,60 @@ pub struct DemBenchArgs {
     /// Write the scene's settled start and parameters for LAMMPS into DIR, then exit.
     #[arg(long, value_name = "DIR")]
     pub write_lammps: Option<PathBuf>,
+    /// Width of the parallel regions: measured and chosen as the machine allows (auto), or
+    /// fixed to the whole pool or to one thread (for comparison).
+    #[arg(long, value_enum, default_value_t = WidthArg::Auto)]
+    pub width: WidthArg,
+    /// Run N CPU-bound busy processes beside the timed run (a busy lab workstation or an
+    /// oversubscribed node); they start before the timing and are stopped after it.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub contend: usize,
+}
+
+/// Busy processes beside a benchmark, stopped (killed and reaped) on drop.
+struct Competitors(Vec<std::process::Child>);
+
+impl Competitors {
+    fn start(n: usize) -> anyhow::Result<Self> {
+        let exe = std::env::current_exe().context("finding kinkseg's own executable")?;
+        let mut children = Vec::with_capacity(n);
+        for _ in 0..n {
+            children.push(
+                std::process::Command::new(&exe)
+                    .args(["bench", "busy"])
+                    .stdin(std::process::Stdio::null())
+                    .stdout(std::process::Stdio::null())
+                    .spawn()
+                    .context("starting a busy process")?,
+            );
+        }
+        Ok(Self(children))
+    }
+}
+
+impl Drop for Competitors {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// Spins on one core for `seconds` (never optimised away: the sum is printed).
+fn busy(seconds: f64) -> anyhow::Result<()> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        bail!("--seconds {seconds}: give a positive number");
+    }
+    let t0 = std::time::Instant::now();
+    let mut x = 0u64;
+    while t0.elapsed().as_secs_f64() < seconds {
+        for k in 0..1_000_000u64 {
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(k);
+        }
+    }
+    println!("{x}");
+    Ok(())
 }
 
 /// Runs `kinkseg bench ...`.
@@ -63,6 +137,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     match &args.what {
         BenchWhat::Dem(a) => run_dem(a),
         BenchWhat::Track(a) => crate::bench_track::run(a),
+        BenchWhat::Busy { seconds } => busy(*seconds),
     }
 }
 
@@ -137,6 +212,11 @@ fn run_dem(a: &DemBenchArgs) -> anyhow::Result<()> {
         return write_lammps(&scene, &start, a.cycles, dir);
     }
     let mut world = pool.install(|| scene.driven_world(start, scheme))?;
+    world.fix_width(match a.width {
+        WidthArg::Auto => None,
+        WidthArg::Pool => Some(1),
+        WidthArg::One => Some(0),
+    });
     let steps = (a.cycles * scene.steps_per_cycle()).round().max(1.0) as u64;
     let bar = if tty {
         indicatif::ProgressBar::new(steps)
@@ -146,7 +226,13 @@ fn run_dem(a: &DemBenchArgs) -> anyhow::Result<()> {
     // Progress in ~50 parts, at least 500 steps each: each `run_steps` call is one parallel
     // region between neighbour rebuilds, and a region costs a wake-up of the other threads.
     let chunk = (steps / 50).max(500);
+    let competitors = Competitors::start(a.contend)?;
+    if a.contend > 0 {
+        // Let the competitors reach their loops before the clock starts.
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
     let t0 = std::time::Instant::now();
+    let mut said = t0;
     pool.install(|| -> anyhow::Result<()> {
         let mut done = 0;
         while done < steps {
@@ -154,10 +240,18 @@ fn run_dem(a: &DemBenchArgs) -> anyhow::Result<()> {
             world.run_steps(n)?;
             done += n;
             bar.inc(n);
+            if !tty && said.elapsed().as_secs_f64() >= 30.0 {
+                eprintln!(
+                    "bench dem: {done}/{steps} steps, {:.0} s",
+                    t0.elapsed().as_secs_f64()
+                );
+                said = std::time::Instant::now();
+            }
         }
         Ok(())
     })?;
     let wall = t0.elapsed().as_secs_f64();
+    drop(competitors);
     bar.finish_and_clear();
     report(&world, &scene, threads, steps, wall, a)
 }
@@ -202,6 +296,18 @@ fn report(
         "listed pairs {:.2} per grain, touching at the end {:.2} per grain",
         w.neighbors.len() as f64 / n as f64,
         touching as f64 / n as f64
+    )?;
+    let regions = w.width().regions;
+    writeln!(
+        out,
+        "parallel regions: {} on one thread, {} on the pool{}",
+        regions[0],
+        regions[1],
+        if a.contend > 0 {
+            format!(" ({} busy processes beside)", a.contend)
+        } else {
+            String::new()
+        }
     )?;
     writeln!(
         out,

@@ -1,5 +1,5 @@
 //! `kinkseg simulate`: a DEM scene (built in or a TOML file) prepared into a kinked layer and
-//! run, writing SIMDIR (DESIGN §3); `--resume SIMDIR` continues from its last checkpoint, and
+//! run, writing SIMDIR (docs/file-formats.md); `--resume SIMDIR` continues from its last checkpoint, and
 //! SIGINT/SIGTERM write a checkpoint before exiting.
 
 use std::io::Write;
@@ -22,10 +22,10 @@ use crate::sim_out::{SimFiles, finish_strobe, read_checkpoint};
 #[derive(Debug, Clone, Args)]
 pub struct SimulateArgs {
     /// The scene: a built-in name (see --list) or a TOML file.
-    #[arg(long, required_unless_present_any = ["list", "resume"])]
+    #[arg(long, required_unless_present_any = ["list", "resume", "print_scene"])]
     pub scene: Option<String>,
     /// Output folder.
-    #[arg(long, required_unless_present_any = ["list", "resume"])]
+    #[arg(long, required_unless_present_any = ["list", "resume", "print_scene"])]
     pub out: Option<PathBuf>,
     /// Continue the run in this folder from its last checkpoint.
     #[arg(long, conflicts_with_all = ["scene", "out", "force"])]
@@ -42,6 +42,10 @@ pub struct SimulateArgs {
     /// List the built-in DEM scenes and exit.
     #[arg(long)]
     pub list: bool,
+    /// Print a scene (a built-in name or a file) as a commented template, every key with its
+    /// unit, default and allowed range (docs/scenes.md), and exit.
+    #[arg(long, value_name = "NAME", conflicts_with_all = ["scene", "out", "resume", "list"])]
+    pub print_scene: Option<String>,
 }
 
 /// The command's name in a folder's manifest.
@@ -88,6 +92,21 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             let f = SceneFile::from_toml(s.toml)?;
             println!("{:<16} {}", s.name, f.description);
         }
+        return Ok(());
+    }
+    if let Some(spec) = &args.print_scene {
+        let file = load_scene(spec)?;
+        // Every default filled in, so that the template shows each value a run would use.
+        let resolved = file.resolve()?.file;
+        let title = format!(
+            "scene `{spec}` from kinkseg {}: {}",
+            env!("CARGO_PKG_VERSION"),
+            resolved.description
+        );
+        print!(
+            "{}",
+            kinkseg_sim::scene::template::template(&resolved, &title)
+        );
         return Ok(());
     }
     let pool = rayon::ThreadPoolBuilder::new()
@@ -323,6 +342,9 @@ fn drive(
     let t_start = state.progress.t_start;
     let mut window = (Instant::now(), 0u64);
     let mut rate = 0.0;
+    // Without a terminal (a batch job, a log file) the bar is hidden: a line every 30 s.
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut said = Instant::now();
     files.on_progress = Box::new(move |done, steps| {
         window.1 += steps;
         let dt = window.0.elapsed().as_secs_f64();
@@ -330,13 +352,18 @@ fn drive(
             rate = window.1 as f64 / dt;
             window = (Instant::now(), 0);
         }
-        bar2.set_position((done * 1000.0) as u64);
-        bar2.set_message(format!(
+        let msg = format!(
             "{:.1}/{cycles:.1} T, t = {:.4} s, {:.2e} particle-steps/s",
             done * cycles,
             (t_start + done * cycles * period) * tau,
             rate
-        ));
+        );
+        if !tty && said.elapsed().as_secs_f64() >= 30.0 {
+            eprintln!("simulate: {msg}");
+            said = Instant::now();
+        }
+        bar2.set_position((done * 1000.0) as u64);
+        bar2.set_message(msg);
     });
     let started = Instant::now();
     let steps0 = state.world.steps;

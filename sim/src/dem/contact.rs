@@ -1,4 +1,4 @@
-//! Contact laws (DESIGN §5.2) as pure kernels of named arguments, and their coefficients per
+//! Contact laws (docs/physics.md) as pure kernels of named arguments, and their coefficients per
 //! species pair. Reduced units throughout (σ, m, τ; forces in mg).
 //!
 //! - Normal: linear spring-dashpot, F_n = k_n δ − m_eff γ_n v_n (v_n < 0 approaching), tension
@@ -73,7 +73,7 @@ pub struct Material {
 }
 
 impl Material {
-    /// DESIGN §5.2's defaults with the paper's e(v) rule: t_c = 0.005 τ, μ = 0.5,
+    /// docs/physics.md's defaults with the paper's e(v) rule: t_c = 0.005 τ, μ = 0.5,
     /// k_t = 2/7 k_n, γ_t = γ_n.
     pub const PAPER: Material = Material {
         t_c: 5e-3,
@@ -144,7 +144,7 @@ pub fn restitution_at(impact_speed: f64, rule: &Restitution) -> f64 {
 
 /// The damping rate γ_n (1/τ) that gives restitution `e` to a linear spring of natural angular
 /// frequency `omega0` = √(k_n/m_eff) (1/τ): γ = 2 L ω0/√(π² + L²), L = −ln e. At the e that set
-/// k_n this is DESIGN's −2 ln e/t_c exactly.
+/// k_n this is the design's −2 ln e/t_c exactly.
 pub fn damping_for_restitution(e: f64, omega0: f64) -> f64 {
     let l = -e.ln();
     2.0 * l * omega0 / (std::f64::consts::PI.powi(2) + l * l).sqrt()

@@ -1,5 +1,5 @@
 //! Force evaluation: the per-species-pair coefficient table, the pair interaction kernel, and
-//! the two deterministic parallel schemes (DESIGN §5.2). Reduced units.
+//! the two deterministic parallel schemes (docs/physics.md). Reduced units.
 //!
 //! - [`ForceScheme::HalfList`]: each pair once (half list). Pass 1, parallel over fixed row
 //!   blocks, sums each grain's own row into its force and torque Vecs and writes each entry's

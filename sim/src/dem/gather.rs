@@ -1,4 +1,4 @@
-//! Stage "gather+walls+kick+drift" of the half-list scheme (DESIGN §5.2): each grain takes its
+//! Stage "gather+walls+kick+drift" of the half-list scheme (docs/physics.md): each grain takes its
 //! own row's pair sums (from [`super::forces::pair_pass_half`]), adds its partner shares in
 //! entry order, its wall and plate contacts and gravity, and closes the step with the half
 //! kick v += (dt/2) F/m, ω += (dt/2) T/I. Reduced units.

@@ -1,4 +1,4 @@
-//! The soft-sphere DEM engine (DESIGN §5.2, issue 3), in reduced units (σ, m, τ = √(σ/g)).
+//! The soft-sphere DEM engine (docs/physics.md, issue 3), in reduced units (σ, m, τ = √(σ/g)).
 //!
 //! | module | stage of the physics |
 //! |---|---|
@@ -32,7 +32,7 @@ mod tests;
 pub use contact::{Material, PairCoeffs, Restitution};
 pub use forces::{CoeffTable, ForceScheme};
 pub use state::{Particles, Species};
-pub use world::{Plate, STAGES, StageTimes, World, WorldConfig};
+pub use world::{Plate, STAGES, StageTimes, Width, World, WorldConfig};
 
 /// Errors of the engine; each carries the values that caused it.
 #[derive(Debug, thiserror::Error, PartialEq)]

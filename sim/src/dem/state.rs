@@ -1,7 +1,7 @@
 //! Particle state as plain data: a struct of `Vec`s, one entry per grain (reduced units: σ, m, τ).
 //!
 //! Positions are in the lab frame, z up. `pos.y` is kept in [0, Ly) at every neighbour rebuild
-//! and `image_y` counts the wraps, so the unwrapped y is `pos.y + image_y·Ly` (DESIGN §3's
+//! and `image_y` counts the wraps, so the unwrapped y is `pos.y + image_y·Ly` (docs/file-formats.md's
 //! `y_m` is the unwrapped one).
 
 use nalgebra::Vector3;

@@ -50,6 +50,12 @@ fn bit_identical_for_1_2_3_threads_and_reruns() {
 /// depth 4, compressed start; `steps` steps on `threads`, either through `run_steps` in
 /// stretches of `stretch` or one `step` at a time (`stretch` 0). Returns the digest.
 fn region_run(threads: usize, steps: u64, stretch: u64) -> (u64, u64) {
+    let (d, b, _) = region_run_widths(threads, steps, stretch);
+    (d, b)
+}
+
+/// [`region_run`] with the regions run at each width (one thread, the pool).
+fn region_run_widths(threads: usize, steps: u64, stretch: u64) -> (u64, u64, [u64; 2]) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -77,7 +83,7 @@ fn region_run(threads: usize, steps: u64, stretch: u64) -> (u64, u64) {
             }
         }
         assert_eq!(w.steps, steps);
-        (w.digest(), w.neighbors.builds)
+        (w.digest(), w.neighbors.builds, w.width().regions)
     })
 }
 
@@ -92,8 +98,12 @@ fn parallel_region_gives_the_bits_of_single_steps_for_any_thread_count() {
         "the run must rebuild its list ({builds} builds)"
     );
     for (threads, stretch) in [(2, 700), (3, 700), (2, 37), (1, 700)] {
-        let (d, _) = region_run(threads, 1400, stretch);
+        let (d, _, regions) = region_run_widths(threads, 1400, stretch);
         assert_eq!(d, reference, "{threads} threads, stretches of {stretch}");
+        if threads > 1 && stretch == 700 {
+            // The width policy probes one thread early: both widths ran, in one run.
+            assert!(regions[0] > 0 && regions[1] > 0, "{regions:?}");
+        }
     }
 }
 

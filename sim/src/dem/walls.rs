@@ -1,4 +1,4 @@
-//! The container's walls as contacts of infinite mass (DESIGN §5.2): the plate (a horizontal
+//! The container's walls as contacts of infinite mass (docs/physics.md): the plate (a horizontal
 //! plane at z_p(t) moving with v_p(t), normal +z), and the rigid sidewalls at x = 0 (normal +x)
 //! and x = Lx (normal −x). y is periodic and the top is open. Reduced units.
 //!

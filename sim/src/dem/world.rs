@@ -21,6 +21,8 @@ use crate::units::Scales;
 
 mod team;
 
+pub use team::Width;
+
 /// The bottom of the container.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Plate {
@@ -79,7 +81,7 @@ pub struct WorldConfig {
 }
 
 impl WorldConfig {
-    /// Defaults: dt = t_c/50 for DESIGN's t_c = 0.005 τ, g = 1, skin 0.1 σ, overlap limit
+    /// Defaults: dt = t_c/50 for the design's t_c = 0.005 τ, g = 1, skin 0.1 σ, overlap limit
     /// 5 % σ, half-list scheme, Ly = 10 σ, no sidewalls.
     pub const DEFAULT: WorldConfig = WorldConfig {
         dt: 1e-4,
@@ -154,6 +156,8 @@ pub struct World {
     /// The parallel region's work shares per thread, learned from its threads' busy times
     /// (any shares give the same bits; they only change who computes what).
     balance: team::Balance,
+    /// The width of the next parallel region (one thread or the pool), measured.
+    width: team::Width,
     /// Time (τ).
     pub time: f64,
     /// Steps taken.
@@ -243,6 +247,7 @@ impl World {
             partner: PartnerSlots::default(),
             lookahead: None,
             balance: team::Balance::default(),
+            width: team::Width::default(),
             time: t0,
             steps: 0,
             overlap_now: MaxOverlap::default(),
@@ -519,13 +524,29 @@ impl World {
                 .usable_lookahead()
                 .is_some_and(|l| !exceeds_skin(&self.neighbors, &l.disp));
             if team && ready && n - done > 1 {
-                done += self.run_region(n - done)?;
+                let (threads, most) = self.width.choose(rayon::current_num_threads(), n - done);
+                let t0 = std::time::Instant::now();
+                let steps = self.run_region(most, threads)?;
+                let grains = self.particles.len();
+                self.width.record(steps, grains, t0.elapsed().as_secs_f64());
+                done += steps;
             } else {
                 self.step_inner(done + 1 == n)?;
                 done += 1;
             }
         }
         Ok(())
+    }
+
+    /// How the parallel regions chose their width so far (see [`Width`]).
+    pub fn width(&self) -> &Width {
+        &self.width
+    }
+
+    /// Fixes the parallel regions' width (`Some(0)`: one thread, `Some(1)`: the whole pool) or
+    /// lets it be measured (`None`, the default). Results do not depend on it; speed does.
+    pub fn fix_width(&mut self, fixed: Option<usize>) {
+        self.width.fixed = fixed.map(|w| w.min(1));
     }
 
     /// Total energy (mgσ): kinetic + gravitational (m g z) + elastic in contacts.

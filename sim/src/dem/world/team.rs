@@ -201,6 +201,129 @@ impl Balance {
     }
 }
 
+/// Steps of a probe region: the width not in use is measured on this many steps only, so a
+/// probe of all threads on a busy machine (where a descheduled thread stalls the others at
+/// every barrier) costs little.
+const PROBE_STEPS: u64 = 48;
+/// Regions between probes: from this many after a probe that changed the width ...
+const PROBE_EVERY_MIN: u32 = 8;
+/// ... doubling after each probe that confirmed it, up to this many.
+const PROBE_EVERY_MAX: u32 = 128;
+
+/// How much faster the width not in use must have measured to be taken: a margin against
+/// the noise of single regions (a region that met an interrupt, a short one), far below the
+/// gains it decides between (1.7x for the pool on two idle cores, several x for one thread
+/// when another process holds a core).
+const SWITCH_MARGIN: f64 = 1.25;
+/// Steps at which a region's rate weighs as much as everything measured before it.
+const RATE_MEMORY_STEPS: f64 = 256.0;
+
+/// Which width the next region runs at: one thread or the whole pool. A region's result does
+/// not depend on it (tested), so the choice is free to follow the machine: the measured
+/// grain-steps per second of each width (a running average weighted by region length) decide,
+/// with a margin ([`SWITCH_MARGIN`]), and the width not in use is probed now and then on a
+/// short region. On an idle machine the pool wins and stays (a 48-step probe of one thread
+/// every 128 regions costs well under 1 %); when another process takes a core, the spin
+/// barriers make the pool slower than one thread (6.6x on two cores with one busy process,
+/// before this), one thread wins, and the pool is probed again so that it is taken back when
+/// the machine is free.
+#[derive(Debug, Clone)]
+pub struct Width {
+    /// A width fixed by the user (0: one thread, 1: the pool), or `None` to measure.
+    pub fixed: Option<usize>,
+    /// Grain-steps per second of [one thread, the pool], if measured.
+    rate: [Option<f64>; 2],
+    /// The width in use (0: one thread, 1: the pool).
+    current: usize,
+    /// Regions since the last probe.
+    since_probe: u32,
+    /// Regions between probes now.
+    probe_every: u32,
+    /// The width of the region in flight, and whether it is a probe.
+    pending: Option<(usize, bool)>,
+    /// Regions run at each width (for reports and tests).
+    pub regions: [u64; 2],
+}
+
+impl Default for Width {
+    fn default() -> Self {
+        Self {
+            fixed: None,
+            rate: [None, None],
+            current: 1,
+            since_probe: 0,
+            probe_every: PROBE_EVERY_MIN,
+            pending: None,
+            regions: [0, 0],
+        }
+    }
+}
+
+impl Width {
+    /// The width to use after a measurement: the other one only if it measured faster by the
+    /// margin.
+    fn decide(&mut self) {
+        let (c, o) = (self.current, 1 - self.current);
+        if let (Some(rc), Some(ro)) = (self.rate[c], self.rate[o])
+            && ro > SWITCH_MARGIN * rc
+        {
+            self.current = o;
+        }
+    }
+
+    /// The next region's threads (1 or `pool`) and its most steps, given `left` steps to go.
+    pub fn choose(&mut self, pool: usize, left: u64) -> (usize, u64) {
+        let (width, probe) = match self.rate {
+            _ if self.fixed.is_some() => (self.fixed.unwrap_or(1), false),
+            [_, None] => (1, false),
+            [None, Some(_)] if self.since_probe < PROBE_EVERY_MIN => (1, false),
+            [None, Some(_)] => (0, true),
+            _ if self.since_probe >= self.probe_every => (1 - self.current, true),
+            _ => (self.current, false),
+        };
+        self.pending = Some((width, probe));
+        let threads = if width == 0 { 1 } else { pool };
+        (threads, if probe { left.min(PROBE_STEPS) } else { left })
+    }
+
+    /// Records the region just run: `steps` steps of `grains` grains in `seconds`.
+    pub fn record(&mut self, steps: u64, grains: usize, seconds: f64) {
+        let Some((width, probe)) = self.pending.take() else {
+            return;
+        };
+        self.regions[width] += 1;
+        let grain_steps = steps as f64 * grains as f64;
+        if !(seconds > 0.0 && grain_steps > 0.0) {
+            return;
+        }
+        // The pool's first region pays for waking its threads and runs on equal shares before
+        // [`Balance`] has learned any: it measures nothing about the machine.
+        if width == 1 && self.regions[1] == 1 && !probe {
+            return;
+        }
+        let before = self.current;
+        let r = grain_steps / seconds;
+        // A long region weighs more than a short one; a probe's width was last measured long
+        // ago, under another load, so its figure replaces the old one.
+        let w = steps as f64 / (steps as f64 + RATE_MEMORY_STEPS);
+        self.rate[width] = Some(match self.rate[width] {
+            Some(old) if !probe => old + w * (r - old),
+            _ => r,
+        });
+        self.decide();
+        if probe {
+            self.since_probe = 0;
+            self.probe_every = if self.current != before {
+                PROBE_EVERY_MIN
+            } else {
+                (2 * self.probe_every).min(PROBE_EVERY_MAX)
+            };
+        } else {
+            self.since_probe += 1;
+        }
+    }
+}
+
 /// How a region ended, as thread 0 saw it (every thread sees the same).
 #[derive(Debug, Clone, Copy)]
 struct RegionEnd {
@@ -217,8 +340,13 @@ impl World {
     /// early after a step whose displacements call for a neighbour rebuild (the next
     /// [`World::step`] does it) or that failed a guard. Needs the look-ahead; returns the steps
     /// run.
-    pub(super) fn run_region(&mut self, max_steps: u64) -> Result<u64, DemError> {
-        let threads = rayon::current_num_threads();
+    pub(super) fn run_region(&mut self, max_steps: u64, threads: usize) -> Result<u64, DemError> {
+        // One thread, or the whole pool (the tasks are cut for every pool thread).
+        let threads = if threads <= 1 {
+            1
+        } else {
+            rayon::current_num_threads()
+        };
         let dt = self.config.dt;
         let n = self.particles.len();
         let limit = self.config.overlap_limit;
@@ -234,7 +362,9 @@ impl World {
         let force = PhaseShared::new(&mut p.force[..]);
         let torque = PhaseShared::new(&mut p.torque[..]);
         let partner = &self.partner;
-        let (rows, grains) = {
+        let (rows, grains) = if threads == 1 {
+            cuts(view.start, &[1.0], &[1.0])
+        } else {
             let (pair, gather) = self.balance.shares(threads);
             cuts(view.start, pair, gather)
         };
@@ -265,8 +395,7 @@ impl World {
         // step s + 1 while another still reads step s.
         let found: [Vec<Mutex<Found>>; 2] =
             std::array::from_fn(|_| (0..threads).map(|_| Mutex::new(Found::default())).collect());
-        let ends = rayon::broadcast(|ctx| {
-            let k = ctx.index();
+        let body = |k: usize| {
             let (r, g, (hist, active), (wh, wa, x, v), w) = tasks[k]
                 .lock()
                 .expect("only this thread locks its task")
@@ -381,12 +510,19 @@ impl World {
                 }
             }
             (end, busy)
-        });
+        };
+        // One thread: the same body on this thread, no other woken (the narrow width that
+        // [`Width`] picks when the machine is busy).
+        let ends = if threads == 1 {
+            vec![body(0)]
+        } else {
+            rayon::broadcast(|ctx| body(ctx.index()))
+        };
         let end = ends
             .first()
             .and_then(|e| e.0)
             .expect("a region runs at least one step");
-        if end.steps >= LEARN_STEPS {
+        if end.steps >= LEARN_STEPS && threads > 1 {
             let busy: Vec<(f64, f64)> = ends.iter().map(|e| e.1).collect();
             self.balance.learn(&busy);
         }
@@ -443,6 +579,53 @@ fn cuts(start: &[u32], pair: &[f64], gather: &[f64]) -> (Vec<Range<usize>>, Vec<
 
 #[cfg(test)]
 mod tests {
+    use super::Width;
+
+    /// Runs `regions` regions of the policy on a machine where one thread does `one` and the
+    /// pool `pool` grain-steps per second; returns the regions at each width.
+    fn drive(w: &mut Width, regions: usize, one: f64, pool: f64) -> [u64; 2] {
+        let before = w.regions;
+        for _ in 0..regions {
+            let (threads, steps) = w.choose(2, 1000);
+            let rate = if threads == 1 { one } else { pool };
+            w.record(steps, 1000, steps as f64 * 1000.0 / rate);
+        }
+        [w.regions[0] - before[0], w.regions[1] - before[1]]
+    }
+
+    #[test]
+    fn width_is_not_thrown_off_the_pool_by_single_slow_regions() {
+        // Idle, but every 7th pool region meets a hiccup (an interrupt, a page fault storm)
+        // and runs at an eighth of its speed: the pool must keep nearly every region.
+        let mut w = Width::default();
+        let mut k = 0u64;
+        for _ in 0..1000 {
+            let (threads, steps) = w.choose(2, 300);
+            k += 1;
+            let rate = match threads {
+                1 => 1.0e7,
+                _ if k % 7 == 0 => 0.2e7,
+                _ => 1.7e7,
+            };
+            w.record(steps, 1000, steps as f64 * 1000.0 / rate);
+        }
+        assert!(w.regions[0] <= 25, "{:?}", w.regions);
+    }
+
+    #[test]
+    fn width_keeps_the_pool_when_idle_takes_one_thread_when_busy_and_returns() {
+        let mut w = Width::default();
+        // Idle two cores: the pool (1.8x) wins; one thread only in probes, ever rarer.
+        let idle = drive(&mut w, 1000, 1.0e7, 1.8e7);
+        assert!(idle[0] <= 20 && idle[1] >= 980, "{idle:?}");
+        // Another process takes a core: the pool stalls at its barriers (6.6x slower).
+        let busy = drive(&mut w, 1000, 1.0e7, 0.15e7);
+        assert!(busy[1] <= 20, "{busy:?}");
+        // Free again: the pool is taken back within a few probes.
+        let back = drive(&mut w, 300, 1.0e7, 1.8e7);
+        assert!(back[1] >= 300 - 70, "{back:?}");
+    }
+
     use super::*;
 
     #[test]
