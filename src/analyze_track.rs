@@ -43,30 +43,63 @@ fn num(t: &toml::Table, k: &str) -> Option<f64> {
         .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
 }
 
-/// Reads `dir/camera.toml` (if any) and applies the flags over it; names every missing value.
+/// Reads `dir/camera.toml` (if any) and applies the flags over it; names every missing value
+/// in one message. The frame height (for the kink length) falls back to `track.toml`'s
+/// `height_px`, which the tracker always writes.
 pub fn calibration(
     dir: &Path,
     args: &AnalyzeArgs,
     tracks_size_px: f64,
 ) -> anyhow::Result<Calibration> {
-    let path = dir.join("camera.toml");
-    let cam: toml::Table = match std::fs::read_to_string(&path) {
-        Ok(text) => toml::from_str(&text).with_context(|| format!("{}", path.display()))?,
-        Err(_) => toml::Table::new(),
-    };
-    let pick = |flag: Option<f64>, key: &str, name: &str| -> anyhow::Result<f64> {
-        let v = flag.or_else(|| num(&cam, key)).with_context(|| {
-            format!(
-                "{}: no `{key}` (no camera.toml here, or it lacks the key): give --{name}",
-                dir.display()
-            )
-        })?;
-        if !(v.is_finite() && v > 0.0) {
-            bail!("{key} = {v}: must be a positive number");
+    let read = |name: &str| -> anyhow::Result<toml::Table> {
+        let path = dir.join(name);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => toml::from_str(&text).with_context(|| format!("{}", path.display())),
+            Err(_) => Ok(toml::Table::new()),
         }
-        Ok(v)
+    };
+    let cam = read("camera.toml")?;
+    let track = read("track.toml")?;
+    let mut missing: Vec<String> = Vec::new();
+    let mut pick = |flag: Option<f64>, key: &str, name: &str| -> anyhow::Result<f64> {
+        match flag.or_else(|| num(&cam, key)) {
+            Some(v) if v.is_finite() && v > 0.0 => Ok(v),
+            Some(v) => bail!("{key} = {v}: must be a positive number (--{name})"),
+            None => {
+                missing.push(format!("`{key}` (--{name})"));
+                Ok(f64::NAN)
+            }
+        }
     };
     let m_per_px = pick(args.m_per_px, "m_per_px", "m-per-px")?;
+    let frame_interval_s = pick(
+        args.frame_interval_s,
+        "frame_interval_s",
+        "frame-interval-s",
+    )?;
+    let drive_frequency_hz = pick(args.drive_freq_hz, "drive_frequency_hz", "drive-freq-hz")?;
+    let layer_depth_m = pick(args.layer_depth_m, "layer_depth_m", "layer-depth-m")?;
+    let height_px = num(&cam, "height_px").or_else(|| num(&track, "height_px"));
+    if args.kink_length_m.is_none() && height_px.is_none() {
+        missing.push("`height_px` for the kink length (--kink-length-m)".into());
+    }
+    let large_given = args
+        .large_diameter_m
+        .or_else(|| num(&cam, "large_diameter_m").filter(|v| *v > 0.0));
+    if large_given.is_none() && !(tracks_size_px.is_finite() && tracks_size_px > 0.0) {
+        missing.push("`large_diameter_m` (--large-diameter-m)".into());
+    }
+    if !missing.is_empty() {
+        bail!(
+            "{}: the calibration lacks {} value{}: {} (no camera.toml here, or it lacks the key{}): give the flag{}",
+            dir.display(),
+            missing.len(),
+            if missing.len() == 1 { "" } else { "s" },
+            missing.join(", "),
+            if missing.len() == 1 { "" } else { "s" },
+            if missing.len() == 1 { "" } else { "s" }
+        );
+    }
     let origin_m = cam
         .get("origin_m")
         .and_then(|v| v.as_array())
@@ -75,44 +108,29 @@ pub fn calibration(
             [f(0), f(1)]
         })
         .unwrap_or([0.0, 0.0]);
-    let height_px = num(&cam, "height_px");
     // The large diameter: the flag, camera.toml, or twice the tracker's mean size (its radius
     // of gyration is about a disk radius / √2: a rough estimate, said so).
-    let large_diameter_m = match args
-        .large_diameter_m
-        .or_else(|| num(&cam, "large_diameter_m").filter(|v| *v > 0.0))
-    {
+    let large_diameter_m = match large_given {
         Some(v) => v,
-        None if tracks_size_px.is_finite() && tracks_size_px > 0.0 => {
+        None => {
             let d = 2.0 * std::f64::consts::SQRT_2 * tracks_size_px * m_per_px;
             eprintln!(
                 "analyze: no large_diameter_m in camera.toml: using 2√2 × the mean feature size = {d:.3e} m (give --large-diameter-m)"
             );
             d
         }
-        None => bail!(
-            "{}: no large_diameter_m: give --large-diameter-m",
-            dir.display()
-        ),
     };
     let height_m = match (args.kink_length_m, height_px) {
         (Some(l), _) => l,
         (None, Some(h)) => h * m_per_px,
-        (None, None) => bail!(
-            "{}: no height_px in camera.toml to give the kink length: give --kink-length-m",
-            dir.display()
-        ),
+        (None, None) => unreachable!("named as missing above"),
     };
     Ok(Calibration {
         m_per_px,
         origin_m,
-        frame_interval_s: pick(
-            args.frame_interval_s,
-            "frame_interval_s",
-            "frame-interval-s",
-        )?,
-        drive_frequency_hz: pick(args.drive_freq_hz, "drive_frequency_hz", "drive-freq-hz")?,
-        layer_depth_m: pick(args.layer_depth_m, "layer_depth_m", "layer-depth-m")?,
+        frame_interval_s,
+        drive_frequency_hz,
+        layer_depth_m,
         large_diameter_m,
         height_m,
         periodic_y: cam

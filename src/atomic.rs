@@ -1,4 +1,4 @@
-//! Outputs are written to a temporary name in the same folder and renamed (DESIGN §3), so an
+//! Outputs are written to a temporary name in the same folder and renamed (docs/file-formats.md), so an
 //! interrupted run never leaves a half file under a final name.
 
 use std::fs::File;

@@ -12,13 +12,13 @@ pub struct Cli {
     pub command: Command,
 }
 
-/// The subcommands (DESIGN §4).
+/// The subcommands (README.md, "Commands").
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Write plate-drive files (WAV, CSV, Keysight .arb) from f and one of A, a_max, V_max,
     /// with a Δφ(t) program.
     Drive(crate::drive_cmd::DriveArgs),
-    /// Run the DEM's known-answer physics checks and print them as a table (DESIGN §6).
+    /// Run the DEM's known-answer physics checks and print them as a table (docs/engine.md, "Validation").
     Validate(crate::validate_cmd::ValidateArgs),
     /// Throughput on fixed scenes; the last line is machine-readable.
     Bench(crate::bench_cmd::BenchArgs),

@@ -57,7 +57,7 @@ pub const GRAIN_NOISE_SIZE_PX: &str = "2";
 pub const GRAIN_MINMASS: &str = "5500";
 
 /// Periods of the f/2 demodulation behind each frame's kink line (measured on the demo's
-/// frames: 8, 12, 16, 24, 32 periods gave 6.1, 5.1, 5.0, 5.5, 5.3 px RMS; see README).
+/// frames: 8, 12, 16, 24, 32 periods gave 6.1, 5.1, 5.0, 5.5, 5.3 px RMS; see docs/tracking.md).
 pub const KINK_PERIODS: &str = "16";
 
 fn step(words: &[&str]) -> anyhow::Result<()> {

@@ -1,6 +1,6 @@
 //! The drive-file writers: WAV (sound cards, DAQ players), CSV (every vendor's point-list
 //! import, pandas), Keysight/Agilent 33500 `.arb` (arbitrary waveform generators), and the
-//! `<stem>.toml` sidecar that says what a file holds (DESIGN §3). Each writes atomically.
+//! `<stem>.toml` sidecar that says what a file holds (docs/file-formats.md). Each writes atomically.
 
 use std::f64::consts::PI;
 use std::io::Write;
@@ -313,7 +313,7 @@ pub fn write_arb(
     })
 }
 
-/// The `<stem>.toml` beside each drive file (DESIGN §3 keys first, then the details of the file).
+/// The `<stem>.toml` beside each drive file (docs/file-formats.md keys first, then the details of the file).
 #[derive(Debug, Clone, Serialize)]
 pub struct Sidecar {
     /// Displacement amplitude A of the fundamental (m).

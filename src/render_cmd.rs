@@ -2,7 +2,7 @@
 //! in or a TOML file) or, once `kinkseg simulate` writes one, a DEM run's strobe snapshots.
 //!
 //! Writes `FRAMES/frame_NNNNN.png|tif` (or one `frames.tif` stack), `truth_particles.csv`,
-//! `truth_kinks.csv`, `camera.toml` (DESIGN §3) and `scene.toml` (the resolved scene).
+//! `truth_kinks.csv`, `camera.toml` (docs/file-formats.md) and `scene.toml` (the resolved scene).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -55,7 +55,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Let the surface cast shadows under the low light (slower; off by default: it does not
-    /// raise the contrast of the two f/2 domains, see README).
+    /// raise the contrast of the two f/2 domains, see docs/rendering.md).
     #[arg(long)]
     pub cast_shadows: bool,
     /// Replace frames already in --out.
@@ -63,7 +63,7 @@ pub struct RenderArgs {
     pub force: bool,
 }
 
-/// `camera.toml` (DESIGN §3), plus the frame size and the scale in σ.
+/// `camera.toml` (docs/file-formats.md), plus the frame size and the scale in σ.
 #[derive(Debug, Serialize)]
 struct CameraToml {
     m_per_px: f64,

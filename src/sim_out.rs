@@ -1,4 +1,4 @@
-//! The files of a simulation folder (DESIGN §3): `series.csv`, `kinks.csv`, `strobe.parquet`
+//! The files of a simulation folder (docs/file-formats.md): `series.csv`, `kinks.csv`, `strobe.parquet`
 //! (spooled as fixed-size binary rows while the run goes, converted at the end), and
 //! `checkpoint.bin`, which records the sim's state and how long each output was, so that a
 //! resume cuts every file back to that point and continues bit-identically.

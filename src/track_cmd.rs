@@ -1,6 +1,6 @@
 //! `kinkseg track INPUT --out TRACKDIR`: frames (folder, glob, multi-page TIFF, video, .cine)
 //! → `features.csv`, `tracks.csv`, `kinks.csv` (or Parquet), `track.toml` with every parameter
-//! used, a copy of the input's `camera.toml`, and an optional overlay PNG (DESIGN §3). The
+//! used, a copy of the input's `camera.toml`, and an optional overlay PNG (docs/file-formats.md). The
 //! work is [`kinkseg_tracking::pipeline::track`]; this module parses, reports and writes.
 //! Units: px and frames (calibration stays in camera.toml, applied in analysis).
 

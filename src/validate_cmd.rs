@@ -1,4 +1,4 @@
-//! `kinkseg validate`: runs the DEM's known-answer checks ([`kinkseg_sim::validate`], DESIGN §6)
+//! `kinkseg validate`: runs the DEM's known-answer checks ([`kinkseg_sim::validate`], docs/engine.md, "Validation")
 //! and prints them as a table (check, expected, measured, tolerance, pass). Exit code 1 if any
 //! check fails. `--quick` runs a subset in well under a minute.
 

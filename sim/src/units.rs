@@ -1,7 +1,7 @@
 //! Reduced units of the DEM and the one type that converts them to and from SI.
 //!
 //! Inside the DEM every quantity is reduced: length in σ (the small grains' diameter), mass in m
-//! (a small grain's mass), time in τ = √(σ/g), so that g = 1 (DESIGN §2). Velocities are then in
+//! (a small grain's mass), time in τ = √(σ/g), so that g = 1 (docs/physics.md, "Conventions"). Velocities are then in
 //! √(gσ), accelerations in g, forces in mg, stiffnesses in mg/σ. Kernels never convert; only
 //! the boundaries (scenes, drive, output) call [`Scales`].
 
@@ -88,7 +88,7 @@ mod tests {
 
     #[test]
     fn design_numbers_for_165_um() {
-        // DESIGN §5.2: σ = 165 µm gives τ = 4.101 ms and √(gσ) = 4.023 cm/s.
+        // docs/physics.md: σ = 165 µm gives τ = 4.101 ms and √(gσ) = 4.023 cm/s.
         let s = Scales::from_grain(165e-6, 8300.0);
         assert_relative_eq!(s.tau_s(), 4.1019e-3, max_relative = 1e-4);
         assert_relative_eq!(s.velocity_m_s(), 0.040225, max_relative = 1e-4);

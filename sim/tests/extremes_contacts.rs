@@ -2,7 +2,7 @@
 //! e = 1 box of `validate::energy`), friction μ = 0 and μ = 2 against Walton's theory, and the
 //! paper's impurity range (diameter ratio 1.12–11.8, density ratio 0.14–1.4, mass ratio up to
 //! 2500) with per-pair coefficients. Each case is compared with an analytic value; the
-//! tolerances are those of DESIGN §6 or are argued where they are set. Reduced units (σ, m, τ).
+//! tolerances are those of docs/engine.md, "Validation" or are argued where they are set. Reduced units (σ, m, τ).
 //!
 //! Harnesses: `kinkseg_sim::validate::{collisions, energy}` (the code `kinkseg validate` runs).
 
@@ -20,7 +20,7 @@ fn constant(e: f64, mu: f64) -> Material {
 }
 
 /// e = 0.05, the most dissipative grains a scene may ask for in practice: a head-on pair (at
-/// 0.1, 1 and 5 √(gσ)) and a grain on the plate give e and t_c within DESIGN §6's tolerances
+/// 0.1, 1 and 5 √(gσ)) and a grain on the plate give e and t_c within docs/engine.md, "Validation"'s tolerances
 /// (e 1.5 % at dt = t_c/50, 0.6 % at t_c/100; t_c 1 %). The linear spring-dashpot gives e
 /// exactly in continuous time; the discrete one errs most at the contact's end, where the
 /// dashpot's tension −m_eff γ_n v_n acts for the whole last step (γ_n dt = −2 ln 0.05/50 =
@@ -86,7 +86,7 @@ fn restitution_0_05_closed_box_only_loses_energy_and_comes_to_rest() {
 
 /// μ = 0: smooth spheres. Walton's rule with μ = 0 gives β = min(β0, −1) = −1, g_t' = g_t: no
 /// tangential impulse at any ψ = g_t/g_n, so no change in v_t and no spin, exactly (no
-/// tangential force is ever computed), and the normal e is the head-on one (DESIGN §6's 1.5 %).
+/// tangential force is ever computed), and the normal e is the head-on one (docs/engine.md, "Validation"'s 1.5 %).
 #[test]
 fn friction_0_oblique_impact_keeps_the_tangential_velocity() {
     let m = constant(0.7, 0.0);
@@ -102,10 +102,10 @@ fn friction_0_oblique_impact_keeps_the_tangential_velocity() {
 /// μ = 2, e = 0.7, q = 2/5: Walton's rule slides only for ψ > μ(1+e)(1+1/q)/(1+β0) = 8.8 and
 /// below sticks with the constant β = β0 = 0.35. The soft model at μ = 2 for ψ ≤ 2: the
 /// impulse ratio |J_t|/J_n stays below μ, and β is within 2 % of β0 (the calibration γ_t = γ_n
-/// of DESIGN §5.2) and the same at every ψ within 1 % (the tangential law is linear in g_t
+/// of docs/physics.md) and the same at every ψ within 1 % (the tangential law is linear in g_t
 /// until the cap bites; it does only in the last instants of the contact, where F_n → 0),
 /// where at μ = 0.5 the same impact at ψ = 1 already slides in part (β 0.29). Sliding regime
-/// (ψ = 20, well past 8.8): Δv_t = μ(1+e)v_n and Δω = (5/2)μ(1+e)v_n/a within DESIGN §6's 2 %.
+/// (ψ = 20, well past 8.8): Δv_t = μ(1+e)v_n and Δω = (5/2)μ(1+e)v_n/a within docs/engine.md, "Validation"'s 2 %.
 #[test]
 fn friction_2_sticks_at_small_psi_and_slides_at_large() {
     let m = constant(0.7, 2.0);
@@ -148,11 +148,11 @@ fn friction_2_sticks_at_small_psi_and_slides_at_large() {
     );
 }
 
-/// The paper's impurity range (DESIGN §5.3): trapping seen for diameter ratios 1.12 to 11.8,
+/// The paper's impurity range (docs/physics.md, "The paper's setups"): trapping seen for diameter ratios 1.12 to 11.8,
 /// density ratios 0.14 to 1.4, mass ratios up to 2500. Its four corners and the heaviest
 /// (d = 11.8, mass 2500: density 1.52) against a small grain, each other and the plate: per-pair
 /// coefficients (m_eff in k_n) give the same e = 0.7 and t_c for every pair, so dt = t_c/50
-/// resolves the fastest contact. DESIGN §6's tolerances (e 1.5 %, t_c 1 %).
+/// resolves the fastest contact. docs/engine.md, "Validation"'s tolerances (e 1.5 %, t_c 1 %).
 #[test]
 fn impurity_range_gives_the_same_e_and_t_c_for_every_pair() {
     let m = constant(0.7, 0.5);
@@ -203,7 +203,7 @@ seed = false
 /// The scene side of the range: a grain of 11.8 σ (1.947 mm) at density ratio 1.52 (mass
 /// 2500 m) resolves with every pair's t_c equal (ω0² the same in the whole coefficient table)
 /// and dt = t_c/50; Ly below 3 × (11.8 σ + the skin) = 35.7 σ is refused naming `layer.ly_m`
-/// (DESIGN §5.2: ≥ 3 large diameters; the engine's cell list needs the skin too).
+/// (docs/physics.md: ≥ 3 large diameters; the engine's cell list needs the skin too).
 #[test]
 fn impurity_scene_resolves_and_enforces_ly() {
     let sigma = 165e-6;

@@ -230,7 +230,7 @@ fn forced_head_on(material: Material, dt: f64, force_dt: bool) -> Result<f64, De
 /// the engine refuses dt > t_c/10 ([`DemError::TimeStepTooLarge`], which says to lower dt or
 /// force it) unless `force_dt` is set. Forced to dt = t_c/8 it runs, and e = 0.7 comes out
 /// within 10 %: at 8 steps a contact the dashpot and the contact's end are sampled coarsely
-/// (the error DESIGN §6 keeps under 1.5 % with 50 steps); the refusal exists to stop that
+/// (the error docs/engine.md, "Validation" keeps under 1.5 % with 50 steps); the refusal exists to stop that
 /// unless asked for.
 #[test]
 fn dt_above_t_c_over_10_is_refused_unless_forced() {

@@ -126,7 +126,7 @@ impl Default for SweepOutput {
     }
 }
 
-/// A sweep file as written (SI; see the README's sweep section).
+/// A sweep file as written (SI; see docs/sweeps.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepFile {

@@ -44,7 +44,7 @@ pub struct SweepArgs {
     /// `gather DIR` or `run-point DIR INDEX` (without one: run the sweep file).
     #[command(subcommand)]
     pub action: Option<SweepAction>,
-    /// The sweep file (TOML; see the README's sweep section).
+    /// The sweep file (TOML; see docs/sweeps.md).
     #[arg(required = true)]
     pub sweep: Option<PathBuf>,
     /// The sweep folder (created; a rerun with the same sweep resumes it).

@@ -1,5 +1,5 @@
 //! A study's table: named columns with units, rows of numbers or words, written as CSV (for
-//! pandas) and Markdown (for the README) side by side, atomically; and the plot of error
+//! pandas) and Markdown (for docs/tradeoff.md) side by side, atomically; and the plot of error
 //! against cost that every study draws.
 
 use std::io::Write as _;

@@ -4,6 +4,7 @@
 mod common;
 mod data_loss;
 mod dem;
+mod docs;
 mod drive;
 mod extremes_drive;
 mod extremes_sim;

@@ -1,7 +1,7 @@
 //! `kinkseg tradeoff dem --quick` and `kinkseg tradeoff fidelity --quick` end to end: the files,
 //! the columns, and that the reference row has zero error against itself (a study whose
 //! reference row does not is comparing the wrong rows). The full studies are documented
-//! commands (README, "Speed against accuracy"), not tests.
+//! commands (docs/tradeoff.md), not tests.
 
 use crate::common::{kinkseg, scratch, text};
 

@@ -86,7 +86,7 @@ fn tradeoff_track_quick_writes_the_table_and_the_bound_holds() {
         );
         assert!(num(noisy, &head, "locate_fps") > 0.0);
     }
-    // The layer's texture, not the noise, limits the error (README): more noise may not raise
+    // The layer's texture, not the noise, limits the error (docs/tradeoff.md): more noise may not raise
     // it, but the fit must stay far above the bound and find every isolated grain.
     let fit: Vec<&Vec<String>> = rows.iter().filter(|r| r[mi] == "fit").collect();
     assert!(num(fit[1], &head, "recall") > 0.9);

@@ -1,7 +1,7 @@
 //! One grey frame in memory, and the `A:B[:STEP]` frame selection.
 //!
 //! Pixels are kept as raw counts (8-, 12- or 16-bit values stored exactly in `f32`), row-major,
-//! x = column, y = row pointing down, origin at the centre of pixel (0, 0) (DESIGN §2).
+//! x = column, y = row pointing down, origin at the centre of pixel (0, 0) (docs/physics.md, "Conventions").
 //! Frame numbers are positions in the sorted input (0, 1, …), never parsed from file names.
 
 use crate::error::{Result, TrackError};

@@ -1,7 +1,7 @@
 //! kinkseg-tracking: grains and kink lines from frames of a vibrated granular layer, in pixels
 //! and frames only (calibration is applied in analysis, from `camera.toml`).
 //!
-//! Pixel convention (DESIGN §2): x = column, y = row pointing down, origin at the centre of
+//! Pixel convention (docs/physics.md, "Conventions"): x = column, y = row pointing down, origin at the centre of
 //! pixel (0, 0). Frames are numbered 0, 1, … in input order.
 //!
 //! | module | stage |
@@ -40,7 +40,7 @@
 //! 2 × 2 binned pixels for grains of 10 px and more, the robust fit in f32 over 8 lanes
 //! ([`locate::disk_fit`]); the two are now about equal shares of locate. Measured against
 //! trackpy 0.7 (numba) on the same frames, locate + link is about 6× faster, not the 10× the
-//! issue targets (README has the table and the command).
+//! issue targets (docs/benchmarks.md has the table and the command).
 
 // Numerical kernels index several arrays in step; index loops read clearer there.
 #![allow(clippy::needless_range_loop)]

@@ -6,7 +6,7 @@
 //! large dark grains drawn as PSF-blurred disks (coverage ½ erfc((ρ − R)/(√2 s)), symmetric
 //! about the true centre, so the truth is exact to sub-pixel), each optionally with a bright
 //! off-centre highlight (a glass sphere's reflection), then Gaussian noise, rounding and
-//! clipping to the bit depth. Pixel convention as the tracker's (DESIGN §2).
+//! clipping to the bit depth. Pixel convention as the tracker's (docs/physics.md, "Conventions").
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,6 +1,6 @@
 //! The plate waveform, as pure functions of time (SI: s → m, m/s, m/s²).
 //!
-//! z(t) = A sin(2πft) + r·A sin(θ(t)), θ(t) = πft + Δφ(t)   (the paper, DESIGN §5.3)
+//! z(t) = A sin(2πft) + r·A sin(θ(t)), θ(t) = πft + Δφ(t)   (the paper, docs/physics.md, "The paper's setups")
 //!
 //! v and a are exact, including the dΔφ/dt and d²Δφ/dt² terms:
 //! v = 2πfA cos(2πft) + rA (πf + Δφ') cos θ,
@@ -259,7 +259,7 @@ impl PlateDrive {
 
     /// Jumps of the program that move z at once, as (instant s, size of the jump in z in m).
     /// Zero-size jumps (placed where z stays continuous) are left out; the simulation refuses the
-    /// rest (DESIGN §4).
+    /// rest (docs/drive.md).
     pub fn unplaced_jumps(&self) -> Vec<(f64, f64)> {
         let Some((t0, before, after)) = self.dphi.jump() else {
             return Vec::new();

@@ -2,7 +2,7 @@
 //! time (s → rad), with exact first and second derivatives.
 //!
 //! One grammar serves the CLI (`kinkseg drive --dphi`) and the `dphi` key of a scene, so the lab
-//! shaker and the simulated plate obey one program (DESIGN §4):
+//! shaker and the simulated plate obey one program (docs/drive.md):
 //!
 //! | program | Δφ(t) |
 //! |---|---|

@@ -20,7 +20,7 @@ fn strength_conversions() {
     assert_relative_eq!(d.gamma(), 5.0, max_relative = 1e-14);
     let a = 5.0 * STANDARD_GRAVITY / (2.0 * PI * 92.0f64).powi(2);
     assert_relative_eq!(d.amplitude_m, a, max_relative = 1e-14);
-    // V_max at 5 g, 92 Hz: 0.0848 m/s (DESIGN §5.3).
+    // V_max at 5 g, 92 Hz: 0.0848 m/s (docs/physics.md, "The paper's setups").
     assert_relative_eq!(d.v_max_m_s(), 0.0848, epsilon = 5e-5);
     let v = Strength::VMaxMS(d.v_max_m_s()).amplitude_m(92.0).unwrap();
     assert_relative_eq!(v, a, max_relative = 1e-14);

@@ -1,4 +1,4 @@
-//! The camera: an orthographic top view looking down −z (DESIGN §2).
+//! The camera: an orthographic top view looking down −z (docs/physics.md, "Conventions").
 //!
 //! column = (x − x0) / m_per_px, row = (y − y0) / m_per_px, with (x0, y0) = `origin_m` the
 //! centre of pixel (0, 0). Positions in m (SI: the renderer sits at the boundary between the

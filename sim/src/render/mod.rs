@@ -1,5 +1,5 @@
 //! The renderer: synthetic top-view camera frames of a granular layer with exact ground truth
-//! (DESIGN §2 for the pixel convention, §3 for the files).
+//! (docs/physics.md, "Conventions" for the pixel convention, §3 for the files).
 //!
 //! Stages of one frame:
 //! 1. [`raster::draw`]: depth buffer of the small grains (supersampled), shading by a low light
@@ -56,7 +56,7 @@ pub struct TruthGrain {
     pub species: usize,
 }
 
-/// The least visible fraction of a disk for a grain to count as seen (DESIGN §3: half).
+/// The least visible fraction of a disk for a grain to count as seen (docs/file-formats.md: half).
 pub const MIN_VISIBLE: f64 = 0.5;
 
 /// One rendered frame and its truth.

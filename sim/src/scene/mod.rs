@@ -8,6 +8,8 @@
 //! with the drive, species and coefficient table the engine takes).
 
 pub mod prepare;
+pub mod reference;
+pub mod template;
 
 use serde::{Deserialize, Serialize};
 
@@ -115,7 +117,7 @@ pub struct DriveFile {
     /// r, the subharmonic ratio.
     #[serde(default)]
     pub sub_ratio: f64,
-    /// Δφ(t) program (the grammar of `kinkseg drive`); jumps must be placed (DESIGN §4).
+    /// Δφ(t) program (the grammar of `kinkseg drive`); jumps must be placed (docs/drive.md).
     #[serde(default = "default_dphi")]
     pub dphi: String,
 }
@@ -184,7 +186,7 @@ fn default_overlap() -> f64 {
     0.05
 }
 
-/// The default contact time (τ), DESIGN §5.2.
+/// The default contact time (τ), docs/physics.md.
 pub const DEFAULT_T_C_TAU: f64 = 5e-3;
 
 /// How the kink is made.
@@ -304,6 +306,11 @@ pub struct Scene {
 impl SceneFile {
     /// Parses TOML text.
     pub fn from_toml(text: &str) -> Result<Self, SceneError> {
+        // The keys first, all of them (the unknown and the missing in one message), then the
+        // values through serde.
+        let table: toml::Table =
+            toml::from_str(text).map_err(|e| SceneError::Parse(e.to_string()))?;
+        template::check_keys(&table)?;
         toml::from_str(text).map_err(|e| SceneError::Parse(e.to_string()))
     }
 

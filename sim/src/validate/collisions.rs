@@ -1,4 +1,4 @@
-//! Collision checks with known answers (DESIGN §6): binary head-on e and t_c at several e and
+//! Collision checks with known answers (docs/engine.md, "Validation"): binary head-on e and t_c at several e and
 //! speeds, the paper's e(v) rule, grain-plate and grain-wall contacts (same e and t_c as
 //! grain-grain), oblique wall impacts (Walton's sliding regime; β reported), and a sphere
 //! sliding on the plate until it rolls. Reduced units; gravity off except for the last.
@@ -232,7 +232,7 @@ pub fn oblique_plate_impact(
     })
 }
 
-/// Mixtures (DESIGN §5.2): per-pair coefficients make e and t_c the same for bronze-bronze,
+/// Mixtures (docs/physics.md): per-pair coefficients make e and t_c the same for bronze-bronze,
 /// glass-bronze, glass-glass and glass-plate contacts. Glass: 650 µm, 2,500 kg/m³ against
 /// bronze σ = 165 µm, 8,300 kg/m³ (diameter 3.94 σ, mass 18.4 m). Constant e = 0.7, within
 /// 1.5 % (e) and 1 % (t_c).
@@ -262,7 +262,7 @@ pub fn mixture(_quick: bool) -> Vec<Row> {
 }
 
 /// Binary head-on e and t_c for e ∈ {0.1, 0.5, 0.7, 0.9, 1.0} at several impact speeds
-/// (constant e); e within 1.5 % at dt = t_c/50 and 0.6 % at t_c/100 (DESIGN §6, LAMMPS gives
+/// (constant e); e within 1.5 % at dt = t_c/50 and 0.6 % at t_c/100 (docs/engine.md, "Validation", LAMMPS gives
 /// 0.7076 and 0.7037 for 0.7), t_c within 1 %.
 pub fn head_on(quick: bool) -> Vec<Row> {
     let mut rows = Vec::new();
@@ -399,7 +399,7 @@ pub fn walls(quick: bool) -> Vec<Row> {
 /// Oblique impact on the plate, ψ = g_t/g_n: in the sliding regime (ψ ≥ 3) Walton's
 /// Δv_t = μ(1+e)v_n and Δω = (5/2)μ(1+e)v_n/a within 2 %; for ψ ≤ 2 the tangential
 /// restitution β = −g_t'/g_t is reported against Walton's β0 = 0.35 (γ_t = γ_n, constant
-/// e = 0.7; DESIGN §5.2 expects ≈ 0.33 for small ψ, 0.28–0.24 at ψ = 1–2).
+/// e = 0.7; docs/physics.md expects ≈ 0.33 for small ψ, 0.28–0.24 at ψ = 1–2).
 pub fn oblique(quick: bool) -> Vec<Row> {
     let m = constant(0.7);
     let (e, mu, vn) = (0.7, m.mu, 1.0);

@@ -1,4 +1,4 @@
-//! Thread-count determinism (DESIGN §6, issue 3): the same driven layer stepped on rayon pools
+//! Thread-count determinism (docs/engine.md, "Validation", issue 3): the same driven layer stepped on rayon pools
 //! of 1 and 3 threads, and again on 1, must give bit-identical positions, velocities and spins
 //! (FNV digest of the f64 bits), for both force schemes. The layer starts compressed
 //! ([`crate::dem::scenes::LayerScene::pack_compressed`]) so that grains carry several contacts

@@ -1,4 +1,4 @@
-//! Energy conservation (DESIGN §6): elastic (e = 1), frictionless (μ = 0) grains in a box
+//! Energy conservation (docs/engine.md, "Validation"): elastic (e = 1), frictionless (μ = 0) grains in a box
 //! closed by gravity (plate at rest below, sidewalls, periodic y; a finite energy keeps every
 //! grain below E/(mg)). Velocity Verlet is symplectic: the total energy (kinetic + m g z +
 //! ½ k δ²) oscillates by O(dt²) during contacts and does not drift. Reduced units.

@@ -1,4 +1,4 @@
-//! Known-answer checks of the DEM engine (DESIGN §6, issue 3), as library functions returning
+//! Known-answer checks of the DEM engine (docs/engine.md, "Validation", issue 3), as library functions returning
 //! table rows (check, expected, measured, tolerance, verdict), so that `kinkseg validate` and
 //! `cargo test` run the same code.
 //!

@@ -1,4 +1,4 @@
-//! Checks on the vibrated plate (DESIGN §6), all with sub_ratio = 0 and f = 70 Hz, σ = 165 µm:
+//! Checks on the vibrated plate (docs/engine.md, "Validation"), all with sub_ratio = 0 and f = 70 Hz, σ = 165 µm:
 //! a grain at rest lifts off at the drive phase arcsin(1/Γ) (never at Γ < 1); a completely
 //! inelastic ball (e = 0.001) flies 1 T at Γ = √(1+π²), 1.734 T once per 2T at Γ = 5, and
 //! period-doubles near Γ = √(4+π²) = 3.724, compared with an exact solver of the hard ball
