@@ -1,0 +1,98 @@
+//! The output-folder rules on constructed folders.
+use super::lock::{Lock, host_name};
+use super::*;
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("kinkseg-outdir-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn utc_string_matches_known_dates() {
+    assert_eq!(utc_string(0), "1970-01-01T00:00:00Z");
+    assert_eq!(utc_string(951_782_400), "2000-02-29T00:00:00Z");
+    assert_eq!(utc_string(1_797_637_693), "2026-12-18T23:48:13Z");
+}
+
+#[test]
+fn a_foreign_folder_is_refused_and_force_never_replaces_its_files() {
+    let d = scratch("foreign");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("notes.txt"), "mine").unwrap();
+    let e = OutputDir::claim(&d, "track", Existing::RefuseUnlessForced, false).unwrap_err();
+    assert!(matches!(e, OutDirError::Foreign { .. }), "{e}");
+    assert!(!d.join(MANIFEST).exists() && !d.join(LOCK).exists());
+    let mut o = OutputDir::claim(&d, "track", Existing::RefuseUnlessForced, true).unwrap();
+    assert!(matches!(o.file("notes.txt"), Err(OutDirError::NotOurs(_))));
+    let p = o.file("tracks.csv").unwrap();
+    std::fs::write(&p, "x").unwrap();
+    drop(o);
+    // A forced rerun removes its own file only.
+    let o = OutputDir::claim(&d, "track", Existing::RefuseUnlessForced, true).unwrap();
+    assert!(!d.join("tracks.csv").exists());
+    assert_eq!(
+        std::fs::read_to_string(d.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    drop(o);
+    assert!(!d.join(LOCK).exists(), "the lock is released on drop");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn another_commands_output_is_refused_even_with_force() {
+    let d = scratch("other");
+    let mut o = OutputDir::claim(&d, "simulate", Existing::RefuseUnlessForced, false).unwrap();
+    std::fs::write(o.file("kinks.csv").unwrap(), "sim").unwrap();
+    drop(o);
+    let e = OutputDir::claim(&d, "track", Existing::RefuseUnlessForced, true).unwrap_err();
+    assert!(matches!(e, OutDirError::OtherCommand { .. }), "{e}");
+    assert_eq!(std::fs::read_to_string(d.join("kinks.csv")).unwrap(), "sim");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_live_lock_refuses_and_a_stale_one_is_taken_over() {
+    let d = scratch("lock");
+    std::fs::create_dir_all(&d).unwrap();
+    let live = format!(
+        "host = \"{}\"\npid = {}\ncommand = \"track\"\nstarted = \"x\"\n",
+        host_name(),
+        std::process::id()
+    );
+    std::fs::write(d.join(LOCK), &live).unwrap();
+    let e = Lock::acquire(&d, "track").unwrap_err();
+    assert!(matches!(e, OutDirError::Locked { .. }), "{e}");
+    // A lock of another host is never taken over.
+    std::fs::write(d.join(LOCK), live.replace(&host_name(), "elsewhere")).unwrap();
+    assert!(Lock::acquire(&d, "track").is_err());
+    // u32::MAX is above any Linux pid_max.
+    std::fs::write(
+        d.join(LOCK),
+        format!(
+            "host = \"{}\"\npid = {}\ncommand = \"track\"\nstarted = \"x\"\n",
+            host_name(),
+            u32::MAX
+        ),
+    )
+    .unwrap();
+    let l = Lock::acquire(&d, "track").unwrap();
+    drop(l);
+    assert!(!d.join(LOCK).exists());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_manifest_entry_that_escapes_the_folder_is_refused() {
+    let d = scratch("escape");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(
+        d.join(MANIFEST),
+        "command = \"track\"\nversion = \"0\"\ncreated = \"x\"\nfiles = [\"../victim\"]\n",
+    )
+    .unwrap();
+    let e = OutputDir::claim(&d, "track", Existing::RefuseUnlessForced, true).unwrap_err();
+    assert!(matches!(e, OutDirError::Corrupt { .. }), "{e}");
+    let _ = std::fs::remove_dir_all(&d);
+}
