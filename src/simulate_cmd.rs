@@ -118,11 +118,23 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     })
 }
 
-fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
-    let stop = Arc::new(AtomicBool::new(false));
+/// The signals that stop a run after a checkpoint: either raises `any`; SIGTERM also `term`,
+/// so that the exit status says which (130 after SIGINT, 143 after SIGTERM, as a shell reports
+/// a process killed by them).
+struct Stop {
+    any: Arc<AtomicBool>,
+    term: Arc<AtomicBool>,
+}
+
+fn stop_flag() -> anyhow::Result<Stop> {
+    let stop = Stop {
+        any: Arc::new(AtomicBool::new(false)),
+        term: Arc::new(AtomicBool::new(false)),
+    };
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop))?;
+        signal_hook::flag::register(sig, Arc::clone(&stop.any))?;
     }
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop.term))?;
     Ok(stop)
 }
 
@@ -330,7 +342,7 @@ fn drive(
     mut state: RunState,
     mut files: SimFiles,
     od: OutputDir,
-    stop: &AtomicBool,
+    stop: &Stop,
 ) -> anyhow::Result<()> {
     let dir = od.path().to_path_buf();
     let cycles = (state.progress.t_end - state.progress.t_start) / scene.period();
@@ -367,7 +379,7 @@ fn drive(
     });
     let started = Instant::now();
     let steps0 = state.world.steps;
-    let ending = state.run(scene, &mut files, stop).map_err(|e| e.0)?;
+    let ending = state.run(scene, &mut files, &stop.any).map_err(|e| e.0)?;
     bar.finish_and_clear();
     files.flush()?;
     let wall = started.elapsed().as_secs_f64();
@@ -386,7 +398,8 @@ fn drive(
             );
             drop(files);
             drop(od); // releases the lock: process::exit runs no destructors
-            std::process::exit(130);
+            let by_term = stop.term.load(std::sync::atomic::Ordering::Relaxed);
+            std::process::exit(if by_term { 143 } else { 130 });
         }
         Ending::Finished => {
             drop(files);

@@ -546,11 +546,26 @@ impl SceneFile {
         if o.strobe_every_periods == 0 {
             return Err(bad("output.strobe_every_periods", 0, "≥ 1"));
         }
-        if o.checkpoint_every_cycles.is_nan() || o.checkpoint_every_cycles <= 0.0 {
+        if !(o.checkpoint_every_cycles.is_finite() && o.checkpoint_every_cycles >= 0.01) {
             return Err(bad(
                 "output.checkpoint_every_cycles",
                 o.checkpoint_every_cycles,
-                "> 0",
+                "a finite number ≥ 0.01 T (each checkpoint writes the whole state, about 780 B a grain; a value ≥ cycles leaves only the last one)",
+            ));
+        }
+        if !o.strobe_phase_rad.is_finite() {
+            return Err(bad(
+                "output.strobe_phase_rad",
+                o.strobe_phase_rad,
+                "a finite phase in rad (it sets every strobe's time; taken mod 2π)",
+            ));
+        }
+        let f2 = file.kink.f2_cycles;
+        if !(f2.is_finite() && (0.0..=10_000.0).contains(&f2)) {
+            return Err(bad(
+                "kink.f2_cycles",
+                f2,
+                "0 … 10000 cycles T (driven before the kink is formed, during preparation; the f/2 state forms within tens)",
             ));
         }
         Ok(Scene {

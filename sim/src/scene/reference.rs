@@ -271,7 +271,7 @@ pub const KEYS: &[KeyDoc] = &[
         key: "kink.f2_cycles",
         unit: "periods T",
         default: "16",
-        allowed: "not checked (rounded up to a whole number of 2T, at least one)",
+        allowed: "0 … 10000, finite (driven before the kink is formed, during preparation; the f/2 state forms within tens); rounded up to a whole number of 2T, at least one",
         meaning: "Periods T driven to reach the f/2 state before the kink is formed (driven with kink.seed = false too).",
     },
     // [output]
@@ -279,7 +279,7 @@ pub const KEYS: &[KeyDoc] = &[
         key: "output.strobe_phase_rad",
         unit: "rad",
         default: "0",
-        allowed: "not checked (taken modulo 2π)",
+        allowed: "any finite phase (it sets every strobe's time; taken modulo 2π)",
         meaning: "Drive phase of the fundamental at each strobe.",
     },
     KeyDoc {
@@ -300,7 +300,7 @@ pub const KEYS: &[KeyDoc] = &[
         key: "output.checkpoint_every_cycles",
         unit: "periods T",
         default: "10",
-        allowed: "> 0 (NaN is refused, infinity is accepted)",
+        allowed: "a finite number ≥ 0.01 (each checkpoint writes the whole state, about 780 B a grain; a value ≥ cycles leaves only the last one)",
         meaning: "A checkpoint is written every this many periods T.",
     },
 ];

@@ -1,0 +1,97 @@
+//! Bad input of the silently-accepted and smaller-things classes (the first cases of the
+//! bad-input issue; more classes to come): each refused with the file, field and value named,
+//! and nothing written.
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::common::{kinkseg, scratch, text};
+
+const TINY: &str = include_str!("../../data/fixtures/tiny-scene.toml");
+
+#[test]
+fn scene_values_that_ran_silently_or_forever_are_refused() {
+    let dir = scratch("bad-scene-values");
+    // (what replaces what in the tiny scene, the field and value the message must name)
+    let cases = [
+        (
+            "checkpoint_every_cycles = 1",
+            "checkpoint_every_cycles = 1\nstrobe_phase_rad = nan",
+            "output.strobe_phase_rad",
+            "NaN",
+        ),
+        ("f2_cycles = 1", "f2_cycles = -1", "kink.f2_cycles", "-1"),
+        ("f2_cycles = 1", "f2_cycles = inf", "kink.f2_cycles", "inf"),
+        (
+            "checkpoint_every_cycles = 1",
+            "checkpoint_every_cycles = 1e-9",
+            "output.checkpoint_every_cycles",
+            "0.000000001",
+        ),
+        (
+            "checkpoint_every_cycles = 1",
+            "checkpoint_every_cycles = inf",
+            "output.checkpoint_every_cycles",
+            "inf",
+        ),
+    ];
+    for (k, (from, to, field, value)) in cases.iter().enumerate() {
+        assert!(TINY.contains(from), "{from}");
+        let name = format!("s{k}.toml");
+        std::fs::write(dir.join(&name), TINY.replacen(from, to, 1)).unwrap();
+        let out = kinkseg(
+            &dir,
+            &["simulate", "--scene", &name, "--out", "o", "--cycles", "1"],
+        );
+        let all = text(&out);
+        assert!(!out.status.success(), "{to}: accepted\n{all}");
+        assert!(
+            all.contains(field) && all.contains(value),
+            "{to}: the message must name {field} = {value}\n{all}"
+        );
+        assert!(!all.contains("panicked"), "{all}");
+        assert!(!dir.join("o").exists(), "{to}: a refusal wrote --out");
+    }
+}
+
+#[test]
+fn sigterm_checkpoints_and_exits_143() {
+    let dir = scratch("bad-sigterm");
+    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kinkseg"))
+        .args([
+            "simulate",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            "run",
+            "--cycles",
+            "40",
+        ])
+        .args(["--threads", "1"])
+        .current_dir(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let ckpt = dir.join("run/checkpoint.bin");
+    let t0 = Instant::now();
+    while !ckpt.exists() && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let kill = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(143), "SIGTERM must exit 143 (128 + 15)");
+    assert!(
+        !dir.join("run/.kinkseg-lock").exists(),
+        "the lock is released"
+    );
+    assert!(!dir.join("run/run.toml").exists());
+    // The checkpoint it wrote on the way out resumes.
+    let again = kinkseg(&dir, &["simulate", "--resume", "run", "--threads", "1"]);
+    assert!(again.status.success(), "{}", text(&again));
+}
