@@ -356,9 +356,35 @@ fn check_outputs(args: &DriveArgs) -> anyhow::Result<Option<String>> {
     Ok(beside.then(|| name(png)))
 }
 
+/// The phases of a `const:` or `step:` program written in rad (no `deg`) that exceed 2π in
+/// size: most likely degrees with the unit left out (`step:2,120` is 120 rad).
+pub fn phase_warnings(program: &str) -> Vec<String> {
+    let phases: Vec<&str> = match program.split_once(':') {
+        Some(("const", rest)) => vec![rest],
+        Some(("step", rest)) => rest.split(',').nth(1).into_iter().collect(),
+        _ => Vec::new(),
+    };
+    phases
+        .into_iter()
+        .map(str::trim)
+        .filter(|p| !p.ends_with("deg"))
+        .filter_map(|p| p.parse::<f64>().ok().map(|v| (p, v)))
+        .filter(|(_, v)| v.abs() > 2.0 * PI)
+        .map(|(p, v)| {
+            format!(
+                "--dphi {program}: the phase {p} is read as {v} rad ({:.1}° after reduction mod 2π); if you meant degrees, write {p}deg",
+                v.rem_euclid(2.0 * PI).to_degrees()
+            )
+        })
+        .collect()
+}
+
 /// Runs `kinkseg drive`.
 pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
     let plan = plan(args)?;
+    for w in phase_warnings(&args.dphi) {
+        eprintln!("warning: {w}");
+    }
     let plot_name = check_outputs(args)?;
     let drive = &plan.drive;
     let samples = Samples::take(drive, args.rate, plan.samples as usize);

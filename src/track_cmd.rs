@@ -208,8 +208,52 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     }
 }
 
+/// The largest grain diameter `--diameter` may give (px): the locate's kernels and margins
+/// grow with it (10,000 px asked 6.2 GB; 1e9 never finished). Larger grains than this on a
+/// camera frame are not grains to locate; bin the frames instead.
+pub const MAX_DIAMETER_PX: f64 = 1000.0;
+
+/// Every numeric flag checked before anything is read or written: the flag and its value named.
+fn check_numbers(args: &TrackArgs) -> anyhow::Result<()> {
+    let positive = [
+        ("--diameter", args.diameter),
+        ("--separation", args.separation),
+        ("--noise-size", args.noise_size),
+        ("--search-range", args.search_range),
+    ];
+    for (flag, v) in positive {
+        if let Some(v) = v
+            && !(v.is_finite() && v > 0.0)
+        {
+            bail!("{flag} {v}: must be a finite number of px > 0");
+        }
+    }
+    if let Some(d) = args.diameter
+        && d > MAX_DIAMETER_PX
+    {
+        bail!(
+            "--diameter {d}: at most {MAX_DIAMETER_PX} px (the locate's kernels grow with the diameter); bin the frames for grains this large"
+        );
+    }
+    if let Some(m) = args.minmass
+        && !(m.is_finite() && m >= 0.0)
+    {
+        bail!(
+            "--minmass {m}: must be a finite integrated brightness ≥ 0 (or leave it out: automatic)"
+        );
+    }
+    if !(args.kink_min_contrast.is_finite() && args.kink_min_contrast >= 0.0) {
+        bail!(
+            "--kink-min-contrast {}: must be a finite number ≥ 0",
+            args.kink_min_contrast
+        );
+    }
+    Ok(())
+}
+
 fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
+    check_numbers(args)?;
     if !(args.kink_max_width.is_finite() && args.kink_max_width > 0.0) {
         bail!(
             "--kink-max-width {}: must be a positive width in px",

@@ -95,3 +95,72 @@ fn sigterm_checkpoints_and_exits_143() {
     let again = kinkseg(&dir, &["simulate", "--resume", "run", "--threads", "1"]);
     assert!(again.status.success(), "{}", text(&again));
 }
+
+#[test]
+fn track_refuses_numbers_it_cannot_use_before_reading_a_frame() {
+    let dir = scratch("bad-track-numbers");
+    // No frames needed: the flags are refused before the input is opened.
+    std::fs::create_dir_all(dir.join("fr")).unwrap();
+    for (flag, value) in [
+        ("--minmass", "nan"),
+        ("--minmass", "-5"),
+        ("--diameter", "1e9"),
+        ("--diameter", "10000"),
+        ("--diameter", "inf"),
+        ("--search-range", "nan"),
+        ("--separation", "-1"),
+        ("--noise-size", "0"),
+    ] {
+        let arg = format!("{flag}={value}");
+        let out = kinkseg(&dir, &["track", "fr", "--out", "t", &arg]);
+        let all = text(&out);
+        assert!(!out.status.success(), "{flag} {value}: accepted\n{all}");
+        assert!(all.contains(flag), "{flag} {value}: not named\n{all}");
+        assert!(
+            !dir.join("t").exists(),
+            "{flag} {value}: a refusal wrote --out"
+        );
+    }
+}
+
+#[test]
+fn a_phase_over_two_pi_without_a_unit_is_warned_about() {
+    let dir = scratch("bad-drive-phase");
+    let args = |dphi: &str, out: &str| {
+        let a = [
+            "drive",
+            "--freq",
+            "60",
+            "--a-max-g",
+            "3",
+            "--duration",
+            "0.1",
+            "--dphi",
+            dphi,
+        ];
+        let mut v: Vec<String> = a.iter().map(|s| s.to_string()).collect();
+        v.extend(["--out".to_string(), out.to_string()]);
+        v
+    };
+    let run = |dphi: &str, out: &str| {
+        let v = args(dphi, out);
+        let words: Vec<&str> = v.iter().map(String::as_str).collect();
+        kinkseg(&dir, &words)
+    };
+    let step = run("step:0.05,120", "a.wav");
+    assert!(step.status.success(), "{}", text(&step));
+    assert!(
+        String::from_utf8_lossy(&step.stderr).contains("120deg"),
+        "{}",
+        text(&step)
+    );
+    for (dphi, out) in [("step:0.05,120deg", "b.wav"), ("const:2.1", "c.wav")] {
+        let o = run(dphi, out);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(
+            !String::from_utf8_lossy(&o.stderr).contains("warning"),
+            "{dphi}: {}",
+            text(&o)
+        );
+    }
+}
