@@ -58,7 +58,8 @@ pub struct RenderArgs {
     /// raise the contrast of the two f/2 domains, see docs/rendering.md).
     #[arg(long)]
     pub cast_shadows: bool,
-    /// Replace frames already in --out.
+    /// Replace an earlier render's output in --out (only the files it wrote; a file kinkseg
+    /// did not write is never replaced).
     #[arg(long)]
     pub force: bool,
 }

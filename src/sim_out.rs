@@ -217,8 +217,8 @@ const CHECKPOINT_MAGIC: &[u8; 4] = b"KSC2";
 /// The magic of the earlier layout, without one (still read, with a warning).
 const CHECKPOINT_MAGIC_V1: &[u8; 4] = b"KSCK";
 
-/// CRC-32 (IEEE 802.3, reflected, the one of zlib and PNG): detects every error of up to
-/// three bits and every burst of up to 32 in a checkpoint.
+/// CRC-32 (IEEE 802.3, reflected, the one of zlib and PNG): detects every single-bit error and
+/// every burst of up to 32 bits in a checkpoint, and any other corruption but one in 2³².
 pub fn crc32(bytes: &[u8]) -> u32 {
     const TABLE: [u32; 256] = {
         let mut t = [0u32; 256];
@@ -487,4 +487,30 @@ pub fn mean_kink_x(dir: &Path) -> anyhow::Result<Vec<(u64, f64, f64)>> {
         .into_iter()
         .map(|(f, t, sx, n)| (f, t, sx / n as f64))
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crc32_is_the_ieee_one() {
+        // The check value of CRC-32/ISO-HDLC (zlib, PNG).
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32(b""), 0);
+    }
+
+    #[test]
+    fn a_checkpoint_reads_back_and_every_flipped_bit_is_caught() {
+        let bytes = checkpoint_bytes([10, 20, 880], b"state bytes");
+        assert_eq!(
+            parse_checkpoint(&bytes).unwrap(),
+            ([10, 20, 880], b"state bytes".to_vec())
+        );
+        for bit in 0..bytes.len() * 8 {
+            let mut bad = bytes.clone();
+            bad[bit / 8] ^= 1 << (bit % 8);
+            assert!(parse_checkpoint(&bad).is_err(), "bit {bit} went unnoticed");
+        }
+    }
 }

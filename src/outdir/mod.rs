@@ -338,6 +338,17 @@ fn remove_listed(dir: &Path, rename_if_left: bool) -> Result<(), OutDirError> {
     let Some(m) = Manifest::read(dir)? else {
         return Ok(());
     };
+    // Never under a live writer's feet (another run writing a sub-folder of this one); a
+    // stale lock (its writer gone) goes with the folder's other listed files.
+    live_lock(dir)?;
+    let lock = dir.join(LOCK);
+    if std::fs::read_to_string(&lock)
+        .ok()
+        .and_then(|t| toml::from_str::<LockFile>(&t).ok())
+        .is_some()
+    {
+        std::fs::remove_file(&lock).map_err(io(&lock))?;
+    }
     for f in &m.files {
         let p = dir.join(f);
         match std::fs::symlink_metadata(&p) {
@@ -368,6 +379,37 @@ fn remove_listed(dir: &Path, rename_if_left: bool) -> Result<(), OutDirError> {
         std::fs::remove_dir(dir).map_err(io(dir))?;
     } else if rename_if_left && !dir.join(LOCK).exists() {
         set_aside(dir)?;
+    }
+    Ok(())
+}
+
+/// Refuses when any kinkseg output folder below `dir` has a live writer.
+fn unlocked_below(dir: &Path) -> Result<(), OutDirError> {
+    for name in entries(dir)? {
+        let p = dir.join(&name);
+        if p.is_dir() && !p.is_symlink() && p.join(MANIFEST).is_file() {
+            live_lock(&p)?;
+            unlocked_below(&p)?;
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a folder that a live writer holds (a lock of another host counts as live).
+fn live_lock(dir: &Path) -> Result<(), OutDirError> {
+    let lock = dir.join(LOCK);
+    if let Ok(text) = std::fs::read_to_string(&lock)
+        && let Ok(o) = toml::from_str::<LockFile>(&text)
+        && (o.host != host_name() || pid_alive(o.pid))
+    {
+        return Err(OutDirError::Locked {
+            dir: dir.to_path_buf(),
+            host: o.host,
+            pid: o.pid,
+            command: o.command,
+            started: o.started,
+            lock,
+        });
     }
     Ok(())
 }
@@ -458,21 +500,7 @@ impl OutputDir {
             return Err(OutDirError::NotAFolder(dir.to_path_buf()));
         }
         Self::check(dir, command, existing, force)?;
-        let lock = dir.join(LOCK);
-        if let Ok(text) = std::fs::read_to_string(&lock)
-            && let Ok(o) = toml::from_str::<LockFile>(&text)
-            && (o.host != host_name() || pid_alive(o.pid))
-        {
-            return Err(OutDirError::Locked {
-                dir: dir.to_path_buf(),
-                host: o.host,
-                pid: o.pid,
-                command: o.command,
-                started: o.started,
-                lock,
-            });
-        }
-        Ok(())
+        live_lock(dir)
     }
 
     fn new_manifest(command: &str) -> Manifest {
@@ -520,6 +548,8 @@ impl OutputDir {
 
     /// Removes an earlier output's files; its derived folders are set aside.
     fn replace(dir: &Path, m: &Manifest) -> Result<(), OutDirError> {
+        // Every live writer below first, before a single file goes.
+        unlocked_below(dir)?;
         for f in &m.files {
             let p = dir.join(f);
             if let Ok(meta) = std::fs::symlink_metadata(&p)

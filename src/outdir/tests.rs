@@ -96,3 +96,52 @@ fn a_manifest_entry_that_escapes_the_folder_is_refused() {
     assert!(matches!(e, OutDirError::Corrupt { .. }), "{e}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn replacing_a_tree_keeps_a_users_file_in_a_renamed_folder_and_stops_at_a_live_writer() {
+    let d = scratch("tree");
+    // A demo-like tree: the parent lists sim/ as its own, sim/ is another command's output.
+    let mut top = OutputDir::claim(&d, "demo", Existing::Replace, false).unwrap();
+    std::fs::write(top.file("report.html").unwrap(), "r").unwrap();
+    let sim = top.subdir("sim").unwrap();
+    drop(top);
+    let mut s = OutputDir::claim(&sim, "simulate", Existing::RefuseUnlessForced, false).unwrap();
+    std::fs::write(s.file("series.csv").unwrap(), "s").unwrap();
+    drop(s);
+    std::fs::write(sim.join("notes.txt"), "mine").unwrap();
+    // A live writer in sim/: the rerun is refused and nothing is removed.
+    std::fs::write(
+        sim.join(LOCK),
+        format!(
+            "host = \"{}\"\npid = {}\ncommand = \"simulate\"\nstarted = \"x\"\n",
+            host_name(),
+            std::process::id()
+        ),
+    )
+    .unwrap();
+    let e = OutputDir::claim(&d, "demo", Existing::Replace, false).unwrap_err();
+    assert!(matches!(e, OutDirError::Locked { .. }), "{e}");
+    assert!(sim.join("series.csv").exists() && d.join("report.html").exists());
+    std::fs::remove_file(sim.join(LOCK)).unwrap();
+    // The rerun: its own files go, sim/'s listed files go, the user's note survives aside.
+    let top = OutputDir::claim(&d, "demo", Existing::Replace, false).unwrap();
+    assert!(!d.join("report.html").exists() && !sim.exists());
+    let aside: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("sim.stale-")
+        })
+        .collect();
+    assert_eq!(aside.len(), 1, "{aside:?}");
+    assert_eq!(
+        std::fs::read_to_string(aside[0].join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert!(!aside[0].join("series.csv").exists());
+    drop(top);
+    let _ = std::fs::remove_dir_all(&d);
+}
