@@ -56,6 +56,17 @@ fn region_run(threads: usize, steps: u64, stretch: u64) -> (u64, u64) {
 
 /// [`region_run`] with the regions run at each width (one thread, the pool).
 fn region_run_widths(threads: usize, steps: u64, stretch: u64) -> (u64, u64, [u64; 2]) {
+    region_run_fixed(threads, steps, stretch, None)
+}
+
+/// [`region_run_widths`] with the width fixed (`Some(0)`: one thread for regions and for the
+/// steps between them).
+fn region_run_fixed(
+    threads: usize,
+    steps: u64,
+    stretch: u64,
+    fixed: Option<usize>,
+) -> (u64, u64, [u64; 2]) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -71,6 +82,7 @@ fn region_run_widths(threads: usize, steps: u64, stretch: u64) -> (u64, u64, [u6
             .driven_world(scene.pack_compressed(0.0), ForceScheme::HalfList)
             .unwrap();
         assert!(w.particles().len() >= 512);
+        w.fix_width(fixed);
         let mut done = 0;
         while done < steps {
             if stretch == 0 {
@@ -105,6 +117,11 @@ fn parallel_region_gives_the_bits_of_single_steps_for_any_thread_count() {
             assert!(regions[0] > 0 && regions[1] > 0, "{regions:?}");
         }
     }
+    // One thread fixed on a 2-thread pool: regions and the rebuild steps between them on one
+    // thread (what a busy machine gets), the same bits.
+    let (d, _, regions) = region_run_fixed(2, 1400, 700, Some(0));
+    assert_eq!(d, reference, "one thread fixed on 2");
+    assert!(regions[1] == 0 && regions[0] > 0, "{regions:?}");
 }
 
 #[test]

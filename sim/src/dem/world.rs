@@ -158,6 +158,8 @@ pub struct World {
     balance: team::Balance,
     /// The width of the next parallel region (one thread or the pool), measured.
     width: team::Width,
+    /// A one-thread pool for the steps outside regions while one thread is the width in use.
+    solo: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// Time (τ).
     pub time: f64,
     /// Steps taken.
@@ -248,6 +250,7 @@ impl World {
             lookahead: None,
             balance: team::Balance::default(),
             width: team::Width::default(),
+            solo: None,
             time: t0,
             steps: 0,
             overlap_now: MaxOverlap::default(),
@@ -530,6 +533,20 @@ impl World {
                 let grains = self.particles.len();
                 self.width.record(steps, grains, t0.elapsed().as_secs_f64());
                 done += steps;
+            } else if team && self.width.one_thread() {
+                // A step outside a region (a rebuild) on one thread too, when one thread is what
+                // the machine allows: a rayon stage across a descheduled worker stalls as a
+                // barrier does. Same bits (the stages' results do not depend on the threads).
+                let solo = std::sync::Arc::clone(self.solo.get_or_insert_with(|| {
+                    std::sync::Arc::new(
+                        rayon::ThreadPoolBuilder::new()
+                            .num_threads(1)
+                            .build()
+                            .expect("a one-thread pool"),
+                    )
+                }));
+                solo.install(|| self.step_inner(done + 1 == n))?;
+                done += 1;
             } else {
                 self.step_inner(done + 1 == n)?;
                 done += 1;

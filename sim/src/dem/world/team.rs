@@ -271,6 +271,11 @@ impl Width {
         }
     }
 
+    /// Whether one thread is the width in use (for the steps outside regions too).
+    pub fn one_thread(&self) -> bool {
+        self.fixed.unwrap_or(self.current) == 0
+    }
+
     /// The next region's threads (1 or `pool`) and its most steps, given `left` steps to go.
     pub fn choose(&mut self, pool: usize, left: u64) -> (usize, u64) {
         let (width, probe) = match self.rate {
