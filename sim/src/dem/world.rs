@@ -537,15 +537,18 @@ impl World {
                 // A step outside a region (a rebuild) on one thread too, when one thread is what
                 // the machine allows: a rayon stage across a descheduled worker stalls as a
                 // barrier does. Same bits (the stages' results do not depend on the threads).
-                let solo = std::sync::Arc::clone(self.solo.get_or_insert_with(|| {
-                    std::sync::Arc::new(
-                        rayon::ThreadPoolBuilder::new()
-                            .num_threads(1)
-                            .build()
-                            .expect("a one-thread pool"),
-                    )
-                }));
-                solo.install(|| self.step_inner(done + 1 == n))?;
+                // (If no thread can be started for it, the step runs on the pool as before.)
+                if self.solo.is_none() {
+                    self.solo = rayon::ThreadPoolBuilder::new()
+                        .num_threads(1)
+                        .build()
+                        .ok()
+                        .map(std::sync::Arc::new);
+                }
+                match self.solo.clone() {
+                    Some(solo) => solo.install(|| self.step_inner(done + 1 == n))?,
+                    None => self.step_inner(done + 1 == n)?,
+                }
                 done += 1;
             } else {
                 self.step_inner(done + 1 == n)?;
