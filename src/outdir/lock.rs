@@ -81,6 +81,20 @@ pub(super) struct LockFile {
     pub(super) started: String,
 }
 
+impl LockFile {
+    /// The refusal of a second writer while this lock holds `dir`.
+    pub(super) fn held(self, dir: &Path, lock: PathBuf) -> OutDirError {
+        OutDirError::Locked {
+            dir: dir.to_path_buf(),
+            host: self.host,
+            pid: self.pid,
+            command: self.command,
+            started: self.started,
+            lock,
+        }
+    }
+}
+
 impl Lock {
     /// Takes `dir`'s lock for `command`, taking over a stale one.
     pub fn acquire(dir: &Path, command: &str) -> Result<Self, OutDirError> {
@@ -117,16 +131,7 @@ impl Lock {
                             );
                             std::fs::remove_file(&path).map_err(io(&path))?;
                         }
-                        Some(o) => {
-                            return Err(OutDirError::Locked {
-                                dir: dir.to_path_buf(),
-                                host: o.host,
-                                pid: o.pid,
-                                command: o.command,
-                                started: o.started,
-                                lock: path,
-                            });
-                        }
+                        Some(o) => return Err(o.held(dir, path)),
                         // A lock being written this instant reads empty: not stale.
                         None => {
                             return Err(OutDirError::Corrupt {

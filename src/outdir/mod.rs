@@ -402,14 +402,7 @@ fn live_lock(dir: &Path) -> Result<(), OutDirError> {
         && let Ok(o) = toml::from_str::<LockFile>(&text)
         && (o.host != host_name() || pid_alive(o.pid))
     {
-        return Err(OutDirError::Locked {
-            dir: dir.to_path_buf(),
-            host: o.host,
-            pid: o.pid,
-            command: o.command,
-            started: o.started,
-            lock,
-        });
+        return Err(o.held(dir, lock));
     }
     Ok(())
 }

@@ -2,12 +2,11 @@
 //! bad-input issue; more classes to come): each refused with the file, field and value named,
 //! and nothing written.
 
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 
-use crate::common::{kinkseg, scratch, text};
+use crate::common::{kinkseg, scratch, started_until_checkpoint, text};
 
-const TINY: &str = include_str!("../../data/fixtures/tiny-scene.toml");
+use crate::common::TINY_SCENE as TINY;
 
 #[test]
 fn scene_values_that_ran_silently_or_forever_are_refused() {
@@ -57,28 +56,7 @@ fn scene_values_that_ran_silently_or_forever_are_refused() {
 #[test]
 fn sigterm_checkpoints_and_exits_143() {
     let dir = scratch("bad-sigterm");
-    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_kinkseg"))
-        .args([
-            "simulate",
-            "--scene",
-            "tiny.toml",
-            "--out",
-            "run",
-            "--cycles",
-            "40",
-        ])
-        .args(["--threads", "1"])
-        .current_dir(&dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let ckpt = dir.join("run/checkpoint.bin");
-    let t0 = Instant::now();
-    while !ckpt.exists() && t0.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    let mut child = started_until_checkpoint(&dir, "run", "8");
     let kill = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()

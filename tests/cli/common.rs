@@ -29,3 +29,49 @@ pub fn text(out: &Output) -> String {
         String::from_utf8_lossy(&out.stderr)
     )
 }
+
+/// The tiny DEM scene of the tests (144 grains, a checkpoint every cycle).
+pub const TINY_SCENE: &str = include_str!("../../data/fixtures/tiny-scene.toml");
+
+/// Starts `simulate` of the tiny scene for `cycles` on one thread into `dir/name` and returns
+/// the running process once its first checkpoint exists (so that a signal cuts it mid-run).
+pub fn started_until_checkpoint(
+    dir: &std::path::Path,
+    name: &str,
+    cycles: &str,
+) -> std::process::Child {
+    std::fs::write(dir.join("tiny.toml"), TINY_SCENE).unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_kinkseg"))
+        .args(["simulate", "--scene", "tiny.toml", "--out", name])
+        .args(["--cycles", cycles, "--threads", "1"])
+        .current_dir(dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("kinkseg runs");
+    let ckpt = dir.join(name).join("checkpoint.bin");
+    let t0 = std::time::Instant::now();
+    while !ckpt.exists() && t0.elapsed() < std::time::Duration::from_secs(60) {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child
+}
+
+/// Two noiseless frames of the kinematic scene `kin-still` rendered into `dir/name`.
+pub fn rendered_frames(dir: &std::path::Path, name: &str) -> PathBuf {
+    let out = kinkseg(
+        dir,
+        &[
+            "render",
+            "--scene",
+            "kin-still",
+            "--frames",
+            "2",
+            "--out",
+            name,
+            "--noiseless",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    dir.join(name)
+}

@@ -14,9 +14,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::common::{kinkseg, scratch, text};
+use crate::common::{kinkseg, rendered_frames, scratch, started_until_checkpoint, text};
 
-const TINY: &str = include_str!("../../data/fixtures/tiny-scene.toml");
+use crate::common::TINY_SCENE as TINY;
 
 /// Every file under `dir` with its bytes (the state a refusal must leave as it was), but the
 /// writer's lock: a killed run leaves a stale one, which the next writer takes over.
@@ -118,53 +118,13 @@ fn tiny_run(dir: &Path, name: &str) -> PathBuf {
 
 /// A tiny simulation stopped by SIGKILL after its first checkpoint (mid-run: 40 cycles).
 fn interrupted_run(dir: &Path, name: &str) -> PathBuf {
-    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_kinkseg"))
-        .args([
-            "simulate",
-            "--scene",
-            "tiny.toml",
-            "--out",
-            name,
-            "--cycles",
-            "40",
-        ])
-        .args(["--threads", "1"])
-        .current_dir(dir)
-        .stderr(Stdio::null())
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let ckpt = dir.join(name).join("checkpoint.bin");
-    let t0 = Instant::now();
-    while !ckpt.exists() && t0.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    let mut child = started_until_checkpoint(dir, name, "40");
     child.kill().unwrap();
     assert!(
         !child.wait().unwrap().success(),
         "the run must be cut mid-way"
     );
     assert!(!dir.join(name).join("run.toml").exists());
-    dir.join(name)
-}
-
-/// Rendered kinematic frames (2 frames of kin-still) in `dir/name`.
-fn frames(dir: &Path, name: &str) -> PathBuf {
-    let out = kinkseg(
-        dir,
-        &[
-            "render",
-            "--scene",
-            "kin-still",
-            "--frames",
-            "2",
-            "--out",
-            name,
-            "--noiseless",
-        ],
-    );
-    assert!(out.status.success(), "{}", text(&out));
     dir.join(name)
 }
 
@@ -411,7 +371,7 @@ fn render_refuses_a_folder_holding_a_users_camera_scene_and_truth() {
 fn track_refuses_a_simulation_folder_even_with_force() {
     let dir = scratch("loss-track-sim");
     let run = earlier_simulation(&dir, "run");
-    frames(&dir, "fr");
+    rendered_frames(&dir, "fr");
     let before = snapshot(&run);
     let out = kinkseg(&dir, &["track", "fr", "--out", "run", "--diameter", "15"]);
     fails_with(&out, &["run"]);
@@ -435,7 +395,7 @@ fn track_refuses_a_simulation_folder_even_with_force() {
 #[test]
 fn track_never_overwrites_a_users_tracks_csv() {
     let dir = scratch("loss-track-foreign");
-    frames(&dir, "fr");
+    rendered_frames(&dir, "fr");
     std::fs::create_dir_all(dir.join("mine")).unwrap();
     std::fs::write(dir.join("mine/tracks.csv"), "frame,particle,x,y\n0,0,1,1\n").unwrap();
     let before = snapshot(&dir.join("mine"));
@@ -463,7 +423,7 @@ fn track_never_overwrites_a_users_tracks_csv() {
 #[test]
 fn track_force_from_frames_without_a_camera_leaves_no_old_camera() {
     let dir = scratch("loss-track-camera");
-    let fr = frames(&dir, "fr");
+    let fr = rendered_frames(&dir, "fr");
     let first = kinkseg(&dir, &["track", "fr", "--out", "tr", "--diameter", "15"]);
     assert!(first.status.success(), "{}", text(&first));
     assert!(dir.join("tr/camera.toml").exists());
@@ -519,7 +479,7 @@ fn refuses_a_live_lock_and_takes_over_a_stale_one(dir: &Path, out: &str, args: &
 #[test]
 fn track_and_render_refuse_a_live_lock_and_take_over_a_stale_one() {
     let dir = scratch("loss-lock-track");
-    frames(&dir, "fr");
+    rendered_frames(&dir, "fr");
     refuses_a_live_lock_and_takes_over_a_stale_one(
         &dir,
         "t",
@@ -682,33 +642,9 @@ fn analyze_refuses_an_analysis_folder_it_did_not_write() {
 #[test]
 fn drive_never_overwrites_a_file_it_did_not_write() {
     let dir = scratch("loss-drive");
-    std::fs::write(dir.join("take1.wav"), "a recording").unwrap();
-    let args = [
-        "drive",
-        "--freq",
-        "60",
-        "--a-max-g",
-        "3",
-        "--duration",
-        "0.1",
-        "--out",
-        "take1.wav",
-    ];
-    let out = kinkseg(&dir, &args);
-    fails_with(&out, &["take1.wav"]);
-    let mut forced = args.to_vec();
-    forced.push("--force");
-    let out = kinkseg(&dir, &forced);
-    fails_with(&out, &["take1.wav", "not written by kinkseg"]);
-    assert_eq!(
-        std::fs::read_to_string(dir.join("take1.wav")).unwrap(),
-        "a recording"
-    );
-    // A sidecar name taken by a user's file, and a plot over a user's picture.
-    std::fs::write(dir.join("take2.toml"), "my settings").unwrap();
-    let out = kinkseg(
-        &dir,
-        &[
+    // `kinkseg drive` of 0.1 s at 60 Hz, 3 g into `out`, with `extra` flags.
+    let drive = |out: &str, extra: &[&str]| {
+        let mut args = vec![
             "drive",
             "--freq",
             "60",
@@ -716,11 +652,24 @@ fn drive_never_overwrites_a_file_it_did_not_write() {
             "3",
             "--duration",
             "0.1",
-            "--out",
-            "take2.wav",
-        ],
+        ];
+        args.extend(["--out", out]);
+        args.extend(extra);
+        kinkseg(&dir, &args)
+    };
+    std::fs::write(dir.join("take1.wav"), "a recording").unwrap();
+    fails_with(&drive("take1.wav", &[]), &["take1.wav"]);
+    fails_with(
+        &drive("take1.wav", &["--force"]),
+        &["take1.wav", "not written by kinkseg"],
     );
-    fails_with(&out, &["take2.toml"]);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("take1.wav")).unwrap(),
+        "a recording"
+    );
+    // A sidecar name taken by a user's file, and a plot over a user's picture.
+    std::fs::write(dir.join("take2.toml"), "my settings").unwrap();
+    fails_with(&drive("take2.wav", &[]), &["take2.toml"]);
     assert_eq!(
         std::fs::read_to_string(dir.join("take2.toml")).unwrap(),
         "my settings"
@@ -730,44 +679,18 @@ fn drive_never_overwrites_a_file_it_did_not_write() {
         "nothing written before the refusal"
     );
     std::fs::write(dir.join("photo.png"), "a photo").unwrap();
-    let out = kinkseg(
-        &dir,
-        &[
-            "drive",
-            "--freq",
-            "60",
-            "--a-max-g",
-            "3",
-            "--duration",
-            "0.1",
-            "--out",
-            "take3.wav",
-            "--plot",
-            "photo.png",
-        ],
+    fails_with(
+        &drive("take3.wav", &["--plot", "photo.png"]),
+        &["photo.png"],
     );
-    fails_with(&out, &["photo.png"]);
     assert_eq!(
         std::fs::read_to_string(dir.join("photo.png")).unwrap(),
         "a photo"
     );
     assert!(!dir.join("take3.wav").exists());
     // Its own file is replaced with --force, and only then.
-    let own = [
-        "drive",
-        "--freq",
-        "60",
-        "--a-max-g",
-        "3",
-        "--duration",
-        "0.1",
-        "--out",
-        "own.wav",
-    ];
-    assert!(kinkseg(&dir, &own).status.success());
-    fails_with(&kinkseg(&dir, &own), &["--force"]);
-    let mut own_forced = own.to_vec();
-    own_forced.push("--force");
-    let out = kinkseg(&dir, &own_forced);
+    assert!(drive("own.wav", &[]).status.success());
+    fails_with(&drive("own.wav", &[]), &["--force"]);
+    let out = drive("own.wav", &["--force"]);
     assert!(out.status.success(), "{}", text(&out));
 }

@@ -9,7 +9,7 @@ use clap::Parser;
 use kinkseg_sim::scene::SceneFile;
 use kinkseg_sim::scene::reference::KEYS;
 
-use crate::common::{kinkseg, scratch, text};
+use crate::common::{kinkseg, rendered_frames, scratch, text};
 
 fn repo(path: &str) -> String {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
@@ -142,20 +142,7 @@ fn a_scene_missing_five_keys_names_all_five() {
 #[test]
 fn analyze_names_every_missing_calibration_value_at_once() {
     let dir = scratch("docs-calibration");
-    let r = kinkseg(
-        &dir,
-        &[
-            "render",
-            "--scene",
-            "kin-still",
-            "--frames",
-            "2",
-            "--out",
-            "fr",
-            "--noiseless",
-        ],
-    );
-    assert!(r.status.success(), "{}", text(&r));
+    rendered_frames(&dir, "fr");
     std::fs::remove_file(dir.join("fr/camera.toml")).unwrap();
     let t = kinkseg(&dir, &["track", "fr", "--out", "tr", "--diameter", "15"]);
     assert!(t.status.success(), "{}", text(&t));

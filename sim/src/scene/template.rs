@@ -131,15 +131,19 @@ pub fn check_keys(file: &toml::Table) -> Result<(), SceneError> {
     Err(SceneError::Parse(msg))
 }
 
-/// One `key = value` line with its reference above it.
-fn entry(out: &mut String, k: &KeyDoc, name: &str, v: &toml::Value) {
+/// One `key = value` line with its reference above it; an optional key left unset is shown
+/// commented out (`# key = `).
+fn entry(out: &mut String, k: &KeyDoc, name: &str, v: Option<&toml::Value>) {
     let _ = writeln!(out, "# {}", k.meaning);
     let _ = writeln!(
         out,
         "# unit: {}; default: {}; allowed: {}",
         k.unit, k.default, k.allowed
     );
-    let _ = writeln!(out, "{name} = {v}");
+    let _ = match v {
+        Some(v) => writeln!(out, "{name} = {v}"),
+        None => writeln!(out, "# {name} = "),
+    };
 }
 
 /// `file` as a commented template: every key the parser accepts, in file order, each with its
@@ -156,18 +160,7 @@ pub fn template(file: &SceneFile, title: &str) -> String {
     let section = |out: &mut String, t: &toml::Table, s: &str| {
         for k in keys_in(s) {
             let name = section_of(k.key).1;
-            match t.get(name) {
-                Some(v) => entry(out, k, name, v),
-                None => {
-                    let _ = writeln!(out, "# {}", k.meaning);
-                    let _ = writeln!(
-                        out,
-                        "# unit: {}; default: {}; allowed: {}",
-                        k.unit, k.default, k.allowed
-                    );
-                    let _ = writeln!(out, "# {name} = ");
-                }
-            }
+            entry(out, k, name, t.get(name));
         }
     };
     section(&mut out, table, "");
