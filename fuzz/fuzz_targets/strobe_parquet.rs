@@ -17,7 +17,7 @@ fuzz_target!(|data: &[u8]| {
     if std::fs::write(dir.join("strobe.parquet"), data).is_err() {
         return;
     }
-    let Ok(df) = kinkseg::sim_out::read_strobe(&dir) else {
+    let Ok(df) = kinkseg::io::simdir::read_strobe(&dir) else {
         return;
     };
     let f64s = |n: &str| -> Option<Vec<f64>> {
@@ -35,7 +35,7 @@ fuzz_target!(|data: &[u8]| {
         let _ = u32s(n);
     }
     if let Some(frame) = u32s("frame") {
-        let ranges = kinkseg::sim_out::frame_ranges(&frame);
+        let ranges = kinkseg::io::simdir::frame_ranges(&frame);
         assert_eq!(ranges.iter().map(|r| r.1 - r.0).sum::<usize>(), frame.len());
     }
 });

@@ -39,7 +39,7 @@ fuzz_target!(|data: &[u8]| {
                 1 => &["frame", "kink", "y", "x"],
                 _ => &["frame", "kink", "y_m", "x_m"],
             };
-            if let Ok(cols) = kinkseg::analyze_track::read_columns(&path, names) {
+            if let Ok(cols) = kinkseg::io::columns::read_columns(&path, names) {
                 check_columns(&cols, names);
             }
         }
@@ -47,7 +47,7 @@ fuzz_target!(|data: &[u8]| {
             if std::fs::write(dir.join("kinks.csv"), body).is_err() {
                 return;
             }
-            if let Ok(rows) = kinkseg::sim_out::mean_kink_x(&dir) {
+            if let Ok(rows) = kinkseg::io::simdir::mean_kink_x(&dir) {
                 for (_, t, x) in rows {
                     assert!(t.is_finite() && x.is_finite(), "non-finite kink accepted");
                 }

@@ -23,7 +23,7 @@ fn strobe_parquet_with_a_chunk_past_its_end_is_refused() {
         dir.join("strobe.parquet"),
     )
     .unwrap();
-    let e = kinkseg::sim_out::read_strobe(&dir).unwrap_err().to_string();
+    let e = kinkseg::io::simdir::read_strobe(&dir).unwrap_err().to_string();
     assert!(
         e.contains("strobe.parquet") && e.contains("truncated or corrupt"),
         "{e}"
@@ -32,7 +32,7 @@ fn strobe_parquet_with_a_chunk_past_its_end_is_refused() {
     let whole = std::fs::read(fixture("fuzz-strobe-chunk-past-end.parquet")).unwrap();
     for cut in [8, 100, whole.len() / 2, whole.len() - 9] {
         std::fs::write(dir.join("strobe.parquet"), &whole[..cut]).unwrap();
-        assert!(kinkseg::sim_out::read_strobe(&dir).is_err(), "cut at {cut}");
+        assert!(kinkseg::io::simdir::read_strobe(&dir).is_err(), "cut at {cut}");
     }
 }
 
@@ -49,7 +49,7 @@ fn sim_kinks_csv_takes_only_whole_rows_of_finite_numbers() {
         "0,0.1,0,,0.002",
     ] {
         std::fs::write(dir.join("kinks.csv"), format!("{head}{bad}\n")).unwrap();
-        let e = kinkseg::sim_out::mean_kink_x(&dir)
+        let e = kinkseg::io::simdir::mean_kink_x(&dir)
             .map(|v| format!("accepted as {v:?}"))
             .unwrap_or_else(|e| e.to_string());
         assert!(e.contains("kinks.csv line 2"), "{bad}: {e}");
@@ -60,7 +60,7 @@ fn sim_kinks_csv_takes_only_whole_rows_of_finite_numbers() {
     )
     .unwrap();
     assert_eq!(
-        kinkseg::sim_out::mean_kink_x(&dir).unwrap(),
+        kinkseg::io::simdir::mean_kink_x(&dir).unwrap(),
         vec![(2, 0.13, 0.004)]
     );
 }
@@ -76,7 +76,7 @@ fn strobe_parquet_with_a_corrupt_footer_is_refused() {
         dir.join("strobe.parquet"),
     )
     .unwrap();
-    let e = kinkseg::sim_out::read_strobe(&dir).unwrap_err().to_string();
+    let e = kinkseg::io::simdir::read_strobe(&dir).unwrap_err().to_string();
     assert!(
         e.contains("strobe.parquet") && e.contains("corrupt Parquet"),
         "{e}"

@@ -1,6 +1,7 @@
 //! End-to-end tests of the `kinkseg` command line: one integration-test binary, one module per
 //! subcommand.
 
+mod architecture;
 mod bad_input;
 mod common;
 mod data_loss;

@@ -1,0 +1,10 @@
+//! NaN in JSON summaries. serde_json writes a non-finite f64 as `null`; these read `null` back
+//! as NaN, so that a summary round-trips. A *missing* key stays an error (the field has no
+//! default), which is the point: a misspelt key must never become a silent NaN.
+
+use serde::{Deserialize, Deserializer};
+
+/// Deserialises a number or `null` (→ NaN).
+pub fn de<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}

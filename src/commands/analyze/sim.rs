@@ -1,0 +1,160 @@
+//! `kinkseg analyze SIMDIR`: the paper's observables from a simulation's strobes, by
+//! [`crate::analysis::flow`] (its module docs give every rule): the u-field and rolls, the
+//! |u|² profile, the trapping-zone width and its error, the roll circulation time; and, where
+//! the scene has large grains, their trapping by the rules used on tracked video
+//! ([`crate::analysis::trapping`]). Everything in SI; written to `SIMDIR/analysis/`
+//! (analysis.json, u_field.png, u2_profile.png, u2_profile.csv, and `trapping/`).
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::{Context, bail};
+
+use crate::analysis::calibration::Calibration;
+use crate::analysis::flow::{self, FlowParams};
+use crate::analysis::trapping::{KinkLines, Trapping, TrappingParams, TrappingSummary, analyse};
+use crate::io::atomic::write_atomic;
+use crate::io::outdir::{Existing, OutputDir};
+use crate::io::scenes::read_simdir_scene;
+use crate::io::simdir::{kink_x_per_strobe, read_kinks, read_strobes};
+use crate::report::flow::{profile_plot, quiver_plot};
+
+/// Runs `kinkseg analyze SIMDIR --skip SKIP`.
+pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
+    let out_dir = dir.join("analysis");
+    OutputDir::preflight(&out_dir, "analyze", Existing::Replace, false)?;
+    let file = read_simdir_scene(dir)?;
+    let scene = file.resolve()?;
+    let table = read_strobes(dir)?;
+    let strobes = table.strobes();
+    let sigma = file.layer.sigma_m;
+    let params = FlowParams {
+        lx_m: file.layer.lx_m,
+        ly_m: file.layer.ly_m,
+        sigma_m: sigma,
+        layer_depth_m: file.layer.depth * sigma,
+        period_s: 1.0 / file.drive.frequency_hz,
+        lag: (2 / file.output.strobe_every_periods.max(1)).max(1) as usize,
+        skip,
+        kink_x_fallback_m: scene.kink_x.map_or(0.5 * file.layer.lx_m, |x| x * sigma),
+        v_max_m_s: scene.drive.v_max_m_s(),
+    };
+    let kx = kink_x_per_strobe(dir, strobes.len())?;
+    let f = flow::analyse(&strobes, &kx, &params, &dir.display().to_string())
+        .with_context(|| format!("analysing {}", dir.display()))?;
+    let large = f.summary.large_grains > 0;
+    let mut od = OutputDir::claim(&out_dir, "analyze", Existing::Replace, false)?;
+    od.files([
+        "analysis.json",
+        "u2_profile.csv",
+        "u_field.png",
+        "u2_profile.png",
+    ])?;
+    if large {
+        od.subdir("trapping")?;
+    }
+    let a = &f.summary;
+    crate::io::summary::write(&out_dir.join("analysis.json"), a)?;
+    let dx = f.field.dx;
+    write_atomic(&out_dir.join("u2_profile.csv"), |w| {
+        writeln!(w, "x_m,u2_integrated_m3_s2")?;
+        for (i, v) in f.profile.iter().enumerate() {
+            writeln!(w, "{},{}", (i as f64 + 0.5) * dx, v)?;
+        }
+        Ok(())
+    })?;
+    quiver_plot(&out_dir.join("u_field.png"), &f.field, f.pairs, f.kink_x_m, sigma)?;
+    profile_plot(
+        &out_dir.join("u2_profile.png"),
+        &f.profile,
+        dx,
+        (f.kink_x_m, a.zone_width_m, f.zone.threshold()),
+    )?;
+    println!(
+        "analyze: {} strobes ({} pairs 2T apart) of {}",
+        a.strobes,
+        a.pairs_used,
+        dir.display()
+    );
+    println!(
+        "kink at x = {:.4} m, drift {:.2e} m over the run",
+        f.kink_x_m, a.kink_drift_m
+    );
+    println!(
+        "trapping zone width = {:.3e} ± {:.1e} m = {:.1} σ (V_max = {:.4} m/s)",
+        a.zone_width_m, a.zone_width_err_m, a.zone_width_sigma, a.v_max_m_s
+    );
+    println!(
+        "down-flow at the kink {:.2e} m/s; roll circulation ≈ {:.1} T",
+        a.downflow_at_kink_m_s, a.roll_circulation_periods
+    );
+    if large {
+        println!(
+            "large grains: mean distance to the kink {:.2e} m → {:.2e} m",
+            a.large_mean_distance_start_m, a.large_mean_distance_end_m
+        );
+    }
+    println!(
+        "wrote {}/analysis: analysis.json, u_field.png, u2_profile.png, u2_profile.csv",
+        dir.display()
+    );
+    drop(od);
+    if large {
+        // The large grains' trapping by the rules used on tracked video (kinkseg compare).
+        let out = dir.join("analysis/trapping");
+        let s = trapping_summary(dir)?;
+        super::track::print_summary(&s, &out);
+    }
+    Ok(())
+}
+
+/// The trapping analysis of a simulation's own large grains (species ≥ 1) against its own
+/// kink lines, with the same rule as for tracks (not written: see [`trapping_summary`]).
+pub fn trapping(dir: &Path) -> anyhow::Result<(Trapping, TrappingParams)> {
+    let file = read_simdir_scene(dir)?;
+    let Some(large) = file.large.first() else {
+        bail!(
+            "{}: the scene has no large grains to compare trapping with",
+            dir.display()
+        );
+    };
+    let table = read_strobes(dir)?;
+    let tracks = table.large_grain_tracks();
+    let frames = table.frames();
+    let rows: Vec<(u64, u32, f64, f64)> = read_kinks(dir)?
+        .into_iter()
+        .map(|k| (k.frame, k.kink, k.y_m, k.x_m))
+        .collect();
+    let period_s = 1.0 / file.drive.frequency_hz;
+    let cal = Calibration {
+        frame_interval_s: f64::from(file.output.strobe_every_periods.max(1)) * period_s,
+        drive_frequency_hz: file.drive.frequency_hz,
+        layer_depth_m: file.layer.depth * file.layer.sigma_m,
+        large_diameter_m: large.diameter_m,
+        kink_length_m: file.layer.ly_m,
+        periodic_y: true,
+    };
+    let params = cal.trapping_params(None);
+    let r = analyse(
+        &tracks,
+        &KinkLines::from_rows(&rows, frames),
+        frames,
+        &params,
+    )
+    .with_context(|| format!("trapping of the large grains in {}", dir.display()))?;
+    Ok((r, params))
+}
+
+/// Analyses the large grains' trapping, writes `SIMDIR/analysis/trapping/` and returns its
+/// summary with the analysis behind it.
+pub fn trapping_written(dir: &Path) -> anyhow::Result<(Trapping, TrappingParams, TrappingSummary)> {
+    let (r, p) = trapping(dir)?;
+    let out = dir.join("analysis/trapping");
+    let s = super::track::write_outputs(&out, &format!("simulation: {}", dir.display()), &r, &p)?;
+    Ok((r, p, s))
+}
+
+/// [`trapping_written`]'s summary alone.
+pub fn trapping_summary(dir: &Path) -> anyhow::Result<TrappingSummary> {
+    Ok(trapping_written(dir)?.2)
+}

@@ -1,0 +1,37 @@
+//! One module per subcommand: each turns its clap arguments into a config and calls the
+//! library ([`crate::analysis`], [`crate::io`], [`crate::report`], the simulator, the tracker).
+//! Orchestrators (`demo`, `kink-speed`, `sweep`, `tradeoff`) run another command's step by its
+//! typed arguments, parsed from the words a user would type by [`words::parse`] (one place),
+//! so that each stage's command line in a report is exactly what ran.
+//!
+//! | module | command |
+//! |---|---|
+//! | [`drive`] | `kinkseg drive`: sample the plate drive into files |
+//! | [`validate`] | `kinkseg validate`: the DEM's known-answer checks as a table |
+//! | [`bench`] | `kinkseg bench dem`: DEM throughput on built-in scenes |
+//! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
+//! | [`simulate`] | `kinkseg simulate`: prepare, run, checkpoint, resume |
+//! | [`analyze`] | `kinkseg analyze SIMDIR|TRACKDIR`: flow and zone, or trapping |
+//! | [`compare`] | `kinkseg compare`: measured vs simulated trapping, verdicts, report |
+//! | [`render`] | `kinkseg render`: frames + truth + camera.toml from a scene |
+//! | [`track`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
+//! | [`kink_speed`] | `kinkseg kink-speed`: kink speed against a constant Δφ (DEM) |
+//! | [`demo`] | `kinkseg demo`: simulate → analyze → render → track → report.html |
+//! | [`sweep`] | `kinkseg sweep`: a grid of scenes, local pool or Slurm array, gathered and fitted |
+//! | [`tradeoff`] | `kinkseg tradeoff`: speed against accuracy, one study per knob |
+//! | [`words`] | a subcommand's typed arguments from the words a user types |
+
+pub mod analyze;
+pub mod bench;
+pub mod bench_track;
+pub mod compare;
+pub mod demo;
+pub mod drive;
+pub mod kink_speed;
+pub mod render;
+pub mod simulate;
+pub mod sweep;
+pub mod track;
+pub mod tradeoff;
+pub mod validate;
+pub mod words;

@@ -1,0 +1,442 @@
+//! `kinkseg simulate`: a DEM scene (built in or a TOML file) prepared into a kinked layer and
+//! run, writing SIMDIR (docs/file-formats.md); `--resume SIMDIR` continues from its last checkpoint, and
+//! SIGINT/SIGTERM write a checkpoint before exiting.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use kinkseg_sim::run::{Ending, RunState};
+use kinkseg_sim::scene::{Scene, SceneFile, prepare};
+
+use crate::io::atomic::write_atomic;
+use crate::io::outdir::{self, Existing, OutDirError, OutputDir};
+use crate::io::simdir::{SimFiles, finish_strobe, read_checkpoint};
+
+/// Arguments of `kinkseg simulate`.
+#[derive(Debug, Clone, Args)]
+pub struct SimulateArgs {
+    /// The scene: a built-in name (see --list) or a TOML file.
+    #[arg(long, required_unless_present_any = ["list", "resume", "print_scene"])]
+    pub scene: Option<String>,
+    /// Output folder.
+    #[arg(long, required_unless_present_any = ["list", "resume", "print_scene"])]
+    pub out: Option<PathBuf>,
+    /// Continue the run in this folder from its last checkpoint.
+    #[arg(long, conflicts_with_all = ["scene", "out", "force"])]
+    pub resume: Option<PathBuf>,
+    /// Override the scene's production cycles (periods T; fractions allowed).
+    #[arg(long)]
+    pub cycles: Option<f64>,
+    /// Replace an existing output folder.
+    #[arg(long)]
+    pub force: bool,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// List the built-in DEM scenes and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// Print a scene (a built-in name or a file) as a commented template, every key with its
+    /// unit, default and allowed range (docs/scenes.md), and exit.
+    #[arg(long, value_name = "NAME", conflicts_with_all = ["scene", "out", "resume", "list"])]
+    pub print_scene: Option<String>,
+}
+
+/// The command's name in a folder's manifest.
+const COMMAND: &str = "simulate";
+
+/// The files a simulation folder holds (the only ones --force removes).
+const SIM_FILES: [&str; 7] = [
+    "scene.toml",
+    "series.csv",
+    "kinks.csv",
+    "strobe.parquet",
+    crate::io::simdir::SPOOL,
+    "checkpoint.bin",
+    "run.toml",
+];
+
+fn resolved_text(scene: &Scene) -> String {
+    format!(
+        "# resolved scene, written by kinkseg {} (git {}); every default filled in\n# grains: {:?} per species; dt = {} τ, τ = {} s; rotation: {}\n{}",
+        env!("CARGO_PKG_VERSION"),
+        env!("KINKSEG_GIT_HASH"),
+        scene.counts,
+        scene.dt,
+        scene.scales.tau_s(),
+        if scene.rotates() {
+            "yes"
+        } else {
+            "no (μ = 0: no tangential force, no torque)"
+        },
+        scene.file.to_toml()
+    )
+}
+
+/// Runs `kinkseg simulate`.
+pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+    if args.list {
+        for s in crate::io::scenes::DEM {
+            let f = SceneFile::from_toml(s.toml)?;
+            println!("{:<16} {}", s.name, f.description);
+        }
+        return Ok(());
+    }
+    if let Some(spec) = &args.print_scene {
+        let file = crate::io::scenes::load_dem(spec)?;
+        // Every default filled in, so that the template shows each value a run would use.
+        let resolved = file.resolve()?.file;
+        let title = format!(
+            "scene `{spec}` from kinkseg {}: {}",
+            env!("CARGO_PKG_VERSION"),
+            resolved.description
+        );
+        print!(
+            "{}",
+            kinkseg_sim::scene::template::template(&resolved, &title)
+        );
+        return Ok(());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
+    pool.install(|| match &args.resume {
+        Some(dir) => resume(dir),
+        None => start(args),
+    })
+}
+
+/// The signals that stop a run after a checkpoint: either raises `any`; SIGTERM also `term`,
+/// so that the exit status says which (130 after SIGINT, 143 after SIGTERM, as a shell reports
+/// a process killed by them).
+struct Stop {
+    any: Arc<AtomicBool>,
+    term: Arc<AtomicBool>,
+}
+
+fn stop_flag() -> anyhow::Result<Stop> {
+    let stop = Stop {
+        any: Arc::new(AtomicBool::new(false)),
+        term: Arc::new(AtomicBool::new(false)),
+    };
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop.any))?;
+    }
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop.term))?;
+    Ok(stop)
+}
+
+fn start(args: &SimulateArgs) -> anyhow::Result<()> {
+    let (spec, out) = (
+        args.scene.as_deref().expect("clap"),
+        args.out.as_deref().expect("clap"),
+    );
+    let mut file = crate::io::scenes::load_dem(spec)?;
+    if let Some(c) = args.cycles {
+        if !(c.is_finite() && c > 0.0) {
+            bail!("--cycles {c}: production cycles must be a positive number of periods T");
+        }
+        file.cycles = c;
+    }
+    let scene = file.resolve()?;
+    // Everything is validated: only now is the folder looked at. A scene file inside the
+    // folder that --force replaces would be rewritten by its resolved copy: refused.
+    if args.force && Path::new(spec).is_file() {
+        outdir::refuse_input_inside(Path::new(spec), out)?;
+    }
+    let mut od = OutputDir::claim(out, COMMAND, Existing::RefuseUnlessForced, args.force)
+        .map_err(|e| match e {
+            OutDirError::Own { dir, .. } => anyhow::anyhow!(
+                "{} already holds a simulation: use --resume {} to continue it, or --force to replace it",
+                dir.display(),
+                dir.display()
+            ),
+            e => e.into(),
+        })?;
+    od.files(SIM_FILES)?;
+    let text = resolved_text(&scene);
+    write_atomic(&out.join("scene.toml"), |w| {
+        Ok(w.write_all(text.as_bytes())?)
+    })?;
+    let stop = stop_flag()?;
+    let started = Instant::now();
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_message(format!(
+        "preparing {} grains: deposition, settling, f/2 state, kink",
+        scene.grains()
+    ));
+    spinner.enable_steady_tick(std::time::Duration::from_millis(200));
+    let (world, prep) = prepare::prepare(&scene)?;
+    spinner.finish_and_clear();
+    eprintln!(
+        "prepared {} grains in {:.1} s{}",
+        world.particles().len(),
+        started.elapsed().as_secs_f64(),
+        match &prep.kink {
+            Some(k) => format!(
+                "; one kink at x = {:.4} m ({} grains removed at the seam)",
+                scene.scales.length_to_si(k.mean_x()),
+                prep.removed_at_seam
+            ),
+            None => String::new(),
+        }
+    );
+    let state = RunState::start(&scene, world, scene.file.cycles);
+    let files = SimFiles::open(out, &scene, None)?;
+    drive(&scene, state, files, od, &stop)
+}
+
+/// What a resume found in the folder, all checked before any file is opened for writing.
+enum Resumable {
+    /// A run to continue from its checkpoint, each output cut back to the recorded length.
+    Continue(RunState, [u64; 3]),
+    /// A run killed after its spool became strobe.parquet, before run.toml: only the last
+    /// step of finishing is left.
+    Finishing(RunState),
+}
+
+/// Checks the checkpoint's recorded lengths against the files (a line boundary in the two
+/// CSVs, whole strobe rows of every grain in the spool) before anything is touched.
+fn check_lengths(dir: &Path, lengths: [u64; 3], state: &RunState) -> anyhow::Result<bool> {
+    let ckpt = dir.join("checkpoint.bin");
+    for (name, len) in [("series.csv", lengths[0]), ("kinks.csv", lengths[1])] {
+        let path = dir.join(name);
+        let have = std::fs::metadata(&path)
+            .with_context(|| {
+                format!(
+                    "{}: missing (the checkpoint records {len} bytes)",
+                    path.display()
+                )
+            })?
+            .len();
+        if have < len {
+            bail!(
+                "{}: {have} bytes, shorter than the {len} that {} records: the folder was changed; nothing was touched",
+                path.display(),
+                ckpt.display()
+            );
+        }
+        if len > 0 {
+            use std::io::{Read, Seek, SeekFrom};
+            let mut f = std::fs::File::open(&path)?;
+            f.seek(SeekFrom::Start(len - 1))?;
+            let mut b = [0u8];
+            f.read_exact(&mut b)?;
+            if b[0] != b'\n' {
+                bail!(
+                    "{}: the checkpoint's length for {} ({len} bytes) is not at the end of a line: corrupt checkpoint; nothing was touched",
+                    ckpt.display(),
+                    path.display()
+                );
+            }
+        }
+    }
+    let rows = state.progress.frames * state.world.particles().len() as u64;
+    let expected = rows * crate::io::simdir::STROBE_ROW_BYTES;
+    if lengths[2] != expected {
+        bail!(
+            "{}: the checkpoint records {} spool bytes, but {} strobes of {} grains are {expected} bytes ({} bytes a row): corrupt checkpoint; nothing was touched",
+            ckpt.display(),
+            lengths[2],
+            state.progress.frames,
+            state.world.particles().len(),
+            crate::io::simdir::STROBE_ROW_BYTES
+        );
+    }
+    let spool = dir.join(crate::io::simdir::SPOOL);
+    match std::fs::metadata(&spool) {
+        Ok(m) if m.len() >= lengths[2] => Ok(false),
+        Ok(m) => bail!(
+            "{}: {} bytes, shorter than the {} that {} records: the folder was changed; nothing was touched",
+            spool.display(),
+            m.len(),
+            lengths[2],
+            ckpt.display()
+        ),
+        Err(_) if state.finished() && dir.join("strobe.parquet").is_file() => Ok(true),
+        Err(_) => bail!(
+            "{}: missing, and the run has not finished (t = {:.6} of {:.6}): nothing to resume from",
+            spool.display(),
+            state.world.time,
+            state.progress.t_end
+        ),
+    }
+}
+
+fn resume(dir: &Path) -> anyhow::Result<()> {
+    let scene_path = dir.join("scene.toml");
+    let text = std::fs::read_to_string(&scene_path)
+        .with_context(|| format!("{}: no scene.toml (not a simulation folder)", dir.display()))?;
+    let scene = SceneFile::from_toml(&text)
+        .with_context(|| format!("in {}", scene_path.display()))?
+        .resolve()?;
+    // A folder written before manifests existed is taken as is (force: nothing is removed);
+    // its files are adopted only once the checkpoint's checksum has held.
+    let legacy = outdir::Manifest::read(dir)?.is_none();
+    let mut od = OutputDir::claim(dir, COMMAND, Existing::Continue, legacy)?;
+    if dir.join("run.toml").exists() {
+        println!(
+            "{}: this run has finished (run.toml is there); nothing to resume",
+            dir.display()
+        );
+        return Ok(());
+    }
+    let (lengths, bytes) = read_checkpoint(dir)?;
+    let state = RunState::from_bytes(&scene, |p, t| prepare::driven(&scene, p, t), &bytes)
+        .with_context(|| format!("{}/checkpoint.bin", dir.display()))?;
+    let what = if check_lengths(dir, lengths, &state)? {
+        Resumable::Finishing(state)
+    } else {
+        Resumable::Continue(state, lengths)
+    };
+    if legacy {
+        od.adopt(&SIM_FILES)?;
+    }
+    od.files(SIM_FILES)?;
+    match what {
+        Resumable::Finishing(state) => {
+            eprintln!(
+                "{}: the run had finished its strobe file; writing run.toml",
+                dir.display()
+            );
+            let ran = Ran {
+                wall_s: 0.0,
+                particle_steps: 0.0,
+            };
+            finish(&scene, &state, &od, ran)
+        }
+        Resumable::Continue(state, lengths) => {
+            eprintln!(
+                "resuming {} at t = {:.6} s (checkpoint {})",
+                dir.display(),
+                scene.scales.time_to_si(state.world.time),
+                state.progress.checkpoints
+            );
+            let files = SimFiles::open(dir, &scene, Some(lengths))?;
+            let stop = stop_flag()?;
+            drive(&scene, state, files, od, &stop)
+        }
+    }
+}
+
+/// The production a call of [`drive`] ran (for run.toml).
+struct Ran {
+    wall_s: f64,
+    particle_steps: f64,
+}
+
+fn drive(
+    scene: &Scene,
+    mut state: RunState,
+    mut files: SimFiles,
+    od: OutputDir,
+    stop: &Stop,
+) -> anyhow::Result<()> {
+    let dir = od.path().to_path_buf();
+    let cycles = (state.progress.t_end - state.progress.t_start) / scene.period();
+    let bar = ProgressBar::new(1000);
+    bar.set_style(ProgressStyle::with_template(
+        "simulate {bar:40} {msg} eta {eta}",
+    )?);
+    let (bar2, tau, period) = (bar.clone(), scene.scales.tau_s(), scene.period());
+    let t_start = state.progress.t_start;
+    let mut window = (Instant::now(), 0u64);
+    let mut rate = 0.0;
+    // Without a terminal (a batch job, a log file) the bar is hidden: a line every 30 s.
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut said = Instant::now();
+    files.on_progress = Box::new(move |done, steps| {
+        window.1 += steps;
+        let dt = window.0.elapsed().as_secs_f64();
+        if dt > 1.0 {
+            rate = window.1 as f64 / dt;
+            window = (Instant::now(), 0);
+        }
+        let msg = format!(
+            "{:.1}/{cycles:.1} T, t = {:.4} s, {:.2e} particle-steps/s",
+            done * cycles,
+            (t_start + done * cycles * period) * tau,
+            rate
+        );
+        if !tty && said.elapsed().as_secs_f64() >= 30.0 {
+            eprintln!("simulate: {msg}");
+            said = Instant::now();
+        }
+        bar2.set_position((done * 1000.0) as u64);
+        bar2.set_message(msg);
+    });
+    let started = Instant::now();
+    let steps0 = state.world.steps;
+    let ending = state.run(scene, &mut files, &stop.any).map_err(|e| e.0)?;
+    bar.finish_and_clear();
+    files.flush()?;
+    let wall = started.elapsed().as_secs_f64();
+    let psteps = (state.world.steps - steps0) as f64 * state.world.particles().len() as f64;
+    let t = state.world.timings;
+    let stages: Vec<String> = kinkseg_sim::dem::STAGES
+        .iter()
+        .zip(t.seconds)
+        .map(|(n, s)| format!("{n} {:.1} s", s))
+        .collect();
+    match ending {
+        Ending::Interrupted => {
+            eprintln!(
+                "interrupted: checkpoint written; continue with `kinkseg simulate --resume {}`",
+                dir.display()
+            );
+            drop(files);
+            drop(od); // releases the lock: process::exit runs no destructors
+            let by_term = stop.term.load(std::sync::atomic::Ordering::Relaxed);
+            std::process::exit(if by_term { 143 } else { 130 });
+        }
+        Ending::Finished => {
+            drop(files);
+            let ran = Ran {
+                wall_s: wall,
+                particle_steps: psteps,
+            };
+            finish(scene, &state, &od, ran)?;
+            println!(
+                "simulate: {} cycles of {} grains in {:.1} s ({:.3e} particle-steps/s, {} threads); {} strobes; largest overlap {:.2} % σ",
+                cycles,
+                state.world.particles().len(),
+                wall,
+                psteps / wall.max(1e-9),
+                rayon::current_num_threads(),
+                state.progress.frames,
+                100.0 * state.world.overlap_max
+            );
+            println!("stages: {}", stages.join(", "));
+            println!(
+                "wrote {}: scene.toml, series.csv, kinks.csv, strobe.parquet, checkpoint.bin, run.toml",
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Finishes a run: the spool into strobe.parquet (skipped when a kill came after that and
+/// before run.toml: finishing is idempotent), then run.toml, last.
+fn finish(scene: &Scene, state: &RunState, od: &OutputDir, ran: Ran) -> anyhow::Result<()> {
+    let dir = od.path();
+    let rows = finish_strobe(dir)?;
+    let run_toml = format!(
+        "grains = {}\nframes = {}\nstrobe_rows = {rows}\nwall_s = {}\nparticle_steps_per_s = {}\nthreads = {}\nlargest_overlap_m = {}\n",
+        state.world.particles().len(),
+        state.progress.frames,
+        ran.wall_s,
+        ran.particle_steps / ran.wall_s.max(1e-9),
+        rayon::current_num_threads(),
+        scene.scales.length_to_si(state.world.overlap_max)
+    );
+    write_atomic(&dir.join("run.toml"), |w| {
+        Ok(w.write_all(run_toml.as_bytes())?)
+    })
+}

@@ -1,0 +1,442 @@
+//! `kinkseg sweep gather DIR`: every point's `analysis.json` into `DIR/sweep.csv`, a weighted
+//! least-squares line of trapping-zone width against V_max into `DIR/fit.json`, and the
+//! paper's Fig. 4 (width against V_max with error bars and the line) as a PNG.
+//!
+//! Weights: w_i = 1/s_i² with s_i² = err_i² + (σ/√12)², err_i the point's block error from
+//! `kinkseg analyze` and σ/√12 the rounding of a width counted in bins of one grain diameter σ
+//! (four blocks of equal width give err_i = 0). The standard errors come from the weighted
+//! normal equations, (XᵀWX)⁻¹; `*_err_scaled` multiply them by √max(1, χ²/dof) for when the
+//! scatter exceeds the error bars. Points that are missing, not finished or failed are listed
+//! in `sweep.csv` (with their status) and in `fit.json`, never silently dropped.
+
+use std::io::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, anyhow};
+use plotters::prelude::*;
+use serde::Serialize;
+
+use super::{State, Sweep, load_dir, point_dir, state};
+use crate::analysis::flow::FlowSummary;
+use crate::io::atomic::write_atomic;
+use crate::report::plot::{register_font, save_rgb_png};
+
+/// The analysis numbers copied into `sweep.csv`, in order, after the drive columns.
+pub const ANALYSIS_COLUMNS: [&str; 14] = [
+    "zone_width_m",
+    "zone_width_err_m",
+    "zone_width_sigma",
+    "u2_baseline_m3_s2",
+    "u2_peak_m3_s2",
+    "kink_x_start_m",
+    "kink_drift_m",
+    "downflow_at_kink_m_s",
+    "roll_circulation_time_s",
+    "roll_circulation_periods",
+    "large_mean_distance_start_m",
+    "large_mean_distance_end_m",
+    "strobes",
+    "pairs_used",
+];
+
+/// A weighted straight line y = slope·x + intercept ([`crate::analysis::stats::fit_line`]).
+pub use crate::analysis::stats::LineFit as Line;
+
+/// Weighted least squares of y against x with standard errors `s` (w = 1/s²); None with fewer
+/// than two points or a single distinct x.
+pub fn weighted_line(x: &[f64], y: &[f64], s: &[f64]) -> Option<Line> {
+    crate::analysis::stats::fit_line(x, y, Some(s))
+}
+
+/// One gathered row.
+struct Row {
+    status: &'static str,
+    note: String,
+    drive: (f64, f64, f64),
+    values: Vec<f64>,
+    sigma_m: f64,
+}
+
+/// `fit.json`.
+#[derive(Serialize)]
+struct FitJson {
+    sweep: String,
+    model: &'static str,
+    weights: &'static str,
+    slope_s: Option<f64>,
+    slope_err_s: Option<f64>,
+    intercept_m: Option<f64>,
+    intercept_err_m: Option<f64>,
+    cov_slope_intercept_m_s: Option<f64>,
+    chi2: Option<f64>,
+    dof: Option<usize>,
+    chi2_per_dof: Option<f64>,
+    slope_err_scaled_s: Option<f64>,
+    intercept_err_scaled_m: Option<f64>,
+    slope_sigma_per_m_s: Option<f64>,
+    sigma_m: f64,
+    v_max_range_m_s: [f64; 2],
+    points_total: usize,
+    points_used: Vec<String>,
+    points_not_used: Vec<NotUsed>,
+    note: String,
+}
+
+#[derive(Serialize)]
+struct NotUsed {
+    point: String,
+    status: String,
+    why: String,
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\"").replace('\n', " "))
+    } else {
+        s.to_string()
+    }
+}
+
+fn read_row(dir: &Path, sweep: &Sweep, i: usize) -> Row {
+    let p = &sweep.points[i];
+    let sigma_m = p
+        .scene
+        .get("layer")
+        .and_then(|l| l.get("sigma_m"))
+        .and_then(|v| v.as_float())
+        .unwrap_or(f64::NAN);
+    let mut row = Row {
+        status: "missing",
+        note: String::new(),
+        drive: p.drive,
+        values: vec![f64::NAN; ANALYSIS_COLUMNS.len()],
+        sigma_m,
+    };
+    match state(dir, p) {
+        State::Done => {
+            let path = point_dir(dir, p).join("analysis").join("analysis.json");
+            // Typed: a missing or misspelt key makes the point unreadable (said so), never a NaN.
+            match crate::io::summary::read::<FlowSummary>(&path) {
+                Ok(a) => {
+                    row.status = "ok";
+                    let v = serde_json::to_value(&a).unwrap_or_default();
+                    for (k, c) in ANALYSIS_COLUMNS.iter().enumerate() {
+                        row.values[k] = v.get(*c).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
+                    }
+                    if a.v_max_m_s.is_finite() {
+                        row.drive.2 = a.v_max_m_s;
+                    }
+                }
+                Err(e) => {
+                    row.status = "unreadable";
+                    row.note = format!("{e:#}");
+                }
+            }
+        }
+        State::Failed(why) => {
+            row.status = "failed";
+            row.note = why;
+        }
+        State::Started => {
+            row.status = "unfinished";
+            row.note = "started, not analysed (running, or interrupted: rerun the sweep)".into();
+        }
+        State::Missing => row.note = "not run yet".into(),
+    }
+    row
+}
+
+/// Runs `kinkseg sweep gather DIR`; returns the fit (None when fewer than two usable points).
+pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
+    let sweep = load_dir(dir)?;
+    let rows: Vec<Row> = (0..sweep.points.len())
+        .map(|i| read_row(dir, &sweep, i))
+        .collect();
+    let mut csv = String::from("index,name,status");
+    for k in &sweep.keys {
+        csv.push_str(&format!(",{k}"));
+    }
+    csv.push_str(",a_max_g,f_hz,v_max_m_s");
+    for c in ANALYSIS_COLUMNS {
+        csv.push_str(&format!(",{c}"));
+    }
+    csv.push_str(",note\n");
+    let num = |v: f64| {
+        if v.is_finite() {
+            v.to_string()
+        } else {
+            String::new()
+        }
+    };
+    for (p, r) in sweep.points.iter().zip(&rows) {
+        csv.push_str(&format!("{},{},{}", p.index, p.name, r.status));
+        for (_, v) in &p.values {
+            csv.push_str(&format!(",{v}"));
+        }
+        csv.push_str(&format!(",{},{},{}", r.drive.0, r.drive.1, r.drive.2));
+        for v in &r.values {
+            csv.push_str(&format!(",{}", num(*v)));
+        }
+        csv.push_str(&format!(",{}\n", csv_field(&r.note)));
+    }
+    write_atomic(&dir.join("sweep.csv"), |w| Ok(w.write_all(csv.as_bytes())?))?;
+
+    let (mut x, mut y, mut s, mut e, mut used, mut not_used) =
+        (vec![], vec![], vec![], vec![], vec![], vec![]);
+    let sigma_m = rows
+        .iter()
+        .map(|r| r.sigma_m)
+        .find(|v| v.is_finite())
+        .unwrap_or(f64::NAN);
+    for (p, r) in sweep.points.iter().zip(&rows) {
+        let (w, err) = (r.values[0], r.values[1]);
+        if r.status != "ok" {
+            not_used.push(NotUsed {
+                point: p.name.clone(),
+                status: r.status.into(),
+                why: r.note.clone(),
+            });
+        } else if !(w.is_finite() && err.is_finite()) {
+            not_used.push(NotUsed {
+                point: p.name.clone(),
+                status: "ok".into(),
+                why: "no zone width or no block error in analysis.json".into(),
+            });
+        } else {
+            x.push(r.drive.2);
+            y.push(w);
+            e.push(err);
+            s.push((err * err + r.sigma_m * r.sigma_m / 12.0).sqrt());
+            used.push(p.name.clone());
+        }
+    }
+    let fit = weighted_line(&x, &y, &s);
+    let scale = fit.map(|f| {
+        if f.dof > 0 {
+            (f.chi2 / f.dof as f64).max(1.0).sqrt()
+        } else {
+            1.0
+        }
+    });
+    let vmin = x.iter().copied().fold(f64::INFINITY, f64::min);
+    let vmax = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let fj = FitJson {
+        sweep: sweep.file.name.clone(),
+        model: "zone_width_m = slope_s * v_max_m_s + intercept_m",
+        weights: "1 / (zone_width_err_m^2 + sigma_m^2 / 12)",
+        slope_s: fit.map(|f| f.slope),
+        slope_err_s: fit.map(|f| f.slope_err),
+        intercept_m: fit.map(|f| f.intercept),
+        intercept_err_m: fit.map(|f| f.intercept_err),
+        cov_slope_intercept_m_s: fit.map(|f| f.cov),
+        chi2: fit.map(|f| f.chi2),
+        dof: fit.map(|f| f.dof),
+        chi2_per_dof: fit.filter(|f| f.dof > 0).map(|f| f.chi2 / f.dof as f64),
+        slope_err_scaled_s: fit.zip(scale).map(|(f, k)| f.slope_err * k),
+        intercept_err_scaled_m: fit.zip(scale).map(|(f, k)| f.intercept_err * k),
+        slope_sigma_per_m_s: fit.map(|f| f.slope / sigma_m),
+        sigma_m,
+        v_max_range_m_s: if x.is_empty() {
+            [f64::NAN; 2]
+        } else {
+            [vmin, vmax]
+        },
+        points_total: sweep.points.len(),
+        points_used: used.clone(),
+        points_not_used: not_used,
+        note: if fit.is_some() {
+            "width at V: slope*V + intercept, variance slope_err^2 V^2 + 2 cov V + intercept_err^2"
+                .into()
+        } else {
+            format!(
+                "no fit: {} usable point(s) with distinct V_max needed at least 2",
+                used.len()
+            )
+        },
+    };
+    let json = serde_json::to_string_pretty(&fj)?;
+    write_atomic(&dir.join("fit.json"), |w| Ok(w.write_all(json.as_bytes())?))?;
+    let plot = dir.join(&sweep.file.output.plot_png);
+    let mut footer = format!("{} of {} points", used.len(), sweep.points.len());
+    for status in ["failed", "unfinished", "missing", "unreadable", "ok"] {
+        // Short names (the index part) so that the line fits under the plot.
+        let names: Vec<&str> = fj
+            .points_not_used
+            .iter()
+            .filter(|n| n.status == status)
+            .map(|n| n.point.split('_').next().unwrap_or(&n.point))
+            .collect();
+        if !names.is_empty() {
+            let what = if status == "ok" { "no width" } else { status };
+            footer.push_str(&format!("; {what}: {}", names.join(", ")));
+        }
+    }
+    let title = (sweep.file.name.as_str(), footer.as_str());
+    fig4_plot(&plot, title, (&x, &y, &e), fit, sigma_m)?;
+
+    println!(
+        "gather {}: {} of {} points analysed",
+        dir.display(),
+        used.len(),
+        sweep.points.len()
+    );
+    for n in &fj.points_not_used {
+        println!("  not used: {} ({}): {}", n.point, n.status, n.why);
+    }
+    match (fit, fj.chi2_per_dof) {
+        (Some(f), c) => println!(
+            "zone width = ({:.4} ± {:.4}) s × V_max + ({:.3} ± {:.3}) mm; χ²/dof = {}",
+            f.slope,
+            f.slope_err,
+            f.intercept * 1e3,
+            f.intercept_err * 1e3,
+            c.map_or("— (2 points)".into(), |c| format!("{c:.2}"))
+        ),
+        (None, _) => println!("no fit: {}", fj.note),
+    }
+    println!(
+        "wrote {}: sweep.csv, fit.json, {}",
+        dir.display(),
+        sweep.file.output.plot_png
+    );
+    Ok(fit)
+}
+
+fn fig4_plot(
+    path: &Path,
+    (name, footer): (&str, &str),
+    (x, y, e): (&[f64], &[f64], &[f64]),
+    fit: Option<Line>,
+    sigma_m: f64,
+) -> anyhow::Result<()> {
+    register_font();
+    let (w, h) = (800u32, 600u32);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        let (mut x0, mut x1) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
+            (a.0.min(v), a.1.max(v))
+        });
+        if !x0.is_finite() {
+            (x0, x1) = (0.08, 0.16);
+        }
+        let pad = ((x1 - x0) * 0.1).max(0.005);
+        let (x0, x1) = ((x0 - pad).max(0.0), x1 + pad);
+        let ymax = y
+            .iter()
+            .zip(e)
+            .map(|(a, b)| (a + b) * 1e3)
+            .fold(0.5, f64::max)
+            * 1.15;
+        let caption = match fit {
+            Some(f) => format!(
+                "{name}: width = ({:.1} ± {:.1}) mm/(m/s) · V_max + ({:.2} ± {:.2}) mm",
+                f.slope * 1e3,
+                f.slope_err * 1e3,
+                f.intercept * 1e3,
+                f.intercept_err * 1e3
+            ),
+            None => format!("{name}: trapping-zone width (no fit)"),
+        };
+        let (main, foot) = root.split_vertically(h - 40);
+        let shown: String = footer.chars().take(150).collect();
+        foot.draw(&Text::new(shown, (12, 12), ("sans-serif", 12)))
+            .map_err(|e| anyhow!("{e}"))?;
+        let mut c = ChartBuilder::on(&main)
+            .caption(caption, ("sans-serif", 17))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(65)
+            .right_y_label_area_size(55)
+            .build_cartesian_2d(x0..x1, 0.0..ymax)
+            .map_err(|e| anyhow!("{e}"))?
+            .set_secondary_coord(x0..x1, 0.0..ymax / (sigma_m * 1e3).max(1e-9));
+        c.configure_mesh()
+            .x_desc("V_max (m/s)")
+            .y_desc("trapping zone width (mm)")
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        c.configure_secondary_axes()
+            .y_desc("width (σ)")
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        if let Some(f) = fit {
+            c.draw_series(LineSeries::new(
+                [x0, x1].map(|v| (v, (f.slope * v + f.intercept) * 1e3)),
+                RED.stroke_width(2),
+            ))
+            .map_err(|e| anyhow!("{e}"))?;
+        }
+        let cap = (x1 - x0) * 0.008;
+        for ((&v, &w), &err) in x.iter().zip(y).zip(e) {
+            let (lo, hi) = ((w - err) * 1e3, (w + err) * 1e3);
+            for seg in [
+                vec![(v, lo), (v, hi)],
+                vec![(v - cap, lo), (v + cap, lo)],
+                vec![(v - cap, hi), (v + cap, hi)],
+            ] {
+                c.draw_series(std::iter::once(PathElement::new(seg, BLACK)))
+                    .map_err(|e| anyhow!("{e}"))?;
+            }
+            c.draw_series(std::iter::once(Circle::new((v, w * 1e3), 4, BLUE.filled())))
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    save_rgb_png(path, w, h, buf).with_context(|| format!("plot {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every gathered column is a number field of the typed summary (a misspelt column would
+    /// silently read NaN).
+    #[test]
+    fn every_column_is_a_field_of_the_summary() {
+        let a = FlowSummary {
+            simdir: "s".into(),
+            strobes: 1,
+            pairs_used: 1,
+            period_s: 1.0,
+            kink_x_start_m: 1.0,
+            kink_x_end_m: 1.0,
+            kink_drift_m: 1.0,
+            zone_width_m: 1.0,
+            zone_width_err_m: 1.0,
+            zone_width_sigma: 1.0,
+            zone_threshold_rule: "r".into(),
+            u2_baseline_m3_s2: 1.0,
+            u2_peak_m3_s2: 1.0,
+            v_max_m_s: 1.0,
+            roll_circulation_time_s: 1.0,
+            roll_circulation_periods: 1.0,
+            downflow_at_kink_m_s: 1.0,
+            large_grains: 1,
+            large_mean_distance_start_m: 1.0,
+            large_mean_distance_end_m: 1.0,
+        };
+        let v = serde_json::to_value(&a).unwrap();
+        for c in ANALYSIS_COLUMNS {
+            assert!(v.get(c).and_then(|x| x.as_f64()).is_some(), "{c}");
+        }
+    }
+
+    #[test]
+    fn weighted_line_recovers_a_line_and_its_errors() {
+        let x = [1.0, 2.0, 3.0, 4.0];
+        let y = [3.0, 5.0, 7.0, 9.0];
+        let s = [0.5; 4];
+        let f = weighted_line(&x, &y, &s).unwrap();
+        assert!((f.slope - 2.0).abs() < 1e-12 && (f.intercept - 1.0).abs() < 1e-12);
+        assert!(f.chi2 < 1e-20 && f.dof == 2);
+        // Unweighted closed form: var(slope) = s² / Σ(x − x̄)² = 0.25 / 5.
+        assert!((f.slope_err - (0.25f64 / 5.0).sqrt()).abs() < 1e-12);
+        // A point with a huge error bar barely moves the line.
+        let f2 = weighted_line(&[1.0, 2.0, 3.0], &[3.0, 5.0, 100.0], &[0.1, 0.1, 1e6]).unwrap();
+        assert!((f2.slope - 2.0).abs() < 1e-6, "{f2:?}");
+        assert!(weighted_line(&[1.0, 1.0], &[1.0, 2.0], &[1.0, 1.0]).is_none());
+        assert!(weighted_line(&[1.0], &[1.0], &[1.0]).is_none());
+    }
+}

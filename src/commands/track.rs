@@ -1,0 +1,752 @@
+//! `kinkseg track INPUT --out TRACKDIR`: frames (folder, glob, multi-page TIFF, video, .cine)
+//! → `features.csv`, `tracks.csv`, `kinks.csv` (or Parquet), `track.toml` with every parameter
+//! used, a copy of the input's `camera.toml`, and an optional overlay PNG (docs/file-formats.md). The
+//! work is [`kinkseg_tracking::pipeline::track`]; this module parses, reports and writes.
+//! Units: px and frames (calibration stays in camera.toml, applied in analysis).
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use crate::io::outdir::{Existing, OutputDir};
+use anyhow::{Context, bail};
+use clap::{Args, ValueEnum};
+use kinkseg_tracking::kinks::{KinkMethod, KinkParams};
+use kinkseg_tracking::link::LinkParams;
+use kinkseg_tracking::locate::RefineMethod;
+use kinkseg_tracking::pipeline::{LocateOptions, TrackConfig, TrackOutput, track};
+use kinkseg_tracking::{FrameReader, FrameSelection, InputOptions, Invert};
+
+/// `--invert`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum InvertArg {
+    /// Decide from the first frame (dark grains give a negatively skewed frame).
+    Auto,
+    /// Dark grains on a bright layer.
+    Yes,
+    /// Bright grains.
+    No,
+}
+
+/// `--refine`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RefineArg {
+    /// trackpy's iterative centre of brightness (with trackpy's defaults: compatible output).
+    Centroid,
+    /// Radial symmetry (Parthasarathy 2012).
+    Radial,
+    /// Robust soft-edged disk fit (default: the most accurate measured).
+    Fit,
+}
+
+/// `--format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// Comma-separated text.
+    Csv,
+    /// Apache Parquet.
+    Parquet,
+}
+
+/// `--kink-method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum KinkMethodArg {
+    /// Threshold crossings chained along y: curved kinks, sharp transitions.
+    Crossing,
+    /// Least-squares domain model (two plateaus and a linear transition) over a window of
+    /// periods centred on the frame: wide transitions with grains on them; straight lines.
+    Ramp,
+}
+
+/// Arguments of `kinkseg track`.
+#[derive(Debug, Clone, Args)]
+pub struct TrackArgs {
+    /// Frames: a folder of PNG/TIFF, a glob ('frames/*.png'), a multi-page TIFF, a .cine, or a
+    /// video (read through the ffmpeg command line).
+    pub input: String,
+    /// Output folder (created; a folder of an earlier track run is replaced only with --force).
+    #[arg(long, value_name = "TRACKDIR")]
+    pub out: PathBuf,
+    /// Replace an earlier `kinkseg track` output in --out (only the files it wrote).
+    #[arg(long)]
+    pub force: bool,
+    /// Grain diameter, px (default: estimated from the first frame and reported).
+    #[arg(long, value_name = "PX")]
+    pub diameter: Option<f64>,
+    /// Dark grains on a bright layer (yes), bright grains (no), or decide (auto).
+    #[arg(long, value_enum, default_value_t = InvertArg::Auto)]
+    pub invert: InvertArg,
+    /// Minimum centre separation, px (default: d + 1 for centroid as trackpy, else 0.35 d).
+    #[arg(long, value_name = "PX")]
+    pub separation: Option<f64>,
+    /// Minimum integrated brightness (trackpy's minmass; default: automatic, see track.toml).
+    #[arg(long, value_name = "COUNTS")]
+    pub minmass: Option<f64>,
+    /// Sub-pixel method.
+    #[arg(long, value_enum, default_value_t = RefineArg::Fit)]
+    pub refine: RefineArg,
+    /// Bandpass Gaussian σ, px (default 1 for centroid, d/4 otherwise).
+    #[arg(long, value_name = "PX")]
+    pub noise_size: Option<f64>,
+    /// Bandpass background box, px, odd (default d for centroid, 8d + 1 otherwise).
+    #[arg(long, value_name = "PX")]
+    pub smoothing_size: Option<usize>,
+    /// Largest displacement between frames after prediction, px (default d/2).
+    #[arg(long, value_name = "PX")]
+    pub search_range: Option<f64>,
+    /// Frames a grain may vanish and keep its id.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub memory: usize,
+    /// Switch off the velocity predictor (trackpy's default linking).
+    #[arg(long)]
+    pub no_predict: bool,
+    /// Largest linking subnetwork solved at full range (larger ones are split and counted).
+    #[arg(long, default_value_t = 300, value_name = "N")]
+    pub max_subnet: usize,
+    /// Shortest trajectory written to tracks.csv, points (trackpy's filter_stubs).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub min_length: usize,
+    /// Frames to use, A:B[:STEP] (B exclusive; numbers stay those of the input).
+    #[arg(long, value_name = "A:B[:STEP]")]
+    pub frames: Option<String>,
+    /// Colour frames: which channel (0-based; 1 = green).
+    #[arg(long, value_name = "N")]
+    pub channel: Option<usize>,
+    /// Skip unreadable frames with a warning (they stay gaps), instead of stopping.
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Table format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Csv)]
+    pub format: FormatArg,
+    /// Draw the trajectories and kinks over the first frame into this PNG.
+    #[arg(long, value_name = "FILE.png")]
+    pub overlay: Option<PathBuf>,
+    /// Frames per drive period T: kinks from the change over one period (0: brightness only).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub kink_period: usize,
+    /// With --kink-period N: demodulate the f/2 alternation over this many periods (≥ 2; 2 is
+    /// the plain difference). More periods: more contrast against the grains' texture.
+    #[arg(long, default_value_t = 2, value_name = "M")]
+    pub kink_periods: usize,
+    /// Least domain contrast for a kink, in within-domain standard deviations of the profile
+    /// (pure noise gives about 2.7; lower finds weaker kinks and more false ones).
+    #[arg(long, default_value_t = 5.0, value_name = "C")]
+    pub kink_min_contrast: f64,
+    /// How kink lines are found in the (demodulated) profile.
+    #[arg(long, value_enum, default_value_t = KinkMethodArg::Crossing)]
+    pub kink_method: KinkMethodArg,
+    /// With --kink-method ramp: the widest domain transition fitted, px.
+    #[arg(long, default_value_t = 160.0, value_name = "PX")]
+    pub kink_max_width: f64,
+    /// With --kink-method ramp: the narrowest domain either side of a kink, px.
+    #[arg(long, default_value_t = 48.0, value_name = "PX")]
+    pub kink_min_domain: f64,
+    /// Do not look for kinks.
+    #[arg(long)]
+    pub no_kinks: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+impl TrackArgs {
+    /// The tracker configuration these arguments ask for.
+    pub fn config(&self) -> TrackConfig {
+        let d = TrackConfig::default();
+        TrackConfig {
+            locate: LocateOptions {
+                diameter: self.diameter,
+                invert: match self.invert {
+                    InvertArg::Auto => Invert::Auto,
+                    InvertArg::Yes => Invert::Yes,
+                    InvertArg::No => Invert::No,
+                },
+                separation: self.separation,
+                minmass: self.minmass,
+                refine: match self.refine {
+                    RefineArg::Centroid => RefineMethod::Centroid,
+                    RefineArg::Radial => RefineMethod::Radial,
+                    RefineArg::Fit => RefineMethod::Fit,
+                },
+                noise_size: self.noise_size,
+                smoothing_size: self.smoothing_size,
+                edges: None,
+            },
+            link: LinkParams {
+                search_range: self.search_range.unwrap_or(0.0),
+                memory: self.memory,
+                predict: !self.no_predict,
+                max_subnet: self.max_subnet,
+            },
+            min_length: self.min_length,
+            kinks: KinkParams {
+                period_frames: self.kink_period,
+                periods: self.kink_periods,
+                min_contrast: self.kink_min_contrast,
+                enabled: !self.no_kinks,
+                method: match self.kink_method {
+                    KinkMethodArg::Crossing => KinkMethod::Crossing,
+                    KinkMethodArg::Ramp => KinkMethod::Ramp,
+                },
+                ramp_max_px: self.kink_max_width,
+                min_domain_px: self.kink_min_domain,
+                ..KinkParams::default()
+            },
+            skip_bad: self.skip_bad,
+            batch: d.batch,
+        }
+    }
+}
+
+/// Runs `kinkseg track`.
+pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
+    match args.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()?
+            .install(|| run_inner(args)),
+        None => run_inner(args),
+    }
+}
+
+/// The largest grain diameter `--diameter` may give (px): the locate's kernels and margins
+/// grow with it (10,000 px asked 6.2 GB; 1e9 never finished). Larger grains than this on a
+/// camera frame are not grains to locate; bin the frames instead.
+pub const MAX_DIAMETER_PX: f64 = 1000.0;
+
+/// Every numeric flag checked before anything is read or written: the flag and its value named.
+fn check_numbers(args: &TrackArgs) -> anyhow::Result<()> {
+    let positive = [
+        ("--diameter", args.diameter),
+        ("--separation", args.separation),
+        ("--noise-size", args.noise_size),
+        ("--search-range", args.search_range),
+    ];
+    for (flag, v) in positive {
+        if let Some(v) = v
+            && !(v.is_finite() && v > 0.0)
+        {
+            bail!("{flag} {v}: must be a finite number of px > 0");
+        }
+    }
+    if let Some(d) = args.diameter
+        && d > MAX_DIAMETER_PX
+    {
+        bail!(
+            "--diameter {d}: at most {MAX_DIAMETER_PX} px (the locate's kernels grow with the diameter); bin the frames for grains this large"
+        );
+    }
+    if let Some(m) = args.minmass
+        && !(m.is_finite() && m >= 0.0)
+    {
+        bail!(
+            "--minmass {m}: must be a finite integrated brightness ≥ 0 (or leave it out: automatic)"
+        );
+    }
+    if !(args.kink_min_contrast.is_finite() && args.kink_min_contrast >= 0.0) {
+        bail!(
+            "--kink-min-contrast {}: must be a finite number ≥ 0",
+            args.kink_min_contrast
+        );
+    }
+    Ok(())
+}
+
+fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    check_numbers(args)?;
+    if !(args.kink_max_width.is_finite() && args.kink_max_width > 0.0) {
+        bail!(
+            "--kink-max-width {}: must be a positive width in px",
+            args.kink_max_width
+        );
+    }
+    if !(args.kink_min_domain.is_finite() && args.kink_min_domain >= 0.0) {
+        bail!(
+            "--kink-min-domain {}: must be a width ≥ 0 px",
+            args.kink_min_domain
+        );
+    }
+    if args.kink_periods < 2 {
+        bail!(
+            "--kink-periods {}: at least 2 (2 is the plain difference of two frames one period apart)",
+            args.kink_periods
+        );
+    }
+    let selection = match &args.frames {
+        Some(s) => FrameSelection::parse(s)?,
+        None => FrameSelection::default(),
+    };
+    let opts = InputOptions {
+        channel: args.channel,
+        selection,
+    };
+    let mut reader =
+        FrameReader::open(&args.input, &opts).with_context(|| format!("opening {}", args.input))?;
+    let overlay_inside = match &args.overlay {
+        Some(p) => overlay_name(p, &args.out)?,
+        None => None,
+    };
+    let mut od = OutputDir::claim(&args.out, "track", Existing::RefuseUnlessForced, args.force)?;
+    let ext = match args.format {
+        FormatArg::Csv => "csv",
+        FormatArg::Parquet => "parquet",
+    };
+    let mut names: Vec<String> = ["features", "tracks", "kinks"]
+        .iter()
+        .map(|n| format!("{n}.{ext}"))
+        .collect();
+    names.extend(["track.toml".into(), "camera.toml".into()]);
+    names.extend(overlay_inside);
+    od.files(&names)?;
+    let cfg = args.config();
+    let tty = std::io::stderr().is_terminal();
+    let bar = if tty {
+        let b = match reader.total() {
+            Some(n) => indicatif::ProgressBar::new(n as u64),
+            None => indicatif::ProgressBar::no_length(),
+        };
+        b.set_style(indicatif::ProgressStyle::with_template(
+            "track {bar:40} {pos}/{len} frames ({per_sec}, eta {eta})",
+        )?);
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let description = reader.describe();
+    let kind = reader.kind();
+    let cine = reader.cine_info().cloned();
+    let folder = reader.folder();
+    let mut warnings = Vec::new();
+    let out = track(
+        &mut reader,
+        &cfg,
+        &mut |p| bar.set_position(p.done as u64),
+        &mut |w| {
+            bar.suspend(|| eprintln!("warning: {w}"));
+            warnings.push(w.to_string());
+        },
+    )?;
+    bar.finish_and_clear();
+    let t_write = std::time::Instant::now();
+    write_tables(&out, &args.out, args.format)?;
+    let camera = folder.join("camera.toml");
+    let camera_copied = camera.is_file();
+    if camera_copied {
+        let text =
+            std::fs::read(&camera).with_context(|| format!("reading {}", camera.display()))?;
+        crate::io::atomic::write_atomic(&args.out.join("camera.toml"), |w| Ok(w.write_all(&text)?))?;
+    }
+    if let Some(path) = &args.overlay {
+        write_overlay(&out, path)?;
+    }
+    let write_s = t_write.elapsed().as_secs_f64();
+    let p = out.params.as_ref().expect("params resolved");
+    let toml_text = track_toml(
+        args,
+        &cfg,
+        &out,
+        &description,
+        kind,
+        cine.as_ref(),
+        camera_copied,
+        write_s,
+        started.elapsed().as_secs_f64(),
+    )?;
+    crate::io::atomic::write_atomic(&args.out.join("track.toml"), |w| {
+        Ok(w.write_all(toml_text.as_bytes())?)
+    })?;
+    let kept = out.features.keep.iter().filter(|&&k| k).count();
+    let particles: std::collections::BTreeSet<usize> = out
+        .features
+        .particle
+        .iter()
+        .zip(&out.features.keep)
+        .filter(|(_, k)| **k)
+        .map(|(p, _)| *p)
+        .collect();
+    let kinks: std::collections::BTreeSet<usize> = out.kinks.kink.iter().copied().collect();
+    println!("input: {description}");
+    println!(
+        "diameter {:.2} px{}, invert {}{}, minmass {:.1}{}, refine {:?}",
+        p.diameter,
+        if out.diameter_estimated {
+            " (estimated)"
+        } else {
+            ""
+        },
+        p.invert,
+        if out.invert_auto { " (auto)" } else { "" },
+        p.minmass,
+        if out.minmass_auto { " (auto)" } else { "" },
+        p.refine
+    );
+    println!(
+        "{} frames, {} features, {} in {} trajectories of ≥ {} points, {} kink(s); {} frame(s) skipped",
+        out.frames.len(),
+        out.features.frame.len(),
+        kept,
+        particles.len(),
+        args.min_length,
+        kinks.len(),
+        out.bad_frames.len()
+    );
+    if out.features.frame.is_empty() {
+        println!(
+            "no grains found in any frame: the tables are empty (if there are grains, check --invert, --minmass and --diameter)"
+        );
+    }
+    if out.link_stats.oversize_subnets > 0 {
+        println!(
+            "note: {} linking subnetwork(s) larger than {} sources were split by shrinking the search range (largest {})",
+            out.link_stats.oversize_subnets, args.max_subnet, out.link_stats.largest_subnet
+        );
+    }
+    let t = &out.timings;
+    let total = started.elapsed().as_secs_f64();
+    println!(
+        "time: read {:.2} s, locate {:.2} s, kink profiles {:.2} s, link {:.2} s, kinks {:.2} s, write {:.2} s, total {:.2} s ({:.1} frames/s)",
+        t.read_s,
+        t.locate_s,
+        t.profiles_s,
+        t.link_s,
+        t.kinks_s,
+        write_s,
+        total,
+        out.frames.len() as f64 / total
+    );
+    println!(
+        "wrote {}/{{features,tracks,kinks}}.{ext}, track.toml{}",
+        args.out.display(),
+        if camera_copied { ", camera.toml" } else { "" }
+    );
+    Ok(())
+}
+
+#[derive(serde::Serialize)]
+struct TrackToml<'a> {
+    kinkseg_version: &'static str,
+    input: &'a str,
+    input_description: &'a str,
+    input_kind: kinkseg_tracking::frame_input::InputKind,
+    frames_selected: Option<&'a str>,
+    frames_tracked: usize,
+    width_px: usize,
+    height_px: usize,
+    channel: Option<usize>,
+    skipped_frames: Vec<usize>,
+    format: &'a str,
+    threads: usize,
+    diameter_estimated: bool,
+    invert_auto: bool,
+    minmass_auto: bool,
+    minmass_rule: &'static str,
+    locate: &'a kinkseg_tracking::locate::LocateParams,
+    link: LinkParams,
+    min_length: usize,
+    kinks: &'a KinkParams,
+    link_stats: &'a kinkseg_tracking::link::LinkStats,
+    camera_toml_copied: bool,
+    cine: Option<CineToml>,
+    timings_s: Timings,
+}
+
+#[derive(serde::Serialize)]
+struct CineToml {
+    real_bpp: u32,
+    bit_count: u16,
+    frame_rate_hz: u32,
+    first_image_no: i32,
+    first_timestamp_s: Option<f64>,
+}
+
+#[derive(serde::Serialize)]
+struct Timings {
+    read: f64,
+    resolve: f64,
+    locate: f64,
+    kink_profiles: f64,
+    link: f64,
+    kinks: f64,
+    write: f64,
+    total: f64,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn track_toml(
+    args: &TrackArgs,
+    cfg: &TrackConfig,
+    out: &TrackOutput,
+    description: &str,
+    kind: kinkseg_tracking::frame_input::InputKind,
+    cine: Option<&kinkseg_tracking::frame_cine::CineInfo>,
+    camera_copied: bool,
+    write_s: f64,
+    total_s: f64,
+) -> anyhow::Result<String> {
+    let p = out.params.as_ref().expect("params");
+    let mut link = cfg.link.clone();
+    if link.search_range <= 0.0 {
+        link.search_range = 0.5 * p.diameter;
+    }
+    let t = &out.timings;
+    let doc = TrackToml {
+        kinkseg_version: env!("CARGO_PKG_VERSION"),
+        input: &args.input,
+        input_description: description,
+        input_kind: kind,
+        frames_selected: args.frames.as_deref(),
+        frames_tracked: out.frames.len(),
+        width_px: out.size.0,
+        height_px: out.size.1,
+        channel: args.channel,
+        skipped_frames: out.bad_frames.iter().map(|b| b.0).collect(),
+        format: match args.format {
+            FormatArg::Csv => "csv",
+            FormatArg::Parquet => "parquet",
+        },
+        threads: args.threads.unwrap_or_else(rayon::current_num_threads),
+        diameter_estimated: out.diameter_estimated,
+        invert_auto: out.invert_auto,
+        minmass_auto: out.minmass_auto,
+        minmass_rule: "Otsu split of log(mass) over the first frame's candidates, repeated on the upper class while its class means differ by more than 3x; 0 without a clear split",
+        locate: p,
+        link,
+        min_length: cfg.min_length,
+        kinks: &cfg.kinks,
+        link_stats: &out.link_stats,
+        camera_toml_copied: camera_copied,
+        cine: cine.map(|c| CineToml {
+            real_bpp: c.real_bpp,
+            bit_count: c.bit_count,
+            frame_rate_hz: c.frame_rate_hz,
+            first_image_no: c.first_image_no,
+            first_timestamp_s: c.timestamps_s.first().copied(),
+        }),
+        timings_s: Timings {
+            read: t.read_s,
+            resolve: t.resolve_s,
+            locate: t.locate_s,
+            kink_profiles: t.profiles_s,
+            link: t.link_s,
+            kinks: t.kinks_s,
+            write: write_s,
+            total: total_s,
+        },
+    };
+    Ok(toml::to_string(&doc)?)
+}
+
+/// The overlay's name inside `out` (named in its manifest), or `None` for a path elsewhere,
+/// which must not exist: kinkseg keeps no record of files outside an output folder, so it never
+/// replaces one (even with --force).
+fn overlay_name(path: &Path, out: &Path) -> anyhow::Result<Option<String>> {
+    let parent = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let same = match (parent.canonicalize(), out.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => parent == out,
+    };
+    if same && let Some(name) = path.file_name() {
+        return Ok(Some(name.to_string_lossy().into_owned()));
+    }
+    if path.exists() {
+        bail!(
+            "--overlay {}: exists, outside --out {} (where kinkseg keeps a record of what it wrote): choose a new file, or a name inside --out",
+            path.display(),
+            out.display()
+        );
+    }
+    Ok(None)
+}
+
+/// Writes features, tracks and kinks in the chosen format.
+fn write_tables(out: &TrackOutput, dir: &Path, format: FormatArg) -> anyhow::Result<()> {
+    let ft = &out.features;
+    let f = &ft.f;
+    let n = ft.frame.len();
+    let kept: Vec<usize> = (0..n).filter(|&i| ft.keep[i]).collect();
+    let k = &out.kinks;
+    match format {
+        FormatArg::Csv => {
+            crate::io::atomic::write_atomic(&dir.join("features.csv"), |w| {
+                writeln!(w, "frame,x,y,mass,size,ecc,signal,raw_mass")?;
+                for i in 0..n {
+                    writeln!(
+                        w,
+                        "{},{},{},{},{},{},{},{}",
+                        ft.frame[i],
+                        f.x[i],
+                        f.y[i],
+                        f.mass[i],
+                        f.size[i],
+                        f.ecc[i],
+                        f.signal[i],
+                        f.raw_mass[i]
+                    )?;
+                }
+                Ok(())
+            })?;
+            crate::io::atomic::write_atomic(&dir.join("tracks.csv"), |w| {
+                writeln!(w, "frame,particle,x,y,mass,size,ecc,signal,raw_mass")?;
+                for &i in &kept {
+                    writeln!(
+                        w,
+                        "{},{},{},{},{},{},{},{},{}",
+                        ft.frame[i],
+                        ft.particle[i],
+                        f.x[i],
+                        f.y[i],
+                        f.mass[i],
+                        f.size[i],
+                        f.ecc[i],
+                        f.signal[i],
+                        f.raw_mass[i]
+                    )?;
+                }
+                Ok(())
+            })?;
+            crate::io::atomic::write_atomic(&dir.join("kinks.csv"), |w| {
+                writeln!(w, "frame,kink,y,x")?;
+                for i in 0..k.frame.len() {
+                    writeln!(w, "{},{},{},{}", k.frame[i], k.kink[i], k.y[i], k.x[i])?;
+                }
+                Ok(())
+            })?;
+        }
+        FormatArg::Parquet => {
+            use polars::prelude::*;
+            let u = |v: Vec<u64>, name: &str| Column::new(name.into(), v);
+            let fl = |v: Vec<f64>, name: &str| Column::new(name.into(), v);
+            let pick = |v: &[f64], idx: &[usize]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+            let all: Vec<usize> = (0..n).collect();
+            let table = |idx: &[usize], with_particle: bool| -> PolarsResult<DataFrame> {
+                let mut cols = vec![u(
+                    idx.iter().map(|&i| ft.frame[i] as u64).collect(),
+                    "frame",
+                )];
+                if with_particle {
+                    cols.push(u(
+                        idx.iter().map(|&i| ft.particle[i] as u64).collect(),
+                        "particle",
+                    ));
+                }
+                for (name, v) in [
+                    ("x", &f.x),
+                    ("y", &f.y),
+                    ("mass", &f.mass),
+                    ("size", &f.size),
+                    ("ecc", &f.ecc),
+                    ("signal", &f.signal),
+                    ("raw_mass", &f.raw_mass),
+                ] {
+                    cols.push(fl(pick(v, idx), name));
+                }
+                DataFrame::new(idx.len(), cols)
+            };
+            let mut features = table(&all, false)?;
+            let mut tracks = table(&kept, true)?;
+            let mut kinks = DataFrame::new(
+                k.frame.len(),
+                vec![
+                    u(k.frame.iter().map(|&v| v as u64).collect(), "frame"),
+                    u(k.kink.iter().map(|&v| v as u64).collect(), "kink"),
+                    fl(k.y.clone(), "y"),
+                    fl(k.x.clone(), "x"),
+                ],
+            )?;
+            for (name, df) in [
+                ("features.parquet", &mut features),
+                ("tracks.parquet", &mut tracks),
+                ("kinks.parquet", &mut kinks),
+            ] {
+                crate::io::atomic::write_atomic(&dir.join(name), |w| {
+                    ParquetWriter::new(w).finish(df)?;
+                    Ok(())
+                })?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Draws the trajectories (one colour per particle) and the kinks (red) over the first frame.
+fn write_overlay(out: &TrackOutput, path: &Path) -> anyhow::Result<()> {
+    let Some(frame) = &out.first_frame else {
+        bail!("no frame to draw on")
+    };
+    let (w, h) = (frame.width, frame.height);
+    let (lo, hi) = frame
+        .pixels
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    let span = (hi - lo).max(1.0);
+    let mut img = image::RgbImage::new(w as u32, h as u32);
+    for (i, &v) in frame.pixels.iter().enumerate() {
+        let g = (((v - lo) / span) * 200.0 + 20.0) as u8;
+        img.put_pixel((i % w) as u32, (i / w) as u32, image::Rgb([g, g, g]));
+    }
+    let ft = &out.features;
+    // Trajectories: points in frame order per particle.
+    let mut by_particle: std::collections::BTreeMap<usize, Vec<(f64, f64)>> =
+        std::collections::BTreeMap::new();
+    for i in 0..ft.frame.len() {
+        if ft.keep[i] {
+            by_particle
+                .entry(ft.particle[i])
+                .or_default()
+                .push((ft.f.x[i], ft.f.y[i]));
+        }
+    }
+    for (p, pts) in &by_particle {
+        let hsh = (*p as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let colour = image::Rgb([
+            (64 + (hsh >> 56) % 192) as u8,
+            (64 + (hsh >> 48) % 192) as u8,
+            (32 + (hsh >> 40) % 96) as u8,
+        ]);
+        for win in pts.windows(2) {
+            line(&mut img, win[0], win[1], colour);
+        }
+        if let Some(&(x, y)) = pts.first() {
+            for d in -2i64..=2 {
+                dot(&mut img, x + d as f64, y, colour);
+                dot(&mut img, x, y + d as f64, colour);
+            }
+        }
+    }
+    let k = &out.kinks;
+    let first = out.frames.first().copied();
+    let mut by_kink: std::collections::BTreeMap<usize, Vec<(f64, f64)>> =
+        std::collections::BTreeMap::new();
+    for i in 0..k.frame.len() {
+        if Some(k.frame[i]) == first {
+            by_kink.entry(k.kink[i]).or_default().push((k.x[i], k.y[i]));
+        }
+    }
+    for pts in by_kink.values() {
+        for win in pts.windows(2) {
+            line(&mut img, win[0], win[1], image::Rgb([255, 40, 40]));
+        }
+    }
+    crate::io::atomic::write_atomic(path, |wr| {
+        img.write_to(wr, image::ImageFormat::Png)?;
+        Ok(())
+    })
+}
+
+fn dot(img: &mut image::RgbImage, x: f64, y: f64, c: image::Rgb<u8>) {
+    let (x, y) = (x.round() as i64, y.round() as i64);
+    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
+        img.put_pixel(x as u32, y as u32, c);
+    }
+}
+
+fn line(img: &mut image::RgbImage, a: (f64, f64), b: (f64, f64), c: image::Rgb<u8>) {
+    let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).max(1);
+    for s in 0..=n {
+        let t = s as f64 / n as f64;
+        dot(img, a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), c);
+    }
+}

@@ -1,0 +1,158 @@
+//! DEM frames for `kinkseg render SIMDIR`: the strobe snapshots of a simulation folder as
+//! spheres for the renderer (species 0 the small grains, the others the tracked large grains),
+//! with the sim's own kink lines as the kink truth and a camera that frames the whole box.
+
+use std::path::Path;
+
+use anyhow::{Context, bail};
+use kinkseg_sim::render::{Camera, Spheres};
+use kinkseg_sim::scene::SceneFile;
+
+use crate::io::camera::CameraMeta;
+use crate::io::simdir::read_strobe;
+
+/// Default pixels per σ for DEM frames.
+pub const DEFAULT_PX_PER_SIGMA: f64 = 4.0;
+
+/// The strobes of a simulation folder, ready to render.
+pub struct DemFrames {
+    /// The camera framing the box.
+    pub camera: Camera,
+    /// What camera.toml records.
+    pub meta: CameraMeta,
+    /// σ (m).
+    pub sigma_m: f64,
+    /// The scene's seed.
+    pub seed: u64,
+    ly_m: f64,
+    /// Row range of each strobe frame.
+    ranges: Vec<(usize, usize)>,
+    cols: [Vec<f64>; 4],
+    id: Vec<u32>,
+    species: Vec<u32>,
+    /// Kink points (id, y, x) in m per frame.
+    kinks: Vec<Vec<(u32, f64, f64)>>,
+}
+
+fn f64_col(df: &polars::prelude::DataFrame, name: &str) -> anyhow::Result<Vec<f64>> {
+    Ok(df.column(name)?.f64()?.into_no_null_iter().collect())
+}
+
+fn u32_col(df: &polars::prelude::DataFrame, name: &str) -> anyhow::Result<Vec<u32>> {
+    Ok(df.column(name)?.u32()?.into_no_null_iter().collect())
+}
+
+impl DemFrames {
+    /// Loads `dir` (scene.toml, strobe.parquet, kinks.csv); at most `frames` frames.
+    pub fn load(
+        dir: &Path,
+        frames: Option<usize>,
+        px_per_sigma: Option<f64>,
+    ) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(dir.join("scene.toml"))
+            .with_context(|| format!("{}: no scene.toml", dir.display()))?;
+        let scene = SceneFile::from_toml(&text)?.resolve()?;
+        let df = read_strobe(dir)?;
+        let frame = u32_col(&df, "frame")?;
+        let mut ranges = crate::io::simdir::frame_ranges(&frame);
+        if ranges.is_empty() {
+            bail!("{}: strobe.parquet has no rows", dir.display());
+        }
+        if let Some(n) = frames {
+            ranges.truncate(n);
+        }
+        // radius, x, y, z (m): what the renderer needs of each grain.
+        let cols = [
+            f64_col(&df, "radius_m")?,
+            f64_col(&df, "x_m")?,
+            f64_col(&df, "y_m")?,
+            f64_col(&df, "z_m")?,
+        ];
+        let f = &scene.file;
+        let sigma = f.layer.sigma_m;
+        let px = px_per_sigma.unwrap_or(DEFAULT_PX_PER_SIGMA);
+        if !(px.is_finite() && px > 0.0) {
+            bail!("--px-per-sigma {px}: must be > 0");
+        }
+        let m_per_px = sigma / px;
+        let camera = Camera::new(
+            (f.layer.lx_m / m_per_px).round() as usize,
+            (f.layer.ly_m / m_per_px).round() as usize,
+            m_per_px,
+            [0.5 * m_per_px, 0.5 * m_per_px],
+        )?;
+        let mut kinks = vec![Vec::new(); ranges.len()];
+        if let Ok(k) = std::fs::read_to_string(dir.join("kinks.csv")) {
+            for (ln, line) in k.lines().enumerate().skip(1) {
+                let v: Vec<f64> = line
+                    .split(',')
+                    .map(|x| x.parse().unwrap_or(f64::NAN))
+                    .collect();
+                if v.len() != 5 || v.iter().any(|x| x.is_nan()) {
+                    bail!(
+                        "{}/kinks.csv line {}: expected frame,t_s,kink,y_m,x_m",
+                        dir.display(),
+                        ln + 1
+                    );
+                }
+                if let Some(slot) = kinks.get_mut(v[0] as usize) {
+                    slot.push((v[2] as u32, v[3], v[4]));
+                }
+            }
+        }
+        let every = f64::from(f.output.strobe_every_periods);
+        let meta = CameraMeta {
+            frame_interval_s: every / f.drive.frequency_hz,
+            drive_frequency_hz: f.drive.frequency_hz,
+            strobe_phase_rad: f.output.strobe_phase_rad,
+            strobe_parity: 0,
+            layer_depth_m: f.layer.depth * sigma,
+            source: format!("dem:{}", dir.display()),
+            sigma_m: sigma,
+            large_diameter_m: f.large.first().map_or(0.0, |g| g.diameter_m),
+        };
+        Ok(Self {
+            camera,
+            meta,
+            sigma_m: sigma,
+            seed: f.seed,
+            ly_m: f.layer.ly_m,
+            ranges,
+            cols,
+            id: u32_col(&df, "id")?,
+            species: u32_col(&df, "species")?,
+            kinks,
+        })
+    }
+
+    /// Number of frames.
+    pub fn frames(&self) -> usize {
+        self.ranges.len()
+    }
+
+    /// The small and large spheres of frame `k` (y wrapped into the periodic box).
+    pub fn spheres(&self, k: usize) -> (Spheres, Spheres) {
+        let (a, b) = self.ranges[k];
+        let (mut small, mut large) = (Spheres::default(), Spheres::default());
+        for i in a..b {
+            let y = self.cols[2][i].rem_euclid(self.ly_m);
+            let target = if self.species[i] == 0 {
+                &mut small
+            } else {
+                &mut large
+            };
+            target.push(
+                u64::from(self.id[i]),
+                self.species[i].min(1) as usize,
+                [self.cols[1][i], y, self.cols[3][i]],
+                self.cols[0][i],
+            );
+        }
+        (small, large)
+    }
+
+    /// The sim's kink points (id, y, x) of frame `k` (m).
+    pub fn kink_points(&self, k: usize) -> Vec<(u32, f64, f64)> {
+        self.kinks[k].clone()
+    }
+}

@@ -1,0 +1,29 @@
+//! Every file contract of the project, read into the plain structs of [`crate::analysis`] (or
+//! of the simulator and tracker) and written from them; errors name the file, the field and the
+//! value.
+//!
+//! | module | job |
+//! |---|---|
+//! | [`atomic`] | write-to-temporary-then-rename, so no half file ever has a final name |
+//! | [`outdir`] | output folders: manifest, lock, replace only the tool's own files |
+//! | [`columns`] | a CSV with a header as named columns of finite numbers (the one CSV reader) |
+//! | [`summary`] | the typed JSON summaries (analysis.json, compare.json, fit.json): read and written |
+//! | [`simdir`] | a simulation folder: series, kinks, the strobe spool and parquet, the checkpoint; the one strobe reader |
+//! | [`trackdir`] | a track folder: tracks and kink lines in SI by the calibration of camera.toml / track.toml |
+//! | [`camera`] | `camera.toml`, the render's description of its frames |
+//! | [`dem_frames`] | a simulation folder's strobes as spheres to render |
+//! | [`frames`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
+//! | [`drive_files`] | the WAV, CSV and Keysight .arb writers and the `<stem>.toml` sidecar |
+//! | [`scenes`] | the built-in scenes embedded from `data/scenes/`, and loading a scene by name or file |
+
+pub mod atomic;
+pub mod camera;
+pub mod columns;
+pub mod dem_frames;
+pub mod drive_files;
+pub mod frames;
+pub mod outdir;
+pub mod scenes;
+pub mod simdir;
+pub mod summary;
+pub mod trackdir;

@@ -1,0 +1,145 @@
+//! A simulation's flow drawn: the u-field as arrows on the (x, h) grid (the two rolls, Fig. 2)
+//! and the vertically integrated |u|² against x with the zone (Fig. 4's inset).
+
+use std::path::Path;
+
+use anyhow::anyhow;
+use plotters::prelude::*;
+
+use crate::analysis::flow::FlowField;
+use crate::report::plot::{register_font, save_rgb_png};
+
+/// The u-field as arrows on the (x, h) grid, the kink line in red.
+pub fn quiver_plot(path: &Path, g: &FlowField, pairs: f64, xk: f64, sigma: f64) -> anyhow::Result<()> {
+    register_font();
+    let (w, h) = (1200u32, 420u32);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        let (x1, z1) = (g.nx as f64 * g.dx / sigma, g.nz as f64 * g.dz / sigma);
+        let mut c = ChartBuilder::on(&root)
+            .caption(
+                "discrete velocity u = (r(t+2T) − r(t))/2T, averaged over y and time",
+                ("sans-serif", 18),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0.0..x1, 0.0..z1)
+            .map_err(|e| anyhow!("{e}"))?;
+        c.configure_mesh()
+            .x_desc("x (σ)")
+            .y_desc("height above the local layer bottom (σ)")
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        let mut vmax: f64 = 0.0;
+        let mut arrows = Vec::new();
+        let mut filled: Vec<f64> = g.count.iter().copied().filter(|&c| c > 0.0).collect();
+        filled.sort_by(f64::total_cmp);
+        let dense = 0.3 * filled.get(filled.len() / 2).copied().unwrap_or(0.0);
+        for iz in 0..g.nz {
+            for ix in 0..g.nx {
+                let b = iz * g.nx + ix;
+                if g.count[b] > dense.max(pairs * 0.05) {
+                    let (ux, uz) = (g.ux[b] / g.count[b], g.uz[b] / g.count[b]);
+                    vmax = vmax.max((ux * ux + uz * uz).sqrt());
+                    arrows.push((
+                        (ix as f64 + 0.5) * g.dx / sigma,
+                        (iz as f64 + 0.5) * g.dz / sigma,
+                        ux,
+                        uz,
+                    ));
+                }
+            }
+        }
+        // Arrow length: the 90th percentile of the bins' speeds spans 0.9 of a cell; longer
+        // arrows (the few grains thrown high) are clipped at 1.5 cells.
+        let mut speeds: Vec<f64> = arrows
+            .iter()
+            .map(|a| (a.2 * a.2 + a.3 * a.3).sqrt())
+            .collect();
+        speeds.sort_by(f64::total_cmp);
+        let p90 = speeds
+            .get(speeds.len() * 9 / 10)
+            .copied()
+            .unwrap_or(vmax)
+            .max(1e-12);
+        let scale = 0.9 / p90;
+        for (x, z, ux, uz) in arrows {
+            let len = (ux * ux + uz * uz).sqrt() * scale;
+            let clip = if len > 1.5 { 1.5 / len } else { 1.0 };
+            let (ex, ez) = (x + ux * scale * clip, z + uz * scale * clip);
+            c.draw_series(std::iter::once(PathElement::new(
+                vec![(x, z), (ex, ez)],
+                BLUE.stroke_width(1),
+            )))
+            .map_err(|e| anyhow!("{e}"))?;
+            c.draw_series(std::iter::once(Circle::new((ex, ez), 2, BLUE.filled())))
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        c.draw_series(std::iter::once(PathElement::new(
+            vec![(xk / sigma, 0.0), (xk / sigma, z1)],
+            RED.stroke_width(2),
+        )))
+        .map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    save_rgb_png(path, w, h, buf)
+}
+
+/// The |u|² profile with the zone shaded and the threshold drawn.
+pub fn profile_plot(
+    path: &Path,
+    prof: &[f64],
+    dx: f64,
+    (xk, width, thr): (f64, f64, f64),
+) -> anyhow::Result<()> {
+    register_font();
+    let (w, h) = (900u32, 400u32);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        let x1 = prof.len() as f64 * dx * 1e3;
+        let ymax = prof.iter().copied().fold(0.0, f64::max) * 1.1 * 1e6;
+        let mut c = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "vertically integrated |u|²; zone width {:.2} mm",
+                    width * 1e3
+                ),
+                ("sans-serif", 18),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x1, 0.0..ymax.max(1e-12))
+            .map_err(|e| anyhow!("{e}"))?;
+        c.configure_mesh()
+            .x_desc("x (mm)")
+            .y_desc("∫|u|² dz (mm³/s²)")
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        c.draw_series(LineSeries::new(
+            prof.iter()
+                .enumerate()
+                .map(|(i, v)| ((i as f64 + 0.5) * dx * 1e3, v * 1e6)),
+            &BLUE,
+        ))
+        .map_err(|e| anyhow!("{e}"))?;
+        c.draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, thr * 1e6), (x1, thr * 1e6)],
+            BLACK.mix(0.5),
+        )))
+        .map_err(|e| anyhow!("{e}"))?;
+        let (a, b) = ((xk - width / 2.0) * 1e3, (xk + width / 2.0) * 1e3);
+        c.draw_series(std::iter::once(Rectangle::new(
+            [(a, 0.0), (b, ymax)],
+            RED.mix(0.12).filled(),
+        )))
+        .map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    save_rgb_png(path, w, h, buf)
+}
