@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use kinkseg_sim::dem::scenes::{builtin, start_from_text, start_to_text};
+use kinkseg_sim::scene::layer::{builtin, start_from_text, start_to_text};
 use kinkseg_sim::dem::{ForceScheme, STAGES};
 
 fn main() {

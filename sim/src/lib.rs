@@ -8,7 +8,8 @@
 //! | [`dem`] | the soft-sphere DEM engine (reduced units) |
 //! | [`render`] | top-view frames with exact truth: camera, look, raster, sensor (m in, px out) |
 //! | [`observe`] | observables from grain positions: the kink detector |
-//! | [`scene`] | DEM scene files (SI TOML) resolved to the engine, and the kinked-layer preparation |
+//! | [`scene`] | DEM scene files (SI TOML) resolved to the engine, the built-in scenes, the engine's layer scenes, and the kinked-layer preparation |
+//! | [`validate`] | the engine's known-answer checks as table rows (`kinkseg validate`, `cargo test`) |
 //! | [`run`] | the production run: samples, strobes, kinks, checkpoints, to an observer |
 //! | [`kinematic`] | kinematic scenes: large grains, a kink program and a synthesised layer (SI) |
 //!

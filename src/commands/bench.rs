@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use kinkseg_sim::dem::scenes::{BUILTIN, LayerScene, builtin, start_from_text, start_to_text};
+use kinkseg_sim::scene::layer::{BUILTIN, LayerScene, builtin, start_from_text, start_to_text};
 use kinkseg_sim::dem::{ForceScheme, PairCoeffs, Particles, STAGES, World};
 
 /// Arguments of `kinkseg bench`.

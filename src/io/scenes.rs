@@ -2,76 +2,7 @@
 //! folder at run time, and loading a scene by built-in name or file: [`load_dem`] (a DEM
 //! scene, `kinkseg_sim::scene`) and [`load_kinematic`] (a kinematic scene for `render`).
 
-/// A built-in scene: its name and TOML text.
-#[derive(Debug, Clone, Copy)]
-pub struct BuiltIn {
-    /// Name (`kinkseg render --scene NAME`).
-    pub name: &'static str,
-    /// The scene file's text.
-    pub toml: &'static str,
-}
-
-/// The kinematic scenes (`kinkseg render --list`).
-pub const KINEMATIC: &[BuiltIn] = &[
-    BuiltIn {
-        name: "kin-still",
-        toml: include_str!("../../data/scenes/kin-still.toml"),
-    },
-    BuiltIn {
-        name: "kin-moving",
-        toml: include_str!("../../data/scenes/kin-moving.toml"),
-    },
-    BuiltIn {
-        name: "kin-raft",
-        toml: include_str!("../../data/scenes/kin-raft.toml"),
-    },
-];
-
-/// The built-in kinematic scene called `name`.
-pub fn kinematic(name: &str) -> Option<&'static BuiltIn> {
-    KINEMATIC.iter().find(|s| s.name == name)
-}
-
-/// The DEM scenes (`kinkseg simulate --list`).
-pub const DEM: &[BuiltIn] = &[
-    BuiltIn {
-        name: "demo",
-        toml: include_str!("../../data/scenes/demo.toml"),
-    },
-    BuiltIn {
-        name: "paper-fig2",
-        toml: include_str!("../../data/scenes/paper-fig2.toml"),
-    },
-    BuiltIn {
-        name: "bidisperse-kink",
-        toml: include_str!("../../data/scenes/bidisperse-kink.toml"),
-    },
-    BuiltIn {
-        name: "bench-layer",
-        toml: include_str!("../../data/scenes/bench-layer.toml"),
-    },
-    BuiltIn {
-        name: "kink-steer",
-        toml: include_str!("../../data/scenes/kink-steer.toml"),
-    },
-    BuiltIn {
-        name: "fig4-narrow",
-        toml: include_str!("../../data/scenes/fig4-narrow.toml"),
-    },
-    BuiltIn {
-        name: "tradeoff-dem",
-        toml: include_str!("../../data/scenes/tradeoff-dem.toml"),
-    },
-    BuiltIn {
-        name: "tradeoff-fidelity",
-        toml: include_str!("../../data/scenes/tradeoff-fidelity.toml"),
-    },
-];
-
-/// The built-in DEM scene called `name`.
-pub fn dem(name: &str) -> Option<&'static BuiltIn> {
-    DEM.iter().find(|s| s.name == name)
-}
+pub use kinkseg_sim::scene::builtin::{BuiltIn, DEM, KINEMATIC, dem, kinematic};
 
 /// The text of a scene given as a built-in name from `list` (of `kind`, for the error) or a
 /// file path, with where it came from (for error context).

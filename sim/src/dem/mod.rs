@@ -9,7 +9,7 @@
 //! | [`forces`] | coefficient table, pair kernel, the two deterministic parallel schemes |
 //! | [`integrate`] | velocity Verlet (half kick, drift, half kick) |
 //! | [`world`] | [`World`] and [`World::step`], the timed list of stages; guards; `World::run_steps`' parallel region (`world/team.rs`) |
-//! | [`scenes`] | built-in scenes (`bench-layer`, `paper-fig2`, `bench-mini`), packing, settling |
+//! | [`gather`] | the half-list scheme's closing stage: each grain's pair sums, partner shares, walls, gravity, half kick (and the next step's drift) |
 //!
 //! Determinism contract: for the same inputs, [`World::step`] and [`World::run_steps`] give
 //! bit-identical results for any rayon thread count and from run to run (tested in `tests.rs`
@@ -21,7 +21,6 @@ pub mod forces;
 pub mod gather;
 pub mod integrate;
 pub mod neighbor;
-pub mod scenes;
 pub mod state;
 pub mod walls;
 pub mod world;

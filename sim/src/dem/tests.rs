@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 
-use super::scenes::{LayerScene, builtin};
+use crate::scene::layer::{LayerScene, builtin};
 use super::*;
 
 fn mini() -> LayerScene {

@@ -6,7 +6,17 @@
 //!
 //! Stages: [`SceneFile`] (raw, SI) → [`SceneFile::resolve`] → [`Scene`] (checked, reduced units,
 //! with the drive, species and coefficient table the engine takes).
+//!
+//! | module | job |
+//! |---|---|
+//! | [`builtin`] | the built-in scene files (DEM and kinematic), embedded from `data/scenes/` |
+//! | [`layer`] | the engine's flat layer scenes (bench, validation), packing, settling, start files |
+//! | [`prepare`] | the kinked layer: deposit, settle, f/2 periods, the kink seeded |
+//! | [`reference`] | every scene key with its unit, default and allowed range (docs/scenes.md) |
+//! | [`template`] | the keys checked all at once; a commented template of a scene |
 
+pub mod builtin;
+pub mod layer;
 pub mod prepare;
 pub mod reference;
 pub mod template;

@@ -1,13 +1,13 @@
 //! Thread-count determinism (docs/engine.md, "Validation", issue 3): the same driven layer stepped on rayon pools
 //! of 1 and 3 threads, and again on 1, must give bit-identical positions, velocities and spins
 //! (FNV digest of the f64 bits), for both force schemes. The layer starts compressed
-//! ([`crate::dem::scenes::LayerScene::pack_compressed`]) so that grains carry several contacts
+//! ([`crate::scene::layer::LayerScene::pack_compressed`]) so that grains carry several contacts
 //! and sums in another order would show: the two schemes, which sum in different orders, give
 //! different digests (also a row), so equal digests across threads mean something.
 
 use super::{Row, on_threads};
 use crate::dem::ForceScheme;
-use crate::dem::scenes::builtin;
+use crate::scene::layer::builtin;
 
 fn digest(threads: usize, scheme: ForceScheme, steps: u64) -> Result<u64, crate::dem::DemError> {
     on_threads(threads, || {
@@ -23,7 +23,7 @@ fn digest(threads: usize, scheme: ForceScheme, steps: u64) -> Result<u64, crate:
 /// stretches between rebuilds run as one parallel region).
 fn region_digest(threads: usize, steps: u64, single: bool) -> Result<u64, crate::dem::DemError> {
     on_threads(threads, || {
-        let scene = crate::dem::scenes::LayerScene {
+        let scene = crate::scene::layer::LayerScene {
             lx: 24.0,
             ly: 6.0,
             depth: 4.0,

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::{Lab, Row, on_threads, rms_pairs};
-use crate::dem::scenes::{BENCH_MATERIAL, LayerScene};
+use crate::scene::layer::{BENCH_MATERIAL, LayerScene};
 use crate::dem::{DemError, ForceScheme, Material, PairCoeffs, Plate, Restitution, World};
 use crate::drive::{DphiProgram, PlateDrive, Strength};
 use crate::units::Scales;

@@ -144,7 +144,7 @@ fn bad_input_is_refused() {
         y: vec![0.0],
     };
     assert_eq!(
-        analyse(&[tr.clone()], &KinkLines::default(), 1, &p),
+        analyse(std::slice::from_ref(&tr), &KinkLines::default(), 1, &p),
         Err(TrappingError::NoKinks)
     );
     p.frame_interval_s = 0.0;

@@ -167,8 +167,19 @@ pub struct Point {
     pub values: Vec<(String, f64)>,
     /// The point's scene (base scene with the values set).
     pub scene: toml::Table,
-    /// a_max (g), f (Hz) and V_max (m/s) of the point's drive.
-    pub drive: (f64, f64, f64),
+    /// The point's drive.
+    pub drive: PointDrive,
+}
+
+/// A sweep point's drive, as its resolved scene runs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointDrive {
+    /// Peak acceleration a_max (g).
+    pub a_max_g: f64,
+    /// Frequency f (Hz).
+    pub frequency_hz: f64,
+    /// V_max = A 2πf (m/s).
+    pub v_max_m_s: f64,
 }
 
 /// A resolved sweep: the file (with `base_scene` filled) and its points.
@@ -494,7 +505,11 @@ impl SweepFile {
                 name,
                 values,
                 scene,
-                drive: (d.gamma(), d.frequency_hz, d.v_max_m_s()),
+                drive: PointDrive {
+                    a_max_g: d.gamma(),
+                    frequency_hz: d.frequency_hz,
+                    v_max_m_s: d.v_max_m_s(),
+                },
             });
         }
         let mut file = self.clone();
@@ -535,7 +550,7 @@ impl Sweep {
             for (_, v) in &p.values {
                 s.push_str(&format!(",{v}"));
             }
-            s.push_str(&format!(",{},{},{}\n", p.drive.0, p.drive.1, p.drive.2));
+            s.push_str(&format!(",{},{},{}\n", p.drive.a_max_g, p.drive.frequency_hz, p.drive.v_max_m_s));
         }
         s
     }
@@ -564,10 +579,10 @@ mod tests {
         assert_eq!(s.points[0].name, "p000_amax4.90g_f86.0hz");
         assert_eq!(s.points[5].name, "p005_amax5.30g_f52.0hz");
         let p = &s.points[4];
-        assert_eq!(p.drive.1, 69.0);
-        assert!((p.drive.0 - 5.3).abs() < 1e-12);
+        assert_eq!(p.drive.frequency_hz, 69.0);
+        assert!((p.drive.a_max_g - 5.3).abs() < 1e-12);
         let v = 5.3 * 9.80665 / (2.0 * std::f64::consts::PI * 69.0);
-        assert!((p.drive.2 - v).abs() < 1e-12);
+        assert!((p.drive.v_max_m_s - v).abs() < 1e-12);
         assert_eq!(p.scene["cycles"].as_float(), Some(2.0));
         assert!(s.points_csv().starts_with(
             "index,name,drive.a_max_g,drive.frequency_hz,a_max_g,f_hz,v_max_m_s\n0,p000_amax4.90g_f86.0hz,4.9,86,"

@@ -52,7 +52,7 @@ pub fn weighted_line(x: &[f64], y: &[f64], s: &[f64]) -> Option<Line> {
 struct Row {
     status: &'static str,
     note: String,
-    drive: (f64, f64, f64),
+    drive: super::file::PointDrive,
     values: Vec<f64>,
     sigma_m: f64,
 }
@@ -124,7 +124,7 @@ fn read_row(dir: &Path, sweep: &Sweep, i: usize) -> Row {
                         row.values[k] = v.get(*c).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
                     }
                     if a.v_max_m_s.is_finite() {
-                        row.drive.2 = a.v_max_m_s;
+                        row.drive.v_max_m_s = a.v_max_m_s;
                     }
                 }
                 Err(e) => {
@@ -173,7 +173,7 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
         for (_, v) in &p.values {
             csv.push_str(&format!(",{v}"));
         }
-        csv.push_str(&format!(",{},{},{}", r.drive.0, r.drive.1, r.drive.2));
+        csv.push_str(&format!(",{},{},{}", r.drive.a_max_g, r.drive.frequency_hz, r.drive.v_max_m_s));
         for v in &r.values {
             csv.push_str(&format!(",{}", num(*v)));
         }
@@ -203,7 +203,7 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
                 why: "no zone width or no block error in analysis.json".into(),
             });
         } else {
-            x.push(r.drive.2);
+            x.push(r.drive.v_max_m_s);
             y.push(w);
             e.push(err);
             s.push((err * err + r.sigma_m * r.sigma_m / 12.0).sqrt());

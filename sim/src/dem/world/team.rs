@@ -665,11 +665,11 @@ mod tests {
     fn skewed_shares_give_the_same_bits() {
         // A 576-grain layer, 600 steps one at a time on 1 thread, against regions on 2 threads
         // that start from lopsided shares (the learning then moves them): the same bits.
-        let scene = crate::dem::scenes::LayerScene {
+        let scene = crate::scene::layer::LayerScene {
             lx: 24.0,
             ly: 6.0,
             depth: 4.0,
-            ..crate::dem::scenes::builtin("bench-mini").unwrap()
+            ..crate::scene::layer::builtin("bench-mini").unwrap()
         };
         let world = || {
             scene

@@ -1,25 +1,27 @@
-//! Built-in layer scenes (`bench-layer`, `paper-fig2`, `bench-mini`): a monodisperse layer in a
-//! box with sidewalls at x = 0, Lx, periodic y, on a plate driven by [`crate::drive`]; plus
-//! packing, settling and a plain-text format for settled starts. SI in the scene's fields that
-//! say so, reduced units everywhere else.
+//! The engine's layer scenes (`bench-layer`, `paper-fig2`, `bench-mini`) for `kinkseg bench dem`,
+//! `kinkseg validate` and the engine benches: a monodisperse layer in a box with sidewalls at
+//! x = 0, Lx, periodic y, on a plate driven by [`crate::drive`]; plus packing, settling and a
+//! plain-text format for settled starts. `bench-layer` and `paper-fig2` are read from the same
+//! scene files as `kinkseg simulate --scene NAME` ([`super::builtin`]): one definition each.
+//! SI in the scene's fields that say so, reduced units everywhere else.
 //!
 //! The settled start is made by [`LayerScene::settle`]: grains on a loose lattice (spacing 1.1 σ,
 //! seeded jitter) fall onto the plate at rest at z_p(0) with a soft, strongly damped settling
 //! material (t_c = 0.02 τ, e = 0.3) until their kinetic energy is below 10⁻⁵ mgσ per grain.
 //! The driven run then starts every grain with the plate's velocity v_p(0) (a co-moving start).
-//! `paper-fig2` is a minimal built-in (12,800 grains, 160 σ × 10 σ, depth 8, the paper's e(v)
-//! rule, γ_t = γ_n) until the scenes issue provides scene files.
+//! `paper-fig2` is the paper's box (12,800 grains, 160 σ × 10 σ, depth 8, a_max = 5.2 g at
+//! 69 Hz, the paper's e(v) rule, γ_t = γ_n) without its kink: the bench runs the flat layer.
 
 use std::fmt::Write as _;
 
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 
-use super::DemError;
-use super::contact::{Material, Restitution};
-use super::forces::{CoeffTable, ForceScheme};
-use super::state::{Particles, Species};
-use super::world::{Plate, World, WorldConfig};
+use super::{Scene, SceneFile};
+use crate::dem::{
+    CoeffTable, DemError, ForceScheme, Material, Particles, Plate, Restitution, Species, World,
+    WorldConfig,
+};
 use crate::drive::{DphiProgram, PlateDrive, Strength};
 use crate::units::Scales;
 
@@ -62,41 +64,27 @@ pub const BENCH_MATERIAL: Material = Material {
     gamma_t_ratio: 0.5,
 };
 
-const BENCH_LAYER: LayerScene = LayerScene {
-    name: "bench-layer",
-    lx: 40.0,
-    ly: 10.0,
-    depth: 8.0,
-    frequency_hz: 70.0,
-    a_max_g: 5.0,
-    sub_ratio: 0.0,
-    sigma_m: 165e-6,
-    density_kg_m3: 8300.0,
-    material: BENCH_MATERIAL,
-    dt: 1e-4,
-    seed: 1,
-};
-
 /// Names of the built-in scenes.
 pub const BUILTIN: [&str; 3] = ["bench-layer", "paper-fig2", "bench-mini"];
 
-/// A built-in scene by name.
+/// A built-in scene by name: `bench-layer` and `paper-fig2` from their scene files,
+/// `bench-mini` (12 σ × 4 σ, depth 2, for tests) from `bench-layer`.
 pub fn builtin(name: &str) -> Option<LayerScene> {
+    let from_file = |n: &'static str| {
+        let b = super::builtin::dem(n).expect("a built-in scene file");
+        let file = SceneFile::from_toml(b.toml).expect("the built-in scene file parses");
+        let scene = file.resolve().expect("the built-in scene resolves");
+        LayerScene::from_scene(n, &scene)
+    };
     match name {
-        "bench-layer" => Some(BENCH_LAYER),
-        "paper-fig2" => Some(LayerScene {
-            name: "paper-fig2",
-            lx: 160.0,
-            material: Material::PAPER,
-            sub_ratio: 0.01,
-            ..BENCH_LAYER
-        }),
+        "bench-layer" => Some(from_file("bench-layer")),
+        "paper-fig2" => Some(from_file("paper-fig2")),
         "bench-mini" => Some(LayerScene {
             name: "bench-mini",
             lx: 12.0,
             ly: 4.0,
             depth: 2.0,
-            ..BENCH_LAYER
+            ..from_file("bench-layer")
         }),
         _ => None,
     }
@@ -112,6 +100,26 @@ pub const SETTLE_MATERIAL: Material = Material {
 };
 
 impl LayerScene {
+    /// The flat layer of a resolved scene file (its kink, large grains and outputs left out;
+    /// a_max from the file's `a_max_g`, 0 when the file gives the drive another way).
+    pub fn from_scene(name: &'static str, scene: &Scene) -> Self {
+        let f = &scene.file;
+        LayerScene {
+            name,
+            lx: scene.lx,
+            ly: scene.ly,
+            depth: f.layer.depth,
+            frequency_hz: f.drive.frequency_hz,
+            a_max_g: f.drive.a_max_g.unwrap_or(0.0),
+            sub_ratio: f.drive.sub_ratio,
+            sigma_m: f.layer.sigma_m,
+            density_kg_m3: f.layer.density_kg_m3,
+            material: scene.material,
+            dt: scene.dt,
+            seed: f.seed,
+        }
+    }
+
     /// Number of grains, depth · Lx · Ly.
     pub fn grains(&self) -> usize {
         (self.depth * self.lx * self.ly).round() as usize
@@ -281,4 +289,32 @@ pub fn start_from_text(scene: &LayerScene, text: &str) -> Option<Particles> {
         );
     }
     (p.len() == scene.grains()).then_some(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `bench-layer` read from its scene file is the engine benchmark it always was (the
+    /// benchmark figures in docs/benchmarks.md are of this layer).
+    #[test]
+    fn bench_layer_from_its_file_is_the_benchmark_layer() {
+        let s = builtin("bench-layer").unwrap();
+        assert_eq!(
+            (s.lx, s.ly, s.depth, s.frequency_hz, s.a_max_g, s.sub_ratio),
+            (40.0, 10.0, 8.0, 70.0, 5.0, 0.0)
+        );
+        assert_eq!((s.sigma_m, s.density_kg_m3, s.seed), (165e-6, 8300.0, 1));
+        assert_eq!(s.material, BENCH_MATERIAL);
+        assert!((s.dt - 1e-4).abs() < 1e-18, "{}", s.dt);
+        assert_eq!(s.grains(), 3200);
+        // paper-fig2: the paper's box and drive, as `simulate --scene paper-fig2` runs it.
+        let p = builtin("paper-fig2").unwrap();
+        assert_eq!((p.lx, p.ly, p.depth), (160.0, 10.0, 8.0));
+        assert_eq!((p.frequency_hz, p.a_max_g, p.sub_ratio), (69.0, 5.2, 0.0));
+        assert_eq!(p.material, Material::PAPER);
+        assert_eq!(p.grains(), 12_800);
+        assert_eq!(builtin("bench-mini").unwrap().grains(), 96);
+        assert!(builtin("nope").is_none());
+    }
 }
