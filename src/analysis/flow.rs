@@ -113,6 +113,16 @@ pub enum FlowError {
         /// What is allowed.
         allowed: String,
     },
+    /// A grain's |u|² is not a finite number (a position far outside the box).
+    #[error("grain {grain} between strobes {strobe} and the next pair end: |u|² = {u2_m2_s2:e} m²/s² is not finite: a position is far outside the box (a corrupt strobe.parquet?)")]
+    Velocity {
+        /// First strobe of the pair.
+        strobe: usize,
+        /// The grain (row within the strobe).
+        grain: usize,
+        /// Its |u|².
+        u2_m2_s2: f64,
+    },
     /// No |u|² peak near the kink.
     #[error("no |u|² peak near the kink at x = {kink_x_m} m: is there a kink?")]
     NoPeak {
@@ -428,6 +438,14 @@ pub fn analyse(
                 (b.y_m[i] - a.y_m[i]) / dt,
                 (b.z_m[i] - a.z_m[i]) / dt,
             ];
+            let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+            if !u2.is_finite() {
+                return Err(FlowError::Velocity {
+                    strobe: k,
+                    grain: i,
+                    u2_m2_s2: u2,
+                });
+            }
             let (xm, hm) = (0.5 * (a.x_m[i] + b.x_m[i]), 0.5 * (ha[i] + hb[i]));
             let vol = 4.0 / 3.0 * std::f64::consts::PI * a.radius_m[i].powi(3);
             grid.add(xm, hm, u, vol);

@@ -216,6 +216,7 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
         min_length: 1,
         frames: None,
         channel: None,
+        max_frame_pixels: kinkseg_tracking::DEFAULT_MAX_PIXELS,
         skip_bad: false,
         format: crate::commands::track::FormatArg::Csv,
         overlay: None,

@@ -132,6 +132,30 @@ fn stop_flag() -> anyhow::Result<Stop> {
     Ok(stop)
 }
 
+/// Refuses, with the estimate, a scene whose grains cannot fit in this machine's available
+/// memory (`MemAvailable` of /proc/meminfo; not checked where that is unknown).
+fn fits_in_memory(grains: usize, spec: &str) -> anyhow::Result<()> {
+    let need = grains as f64 * kinkseg_sim::scene::BYTES_PER_GRAIN as f64;
+    let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
+        t.lines()
+            .find(|l| l.starts_with("MemAvailable:"))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|kb| kb.parse::<f64>().ok())
+            .map(|kb| kb * 1024.0)
+    });
+    if let Some(a) = available
+        && need > a
+    {
+        bail!(
+            "scene {spec}: {grains} grains need about {:.1} GB ({} B a grain), more than the {:.1} GB of memory available here: make the box smaller or the layer shallower",
+            need / 1e9,
+            kinkseg_sim::scene::BYTES_PER_GRAIN,
+            a / 1e9
+        );
+    }
+    Ok(())
+}
+
 fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     let (spec, out) = (
         args.scene.as_deref().expect("clap"),
@@ -145,6 +169,7 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
         file.cycles = c;
     }
     let scene = file.resolve()?;
+    fits_in_memory(scene.grains(), spec)?;
     // Everything is validated: only now is the folder looked at. A scene file inside the
     // folder that --force replaces would be rewritten by its resolved copy: refused.
     if args.force && Path::new(spec).is_file() {

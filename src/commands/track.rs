@@ -111,6 +111,10 @@ pub struct TrackArgs {
     /// Colour frames: which channel (0-based; 1 = green).
     #[arg(long, value_name = "N")]
     pub channel: Option<usize>,
+    /// Largest frame the tracker decodes, in pixels (a frame over it is refused before its
+    /// pixels are read: about 4 B a pixel in memory).
+    #[arg(long, value_name = "PX", default_value_t = kinkseg_tracking::DEFAULT_MAX_PIXELS)]
+    pub max_frame_pixels: usize,
     /// Skip unreadable frames with a warning (they stay gaps), instead of stopping.
     #[arg(long)]
     pub skip_bad: bool,
@@ -279,6 +283,7 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     let opts = InputOptions {
         channel: args.channel,
         selection,
+        max_pixels: Some(args.max_frame_pixels),
     };
     let mut reader =
         FrameReader::open(&args.input, &opts).with_context(|| format!("opening {}", args.input))?;

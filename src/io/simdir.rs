@@ -398,6 +398,33 @@ pub fn finish_strobe(dir: &Path) -> anyhow::Result<u64> {
     Ok(total)
 }
 
+/// A Parquet file ends in its footer's length (4 bytes, little-endian) and `PAR1`: a footer
+/// claiming more bytes than the file holds is refused before the reader allocates it (the
+/// upstream reader once asked for 102 GB).
+fn check_parquet_footer(path: &Path, size: u64) -> anyhow::Result<()> {
+    let mut f = File::open(path).with_context(|| format!("opening {}", path.display()))?;
+    if size < 12 {
+        bail!("{}: {size} bytes, too short for Parquet", path.display());
+    }
+    f.seek(std::io::SeekFrom::End(-8))?;
+    let mut tail = [0u8; 8];
+    f.read_exact(&mut tail)?;
+    if &tail[4..] != b"PAR1" {
+        bail!(
+            "{}: not a Parquet file (no PAR1 at its end): truncated or corrupt",
+            path.display()
+        );
+    }
+    let footer = u64::from(u32::from_le_bytes([tail[0], tail[1], tail[2], tail[3]]));
+    if footer + 12 > size {
+        bail!(
+            "{}: truncated or corrupt: its footer claims {footer} bytes but the file has {size}",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 /// Reads `strobe.parquet` back (for render and analyze).
 pub fn read_strobe(dir: &Path) -> anyhow::Result<DataFrame> {
     let path = dir.join("strobe.parquet");
@@ -408,6 +435,7 @@ pub fn read_strobe(dir: &Path) -> anyhow::Result<DataFrame> {
         )
     })?;
     let size = f.metadata().map(|m| m.len()).unwrap_or(0);
+    check_parquet_footer(&path, size)?;
     let failed = |e: &dyn std::fmt::Display| anyhow::anyhow!("reading {}: {e}", path.display());
     let read = || -> anyhow::Result<DataFrame> {
         let mut reader = ParquetReader::new(f);

@@ -153,6 +153,50 @@ pub struct TrackDir {
     pub calibration: PixelCalibration,
 }
 
+/// Most frames a track folder may span: the kink lines are held per frame (a frame number of
+/// 10¹¹ asked for 2.4 TB).
+pub const MAX_FRAMES: f64 = 1e8;
+
+/// Frame numbers must be whole, ≥ 0 and below [`MAX_FRAMES`]; with `particle`, each
+/// (frame, particle) pair at most once (a grain is in one place per frame).
+fn check_frames(path: &Path, frame: &[f64], particle: Option<&[f64]>) -> anyhow::Result<()> {
+    for (i, &f) in frame.iter().enumerate() {
+        if !(f >= 0.0 && f.fract() == 0.0 && f < MAX_FRAMES) {
+            bail!(
+                "{} line {}: frame = {f}: frames are whole numbers 0 … {MAX_FRAMES:e}",
+                path.display(),
+                i + 2
+            );
+        }
+    }
+    if let Some(p) = particle {
+        for (i, &id) in p.iter().enumerate() {
+            if !(id >= 0.0 && id.fract() == 0.0) {
+                bail!(
+                    "{} line {}: particle = {id}: particle ids are whole numbers ≥ 0",
+                    path.display(),
+                    i + 2
+                );
+            }
+        }
+        let mut seen: Vec<(u64, u64, usize)> = (0..frame.len())
+            .map(|i| (frame[i] as u64, p[i] as u64, i))
+            .collect();
+        seen.sort_unstable();
+        if let Some(w) = seen.windows(2).find(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1)) {
+            bail!(
+                "{} lines {} and {}: particle {} appears twice in frame {}: a grain is in one place per frame",
+                path.display(),
+                w[0].2 + 2,
+                w[1].2 + 2,
+                w[0].1,
+                w[0].0
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Reads `dir/tracks.csv` and the kink lines (`kinks`, default `dir/kinks.csv`, `frame, kink,
 /// y, x` px), calibrated by [`calibration`].
 pub fn read(dir: &Path, kinks: Option<&Path>, flags: &CalibrationFlags) -> anyhow::Result<TrackDir> {
@@ -167,6 +211,8 @@ pub fn read(dir: &Path, kinks: Option<&Path>, flags: &CalibrationFlags) -> anyho
             kink_file.display()
         )
     })?;
+    check_frames(&dir.join("tracks.csv"), &t[0], Some(&t[1]))?;
+    check_frames(&kink_file, &k[0], None)?;
     let mean_size = t[4].iter().sum::<f64>() / t[4].len().max(1) as f64;
     let cal = calibration(dir, flags, mean_size)?;
     let to_m = |px: f64, axis: usize| cal.origin_m[axis] + px * cal.m_per_px;

@@ -3,6 +3,7 @@
 
 mod architecture;
 mod bad_input;
+mod bad_panics;
 mod common;
 mod data_loss;
 mod dem;

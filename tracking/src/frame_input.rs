@@ -26,6 +26,34 @@ pub struct InputOptions {
     pub channel: Option<usize>,
     /// Which frames to read.
     pub selection: FrameSelection,
+    /// Largest frame, in pixels (None: [`DEFAULT_MAX_PIXELS`]); a larger PNG or TIFF page is
+    /// refused before its pixels are decoded.
+    pub max_pixels: Option<usize>,
+}
+
+/// The default pixel limit of one frame: 10⁸ px (a 10,000 × 10,000 frame, 400 MB as the f32
+/// the tracker works in). A 20,000² PNG took 7.8 GB and 41 s before the limit.
+pub const DEFAULT_MAX_PIXELS: usize = 100_000_000;
+
+impl InputOptions {
+    fn pixel_limit(&self) -> usize {
+        self.max_pixels.unwrap_or(DEFAULT_MAX_PIXELS)
+    }
+}
+
+/// Refuses a `w` × `h` frame over `limit` pixels.
+fn check_pixels(w: u64, h: u64, limit: usize, number: usize, origin: &str) -> Result<()> {
+    let n = w.saturating_mul(h);
+    if n > limit as u64 {
+        return Err(bad(
+            number,
+            origin,
+            &format!(
+                "{w} × {h} = {n} px, more than the limit of {limit} px a frame (raise it with --max-frame-pixels if the memory is there: about 4 B a pixel)"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// One frame as read: its number and the frame or the reason it could not be read.
@@ -323,13 +351,13 @@ impl FrameReader {
             Inner::Files(files) => {
                 let numbers: Vec<usize> =
                     (0..max).map_while(|_| self.pending.pop_front()).collect();
-                let channel = self.options.channel;
+                let (channel, limit) = (self.options.channel, self.options.pixel_limit());
                 let files = &*files;
                 numbers
                     .into_par_iter()
                     .map(|n| FrameRead {
                         number: n,
-                        result: read_image_file(&files[n], n, channel),
+                        result: read_image_file(&files[n], n, channel, limit),
                     })
                     .collect()
             }
@@ -378,7 +406,13 @@ impl FrameReader {
                     }
                     self.pending.pop_front();
                     let origin = format!("{} page {want}", path.display());
-                    let result = decode_tiff_page(dec, want, &origin, self.options.channel);
+                    let result = decode_tiff_page(
+                        dec,
+                        want,
+                        &origin,
+                        self.options.channel,
+                        self.options.pixel_limit(),
+                    );
                     let failed = result.is_err();
                     out.push(FrameRead {
                         number: want,
@@ -523,12 +557,25 @@ fn pick_channel<T: Copy + Into<f32>>(
         .collect())
 }
 
-fn read_image_file(path: &Path, number: usize, channel: Option<usize>) -> Result<Frame> {
+fn read_image_file(
+    path: &Path,
+    number: usize,
+    channel: Option<usize>,
+    limit: usize,
+) -> Result<Frame> {
     let origin = path.display().to_string();
     if matches!(extension(path).as_str(), "tif" | "tiff") {
         let mut dec = open_tiff(path).map_err(|e| bad(number, &origin, &e.to_string()))?;
-        return decode_tiff_page(&mut dec, number, &origin, channel);
+        return decode_tiff_page(&mut dec, number, &origin, channel, limit);
     }
+    // The size from the header first: nothing is decoded past the limit.
+    let (w, h) = image::ImageReader::open(path)
+        .map_err(|e| bad(number, &origin, &e.to_string()))?
+        .with_guessed_format()
+        .map_err(|e| bad(number, &origin, &e.to_string()))?
+        .into_dimensions()
+        .map_err(|e| bad(number, &origin, &e.to_string()))?;
+    check_pixels(u64::from(w), u64::from(h), limit, number, &origin)?;
     let img = image::ImageReader::open(path)
         .map_err(|e| bad(number, &origin, &e.to_string()))?
         .with_guessed_format()
@@ -614,11 +661,13 @@ fn decode_tiff_page(
     number: usize,
     origin: &str,
     channel: Option<usize>,
+    limit: usize,
 ) -> Result<Frame> {
     use tiff::ColorType as C;
     use tiff::decoder::DecodingResult as R;
     let err = |e: tiff::TiffError| bad(number, origin, &e.to_string());
     let (w, h) = dec.dimensions().map_err(err)?;
+    check_pixels(u64::from(w), u64::from(h), limit, number, origin)?;
     let channels = match dec.colortype().map_err(err)? {
         C::Gray(_) => 1,
         C::GrayA(_) => 2,

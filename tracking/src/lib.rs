@@ -58,5 +58,5 @@ pub mod synth;
 
 pub use error::{Result, TrackError};
 pub use frame::{Frame, FrameSelection};
-pub use frame_input::{FrameReader, InputOptions};
+pub use frame_input::{DEFAULT_MAX_PIXELS, FrameReader, InputOptions};
 pub use pipeline::{Invert, LocateOptions, TrackConfig, TrackOutput, track};

@@ -27,6 +27,16 @@ use crate::dem::{CoeffTable, Material, Restitution, Species};
 use crate::drive::{DphiProgram, PlateDrive, Strength};
 use crate::units::Scales;
 
+/// Longest box side (σ): the cell list of a longer box cannot be held.
+pub const MAX_BOX_SIGMA: f64 = 1e6;
+
+/// Most grains a scene may hold (10⁸, about 80 GB at [`BYTES_PER_GRAIN`]).
+pub const MAX_GRAINS: usize = 100_000_000;
+
+/// Memory of one grain in a run, neighbour structures included (measured 745–781 B on
+/// `bench-layer` and `paper-fig2`, docs/benchmarks.md), rounded up.
+pub const BYTES_PER_GRAIN: usize = 800;
+
 /// Errors of a scene, each naming the field and what is allowed.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
@@ -451,6 +461,30 @@ impl SceneFile {
             gamma_t_ratio: c.tangential_damping_ratio,
         };
         let (lx, ly) = (scales.length_to_red(l.lx_m), scales.length_to_red(l.ly_m));
+        // What cannot fit: the cell list of a box this long, or this many grains.
+        for (field, v_m, v) in [("layer.lx_m", l.lx_m, lx), ("layer.ly_m", l.ly_m, ly)] {
+            if v > MAX_BOX_SIGMA {
+                return Err(bad(
+                    field,
+                    v_m,
+                    format!(
+                        "at most {MAX_BOX_SIGMA:e} σ = {:.3e} m: a box {v:.3e} σ long cannot be held (its cell list alone)",
+                        MAX_BOX_SIGMA * l.sigma_m
+                    ),
+                ));
+            }
+        }
+        let small = l.depth * lx * ly;
+        if small > MAX_GRAINS as f64 {
+            return Err(bad(
+                "layer.depth",
+                l.depth,
+                format!(
+                    "a layer of at most {MAX_GRAINS:e} grains: depth · Lx · Ly / σ² = {small:.3e} grains would need about {:.0} GB ({BYTES_PER_GRAIN} B a grain)",
+                    small * BYTES_PER_GRAIN as f64 / 1e9
+                ),
+            ));
+        }
         let mut species = vec![Species::UNIT];
         let mut counts = vec![(l.depth * lx * ly).round() as usize];
         for (k, g) in file.large.iter().enumerate() {
@@ -501,6 +535,17 @@ impl SceneFile {
                 format!(
                     "≥ 3 × (largest diameter + neighbour skin) = {:.6e} m (the periodic cell list needs 3 cells across y): widen the box or use smaller large grains",
                     needed * l.sigma_m
+                ),
+            ));
+        }
+        let total = counts.iter().fold(0usize, |a, &c| a.saturating_add(c));
+        if total > MAX_GRAINS {
+            return Err(bad(
+                "large.count",
+                total - counts[0],
+                format!(
+                    "at most {MAX_GRAINS:e} grains in all: {total} would need about {:.0} GB ({BYTES_PER_GRAIN} B a grain)",
+                    total as f64 * BYTES_PER_GRAIN as f64 / 1e9
                 ),
             ));
         }

@@ -1,0 +1,216 @@
+//! Inputs that made kinkseg panic (issue "Bad input gets a clear error", class 1), each now an
+//! error naming the file, the field and the value, with no panic text on stderr.
+
+use std::path::{Path, PathBuf};
+
+use polars::prelude::*;
+
+use crate::common::{TINY_SCENE, kinkseg, scratch, text};
+
+/// A finished run of the tiny scene (2 cycles, one thread) in `dir/name`.
+fn tiny_run(dir: &Path, name: &str) -> PathBuf {
+    std::fs::write(dir.join("tiny.toml"), TINY_SCENE).unwrap();
+    let out = kinkseg(
+        dir,
+        &[
+            "simulate", "--scene", "tiny.toml", "--out", name, "--cycles", "2", "--threads", "1",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    dir.join(name)
+}
+
+/// Rewrites `column` of one row of `SIMDIR/strobe.parquet` to `value`.
+fn poke_strobe(sim: &Path, column: &str, row: usize, value: f64) {
+    let df = kinkseg::io::simdir::read_strobe(sim).unwrap();
+    let mut v: Vec<f64> = df
+        .column(column)
+        .unwrap()
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    v[row] = value;
+    let mut df = df.clone();
+    df.with_column(Series::new(column.into(), v).into()).unwrap();
+    let f = std::fs::File::create(sim.join("strobe.parquet")).unwrap();
+    ParquetWriter::new(f).finish(&mut df).unwrap();
+}
+
+fn refused(out: &std::process::Output, wanted: &[&str]) {
+    let t = text(out);
+    assert_eq!(out.status.code(), Some(1), "{t}");
+    assert!(!t.contains("panicked"), "panic text reached the user:\n{t}");
+    for w in wanted {
+        assert!(t.contains(w), "missing `{w}`:\n{t}");
+    }
+}
+
+/// A grain 1e80 m above the layer asked for 10⁸⁴ grid rows (`capacity overflow`); 1e5 m for
+/// 155 GB. Both refused before any output, naming the height and the limit.
+#[test]
+fn analyze_refuses_a_grain_far_above_the_layer() {
+    let dir = scratch("bad-panic-tall");
+    let sim = tiny_run(&dir, "sim");
+    for z in [1e80, 1e5] {
+        poke_strobe(&sim, "z_m", 5, z);
+        let out = kinkseg(&dir, &["analyze", "sim"]);
+        refused(&out, &["layer height", "at most 100000 cells"]);
+        assert!(!sim.join("analysis/analysis.json").exists());
+    }
+}
+
+/// A grain at y = 1e160 m made |u|² infinite and plotters spin forever after analysis.json and
+/// u2_profile.csv were written with `inf`: refused before any output, naming grain and strobe.
+#[test]
+fn analyze_refuses_an_infinite_velocity_before_writing() {
+    let dir = scratch("bad-panic-inf-u");
+    let sim = tiny_run(&dir, "sim");
+    poke_strobe(&sim, "y_m", 7, 1e160);
+    let out = kinkseg(&dir, &["analyze", "sim"]);
+    refused(&out, &["|u|²", "not finite", "grain"]);
+    assert!(!sim.join("analysis").exists(), "{}", text(&out));
+}
+
+/// A NaN position in strobe.parquet was binned silently (a NaN row in u2_profile.csv).
+#[test]
+fn analyze_refuses_a_nan_position() {
+    let dir = scratch("bad-panic-nan-x");
+    let sim = tiny_run(&dir, "sim");
+    poke_strobe(&sim, "x_m", 3, f64::NAN);
+    let out = kinkseg(&dir, &["analyze", "sim"]);
+    refused(&out, &["strobe.parquet", "column `x_m` row 3 is NaN"]);
+}
+
+/// polars' footer parser panicked on this fuzz-found file: the error is clean and the panic
+/// text (and its backtrace) no longer reaches stderr.
+#[test]
+fn a_corrupt_parquet_footer_prints_no_panic() {
+    let dir = scratch("bad-panic-footer");
+    let sim = tiny_run(&dir, "sim");
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cli/fixtures/fuzz-strobe-footer-bool.parquet"),
+        sim.join("strobe.parquet"),
+    )
+    .unwrap();
+    let out = kinkseg(&dir, &["analyze", "sim"]);
+    refused(&out, &["strobe.parquet"]);
+    // A footer that claims more bytes than the file holds is refused before polars reads it.
+    let mut bytes = std::fs::read(sim.join("strobe.parquet")).unwrap();
+    let n = bytes.len();
+    bytes[n - 8..n - 4].copy_from_slice(&u32::MAX.to_le_bytes());
+    std::fs::write(sim.join("strobe.parquet"), &bytes).unwrap();
+    let out = kinkseg(&dir, &["analyze", "sim"]);
+    refused(&out, &["strobe.parquet", "footer claims 4294967295 bytes"]);
+}
+
+/// `lx_m = 1e300` divided by zero in the preparation; a box of 1e9 grains died after 2.6 GB.
+#[test]
+fn a_scene_too_big_to_hold_is_refused_with_its_size() {
+    let dir = scratch("bad-panic-huge-scene");
+    let cases = [
+        ("lx_m = 1.98e-3", "lx_m = 1e300", "layer.lx_m"),
+        ("lx_m = 1.98e-3", "lx_m = 1e3", "layer.lx_m"),
+        ("ly_m = 0.66e-3\ndepth = 3", "ly_m = 1.0\ndepth = 200", "GB"),
+    ];
+    for (from, to, wanted) in cases {
+        let big = if wanted == "GB" {
+            TINY_SCENE.replace("lx_m = 1.98e-3", "lx_m = 1.0").replace(from, to)
+        } else {
+            TINY_SCENE.replace(from, to)
+        };
+        assert_ne!(big, TINY_SCENE);
+        std::fs::write(dir.join("big.toml"), big).unwrap();
+        let out = kinkseg(&dir, &["simulate", "--scene", "big.toml", "--out", "big"]);
+        refused(&out, &[wanted]);
+        assert!(!dir.join("big").exists(), "{}", text(&out));
+    }
+}
+
+/// One `x = 1e300` in tracks.csv indexed out of bounds; frames of 2.5, -1 or 1e11 were taken
+/// (the last asked for 2.4 TB); a grain twice in one frame was accepted.
+#[test]
+fn track_folders_with_impossible_rows_are_refused() {
+    let dir = scratch("bad-panic-tracks");
+    let td = dir.join("tracks");
+    std::fs::create_dir_all(&td).unwrap();
+    std::fs::write(
+        td.join("camera.toml"),
+        "m_per_px = 1e-5\nframe_interval_s = 0.029\ndrive_frequency_hz = 69\nlayer_depth_m = 1e-3\nlarge_diameter_m = 5e-4\nheight_px = 100\n",
+    )
+    .unwrap();
+    std::fs::write(
+        td.join("kinks.csv"),
+        "frame,kink,y,x\n0,0,0,50\n0,0,100,50\n1,0,0,50\n1,0,100,50\n2,0,0,50\n2,0,100,50\n",
+    )
+    .unwrap();
+    let tracks = |rows: &str| {
+        std::fs::write(
+            td.join("tracks.csv"),
+            format!("frame,particle,x,y,size\n{rows}"),
+        )
+        .unwrap();
+        kinkseg(&dir, &["analyze", "tracks"])
+    };
+    let cases = [
+        ("0,1,40,10,3\n1,1,1e300,10,3\n2,1,40,10,3\n", "from the kink"),
+        ("0,1,40,10,3\n2.5,1,40,10,3\n", "frame = 2.5"),
+        ("0,1,40,10,3\n-1,1,40,10,3\n", "frame = -1"),
+        ("0,1,40,10,3\n99999999999,1,40,10,3\n", "frame = 99999999999"),
+        ("0,1,40,10,3\n0,1,41,10,3\n", "particle 1 appears twice in frame 0"),
+        ("0,1.5,40,10,3\n", "particle = 1.5"),
+    ];
+    for (rows, wanted) in cases {
+        let out = tracks(rows);
+        refused(&out, &[wanted]);
+    }
+    // And a kink line in frame 4e9.
+    std::fs::write(
+        td.join("tracks.csv"),
+        "frame,particle,x,y,size\n0,1,40,10,3\n",
+    )
+    .unwrap();
+    std::fs::write(td.join("kinks.csv"), "frame,kink,y,x\n4e9,0,0,50\n").unwrap();
+    refused(&kinkseg(&dir, &["analyze", "tracks"]), &["kinks.csv", "frame = 4000000000"]);
+}
+
+/// `kinkseg simulate --list | head -1` panicked on the broken pipe (exit 101): now it stops
+/// quietly.
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kinkseg"))
+        .args(["simulate", "--list"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read nothing: close the pipe at once, as `head -0` would.
+    drop(child.stdout.take());
+    let status = child.wait().unwrap();
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    assert_ne!(status.code(), Some(101), "{err}");
+}
+
+/// A PNG frame over the pixel limit is refused from its header, before 4 B a pixel are
+/// allocated (a 20,000² PNG took 7.8 GB and 41 s); the flag raises the limit.
+#[test]
+fn a_frame_over_the_pixel_limit_is_refused_from_its_header() {
+    let dir = scratch("bad-panic-big-frame");
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&frames).unwrap();
+    image::GrayImage::new(300, 200)
+        .save(frames.join("frame_00000.png"))
+        .unwrap();
+    let out = kinkseg(
+        &dir,
+        &["track", "frames", "--out", "t", "--diameter", "9", "--max-frame-pixels", "50000"],
+    );
+    let t = text(&out);
+    assert!(!out.status.success(), "{t}");
+    assert!(t.contains("300 × 200 = 60000 px") && t.contains("--max-frame-pixels"), "{t}");
+    assert!(!t.contains("panicked"), "{t}");
+}
