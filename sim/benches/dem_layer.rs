@@ -8,8 +8,8 @@
 
 use std::time::Instant;
 
-use kinkseg_sim::scene::layer::{builtin, start_from_text, start_to_text};
 use kinkseg_sim::dem::{ForceScheme, STAGES};
+use kinkseg_sim::scene::layer::{builtin, start_from_text, start_to_text};
 
 fn main() {
     let args: Vec<String> = std::env::args()

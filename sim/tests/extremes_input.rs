@@ -244,7 +244,7 @@ fn dt_above_t_c_over_10_is_refused_unless_forced() {
     let forced = scene(12.0, "3", "8", false).replace("[kink]", "force_dt = true\n[kink]");
     let s = SceneFile::from_toml(&forced).unwrap().resolve().unwrap();
     assert!(s.file.contact.force_dt);
-    prepare::settle(&s).expect("a forced dt = t_c/8 scene settles");
+    prepare::settle(&s, &|| false).expect("a forced dt = t_c/8 scene settles");
     let e = refusal(&scene(12.0, "3", "0.5", false).replace("[kink]", "force_dt = true\n[kink]"));
     assert!(
         e.contains("contact.steps_per_contact") && e.contains("≥ 1"),
@@ -293,6 +293,6 @@ count = 3
 [drive]"#,
         );
     let s = SceneFile::from_toml(&text).unwrap().resolve().unwrap();
-    let settled = prepare::settle(&s);
+    let settled = prepare::settle(&s, &|| false);
     assert!(settled.is_ok(), "{}", settled.unwrap_err());
 }

@@ -7,8 +7,8 @@
 
 use std::f64::consts::PI;
 
-use kinkseg_sim::scene::layer::{BENCH_MATERIAL, LayerScene};
 use kinkseg_sim::dem::{ForceScheme, Material, Restitution, World};
+use kinkseg_sim::scene::layer::{BENCH_MATERIAL, LayerScene};
 use kinkseg_sim::validate::plate::{
     DRIVE_FREQUENCY_HZ, ball_flights, drive_period, inelastic_ball_flights,
 };

@@ -280,9 +280,7 @@ impl CompareSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trapping::{
-        GrainHistory, State, Trapping, TrappingParams, TrappingSummary,
-    };
+    use crate::trapping::{GrainHistory, State, Trapping, TrappingParams, TrappingSummary};
 
     fn e(value: f64, err: f64) -> Estimate {
         Estimate { value, err }
@@ -360,7 +358,10 @@ mod tests {
         assert!((s.leak_kink_speed_err_m_s - 1.0).abs() < 1e-12); // √(3/3) = 1
         let flow: FlowSummary = serde_json::from_str(FLOW).unwrap();
         let q = against_simulation(&s, &flow, &s);
-        let leak = q.iter().find(|q| q.name == "kink speed at leak-out").unwrap();
+        let leak = q
+            .iter()
+            .find(|q| q.name == "kink speed at leak-out")
+            .unwrap();
         assert_eq!(leak.measured.value, s.leak_kink_speed_depths_per_2t);
         assert_eq!(leak.measured.value, 2.0 * per_2t);
         assert_eq!(leak.measured.err, s.leak_kink_speed_err_depths_per_2t);
@@ -376,7 +377,10 @@ mod tests {
     fn a_missing_key_is_an_error_naming_it() {
         let text = FLOW.replace("\"zone_width_m\": 0.002,", "");
         let e = serde_json::from_str::<FlowSummary>(&text).unwrap_err();
-        assert!(e.to_string().contains("missing field `zone_width_m`"), "{e}");
+        assert!(
+            e.to_string().contains("missing field `zone_width_m`"),
+            "{e}"
+        );
     }
 
     const FLOW: &str = r#"{

@@ -114,7 +114,9 @@ pub enum FlowError {
         allowed: String,
     },
     /// A grain's |u|² is not a finite number (a position far outside the box).
-    #[error("grain {grain} between strobes {strobe} and the next pair end: |u|² = {u2_m2_s2:e} m²/s² is not finite: a position is far outside the box (a corrupt strobe.parquet?)")]
+    #[error(
+        "grain {grain} between strobes {strobe} and the next pair end: |u|² = {u2_m2_s2:e} m²/s² is not finite: a position is far outside the box (a corrupt strobe.parquet?)"
+    )]
     Velocity {
         /// First strobe of the pair.
         strobe: usize,
@@ -454,7 +456,11 @@ pub fn analyse(
     }
     let pairs = used.len() as f64;
     let prof = grid.profile(pairs);
-    let valid: Vec<f64> = used.iter().map(|&k| kx(k)).filter(|v| v.is_finite()).collect();
+    let valid: Vec<f64> = used
+        .iter()
+        .map(|&k| kx(k))
+        .filter(|v| v.is_finite())
+        .collect();
     let xk = if valid.is_empty() {
         p.kink_x_fallback_m
     } else {
@@ -597,8 +603,47 @@ mod tests {
         };
         let e = analyse(&[s.clone(), s.clone(), s], &[f64::NAN; 3], &p, "t").unwrap_err();
         assert!(
-            matches!(e, FlowError::Geometry { name: "layer height", .. }),
+            matches!(
+                e,
+                FlowError::Geometry {
+                    name: "layer height",
+                    ..
+                }
+            ),
             "{e}"
         );
+    }
+
+    /// A grain that moves 1e160 m between two strobes has |u|² = inf (the profile plot then
+    /// spun in plotters): refused, naming the strobe and the grain, before anything is made.
+    #[test]
+    fn refuses_a_velocity_that_is_not_finite() {
+        let s = |y: f64, t: f64| Strobe {
+            t_s: t,
+            x_m: vec![1e-3, 3e-3],
+            y_m: vec![0.0, y],
+            z_m: vec![1e-4; 2],
+            radius_m: vec![5e-5; 2],
+            species: vec![0; 2],
+        };
+        let p = FlowParams {
+            lx_m: 4e-3,
+            ly_m: 1e-3,
+            sigma_m: 1e-4,
+            layer_depth_m: 5e-4,
+            period_s: 0.01,
+            lag: 1,
+            skip: 0,
+            kink_x_fallback_m: 2e-3,
+            v_max_m_s: 0.1,
+        };
+        let e = analyse(
+            &[s(0.0, 0.0), s(1e160, 0.02), s(0.0, 0.04)],
+            &[f64::NAN; 3],
+            &p,
+            "t",
+        )
+        .unwrap_err();
+        assert!(matches!(e, FlowError::Velocity { grain: 1, .. }), "{e}");
     }
 }

@@ -117,7 +117,10 @@ mod tests {
             fate: "stayed".into(),
         };
         let v = kink_speed(&track, 0, 100.0, 0.5);
-        assert!((v.value - 2.0).abs() < 0.03 && v.err > 0.0 && v.err < 0.05, "{v:?}");
+        assert!(
+            (v.value - 2.0).abs() < 0.03 && v.err > 0.0 && v.err < 0.05,
+            "{v:?}"
+        );
         // Only x in [0.5, 6]: three points (t = 1, 2 … x = 2.9, 5.1 and t = 0 x = 1.1).
         let near = kink_speed(&track, 0, 6.5, 0.5);
         assert!(near.value.is_finite());

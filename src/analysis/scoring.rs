@@ -118,7 +118,12 @@ mod tests {
         };
         let truth = [g(0, 10.0, 10.0), g(0, 30.0, 10.0), g(1, 10.0, 10.0)];
         // One exact, one 1 px off, one beyond half a radius, one spurious.
-        let features = [(0, 10.0, 10.0), (0, 31.0, 10.0), (1, 13.0, 10.0), (1, 50.0, 50.0)];
+        let features = [
+            (0, 10.0, 10.0),
+            (0, 31.0, 10.0),
+            (1, 13.0, 10.0),
+            (1, 50.0, 50.0),
+        ];
         let s = score_grains(&truth, &features);
         assert!((s.recall - 2.0 / 3.0).abs() < 1e-12);
         assert!((s.precision - 0.5).abs() < 1e-12);

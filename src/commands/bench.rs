@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use kinkseg_sim::scene::layer::{BUILTIN, LayerScene, builtin, start_from_text, start_to_text};
 use kinkseg_sim::dem::{ForceScheme, PairCoeffs, Particles, STAGES, World};
+use kinkseg_sim::scene::layer::{BUILTIN, LayerScene, builtin, start_from_text, start_to_text};
 
 /// Arguments of `kinkseg bench`.
 #[derive(Debug, Clone, Args)]

@@ -12,7 +12,9 @@ use clap::Args;
 
 use super::analyze::AnalyzeArgs;
 use super::analyze::track::{analyse_dir, write_outputs};
-use crate::analysis::compare::{CompareSummary, Quantity, ZoneFit, against_simulation, against_sweep};
+use crate::analysis::compare::{
+    CompareSummary, Quantity, ZoneFit, against_simulation, against_sweep,
+};
 use crate::analysis::flow::FlowSummary;
 use crate::analysis::trapping::{Trapping, TrappingParams, TrappingSummary};
 use crate::io::summary;
@@ -114,8 +116,12 @@ pub fn compare(
 
 /// Writes compare.json, the plots and report.html into `out`.
 pub fn write(c: &Comparison, out: &Path) -> anyhow::Result<()> {
-    let mut od =
-        crate::io::outdir::OutputDir::claim(out, "compare", crate::io::outdir::Existing::Replace, false)?;
+    let mut od = crate::io::outdir::OutputDir::claim(
+        out,
+        "compare",
+        crate::io::outdir::Existing::Replace,
+        false,
+    )?;
     od.files([
         "compare.json",
         "compare.png",
@@ -138,7 +144,12 @@ pub fn write(c: &Comparison, out: &Path) -> anyhow::Result<()> {
     )?;
     let body = format!(
         "<h1>kinkseg compare</h1>{}<p>Reproduce: <code>kinkseg compare --measured {} --simulated {}</code></p>",
-        crate::report::compare::html_section(&c.quantities, (&c.dirs.0, &c.dirs.1), c.v_max_m_s, out),
+        crate::report::compare::html_section(
+            &c.quantities,
+            (&c.dirs.0, &c.dirs.1),
+            c.v_max_m_s,
+            out
+        ),
         crate::report::html::esc(&m),
         crate::report::html::esc(&s)
     );

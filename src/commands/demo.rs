@@ -262,8 +262,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     };
     let report = out.join("report.html");
     crate::report::demo::write(out, &facts, &report)?;
-    let analysis: FlowSummary =
-        crate::io::summary::read(&out.join("sim/analysis/analysis.json"))?;
+    let analysis: FlowSummary = crate::io::summary::read(&out.join("sim/analysis/analysis.json"))?;
     println!(
         "demo: {wall:.0} s; zone width {:.2} mm; tracker recall {:.3}, precision {:.3}, RMS {:.3} px; kinks found in {}/{} frames (RMS {:.1} px); trapping from {}; report: {}",
         analysis.zone_width_m * 1e3,

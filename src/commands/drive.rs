@@ -81,6 +81,9 @@ pub struct DriveArgs {
     /// Also draw z(t) over the first 2T periods and Δφ(t) over the run into this PNG.
     #[arg(long, value_name = "FILE.png")]
     pub plot: Option<PathBuf>,
+    /// Write a drive outside the usual ranges (a_max over 20 g, A over 1 cm, r over 0.5).
+    #[arg(long)]
+    pub allow_unusual: bool,
     /// Replace a drive file (and its sidecar and plot) that an earlier `kinkseg drive` wrote;
     /// a file that kinkseg did not write is never replaced.
     #[arg(long)]
@@ -134,6 +137,13 @@ pub fn plan(args: &DriveArgs) -> anyhow::Result<DrivePlan> {
     let strength = Strength::choose(args.amp, args.a_max_g, args.a_max, args.v_max)?;
     let program = DphiProgram::parse(&args.dphi, None)?;
     let mut drive = PlateDrive::new(args.freq, strength, args.sub_ratio, program)?;
+    let unusual = drive.unusual();
+    if !unusual.is_empty() && !args.allow_unusual {
+        bail!(
+            "{}; give --allow-unusual to write it anyway",
+            unusual.join("; ")
+        );
+    }
     positive("--rate", args.rate)?;
     // The rule is rate ≥ 20 f; 20 f computed in floating point can land one ulp above the
     // decimal the user typed (20 × 10.06 = 201.20000000000002), so equality is taken to within
@@ -215,6 +225,12 @@ pub fn plan(args: &DriveArgs) -> anyhow::Result<DrivePlan> {
     } else {
         let d = positive("--duration", args.duration.unwrap_or(f64::NAN))?;
         let n = (d * args.rate).round();
+        if n > MAX_SAMPLES {
+            bail!(
+                "--duration {d} s at {} Hz is {n:e} samples, more than the {MAX_SAMPLES:e} a drive file may hold; shorten it or lower --rate",
+                args.rate
+            );
+        }
         if n < 1.0 {
             bail!(
                 "--duration {d} s at {} Hz is less than one sample",
@@ -223,6 +239,15 @@ pub fn plan(args: &DriveArgs) -> anyhow::Result<DrivePlan> {
         }
         (n as u64, 0)
     };
+    if let DphiProgram::Step { t0_s, .. } = drive.dphi {
+        let end_s = samples as f64 / args.rate;
+        if t0_s >= end_s {
+            bail!(
+                "--dphi {}: the step starts at t0 = {t0_s} s, at or after the file's end ({end_s} s): the file would hold no step; lengthen --duration or start the step earlier",
+                args.dphi
+            );
+        }
+    }
     if format == DriveFormat::Arb && samples < ARB_MIN_POINTS {
         bail!(
             "{samples} sample(s): a Keysight 33500 arbitrary waveform holds at least {ARB_MIN_POINTS} points; lengthen --duration or raise --rate"
@@ -281,6 +306,18 @@ fn check_outputs(args: &DriveArgs) -> anyhow::Result<Option<String>> {
             .unwrap_or_default()
     };
     let out_name = name(&args.out);
+    if let Some(file) = args
+        .out
+        .ancestors()
+        .skip(1)
+        .find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir())
+    {
+        bail!(
+            "--out {}: {} is a file, not a folder",
+            args.out.display(),
+            file.display()
+        );
+    }
     if args.out.is_dir() {
         bail!(
             "--out {}: is a folder; give a file name",
@@ -342,6 +379,15 @@ fn check_outputs(args: &DriveArgs) -> anyhow::Result<Option<String>> {
     {
         bail!("--plot {}: give a .png file name", png.display());
     }
+    if let Some(dir) = png.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        bail!(
+            "--plot {}: its folder {} does not exist",
+            png.display(),
+            dir.display()
+        );
+    }
     let beside = same_folder(png, &args.out);
     if png.exists() {
         match &own {
@@ -387,6 +433,11 @@ pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
     }
     let plot_name = check_outputs(args)?;
     let drive = &plan.drive;
+    for (t, dz) in drive.unplaced_jumps() {
+        eprintln!(
+            "warning: the phase jump at t = {t} s moves the plate by {dz:.3e} m in one sample: a shaker cannot follow it (and kinkseg simulate refuses it); add --continuous-step to place it where z stays continuous, or give the step a ramp"
+        );
+    }
     let samples = Samples::take(drive, args.rate, plan.samples as usize);
     let duration_s = plan.samples as f64 / args.rate;
     let scaling = match (args.volts_per_m, args.full_scale_v) {
@@ -453,11 +504,52 @@ pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
+    // The plot is drawn first, under a temporary name, so that a plot that cannot be written
+    // leaves no drive file behind; it is renamed into place last.
+    let plot_tmp = match &args.plot {
+        Some(png) => {
+            let tmp = crate::io::atomic::temp_path(png);
+            if let Err(e) = crate::report::plot::drive_plot(&tmp, drive, duration_s) {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(e.context(format!("--plot {}", png.display())));
+            }
+            Some((tmp, png))
+        }
+        None => None,
+    };
+    let written = write_drive(
+        args, &plan, &samples, channel1, &events, wav_format, scaling, &sidecar,
+    );
+    if let Err(e) = written {
+        if let Some((tmp, _)) = &plot_tmp {
+            let _ = std::fs::remove_file(tmp);
+        }
+        return Err(e);
+    }
+    if let Some((tmp, png)) = plot_tmp {
+        crate::io::atomic::finish_atomic(&tmp, png)?;
+    }
+    print_summary(args, &plan, &sidecar, &sidecar_path(&args.out));
+    Ok(())
+}
+
+/// Writes the drive file and its sidecar (each through a temporary name).
+#[allow(clippy::too_many_arguments)]
+fn write_drive(
+    args: &DriveArgs,
+    plan: &DrivePlan,
+    samples: &Samples,
+    channel1: Vec<f64>,
+    events: &[f64],
+    wav_format: Option<WavFormat>,
+    scaling: Scaling,
+    sidecar: &Sidecar,
+) -> anyhow::Result<()> {
     match plan.format {
         DriveFormat::Wav => {
             let mut channels = vec![channel1];
             if args.sync {
-                channels.push(sync_channel(&samples, &events));
+                channels.push(sync_channel(samples, events));
             }
             write_wav(
                 &args.out,
@@ -466,7 +558,7 @@ pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
                 &channels,
             )?;
         }
-        DriveFormat::Csv => write_csv(&args.out, &samples)?,
+        DriveFormat::Csv => write_csv(&args.out, samples)?,
         DriveFormat::Arb => write_arb(
             &args.out,
             args.rate,
@@ -475,13 +567,7 @@ pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
                 .filter(|_| matches!(scaling, Scaling::Volts { .. })),
         )?,
     }
-    let side = sidecar_path(&args.out);
-    write_sidecar(&side, &sidecar)?;
-    if let Some(png) = &args.plot {
-        crate::report::plot::drive_plot(png, drive, duration_s)?;
-    }
-    print_summary(args, &plan, &sidecar, &side);
-    Ok(())
+    write_sidecar(&sidecar_path(&args.out), sidecar)
 }
 
 fn print_summary(args: &DriveArgs, plan: &DrivePlan, s: &Sidecar, side: &Path) {

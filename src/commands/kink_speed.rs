@@ -19,7 +19,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, anyhow, bail};
+use anyhow::{anyhow, bail};
 use clap::Args;
 use kinkseg_sim::scene::SceneFile;
 use plotters::prelude::*;
@@ -121,12 +121,7 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
         let dir = od.subdir(&format!("dphi-{k}"))?;
         let (scene_arg, out_arg) = (file.display().to_string(), dir.display().to_string());
         let words = [
-            "simulate",
-            "--scene",
-            &scene_arg,
-            "--out",
-            &out_arg,
-            "--force",
+            "simulate", "--scene", &scene_arg, "--out", &out_arg, "--force",
         ];
         // Resumable: a value whose run finished with the same scene is not run again.
         let same =
@@ -335,8 +330,7 @@ fn speed_plot(
 
 /// `--trace SIMDIR`: the followed kink's x and Δφ against time, CSV and plot.
 fn trace(dir: &Path, margin_sigma: f64) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(dir.join("scene.toml"))
-        .with_context(|| format!("{}: no scene.toml (not a simulation folder)", dir.display()))?;
+    let text = crate::io::scenes::read_scene_toml(&dir.join("scene.toml"))?;
     let file = SceneFile::from_toml(&text)?;
     let scene = file.resolve()?;
     let (sigma, lx) = (file.layer.sigma_m, file.layer.lx_m);
@@ -350,8 +344,12 @@ fn trace(dir: &Path, margin_sigma: f64) -> anyhow::Result<()> {
     let dphi = |t: f64| scene.drive.dphi.state(t).phi;
     let out = dir.join("analysis");
     // Beside an `analyze` output, if there is one: its files are kept, these two added.
-    let mut od =
-        crate::io::outdir::OutputDir::claim(&out, "analyze", crate::io::outdir::Existing::Continue, false)?;
+    let mut od = crate::io::outdir::OutputDir::claim(
+        &out,
+        "analyze",
+        crate::io::outdir::Existing::Continue,
+        false,
+    )?;
     od.files(["kink_trace.csv", "kink_trace.png"])?;
     write_atomic(&out.join("kink_trace.csv"), |w| {
         writeln!(w, "t_s,kink_x_m,kinks_seen,dphi_rad")?;
@@ -415,4 +413,3 @@ fn trace(dir: &Path, margin_sigma: f64) -> anyhow::Result<()> {
     );
     Ok(())
 }
-

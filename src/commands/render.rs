@@ -16,8 +16,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::io::atomic::write_atomic;
-use crate::io::frames::{FrameFormat, StackWriter, frame_path, write_frame};
 use crate::io::camera::CameraMeta;
+use crate::io::frames::{FrameFormat, StackWriter, frame_path, write_frame};
 use crate::io::outdir::{Existing, OutputDir};
 
 /// Arguments of `kinkseg render`.

@@ -12,7 +12,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use kinkseg_sim::run::{Ending, RunState};
-use kinkseg_sim::scene::{Scene, SceneFile, prepare};
+use kinkseg_sim::scene::{Scene, SceneError, SceneFile, prepare};
 
 use crate::io::atomic::write_atomic;
 use crate::io::outdir::{self, Existing, OutDirError, OutputDir};
@@ -39,6 +39,13 @@ pub struct SimulateArgs {
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Run a drive outside the usual ranges (a_max over 20 g, A over 1 cm, r over 0.5:
+    /// docs/scenes.md says why each is unusual).
+    #[arg(long)]
+    pub allow_unusual: bool,
+    /// Start a run whose production alone is estimated at over a day.
+    #[arg(long)]
+    pub allow_long: bool,
     /// List the built-in DEM scenes and exit.
     #[arg(long)]
     pub list: bool,
@@ -156,6 +163,40 @@ fn fits_in_memory(grains: usize, spec: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A round figure under the one-thread rates measured on this kind of machine (1.3–2.7 × 10⁷
+/// particle-steps/s, docs/benchmarks.md), for the run-time estimate.
+const ESTIMATE_PARTICLE_STEPS_PER_S: f64 = 1.0e7;
+
+/// Runs longer than this (s) need --allow-long.
+const LONG_RUN_S: f64 = 86_400.0;
+
+/// Refuses a drive outside the usual ranges unless --allow-unusual, and a run estimated at
+/// over a day unless --allow-long; both print the numbers.
+fn check_ranges(
+    scene: &kinkseg_sim::scene::Scene,
+    spec: &str,
+    args: &SimulateArgs,
+) -> anyhow::Result<()> {
+    let unusual = scene.drive.unusual();
+    if !unusual.is_empty() && !args.allow_unusual {
+        bail!(
+            "scene {spec}: {}; give --allow-unusual to run it anyway",
+            unusual.join("; ")
+        );
+    }
+    let steps = scene.file.cycles / scene.drive.frequency_hz / (scene.dt * scene.scales.tau_s());
+    let seconds = steps * scene.grains() as f64 / ESTIMATE_PARTICLE_STEPS_PER_S;
+    if seconds > LONG_RUN_S && !args.allow_long {
+        bail!(
+            "scene {spec}: {:.3e} steps of {} grains would take about {:.1} days of production at {ESTIMATE_PARTICLE_STEPS_PER_S:e} particle-steps/s (one thread here): lower --cycles, or give --allow-long to start it (it checkpoints and resumes)",
+            steps,
+            scene.grains(),
+            seconds / 86_400.0
+        );
+    }
+    Ok(())
+}
+
 fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     let (spec, out) = (
         args.scene.as_deref().expect("clap"),
@@ -170,6 +211,7 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     }
     let scene = file.resolve()?;
     fits_in_memory(scene.grains(), spec)?;
+    check_ranges(&scene, spec, args)?;
     // Everything is validated: only now is the folder looked at. A scene file inside the
     // folder that --force replaces would be rewritten by its resolved copy: refused.
     if args.force && Path::new(spec).is_file() {
@@ -197,7 +239,21 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
         scene.grains()
     ));
     spinner.enable_steady_tick(std::time::Duration::from_millis(200));
-    let (world, prep) = prepare::prepare(&scene)?;
+    let asked = || stop.any.load(std::sync::atomic::Ordering::Relaxed);
+    let (world, prep) = match prepare::prepare_until(&scene, &asked) {
+        Err(SceneError::Interrupted) => {
+            spinner.finish_and_clear();
+            eprintln!(
+                "interrupted during the preparation, which is not checkpointed: {} holds only scene.toml; start again with `kinkseg simulate --scene {spec} --out {} --force`",
+                out.display(),
+                out.display()
+            );
+            drop(od); // releases the lock: process::exit runs no destructors
+            let by_term = stop.term.load(std::sync::atomic::Ordering::Relaxed);
+            std::process::exit(if by_term { 143 } else { 130 });
+        }
+        other => other?,
+    };
     spinner.finish_and_clear();
     eprintln!(
         "prepared {} grains in {:.1} s{}",
@@ -296,8 +352,7 @@ fn check_lengths(dir: &Path, lengths: [u64; 3], state: &RunState) -> anyhow::Res
 
 fn resume(dir: &Path) -> anyhow::Result<()> {
     let scene_path = dir.join("scene.toml");
-    let text = std::fs::read_to_string(&scene_path)
-        .with_context(|| format!("{}: no scene.toml (not a simulation folder)", dir.display()))?;
+    let text = crate::io::scenes::read_scene_toml(&scene_path)?;
     let scene = SceneFile::from_toml(&text)
         .with_context(|| format!("in {}", scene_path.display()))?
         .resolve()?;

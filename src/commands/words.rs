@@ -40,7 +40,8 @@ mod tests {
 
     #[test]
     fn a_subcommand_parses_with_its_defaults() {
-        let a: super::super::analyze::AnalyzeArgs = parse(&["analyze", "sim", "--skip", "3"]).unwrap();
+        let a: super::super::analyze::AnalyzeArgs =
+            parse(&["analyze", "sim", "--skip", "3"]).unwrap();
         assert_eq!((a.dir.to_str(), a.skip), (Some("sim"), 3));
         assert_eq!(a.m_per_px, None);
         assert!(parse::<super::super::analyze::AnalyzeArgs>(&["analyze", "--bogus"]).is_err());

@@ -4,12 +4,11 @@
 
 use std::path::Path;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use kinkseg_sim::render::{Camera, Spheres};
-use kinkseg_sim::scene::SceneFile;
 
 use crate::io::camera::CameraMeta;
-use crate::io::simdir::read_strobe;
+use crate::io::simdir::{StrobeTable, read_kinks, read_strobes};
 
 /// Default pixels per σ for DEM frames.
 pub const DEFAULT_PX_PER_SIGMA: f64 = 4.0;
@@ -34,14 +33,6 @@ pub struct DemFrames {
     kinks: Vec<Vec<(u32, f64, f64)>>,
 }
 
-fn f64_col(df: &polars::prelude::DataFrame, name: &str) -> anyhow::Result<Vec<f64>> {
-    Ok(df.column(name)?.f64()?.into_no_null_iter().collect())
-}
-
-fn u32_col(df: &polars::prelude::DataFrame, name: &str) -> anyhow::Result<Vec<u32>> {
-    Ok(df.column(name)?.u32()?.into_no_null_iter().collect())
-}
-
 impl DemFrames {
     /// Loads `dir` (scene.toml, strobe.parquet, kinks.csv); at most `frames` frames.
     pub fn load(
@@ -49,12 +40,12 @@ impl DemFrames {
         frames: Option<usize>,
         px_per_sigma: Option<f64>,
     ) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(dir.join("scene.toml"))
-            .with_context(|| format!("{}: no scene.toml", dir.display()))?;
-        let scene = SceneFile::from_toml(&text)?.resolve()?;
-        let df = read_strobe(dir)?;
-        let frame = u32_col(&df, "frame")?;
-        let mut ranges = crate::io::simdir::frame_ranges(&frame);
+        let scene = crate::io::scenes::read_simdir_scene(dir)?.resolve()?;
+        // The one checked reader of strobes (finite numbers, no nulls, the footer checked).
+        let table = read_strobes(dir)?;
+        let f = &scene.file;
+        table.check_in_box(&dir.join("strobe.parquet"), f.layer.lx_m, f.layer.ly_m)?;
+        let mut ranges = crate::io::simdir::frame_ranges(&table.frame);
         if ranges.is_empty() {
             bail!("{}: strobe.parquet has no rows", dir.display());
         }
@@ -62,12 +53,16 @@ impl DemFrames {
             ranges.truncate(n);
         }
         // radius, x, y, z (m): what the renderer needs of each grain.
-        let cols = [
-            f64_col(&df, "radius_m")?,
-            f64_col(&df, "x_m")?,
-            f64_col(&df, "y_m")?,
-            f64_col(&df, "z_m")?,
-        ];
+        let StrobeTable {
+            id,
+            species,
+            radius_m,
+            x_m,
+            y_m,
+            z_m,
+            ..
+        } = table;
+        let cols = [radius_m, x_m, y_m, z_m];
         let f = &scene.file;
         let sigma = f.layer.sigma_m;
         let px = px_per_sigma.unwrap_or(DEFAULT_PX_PER_SIGMA);
@@ -82,21 +77,10 @@ impl DemFrames {
             [0.5 * m_per_px, 0.5 * m_per_px],
         )?;
         let mut kinks = vec![Vec::new(); ranges.len()];
-        if let Ok(k) = std::fs::read_to_string(dir.join("kinks.csv")) {
-            for (ln, line) in k.lines().enumerate().skip(1) {
-                let v: Vec<f64> = line
-                    .split(',')
-                    .map(|x| x.parse().unwrap_or(f64::NAN))
-                    .collect();
-                if v.len() != 5 || v.iter().any(|x| x.is_nan()) {
-                    bail!(
-                        "{}/kinks.csv line {}: expected frame,t_s,kink,y_m,x_m",
-                        dir.display(),
-                        ln + 1
-                    );
-                }
-                if let Some(slot) = kinks.get_mut(v[0] as usize) {
-                    slot.push((v[2] as u32, v[3], v[4]));
+        if dir.join("kinks.csv").exists() {
+            for k in read_kinks(dir)? {
+                if let Some(slot) = usize::try_from(k.frame).ok().and_then(|f| kinks.get_mut(f)) {
+                    slot.push((k.kink, k.y_m, k.x_m));
                 }
             }
         }
@@ -119,8 +103,8 @@ impl DemFrames {
             ly_m: f.layer.ly_m,
             ranges,
             cols,
-            id: u32_col(&df, "id")?,
-            species: u32_col(&df, "species")?,
+            id,
+            species,
             kinks,
         })
     }

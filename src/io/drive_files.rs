@@ -137,11 +137,14 @@ pub fn signal(samples: &Samples, scaling: Scaling) -> anyhow::Result<Vec<f64>> {
             })
             .collect(),
     };
-    if let Some((n, s)) = out
-        .iter()
-        .enumerate()
-        .find(|(_, s)| !s.is_finite() || s.abs() > 1.0)
-    {
+    if let Some((n, s)) = out.iter().enumerate().find(|(_, s)| !s.is_finite()) {
+        bail!(
+            "the wave is not a number at sample {n} (t = {} s): {s} of full scale (z = {} m); the drive's numbers are out of range (check --freq and the strength)",
+            samples.t_s[n],
+            samples.z_m[n]
+        );
+    }
+    if let Some((n, s)) = out.iter().enumerate().find(|(_, s)| s.abs() > 1.0) {
         bail!(
             "the signal clips: sample {n} (t = {} s) is {:.4} of full scale (allowed −1…1); lower --volts-per-m or raise --full-scale-v",
             samples.t_s[n],

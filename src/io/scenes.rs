@@ -40,12 +40,26 @@ pub fn load_kinematic(spec: &str) -> anyhow::Result<kinkseg_sim::kinematic::Kine
 /// Reads `dir/scene.toml`, the scene a simulation folder ran.
 pub fn read_simdir_scene(dir: &std::path::Path) -> anyhow::Result<kinkseg_sim::scene::SceneFile> {
     let path = dir.join("scene.toml");
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        anyhow::anyhow!(
-            "{}: no scene.toml (not a simulation folder): {e}",
-            dir.display()
-        )
-    })?;
+    let text = read_scene_toml(&path)?;
     kinkseg_sim::scene::SceneFile::from_toml(&text)
         .map_err(|e| anyhow::anyhow!(e).context(format!("in {}", path.display())))
+}
+
+/// The text of a simulation folder's `scene.toml`: an error that says whether the file is
+/// missing (not a simulation folder) or unreadable (not UTF-8, no permission).
+pub fn read_scene_toml(path: &std::path::Path) -> anyhow::Result<String> {
+    let dir = path.parent().unwrap_or(std::path::Path::new("."));
+    match std::fs::read(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            anyhow::bail!("{}: no scene.toml (not a simulation folder)", dir.display())
+        }
+        Err(e) => anyhow::bail!("{}: cannot read it: {e}", path.display()),
+        Ok(bytes) => String::from_utf8(bytes).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: not UTF-8 text (byte {} is not valid UTF-8): a scene is a TOML file",
+                path.display(),
+                e.utf8_error().valid_up_to()
+            )
+        }),
+    }
 }

@@ -621,9 +621,22 @@ pub struct StrobeTable {
 pub fn read_strobes(dir: &Path) -> anyhow::Result<StrobeTable> {
     let df = read_strobe(dir)?;
     let path = dir.join("strobe.parquet");
+    let no_nulls = |n: &str, c: &Column| -> anyhow::Result<()> {
+        if c.null_count() > 0 {
+            let row = (0..c.len())
+                .find(|&i| c.get(i).is_ok_and(|v| v.is_null()))
+                .unwrap_or(0);
+            bail!(
+                "{}: column `{n}` row {row} is empty (null): every cell must hold a number",
+                path.display()
+            );
+        }
+        Ok(())
+    };
     let f = |n: &str| -> anyhow::Result<Vec<f64>> {
-        let v: Vec<f64> = df
-            .column(n)?
+        let c = df.column(n)?;
+        no_nulls(n, c)?;
+        let v: Vec<f64> = c
             .f64()
             .map_err(|e| anyhow::anyhow!("{}: column `{n}`: {e}", path.display()))?
             .into_no_null_iter()
@@ -638,26 +651,61 @@ pub fn read_strobes(dir: &Path) -> anyhow::Result<StrobeTable> {
         Ok(v)
     };
     let u = |n: &str| -> anyhow::Result<Vec<u32>> {
-        Ok(df
-            .column(n)?
-            .u32()
+        let c = df.column(n)?;
+        no_nulls(n, c)?;
+        Ok(c.u32()
             .map_err(|e| anyhow::anyhow!("{}: column `{n}`: {e}", path.display()))?
             .into_no_null_iter()
             .collect())
     };
+    let radius_m = f("radius_m")?;
+    if let Some(i) = radius_m.iter().position(|r| *r <= 0.0) {
+        bail!(
+            "{}: column `radius_m` row {i} is {}: a radius must be > 0",
+            path.display(),
+            radius_m[i]
+        );
+    }
     Ok(StrobeTable {
         frame: u("frame")?,
         t_s: f("t_s")?,
         id: u("id")?,
         species: u("species")?,
-        radius_m: f("radius_m")?,
+        radius_m,
         x_m: f("x_m")?,
         y_m: f("y_m")?,
         z_m: f("z_m")?,
     })
 }
 
+/// How many box widths an unwrapped y may reach before it is taken for a corrupt value (a
+/// grain diffusing at 1 m/s for a year crosses about 10¹⁰ σ; 10⁹ box widths is far past any
+/// run and far under the overflow of the analyses' arithmetic).
+pub const MAX_Y_BOX_WIDTHS: f64 = 1e9;
+
 impl StrobeTable {
+    /// Refuses a grain that cannot be in this box: x outside the sidewalls (0…Lx, with one
+    /// diameter of slack), an unwrapped |y| over [`MAX_Y_BOX_WIDTHS`] box widths. Such a value
+    /// is a corrupt file or positions in another unit (mm, σ) than metres.
+    pub fn check_in_box(&self, path: &Path, lx_m: f64, ly_m: f64) -> anyhow::Result<()> {
+        for i in 0..self.x_m.len() {
+            let (x, y, d) = (self.x_m[i], self.y_m[i], 2.0 * self.radius_m[i]);
+            if x < -d || x > lx_m + d {
+                bail!(
+                    "{}: column `x_m` row {i} is {x:e} m, outside the box (sidewalls at 0 and {lx_m} m): a corrupt file, or positions not in metres?",
+                    path.display()
+                );
+            }
+            if y.abs() > MAX_Y_BOX_WIDTHS * ly_m {
+                bail!(
+                    "{}: column `y_m` row {i} is {y:e} m, over {MAX_Y_BOX_WIDTHS:e} box widths ({ly_m} m) from the box: a corrupt file, or positions not in metres?",
+                    path.display()
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// Row ranges of each strobe frame (rows come grouped by frame, in order).
     pub fn ranges(&self) -> Vec<(usize, usize)> {
         frame_ranges(&self.frame)
@@ -696,7 +744,11 @@ impl StrobeTable {
 
     /// Strobe frames (the largest frame number + 1).
     pub fn frames(&self) -> usize {
-        self.frame.iter().copied().max().map_or(0, |m| m as usize + 1)
+        self.frame
+            .iter()
+            .copied()
+            .max()
+            .map_or(0, |m| m as usize + 1)
     }
 }
 

@@ -38,6 +38,10 @@ pub struct PixelCalibration {
     pub recording: Calibration,
 }
 
+/// The largest pixel (m) a camera of a granular layer may have: at 1 cm a pixel, a 1 mm grain
+/// is a tenth of a pixel.
+pub const MAX_M_PER_PX: f64 = 0.01;
+
 fn num(t: &toml::Table, k: &str) -> Option<f64> {
     t.get(k)
         .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
@@ -61,10 +65,26 @@ pub fn calibration(
     let cam = read("camera.toml")?;
     let track = read("track.toml")?;
     let mut missing: Vec<String> = Vec::new();
+    let cam_path = dir.join("camera.toml");
+    for (key, v) in &cam {
+        if num(&cam, key).is_none() && !(v.is_str() || v.is_array() || v.is_table()) {
+            bail!("{}: `{key}` = {v}: not a number", cam_path.display());
+        }
+    }
     let mut pick = |flag: Option<f64>, key: &str, name: &str| -> anyhow::Result<f64> {
+        let from = if flag.is_some() {
+            format!("--{name}")
+        } else {
+            format!("{}: `{key}`", cam_path.display())
+        };
+        if flag.is_none()
+            && let Some(v) = cam.get(key).filter(|_| num(&cam, key).is_none())
+        {
+            bail!("{from} = {v}: must be a number");
+        }
         match flag.or_else(|| num(&cam, key)) {
             Some(v) if v.is_finite() && v > 0.0 => Ok(v),
-            Some(v) => bail!("{key} = {v}: must be a positive number (--{name})"),
+            Some(v) => bail!("{from} = {v}: must be a finite number > 0 (or give --{name})"),
             None => {
                 missing.push(format!("`{key}` (--{name})"));
                 Ok(f64::NAN)
@@ -72,6 +92,16 @@ pub fn calibration(
         }
     };
     let m_per_px = pick(flags.m_per_px, "m_per_px", "m-per-px")?;
+    if m_per_px > MAX_M_PER_PX {
+        bail!(
+            "{} m_per_px = {m_per_px:e} m: over {MAX_M_PER_PX} m a pixel, a millimetre grain is under a tenth of a pixel and cannot be tracked; is the value in µm or mm instead of m?",
+            if flags.m_per_px.is_some() {
+                "--m-per-px:".to_string()
+            } else {
+                format!("{}:", cam_path.display())
+            }
+        );
+    }
     let frame_interval_s = pick(
         flags.frame_interval_s,
         "frame_interval_s",
@@ -183,7 +213,10 @@ fn check_frames(path: &Path, frame: &[f64], particle: Option<&[f64]>) -> anyhow:
             .map(|i| (frame[i] as u64, p[i] as u64, i))
             .collect();
         seen.sort_unstable();
-        if let Some(w) = seen.windows(2).find(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1)) {
+        if let Some(w) = seen
+            .windows(2)
+            .find(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1))
+        {
             bail!(
                 "{} lines {} and {}: particle {} appears twice in frame {}: a grain is in one place per frame",
                 path.display(),
@@ -199,7 +232,11 @@ fn check_frames(path: &Path, frame: &[f64], particle: Option<&[f64]>) -> anyhow:
 
 /// Reads `dir/tracks.csv` and the kink lines (`kinks`, default `dir/kinks.csv`, `frame, kink,
 /// y, x` px), calibrated by [`calibration`].
-pub fn read(dir: &Path, kinks: Option<&Path>, flags: &CalibrationFlags) -> anyhow::Result<TrackDir> {
+pub fn read(
+    dir: &Path,
+    kinks: Option<&Path>,
+    flags: &CalibrationFlags,
+) -> anyhow::Result<TrackDir> {
     let t = read_columns(
         &dir.join("tracks.csv"),
         &["frame", "particle", "x", "y", "size"],
@@ -216,9 +253,14 @@ pub fn read(dir: &Path, kinks: Option<&Path>, flags: &CalibrationFlags) -> anyho
     let mean_size = t[4].iter().sum::<f64>() / t[4].len().max(1) as f64;
     let cal = calibration(dir, flags, mean_size)?;
     let to_m = |px: f64, axis: usize| cal.origin_m[axis] + px * cal.m_per_px;
-    let tracks = Track::group(
-        (0..t[0].len()).map(|i| (t[1][i] as u64, t[0][i] as u64, to_m(t[2][i], 0), to_m(t[3][i], 1))),
-    );
+    let tracks = Track::group((0..t[0].len()).map(|i| {
+        (
+            t[1][i] as u64,
+            t[0][i] as u64,
+            to_m(t[2][i], 0),
+            to_m(t[3][i], 1),
+        )
+    }));
     let frames = t[0].iter().chain(&k[0]).fold(0.0f64, |a, &b| a.max(b)) as usize + 1;
     let rows: Vec<(u64, u32, f64, f64)> = (0..k[0].len())
         .map(|i| {

@@ -11,7 +11,12 @@ use crate::report::trapping::distance_chart;
 use crate::report::xyplot::{Chart, Mark, PALETTE, Series, panels};
 
 /// The comparison as an HTML section (table, plots embedded from `out`).
-pub fn html_section(quantities: &[Quantity], dirs: (&Path, &Path), v_max_m_s: f64, out: &Path) -> String {
+pub fn html_section(
+    quantities: &[Quantity],
+    dirs: (&Path, &Path),
+    v_max_m_s: f64,
+    out: &Path,
+) -> String {
     let mut s = format!(
         "<h2>Measured vs simulated</h2><p>Measured: <code>{}</code>; simulated: <code>{}</code>; V<sub>max</sub> = {:.4} m/s. Verdict: agrees when |m − s| ≤ 2√(σ<sub>m</sub>² + σ<sub>s</sub>²).</p><table><tr><th>quantity</th><th>measured</th><th>simulated</th><th>verdict</th><th>simulated from</th></tr>",
         esc(&dirs.0.display().to_string()),

@@ -185,7 +185,12 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
             "kink speed at leak-out",
             format!(
                 "{} ± {}",
-                val(trk.leak_kink_speed_depths_per_2t, 1.0, 3, "layer depths / 2T"),
+                val(
+                    trk.leak_kink_speed_depths_per_2t,
+                    1.0,
+                    3,
+                    "layer depths / 2T"
+                ),
                 val(
                     trk.leak_kink_speed_err_depths_per_2t,
                     1.0,

@@ -10,7 +10,13 @@ use crate::analysis::flow::FlowField;
 use crate::report::plot::{register_font, save_rgb_png};
 
 /// The u-field as arrows on the (x, h) grid, the kink line in red.
-pub fn quiver_plot(path: &Path, g: &FlowField, pairs: f64, xk: f64, sigma: f64) -> anyhow::Result<()> {
+pub fn quiver_plot(
+    path: &Path,
+    g: &FlowField,
+    pairs: f64,
+    xk: f64,
+    sigma: f64,
+) -> anyhow::Result<()> {
     register_font();
     let (w, h) = (1200u32, 420u32);
     let mut buf = vec![0u8; (w * h * 3) as usize];

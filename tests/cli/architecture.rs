@@ -120,7 +120,12 @@ fn modules() -> BTreeMap<Vec<String>, PathBuf> {
 
 /// The paths a file names: `crate::a::b`, `super::c` (resolved against the file's module),
 /// and, in a folder module, its own children `child::x`; each as a module path.
-fn references(module: &[String], is_dir_module: bool, code: &str, children: &BTreeSet<String>) -> Vec<Vec<String>> {
+fn references(
+    module: &[String],
+    is_dir_module: bool,
+    code: &str,
+    children: &BTreeSet<String>,
+) -> Vec<Vec<String>> {
     // `super` is the module without its last segment, whatever the file layout.
     let parent: Vec<String> = module[..module.len().saturating_sub(1)].to_vec();
     let mut out = Vec::new();
@@ -194,8 +199,13 @@ fn references(module: &[String], is_dir_module: bool, code: &str, children: &BTr
 }
 
 /// The file that defines the longest prefix of `path` that is a module.
-fn resolve<'a>(path: &[String], mods: &'a BTreeMap<Vec<String>, PathBuf>) -> Option<&'a Vec<String>> {
-    (1..=path.len()).rev().find_map(|n| mods.get_key_value(&path[..n]).map(|(k, _)| k))
+fn resolve<'a>(
+    path: &[String],
+    mods: &'a BTreeMap<Vec<String>, PathBuf>,
+) -> Option<&'a Vec<String>> {
+    (1..=path.len())
+        .rev()
+        .find_map(|n| mods.get_key_value(&path[..n]).map(|(k, _)| k))
 }
 
 fn graph() -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
@@ -242,7 +252,11 @@ fn layers_of_the_root_crate_import_only_downwards() {
             }
         }
     }
-    assert!(wrong.is_empty(), "imports that reach up a layer:\n{}", wrong.join("\n"));
+    assert!(
+        wrong.is_empty(),
+        "imports that reach up a layer:\n{}",
+        wrong.join("\n")
+    );
 }
 
 #[test]
@@ -252,7 +266,11 @@ fn no_cycle_between_the_files_of_src() {
     // Sanity: the checker sees the edges it should.
     let commands_compare = vec!["commands".to_string(), "compare".to_string()];
     assert!(
-        g[&commands_compare].contains(&vec!["commands".to_string(), "analyze".to_string(), "track".to_string()]),
+        g[&commands_compare].contains(&vec![
+            "commands".to_string(),
+            "analyze".to_string(),
+            "track".to_string()
+        ]),
         "{:?}",
         g[&commands_compare]
     );
@@ -306,5 +324,9 @@ fn no_file_is_over_800_lines() {
             (n > 800).then(|| format!("{} ({n} lines)", f.display()))
         })
         .collect();
-    assert!(long.is_empty(), "files over 800 lines:\n{}", long.join("\n"));
+    assert!(
+        long.is_empty(),
+        "files over 800 lines:\n{}",
+        long.join("\n")
+    );
 }

@@ -1,6 +1,6 @@
-//! Bad input of the silently-accepted and smaller-things classes (the first cases of the
-//! bad-input issue; more classes to come): each refused with the file, field and value named,
-//! and nothing written.
+//! Bad input accepted silently, and signals (issue "Bad input gets a clear error", classes 3
+//! and 4; the other classes are in `bad_panics`, `bad_ranges`, `bad_messages`, `bad_classes`):
+//! each refused with the file, field and value named, and nothing written.
 
 use std::process::Command;
 
@@ -132,7 +132,7 @@ fn a_phase_over_two_pi_without_a_unit_is_warned_about() {
         "{}",
         text(&step)
     );
-    for (dphi, out) in [("step:0.05,120deg", "b.wav"), ("const:2.1", "c.wav")] {
+    for (dphi, out) in [("step:0.05,120deg,0.01", "b.wav"), ("const:2.1", "c.wav")] {
         let o = run(dphi, out);
         assert!(o.status.success(), "{}", text(&o));
         assert!(
@@ -141,4 +141,43 @@ fn a_phase_over_two_pi_without_a_unit_is_warned_about() {
             text(&o)
         );
     }
+}
+
+/// Ctrl-C during the preparation (minutes for paper-fig2) waited until the preparation ended;
+/// now the run stops within a chunk of steps and exits 130.
+#[test]
+fn ctrl_c_during_the_preparation_stops_it() {
+    let dir = scratch("bad-ctrl-c-prepare");
+    let child = Command::new(env!("CARGO_BIN_EXE_kinkseg"))
+        .current_dir(&dir)
+        .args([
+            "simulate",
+            "--scene",
+            "paper-fig2",
+            "--out",
+            "p",
+            "--threads",
+            "1",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let sent = std::time::Instant::now();
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let waited = sent.elapsed().as_secs_f64();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted during the preparation"), "{err}");
+    assert!(waited < 2.0, "took {waited} s to stop after SIGINT");
+    assert!(
+        !dir.join("p/.kinkseg-lock").exists(),
+        "the lock is released"
+    );
 }

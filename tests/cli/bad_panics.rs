@@ -1,50 +1,9 @@
 //! Inputs that made kinkseg panic (issue "Bad input gets a clear error", class 1), each now an
 //! error naming the file, the field and the value, with no panic text on stderr.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use polars::prelude::*;
-
-use crate::common::{TINY_SCENE, kinkseg, scratch, text};
-
-/// A finished run of the tiny scene (2 cycles, one thread) in `dir/name`.
-fn tiny_run(dir: &Path, name: &str) -> PathBuf {
-    std::fs::write(dir.join("tiny.toml"), TINY_SCENE).unwrap();
-    let out = kinkseg(
-        dir,
-        &[
-            "simulate", "--scene", "tiny.toml", "--out", name, "--cycles", "2", "--threads", "1",
-        ],
-    );
-    assert!(out.status.success(), "{}", text(&out));
-    dir.join(name)
-}
-
-/// Rewrites `column` of one row of `SIMDIR/strobe.parquet` to `value`.
-fn poke_strobe(sim: &Path, column: &str, row: usize, value: f64) {
-    let df = kinkseg::io::simdir::read_strobe(sim).unwrap();
-    let mut v: Vec<f64> = df
-        .column(column)
-        .unwrap()
-        .f64()
-        .unwrap()
-        .into_no_null_iter()
-        .collect();
-    v[row] = value;
-    let mut df = df.clone();
-    df.with_column(Series::new(column.into(), v).into()).unwrap();
-    let f = std::fs::File::create(sim.join("strobe.parquet")).unwrap();
-    ParquetWriter::new(f).finish(&mut df).unwrap();
-}
-
-fn refused(out: &std::process::Output, wanted: &[&str]) {
-    let t = text(out);
-    assert_eq!(out.status.code(), Some(1), "{t}");
-    assert!(!t.contains("panicked"), "panic text reached the user:\n{t}");
-    for w in wanted {
-        assert!(t.contains(w), "missing `{w}`:\n{t}");
-    }
-}
+use crate::common::{TINY_SCENE, kinkseg, poke_strobe, refused, scratch, text, tiny_run};
 
 /// A grain 1e80 m above the layer asked for 10⁸⁴ grid rows (`capacity overflow`); 1e5 m for
 /// 155 GB. Both refused before any output, naming the height and the limit.
@@ -68,7 +27,16 @@ fn analyze_refuses_an_infinite_velocity_before_writing() {
     let sim = tiny_run(&dir, "sim");
     poke_strobe(&sim, "y_m", 7, 1e160);
     let out = kinkseg(&dir, &["analyze", "sim"]);
-    refused(&out, &["|u|²", "not finite", "grain"]);
+    // Refused as it is read (a y over 10⁹ box widths); the flow analysis also refuses a
+    // non-finite |u|² itself (analysis::flow::tests::refuses_a_velocity_that_is_not_finite).
+    refused(
+        &out,
+        &[
+            "strobe.parquet",
+            "column `y_m` row 7 is 1e160 m",
+            "box widths",
+        ],
+    );
     assert!(!sim.join("analysis").exists(), "{}", text(&out));
 }
 
@@ -89,7 +57,8 @@ fn a_corrupt_parquet_footer_prints_no_panic() {
     let dir = scratch("bad-panic-footer");
     let sim = tiny_run(&dir, "sim");
     std::fs::copy(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cli/fixtures/fuzz-strobe-footer-bool.parquet"),
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/cli/fixtures/fuzz-strobe-footer-bool.parquet"),
         sim.join("strobe.parquet"),
     )
     .unwrap();
@@ -115,7 +84,9 @@ fn a_scene_too_big_to_hold_is_refused_with_its_size() {
     ];
     for (from, to, wanted) in cases {
         let big = if wanted == "GB" {
-            TINY_SCENE.replace("lx_m = 1.98e-3", "lx_m = 1.0").replace(from, to)
+            TINY_SCENE
+                .replace("lx_m = 1.98e-3", "lx_m = 1.0")
+                .replace(from, to)
         } else {
             TINY_SCENE.replace(from, to)
         };
@@ -153,11 +124,20 @@ fn track_folders_with_impossible_rows_are_refused() {
         kinkseg(&dir, &["analyze", "tracks"])
     };
     let cases = [
-        ("0,1,40,10,3\n1,1,1e300,10,3\n2,1,40,10,3\n", "from the kink"),
+        (
+            "0,1,40,10,3\n1,1,1e300,10,3\n2,1,40,10,3\n",
+            "from the kink",
+        ),
         ("0,1,40,10,3\n2.5,1,40,10,3\n", "frame = 2.5"),
         ("0,1,40,10,3\n-1,1,40,10,3\n", "frame = -1"),
-        ("0,1,40,10,3\n99999999999,1,40,10,3\n", "frame = 99999999999"),
-        ("0,1,40,10,3\n0,1,41,10,3\n", "particle 1 appears twice in frame 0"),
+        (
+            "0,1,40,10,3\n99999999999,1,40,10,3\n",
+            "frame = 99999999999",
+        ),
+        (
+            "0,1,40,10,3\n0,1,41,10,3\n",
+            "particle 1 appears twice in frame 0",
+        ),
         ("0,1.5,40,10,3\n", "particle = 1.5"),
     ];
     for (rows, wanted) in cases {
@@ -171,7 +151,10 @@ fn track_folders_with_impossible_rows_are_refused() {
     )
     .unwrap();
     std::fs::write(td.join("kinks.csv"), "frame,kink,y,x\n4e9,0,0,50\n").unwrap();
-    refused(&kinkseg(&dir, &["analyze", "tracks"]), &["kinks.csv", "frame = 4000000000"]);
+    refused(
+        &kinkseg(&dir, &["analyze", "tracks"]),
+        &["kinks.csv", "frame = 4000000000"],
+    );
 }
 
 /// `kinkseg simulate --list | head -1` panicked on the broken pipe (exit 101): now it stops
@@ -190,7 +173,12 @@ fn a_closed_pipe_ends_the_output_quietly() {
     drop(child.stdout.take());
     let status = child.wait().unwrap();
     let mut err = String::new();
-    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
     assert!(!err.contains("panicked"), "{err}");
     assert_ne!(status.code(), Some(101), "{err}");
 }
@@ -207,10 +195,22 @@ fn a_frame_over_the_pixel_limit_is_refused_from_its_header() {
         .unwrap();
     let out = kinkseg(
         &dir,
-        &["track", "frames", "--out", "t", "--diameter", "9", "--max-frame-pixels", "50000"],
+        &[
+            "track",
+            "frames",
+            "--out",
+            "t",
+            "--diameter",
+            "9",
+            "--max-frame-pixels",
+            "50000",
+        ],
     );
     let t = text(&out);
     assert!(!out.status.success(), "{t}");
-    assert!(t.contains("300 × 200 = 60000 px") && t.contains("--max-frame-pixels"), "{t}");
+    assert!(
+        t.contains("300 × 200 = 60000 px") && t.contains("--max-frame-pixels"),
+        "{t}"
+    );
     assert!(!t.contains("panicked"), "{t}");
 }

@@ -75,3 +75,53 @@ pub fn rendered_frames(dir: &std::path::Path, name: &str) -> PathBuf {
     assert!(out.status.success(), "{}", text(&out));
     dir.join(name)
 }
+
+/// Asserts a clean refusal: exit 1, no panic text, and each of `wanted` in the message.
+pub fn refused(out: &Output, wanted: &[&str]) {
+    let t = text(out);
+    assert_eq!(out.status.code(), Some(1), "{t}");
+    assert!(!t.contains("panicked"), "panic text reached the user:\n{t}");
+    for w in wanted {
+        assert!(t.contains(w), "missing `{w}`:\n{t}");
+    }
+}
+
+/// A finished run of the tiny scene (2 cycles, one thread) in `dir/name`.
+pub fn tiny_run(dir: &std::path::Path, name: &str) -> std::path::PathBuf {
+    std::fs::write(dir.join("tiny.toml"), TINY_SCENE).unwrap();
+    let out = kinkseg(
+        dir,
+        &[
+            "simulate",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            name,
+            "--cycles",
+            "2",
+            "--threads",
+            "1",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    dir.join(name)
+}
+
+/// Rewrites `column` of one row of `SIMDIR/strobe.parquet` to `value`.
+pub fn poke_strobe(sim: &std::path::Path, column: &str, row: usize, value: f64) {
+    use polars::prelude::*;
+    let df = kinkseg::io::simdir::read_strobe(sim).unwrap();
+    let mut v: Vec<f64> = df
+        .column(column)
+        .unwrap()
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    v[row] = value;
+    let mut df = df.clone();
+    df.with_column(Series::new(column.into(), v).into())
+        .unwrap();
+    let f = std::fs::File::create(sim.join("strobe.parquet")).unwrap();
+    ParquetWriter::new(f).finish(&mut df).unwrap();
+}

@@ -23,7 +23,9 @@ fn strobe_parquet_with_a_chunk_past_its_end_is_refused() {
         dir.join("strobe.parquet"),
     )
     .unwrap();
-    let e = kinkseg::io::simdir::read_strobe(&dir).unwrap_err().to_string();
+    let e = kinkseg::io::simdir::read_strobe(&dir)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("strobe.parquet") && e.contains("truncated or corrupt"),
         "{e}"
@@ -32,7 +34,10 @@ fn strobe_parquet_with_a_chunk_past_its_end_is_refused() {
     let whole = std::fs::read(fixture("fuzz-strobe-chunk-past-end.parquet")).unwrap();
     for cut in [8, 100, whole.len() / 2, whole.len() - 9] {
         std::fs::write(dir.join("strobe.parquet"), &whole[..cut]).unwrap();
-        assert!(kinkseg::io::simdir::read_strobe(&dir).is_err(), "cut at {cut}");
+        assert!(
+            kinkseg::io::simdir::read_strobe(&dir).is_err(),
+            "cut at {cut}"
+        );
     }
 }
 
@@ -76,7 +81,9 @@ fn strobe_parquet_with_a_corrupt_footer_is_refused() {
         dir.join("strobe.parquet"),
     )
     .unwrap();
-    let e = kinkseg::io::simdir::read_strobe(&dir).unwrap_err().to_string();
+    let e = kinkseg::io::simdir::read_strobe(&dir)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("strobe.parquet") && e.contains("corrupt Parquet"),
         "{e}"

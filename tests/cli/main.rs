@@ -2,8 +2,11 @@
 //! subcommand.
 
 mod architecture;
+mod bad_classes;
 mod bad_input;
+mod bad_messages;
 mod bad_panics;
+mod bad_ranges;
 mod common;
 mod data_loss;
 mod dem;

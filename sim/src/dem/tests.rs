@@ -3,8 +3,8 @@
 
 use nalgebra::Vector3;
 
-use crate::scene::layer::{LayerScene, builtin};
 use super::*;
+use crate::scene::layer::{LayerScene, builtin};
 
 fn mini() -> LayerScene {
     builtin("bench-mini").unwrap()

@@ -24,6 +24,25 @@ pub const STANDARD_GRAVITY: f64 = 9.806_65;
 /// The default ratio r of the subharmonic's amplitude to the fundamental's (the paper's 0.01).
 pub const DEFAULT_SUB_RATIO: f64 = 0.01;
 
+/// Past this Γ = a_max/g a drive is unusual ([`PlateDrive::unusual`]).
+pub const UNUSUAL_GAMMA: f64 = 20.0;
+
+/// Past this amplitude A (m) a drive is unusual: a shaker's stroke is millimetres.
+pub const UNUSUAL_AMPLITUDE_M: f64 = 0.01;
+
+/// Past this r the subharmonic is no longer a perturbation.
+pub const UNUSUAL_SUB_RATIO: f64 = 0.5;
+
+/// A number for a message: plain between 10⁻³ and 10⁶, in e-notation outside, 4 significant
+/// digits.
+fn short(v: f64) -> String {
+    if v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:.3e}")
+    } else {
+        format!("{}", (v * 1e4).round() / 1e4)
+    }
+}
+
 /// Errors of the drive: each names the offending value and what is allowed.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum DriveError {
@@ -45,6 +64,22 @@ pub enum DriveError {
         name: &'static str,
         /// Its value.
         value: f64,
+    },
+    /// The strength given is finite, but the amplitude it makes at this frequency is not (or is 0).
+    #[error(
+        "{name} = {value} at f = {frequency_hz:e} Hz gives A = {amplitude_m:e} m and a_max = {a_max_m_s2:e} m/s²: both must be finite numbers > 0"
+    )]
+    DerivedAmplitude {
+        /// Which measure was given.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The frequency.
+        frequency_hz: f64,
+        /// The amplitude it gives.
+        amplitude_m: f64,
+        /// The peak acceleration it gives.
+        a_max_m_s2: f64,
     },
     /// The subharmonic ratio r is negative or not finite.
     #[error("sub_ratio r = {0}: must be a finite number ≥ 0")]
@@ -134,6 +169,16 @@ impl Strength {
         if !(value.is_finite() && value > 0.0) {
             return Err(DriveError::BadAmplitude { name, value });
         }
+        let a_max_m_s2 = a * w * w;
+        if !(a.is_finite() && a > 0.0 && a_max_m_s2.is_finite() && a_max_m_s2 > 0.0) {
+            return Err(DriveError::DerivedAmplitude {
+                name,
+                value,
+                frequency_hz,
+                amplitude_m: a,
+                a_max_m_s2,
+            });
+        }
         Ok(a)
     }
 }
@@ -193,6 +238,39 @@ impl PlateDrive {
     /// Peak velocity of the fundamental, V_max = Aω (m/s).
     pub fn v_max_m_s(&self) -> f64 {
         self.amplitude_m * self.omega()
+    }
+
+    /// Peak plate speed of the fundamental and the subharmonic together at a held Δφ,
+    /// A(ω + rπf) (m/s): an upper bound on the plate's speed when Δφ is held.
+    pub fn peak_speed_m_s(&self) -> f64 {
+        self.amplitude_m * (self.omega() + self.sub_ratio * PI * self.frequency_hz)
+    }
+
+    /// What is unusual about this drive, not impossible: each line names the value, the range
+    /// and why. Callers refuse a drive with any unless the user passes their override flag.
+    pub fn unusual(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.gamma() > UNUSUAL_GAMMA {
+            out.push(format!(
+                "a_max = {} g is over {UNUSUAL_GAMMA} g: vibrated-layer experiments run at Γ ≲ 10 (the paper's kinks at 4.5–5.5 g), and past 20 g a grain thrown at V_max flies 2V_max/g = Γ/π ≈ {} periods; check the unit (g, not m/s²)",
+                short(self.gamma()),
+                short(self.gamma() / PI)
+            ));
+        }
+        if self.amplitude_m > UNUSUAL_AMPLITUDE_M {
+            out.push(format!(
+                "A = {} m is over {UNUSUAL_AMPLITUDE_M} m: a shaker's stroke is millimetres (the paper's A is about 0.15 mm); check the unit (m, not mm)",
+                short(self.amplitude_m)
+            ));
+        }
+        if self.sub_ratio > UNUSUAL_SUB_RATIO {
+            out.push(format!(
+                "sub_ratio r = {} is over {UNUSUAL_SUB_RATIO}: the subharmonic steers the kink as a small perturbation of the fundamental (the paper's r = 0.01); at r > 0.5 it changes a_max by over r/4 = {} %",
+                short(self.sub_ratio),
+                short(25.0 * self.sub_ratio)
+            ));
+        }
+        out
     }
 
     /// The period of the combined wave, 2T = 2/f (s).

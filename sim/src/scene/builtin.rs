@@ -73,4 +73,3 @@ pub const DEM: &[BuiltIn] = &[
 pub fn dem(name: &str) -> Option<&'static BuiltIn> {
     DEM.iter().find(|s| s.name == name)
 }
-

@@ -21,6 +21,8 @@ pub mod prepare;
 pub mod reference;
 pub mod template;
 
+use std::f64::consts::PI;
+
 use serde::{Deserialize, Serialize};
 
 use crate::dem::{CoeffTable, Material, Restitution, Species};
@@ -37,9 +39,22 @@ pub const MAX_GRAINS: usize = 100_000_000;
 /// `bench-layer` and `paper-fig2`, docs/benchmarks.md), rounded up.
 pub const BYTES_PER_GRAIN: usize = 800;
 
+/// The scene key that gave the drive's strength, and its value.
+fn strength_field(d: &DriveFile) -> (&'static str, f64) {
+    match (d.amplitude_m, d.a_max_g, d.v_max_m_s) {
+        (Some(a), _, _) => ("drive.amplitude_m", a),
+        (_, Some(g), _) => ("drive.a_max_g", g),
+        (_, _, Some(v)) => ("drive.v_max_m_s", v),
+        _ => ("drive", f64::NAN),
+    }
+}
+
 /// Errors of a scene, each naming the field and what is allowed.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
+    /// A signal arrived during the preparation (which is not checkpointed).
+    #[error("interrupted during the preparation")]
+    Interrupted,
     /// The file does not parse, or has an unknown key.
     #[error("scene file: {0}")]
     Parse(String),
@@ -69,9 +84,16 @@ fn bad(
     value: impl std::fmt::Display,
     allowed: impl Into<String>,
 ) -> SceneError {
+    // A number printed in full (1e300 as 301 digits) is shown in e-notation.
+    let mut value = value.to_string();
+    if value.len() > 24
+        && let Ok(v) = value.parse::<f64>()
+    {
+        value = format!("{v:e}");
+    }
     SceneError::Field {
         field,
-        value: value.to_string(),
+        value,
         allowed: allowed.into(),
     }
 }
@@ -460,6 +482,25 @@ impl SceneFile {
             kt_ratio: 2.0 / 7.0,
             gamma_t_ratio: c.tangential_damping_ratio,
         };
+        // A grain landing on the plate meets it at the plate's speed at least; an undamped
+        // contact then compresses by v·t_c/π. Past the overlap limit the engine would stop at
+        // the first landing: refused here, with the numbers.
+        let impact_overlap = drive.peak_speed_m_s() * t_c * tau / PI / l.sigma_m;
+        if impact_overlap > c.overlap_limit {
+            let (field, value) = strength_field(&file.drive);
+            return Err(bad(
+                field,
+                value,
+                format!(
+                    "a plate whose peak speed is {:.4e} m/s (A(ω + rπf), r = {}): a grain landing at that speed compresses a contact by at least v·t_c/π = {:.3} σ, past contact.overlap_limit = {} σ, and the engine would stop at the first landing; lower the drive, or shorten contact.contact_time_s (stiffer grains, {} s now)",
+                    drive.peak_speed_m_s(),
+                    drive.sub_ratio,
+                    impact_overlap,
+                    c.overlap_limit,
+                    t_c * tau
+                ),
+            ));
+        }
         let (lx, ly) = (scales.length_to_red(l.lx_m), scales.length_to_red(l.ly_m));
         // What cannot fit: the cell list of a box this long, or this many grains.
         for (field, v_m, v) in [("layer.lx_m", l.lx_m, lx), ("layer.ly_m", l.ly_m, ly)] {

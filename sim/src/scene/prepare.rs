@@ -130,7 +130,7 @@ fn config(scene: &Scene, dt: f64) -> WorldConfig {
 }
 
 /// Step 2: settles the packed grains on the plate at rest at z_p(0).
-pub fn settle(scene: &Scene) -> Result<Particles, SceneError> {
+pub fn settle(scene: &Scene, stop: Stop) -> Result<Particles, SceneError> {
     let z0 = scene.scales.length_to_red(scene.drive.z(0.0));
     let coeffs = CoeffTable::uniform(&scene.species, &SETTLE);
     let cfg = config(scene, SETTLE.t_c / 20.0);
@@ -144,6 +144,9 @@ pub fn settle(scene: &Scene) -> Result<Particles, SceneError> {
     let per_tau = (1.0 / cfg.dt).round() as u64;
     // The drive re-makes the packing within a few cycles, so a rough rest is enough.
     for tau in 0..100 {
+        if stop() {
+            return Err(SceneError::Interrupted);
+        }
         w.run_steps(per_tau)?;
         let ke = w.particles().kinetic_energy() / w.particles().len().max(1) as f64;
         if tau >= 3 && ke < SETTLED_KE {
@@ -174,20 +177,34 @@ pub fn driven(scene: &Scene, particles: Particles, t0: f64) -> Result<World, Sce
     )?)
 }
 
-/// Runs `w` to time `t` (τ).
-pub fn run_to(w: &mut World, t: f64) -> Result<(), SceneError> {
-    let n = ((t - w.time) / w.config.dt).round().max(0.0) as u64;
-    w.run_steps(n)?;
+/// Whether the preparation should stop (a signal arrived); checked every [`STOP_CHUNK`] steps.
+pub type Stop<'a> = &'a dyn Fn() -> bool;
+
+/// Steps between two looks at [`Stop`] (well under a second on any scene here). Splitting a
+/// run into chunks does not change its bits (a resume relies on the same).
+pub const STOP_CHUNK: u64 = 2000;
+
+/// Runs `w` to time `t` (τ), in chunks between which `stop` is asked.
+pub fn run_to(w: &mut World, t: f64, stop: Stop) -> Result<(), SceneError> {
+    let mut n = ((t - w.time) / w.config.dt).round().max(0.0) as u64;
+    while n > 0 {
+        if stop() {
+            return Err(SceneError::Interrupted);
+        }
+        let k = n.min(STOP_CHUNK);
+        w.run_steps(k)?;
+        n -= k;
+    }
     Ok(())
 }
 
 /// The f/2 accumulator of the next 2T of `w` (which it advances), 20 samples per T.
-pub fn accumulate(scene: &Scene, w: &mut World) -> Result<F2Accumulator, SceneError> {
+pub fn accumulate(scene: &Scene, w: &mut World, stop: Stop) -> Result<F2Accumulator, SceneError> {
     let period = scene.period();
     let mut acc = F2Accumulator::new(scene.lx, scene.ly, 1.0, 2.0, 1.0 / period);
     let t0 = w.time;
     for k in 0..40 {
-        run_to(w, t0 + k as f64 * period / 20.0)?;
+        run_to(w, t0 + k as f64 * period / 20.0, stop)?;
         let p = w.particles();
         let x: Vec<f64> = p.pos.iter().map(|v| v.x).collect();
         let y: Vec<f64> = p.pos.iter().map(|v| v.y).collect();
@@ -204,14 +221,20 @@ pub fn lines_of(scene: &Scene, acc: &F2Accumulator) -> Vec<KinkLine> {
 }
 
 /// The kinks the detector sees over the next 2T of `w` (which it advances), 20 samples per T.
-pub fn detect(scene: &Scene, w: &mut World) -> Result<Vec<KinkLine>, SceneError> {
-    let acc = accumulate(scene, w)?;
+pub fn detect(scene: &Scene, w: &mut World, stop: Stop) -> Result<Vec<KinkLine>, SceneError> {
+    let acc = accumulate(scene, w, stop)?;
     Ok(lines_of(scene, &acc))
 }
 
 /// Steps 1–5: a driven world in the f/2 state, with one checked kink when the scene asks.
 pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
-    let settled = settle(scene)?;
+    prepare_until(scene, &|| false)
+}
+
+/// [`prepare`], stopping with [`SceneError::Interrupted`] within [`STOP_CHUNK`] steps of
+/// `stop` turning true (Ctrl-C during a preparation of minutes).
+pub fn prepare_until(scene: &Scene, stop: Stop) -> Result<(World, Prepared), SceneError> {
+    let settled = settle(scene, stop)?;
     let mut p = settled;
     let v0 = scene.scales.velocity_to_red(scene.drive.v(0.0));
     for v in &mut p.vel {
@@ -229,7 +252,7 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
         f2_end
     };
     let Some(xk) = scene.kink_x else {
-        run_to(&mut w, t0)?;
+        run_to(&mut w, t0, stop)?;
         let t = w.time;
         return Ok((
             w,
@@ -244,9 +267,9 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
     // The domains of the f/2 state over the 2T before t0: the sign of each (x, y) bin's f/2
     // component (+: the phase at the left wall). Kinks that formed by themselves from the
     // deposition are painted over below.
-    run_to(&mut w, t0 - two_t)?;
-    let domains = accumulate(scene, &mut w)?;
-    run_to(&mut w, t0)?;
+    run_to(&mut w, t0 - two_t, stop)?;
+    let domains = accumulate(scene, &mut w, stop)?;
+    run_to(&mut w, t0, stop)?;
     let painted_kinks = lines_of(scene, &domains).len();
     let sign = domains.signed_field();
     // Only a clear sign counts as the other phase (the detector's 0.2 of the median |s|):
@@ -257,7 +280,7 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
     let in_left_phase = |v: &Vector3<f64>| sign[domains.bin(v.x, v.y)] >= -floor;
     let mut right = w.particles().clone();
     let t_right = w.time;
-    run_to(&mut w, t0 + scene.period())?;
+    run_to(&mut w, t0 + scene.period(), stop)?;
     let left = w.particles().clone();
     // The right half keeps its state relative to the plate: shifted by what the plate moved
     // between the two instants (height: zero up to a step's travel at the chosen t0; velocity:
@@ -303,7 +326,7 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
         }
     }
     let mut w = driven(scene, composed, w.time)?;
-    let found = detect(scene, &mut w)?;
+    let found = detect(scene, &mut w, stop)?;
     let near: Vec<&KinkLine> = found
         .iter()
         .filter(|k| (k.mean_x() - xk).abs() <= scene.lx / 8.0)
@@ -417,6 +440,32 @@ seed = true
 f2_cycles = 16
 "#;
 
+    /// A run in chunks between looks at the stop flag is bit-identical to one run, and a stop
+    /// that turns true ends the preparation with `Interrupted`.
+    #[test]
+    fn chunked_runs_are_bit_identical_and_stoppable() {
+        let scene = SceneFile::from_toml(KINK_TEST).unwrap().resolve().unwrap();
+        let settled = settle(&scene, &|| false).unwrap();
+        let mut one = driven(&scene, settled.clone(), 0.0).unwrap();
+        let mut chunked = driven(&scene, settled, 0.0).unwrap();
+        let n = 2 * STOP_CHUNK + 17;
+        one.run_steps(n).unwrap();
+        let t = chunked.time + n as f64 * chunked.config.dt;
+        run_to(&mut chunked, t, &|| false).unwrap();
+        assert_eq!(one.steps, chunked.steps);
+        assert_eq!(one.particles().pos, chunked.particles().pos);
+        assert_eq!(one.particles().vel, chunked.particles().vel);
+        let asked = std::cell::Cell::new(0);
+        let stop = || {
+            asked.set(asked.get() + 1);
+            asked.get() > 3
+        };
+        assert!(matches!(
+            prepare_until(&scene, &stop),
+            Err(SceneError::Interrupted)
+        ));
+    }
+
     /// The composition instant puts the plate at the same height one period apart for any
     /// constant Δφ (the old whole-2T instant missed by 2rA·|sin Δφ|), and is the whole 2T
     /// itself at Δφ = 0.
@@ -505,7 +554,7 @@ f2_cycles = 16
         let kx = (k.mean_x() * px) as usize;
         let mut contrast = Vec::new();
         for _ in 0..3 {
-            run_to(&mut w, next).unwrap();
+            run_to(&mut w, next, &|| false).unwrap();
             next += period;
             let mut layer = crate::render::Spheres::default();
             for (i, p) in w.particles().pos.iter().enumerate() {

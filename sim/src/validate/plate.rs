@@ -11,9 +11,9 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::{Lab, Row, on_threads, rms_pairs};
-use crate::scene::layer::{BENCH_MATERIAL, LayerScene};
 use crate::dem::{DemError, ForceScheme, Material, PairCoeffs, Plate, Restitution, World};
 use crate::drive::{DphiProgram, PlateDrive, Strength};
+use crate::scene::layer::{BENCH_MATERIAL, LayerScene};
 use crate::units::Scales;
 
 const F_HZ: f64 = 70.0;

@@ -46,7 +46,9 @@ pub enum TrappingError {
     #[error("no trajectories")]
     NoTracks,
     /// A grain implausibly far from the kink (a unit error in the input).
-    #[error("grain {id}: {value:e} m from the kink, more than {MAX_DISTANCE_BINS} trap distances: are the positions in the stated unit?")]
+    #[error(
+        "grain {id}: {value:e} m from the kink, more than {MAX_DISTANCE_BINS} trap distances: are the positions in the stated unit?"
+    )]
     TooFar {
         /// The grain.
         id: u64,

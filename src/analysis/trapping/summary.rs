@@ -243,7 +243,6 @@ impl TrappingSummary {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -26,6 +26,11 @@ pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
     let file = read_simdir_scene(dir)?;
     let scene = file.resolve()?;
     let table = read_strobes(dir)?;
+    table.check_in_box(
+        &dir.join("strobe.parquet"),
+        file.layer.lx_m,
+        file.layer.ly_m,
+    )?;
     let strobes = table.strobes();
     let sigma = file.layer.sigma_m;
     let params = FlowParams {
@@ -63,7 +68,13 @@ pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
         }
         Ok(())
     })?;
-    quiver_plot(&out_dir.join("u_field.png"), &f.field, f.pairs, f.kink_x_m, sigma)?;
+    quiver_plot(
+        &out_dir.join("u_field.png"),
+        &f.field,
+        f.pairs,
+        f.kink_x_m,
+        sigma,
+    )?;
     profile_plot(
         &out_dir.join("u2_profile.png"),
         &f.profile,
@@ -119,6 +130,11 @@ pub fn trapping(dir: &Path) -> anyhow::Result<(Trapping, TrappingParams)> {
         );
     };
     let table = read_strobes(dir)?;
+    table.check_in_box(
+        &dir.join("strobe.parquet"),
+        file.layer.lx_m,
+        file.layer.ly_m,
+    )?;
     let tracks = table.large_grain_tracks();
     let frames = table.frames();
     let rows: Vec<(u64, u32, f64, f64)> = read_kinks(dir)?

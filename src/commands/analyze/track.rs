@@ -35,9 +35,12 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
 pub fn analyse_dir(args: &AnalyzeArgs) -> anyhow::Result<(Trapping, TrappingParams)> {
     let dir = &args.dir;
     let td = crate::io::trackdir::read(dir, args.kinks.as_deref(), &args.flags())?;
-    let params = td.calibration.recording.trapping_params(args.trap_distance_m);
+    let params = td
+        .calibration
+        .recording
+        .trapping_params(args.trap_distance_m);
     let result = analyse(&td.tracks, &td.kinks, td.frames, &params)
-        .with_context(|| format!("analysing {}", dir.display()))?;
+        .with_context(|| format!("analysing {}", dir.join("tracks.csv").display()))?;
     Ok((result, params))
 }
 

@@ -81,6 +81,20 @@ pub enum SweepError {
         /// The scene's error (it names the scene field and what is allowed).
         source: SceneError,
     },
+    /// One point's drive is outside the usual ranges (`PlateDrive::unusual`).
+    #[error(
+        "{file}: point {point} ({values}): {reason}; a sweep runs the usual ranges only: run this point alone with `kinkseg simulate --allow-unusual`"
+    )]
+    Unusual {
+        /// The sweep file.
+        file: PathBuf,
+        /// The point's name.
+        point: String,
+        /// Its grid values.
+        values: String,
+        /// What is unusual, and why.
+        reason: String,
+    },
 }
 
 /// One axis of the grid: a scene key and its values (in the key's unit).
@@ -308,7 +322,8 @@ impl SweepFile {
                         PathBuf::from(spec)
                     };
                     if !file.is_file() {
-                        let names: Vec<&str> = crate::io::scenes::DEM.iter().map(|s| s.name).collect();
+                        let names: Vec<&str> =
+                            crate::io::scenes::DEM.iter().map(|s| s.name).collect();
                         return Err(scene_err(
                             spec,
                             format!(
@@ -500,6 +515,15 @@ impl SweepFile {
                 .and_then(|f| f.resolve())
                 .map_err(point_err)?;
             let d = &resolved.drive;
+            let unusual = d.unusual();
+            if !unusual.is_empty() {
+                return Err(SweepError::Unusual {
+                    file: path.to_path_buf(),
+                    point: name,
+                    values: shown.join(", "),
+                    reason: unusual.join("; "),
+                });
+            }
             points.push(Point {
                 index,
                 name,
@@ -550,7 +574,10 @@ impl Sweep {
             for (_, v) in &p.values {
                 s.push_str(&format!(",{v}"));
             }
-            s.push_str(&format!(",{},{},{}\n", p.drive.a_max_g, p.drive.frequency_hz, p.drive.v_max_m_s));
+            s.push_str(&format!(
+                ",{},{},{}\n",
+                p.drive.a_max_g, p.drive.frequency_hz, p.drive.v_max_m_s
+            ));
         }
         s
     }

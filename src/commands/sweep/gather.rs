@@ -173,7 +173,10 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
         for (_, v) in &p.values {
             csv.push_str(&format!(",{v}"));
         }
-        csv.push_str(&format!(",{},{},{}", r.drive.a_max_g, r.drive.frequency_hz, r.drive.v_max_m_s));
+        csv.push_str(&format!(
+            ",{},{},{}",
+            r.drive.a_max_g, r.drive.frequency_hz, r.drive.v_max_m_s
+        ));
         for v in &r.values {
             csv.push_str(&format!(",{}", num(*v)));
         }

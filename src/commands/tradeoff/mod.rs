@@ -56,8 +56,12 @@ pub fn claim_out(
     files: &[&str],
     dirs: &[&str],
 ) -> anyhow::Result<crate::io::outdir::OutputDir> {
-    let mut od =
-        crate::io::outdir::OutputDir::claim(out, "tradeoff", crate::io::outdir::Existing::Continue, false)?;
+    let mut od = crate::io::outdir::OutputDir::claim(
+        out,
+        "tradeoff",
+        crate::io::outdir::Existing::Continue,
+        false,
+    )?;
     od.files(files)?;
     for d in dirs {
         od.subdir(d)?;

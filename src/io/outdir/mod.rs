@@ -65,6 +65,14 @@ pub enum OutDirError {
     /// `--out` is a file, not a folder.
     #[error("{0}: exists and is not a folder")]
     NotAFolder(PathBuf),
+    /// `--out` lies under a file: no folder can be made there.
+    #[error("{}: cannot be made, {} is a file, not a folder", dir.display(), file.display())]
+    InsideAFile {
+        /// The folder asked for.
+        dir: PathBuf,
+        /// The file on its path.
+        file: PathBuf,
+    },
     /// A non-empty folder without a manifest, without `--force`.
     #[error(
         "{dir} is not empty and was not written by kinkseg (no {MANIFEST}; it holds {example}): choose another folder, or give --force to write beside those files (kinkseg never replaces a file it did not write)"
@@ -432,6 +440,12 @@ impl OutputDir {
     ) -> Result<Self, OutDirError> {
         if dir.exists() && !dir.is_dir() {
             return Err(OutDirError::NotAFolder(dir.to_path_buf()));
+        }
+        if let Some(file) = dir.ancestors().skip(1).find(|a| a.exists() && !a.is_dir()) {
+            return Err(OutDirError::InsideAFile {
+                dir: dir.to_path_buf(),
+                file: file.to_path_buf(),
+            });
         }
         let fresh = !dir.exists();
         // Look before making anything: a refusal must leave no folder behind.

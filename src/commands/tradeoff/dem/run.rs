@@ -29,8 +29,8 @@ use kinkseg_sim::run::RunState;
 use kinkseg_sim::scene::{Scene, SceneError, prepare};
 
 use crate::commands::analyze::AnalyzeArgs;
-use crate::io::columns::read_columns;
 use crate::io::atomic::write_atomic;
+use crate::io::columns::read_columns;
 use crate::io::simdir::{SimFiles, finish_strobe};
 
 /// The COM counts as airborne while its acceleration is below this (in g): the supports carry
@@ -113,8 +113,12 @@ pub fn run_setting(
     skip: usize,
 ) -> anyhow::Result<Outcome> {
     // The study's own earlier run of this setting is replaced (only the files it wrote).
-    let mut od =
-        crate::io::outdir::OutputDir::claim(dir, "tradeoff", crate::io::outdir::Existing::Replace, false)?;
+    let mut od = crate::io::outdir::OutputDir::claim(
+        dir,
+        "tradeoff",
+        crate::io::outdir::Existing::Replace,
+        false,
+    )?;
     od.files([
         "scene.toml",
         "series.csv",

@@ -220,7 +220,10 @@ fn measure(src: &Source, d_px: f64, render_s: f64) -> anyhow::Result<Measured> {
         visibility: measures::visibility(&src.drawn, src.size.0, src.size.1),
         grains: crate::commands::demo::score(&truth, &src.dir.join("tracks/features.csv"))?,
         kinks_bright: crate::commands::demo::kink_score(&tk, &src.dir.join("tracks/kinks.csv"))?,
-        kinks_demod: crate::commands::demo::kink_score(&tk, &src.dir.join("tracks-demod/kinks.csv"))?,
+        kinks_demod: crate::commands::demo::kink_score(
+            &tk,
+            &src.dir.join("tracks-demod/kinks.csv"),
+        )?,
         layer: measures::layer(&images, &src.drawn, &kink_x, PX_PER_SIGMA),
         rafts: measures::rafts(&src.drawn, &kink_x, src.ly_mm),
     })
@@ -261,8 +264,16 @@ fn rows(dem: &Measured, kin: &Measured, periods: usize) -> Vec<(String, &'static
             "fraction",
             both(&|m| m.visibility.3),
         ),
-        ("grains: recall (fit)".into(), "", both(&|m| m.grains.recall)),
-        ("grains: precision".into(), "", both(&|m| m.grains.precision)),
+        (
+            "grains: recall (fit)".into(),
+            "",
+            both(&|m| m.grains.recall),
+        ),
+        (
+            "grains: precision".into(),
+            "",
+            both(&|m| m.grains.precision),
+        ),
         ("grains: RMS error".into(), "px", both(&|m| m.grains.rms_px)),
         (
             "kink found with the default (domain brightness)".into(),
