@@ -214,3 +214,75 @@ fn a_frame_over_the_pixel_limit_is_refused_from_its_header() {
     );
     assert!(!t.contains("panicked"), "{t}");
 }
+
+/// A TIFF page claiming 4294967295² px overflowed a capacity in `decode_tiff_page`; a .cine
+/// header claiming 100000² px would be read frame by frame at 20 GB each. Both refused from
+/// the header, with the size and the flag.
+#[test]
+fn tiff_and_cine_headers_over_the_pixel_limit_are_refused() {
+    let dir = scratch("bad-panic-big-tiff-cine");
+    // A minimal little-endian baseline TIFF: one 8-bit grey strip, its IFD claiming 2³²−1 px a side.
+    let mut t = Vec::new();
+    t.extend_from_slice(b"II*\0");
+    t.extend_from_slice(&8u32.to_le_bytes());
+    let entries: [(u16, u16, u32, u32); 8] = [
+        (256, 4, 1, u32::MAX), // ImageWidth, LONG
+        (257, 4, 1, u32::MAX), // ImageLength
+        (258, 3, 1, 8),        // BitsPerSample
+        (259, 3, 1, 1),        // Compression: none
+        (262, 3, 1, 1),        // PhotometricInterpretation: black is zero
+        (273, 4, 1, 200),      // StripOffsets
+        (278, 4, 1, u32::MAX), // RowsPerStrip
+        (279, 4, 1, 16),       // StripByteCounts
+    ];
+    t.extend_from_slice(&(entries.len() as u16).to_le_bytes());
+    for (tag, kind, count, value) in entries {
+        t.extend_from_slice(&tag.to_le_bytes());
+        t.extend_from_slice(&kind.to_le_bytes());
+        t.extend_from_slice(&count.to_le_bytes());
+        if kind == 3 {
+            t.extend_from_slice(&(value as u16).to_le_bytes());
+            t.extend_from_slice(&[0, 0]);
+        } else {
+            t.extend_from_slice(&value.to_le_bytes());
+        }
+    }
+    t.extend_from_slice(&0u32.to_le_bytes());
+    t.resize(216, 7);
+    std::fs::write(dir.join("huge.tif"), &t).unwrap();
+    let out = kinkseg(&dir, &["track", "huge.tif", "--out", "t"]);
+    refused(
+        &out,
+        &["huge.tif", "4294967295 × 4294967295", "--max-frame-pixels"],
+    );
+    assert!(!dir.join("t").exists());
+
+    // A real 4 × 4 .cine whose BITMAPINFOHEADER then claims 100000 × 100000.
+    use kinkseg_tracking::frame_cine::{CineWrite, write_cine};
+    let cine = dir.join("huge.cine");
+    write_cine(
+        &cine,
+        &CineWrite {
+            width: 4,
+            height: 4,
+            bit_count: 8,
+            real_bpp: 8,
+            top_down: false,
+            frames: &[vec![9u16; 16]],
+            timestamps_s: &[1.7e9],
+            exposures_s: &[1e-4],
+        },
+    )
+    .unwrap();
+    let mut b = std::fs::read(&cine).unwrap();
+    let bi = u32::from_le_bytes(b[24..28].try_into().unwrap()) as usize;
+    b[bi + 4..bi + 8].copy_from_slice(&100_000i32.to_le_bytes());
+    b[bi + 8..bi + 12].copy_from_slice(&100_000i32.to_le_bytes());
+    std::fs::write(&cine, &b).unwrap();
+    let out = kinkseg(&dir, &["track", "huge.cine", "--out", "t"]);
+    refused(
+        &out,
+        &["huge.cine", "100000 × 100000", "--max-frame-pixels"],
+    );
+    assert!(!dir.join("t").exists());
+}

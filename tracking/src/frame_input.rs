@@ -250,14 +250,36 @@ impl FrameReader {
                         pages,
                     }
                 }
-                "cine" => Inner::Cine {
-                    path: path.to_path_buf(),
-                    info: Box::new(read_cine_info(path)?),
-                },
-                _ => Inner::Video {
-                    stream: Box::new(open_video(path, options.channel)?),
-                    next: 0,
-                },
+                "cine" => {
+                    let info = read_cine_info(path)?;
+                    let origin = path.display().to_string();
+                    check_pixels(
+                        info.width as u64,
+                        info.height as u64,
+                        options.pixel_limit(),
+                        0,
+                        &origin,
+                    )?;
+                    Inner::Cine {
+                        path: path.to_path_buf(),
+                        info: Box::new(info),
+                    }
+                }
+                _ => {
+                    let stream = open_video(path, options.channel)?;
+                    let origin = path.display().to_string();
+                    check_pixels(
+                        stream.width as u64,
+                        stream.height as u64,
+                        options.pixel_limit(),
+                        0,
+                        &origin,
+                    )?;
+                    Inner::Video {
+                        stream: Box::new(stream),
+                        next: 0,
+                    }
+                }
             }
         } else {
             return Err(TrackError::Io {
