@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use kinkseg_sim::dem::{ForceScheme, STAGES};
+use kinkseg_sim::dem::ForceScheme;
 use kinkseg_sim::scene::layer::{builtin, start_from_text, start_to_text};
 
 fn main() {
@@ -83,9 +83,10 @@ fn main() {
             });
             let (rate, cpu_rate) = rate;
             let total = w.timings.total();
-            let shares: Vec<String> = STAGES
+            let shares: Vec<String> = w
+                .timings
+                .named()
                 .iter()
-                .zip(w.timings.seconds)
                 .map(|(n, s)| format!("{n} {:.0}%", 100.0 * s / total))
                 .collect();
             println!(

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use kinkseg_sim::dem::{ForceScheme, PairCoeffs, Particles, STAGES, World};
+use kinkseg_sim::dem::{ForceScheme, PairCoeffs, Particles, World};
 use kinkseg_sim::scene::layer::{BUILTIN, LayerScene, builtin, start_from_text, start_to_text};
 
 /// Arguments of `kinkseg bench`.
@@ -273,8 +273,7 @@ fn report(
     )?;
     let total = w.timings.total();
     writeln!(out, "{:<18} {:>10} {:>7}", "stage", "seconds", "share")?;
-    for (k, name) in STAGES.iter().enumerate() {
-        let s = w.timings.seconds[k];
+    for (name, s) in w.timings.named() {
         writeln!(
             out,
             "{name:<18} {s:>10.3} {:>6.1}%",

@@ -459,10 +459,10 @@ fn drive(
     let wall = started.elapsed().as_secs_f64();
     let psteps = (state.world.steps - steps0) as f64 * state.world.particles().len() as f64;
     let t = state.world.timings;
-    let stages: Vec<String> = kinkseg_sim::dem::STAGES
+    let stages: Vec<String> = t
+        .named()
         .iter()
-        .zip(t.seconds)
-        .map(|(n, s)| format!("{n} {:.1} s", s))
+        .map(|(n, s)| format!("{n} {s:.1} s"))
         .collect();
     match ending {
         Ending::Interrupted => {

@@ -31,7 +31,7 @@ mod tests;
 pub use contact::{Material, PairCoeffs, Restitution};
 pub use forces::{CoeffTable, ForceScheme};
 pub use state::{Particles, Species};
-pub use world::{Plate, STAGES, StageTimes, Width, World, WorldConfig};
+pub use world::{Plate, StageTimes, Width, World, WorldConfig};
 
 /// Errors of the engine; each carries the values that caused it.
 #[derive(Debug, thiserror::Error, PartialEq)]

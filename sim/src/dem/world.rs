@@ -95,29 +95,55 @@ impl WorldConfig {
     };
 }
 
-/// The stages of [`World::step`], in order.
-pub const STAGES: [&str; 6] = [
-    "kick+drift",
-    "plate",
-    "neighbours",
-    "pair forces",
-    "gather+walls+kick+drift",
-    "guards",
-];
-
-/// Wall-clock seconds spent in each stage of [`STAGES`] since the last reset.
+/// Wall-clock seconds spent in each stage of a step since the last reset, by name. The serial
+/// step fills every stage; a parallel region fills `plate`, `pairs` and `gather_walls` (its
+/// kick, drift and guards run inside those phases).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StageTimes {
-    /// Seconds per stage.
-    pub seconds: [f64; 6],
+    /// First half-kick and drift.
+    pub kick_drift: f64,
+    /// The plate's position and velocity at the new time.
+    pub plate: f64,
+    /// The skin test and, when it calls for one, the neighbour-list rebuild.
+    pub neighbours: f64,
+    /// Pair forces over the half list.
+    pub pairs: f64,
+    /// Gathering the pair forces, wall contacts, second half-kick and the next drift.
+    pub gather_walls: f64,
+    /// The non-finite and overlap guards.
+    pub guards: f64,
     /// Steps timed.
     pub steps: u64,
 }
 
 impl StageTimes {
+    /// Each stage's name (as the stage tables print it) and seconds, in step order.
+    pub fn named(&self) -> [(&'static str, f64); 6] {
+        [
+            ("kick+drift", self.kick_drift),
+            ("plate", self.plate),
+            ("neighbours", self.neighbours),
+            ("pair forces", self.pairs),
+            ("gather+walls+kick+drift", self.gather_walls),
+            ("guards", self.guards),
+        ]
+    }
+
     /// Total seconds.
     pub fn total(&self) -> f64 {
-        self.seconds.iter().sum()
+        self.named().iter().map(|(_, s)| s).sum()
+    }
+}
+
+impl std::ops::AddAssign for StageTimes {
+    fn add_assign(&mut self, o: Self) {
+        self.kick_drift += o.kick_drift;
+        self.plate += o.plate;
+        self.neighbours += o.neighbours;
+        self.pairs += o.pairs;
+        self.gather_walls += o.gather_walls;
+        self.guards += o.guards;
+        self.steps += o.steps;
     }
 }
 
@@ -473,14 +499,15 @@ impl World {
             self.lookahead = None;
         }
         let t5 = Instant::now();
-        let s = &mut self.timings.seconds;
-        s[0] += (t1 - t0).as_secs_f64();
-        s[1] += (t2 - t1).as_secs_f64();
-        s[2] += (t3 - t2).as_secs_f64();
-        s[3] += s4;
-        s[4] += s5;
-        s[5] += (t5 - t4).as_secs_f64();
-        self.timings.steps += 1;
+        self.timings += StageTimes {
+            kick_drift: (t1 - t0).as_secs_f64(),
+            plate: (t2 - t1).as_secs_f64(),
+            neighbours: (t3 - t2).as_secs_f64(),
+            pairs: s4,
+            gather_walls: s5,
+            guards: (t5 - t4).as_secs_f64(),
+            steps: 1,
+        };
         result
     }
 

@@ -39,7 +39,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use super::World;
+use super::{StageTimes, World};
 use crate::dem::DemError;
 use crate::dem::forces::{ForceEnv, ListView, MaxOverlap, max_overlap, pair_rows};
 use crate::dem::gather::{Closing, GatherChunk, gather_chunk};
@@ -337,7 +337,8 @@ struct RegionEnd {
     plate_now: Option<(f64, f64)>,
     last: Found,
     overlap_max: f64,
-    seconds: [f64; 3],
+    /// This thread's stage times (plate, pairs, gather_walls), steps included.
+    times: StageTimes,
 }
 
 impl World {
@@ -407,7 +408,7 @@ impl World {
                 .take()
                 .expect("each task runs once");
             let (mut time, mut overlap_max) = (time0, overlap_max0);
-            let mut seconds = [0.0; 3];
+            let mut times = StageTimes::default();
             // This thread's busy seconds in the pair and the gather phases (waits excluded).
             let mut busy = (0.0, 0.0);
             let mut end = None;
@@ -494,9 +495,13 @@ impl World {
                     .map(|m| *m.lock().expect("no thread panics holding a slot"))
                     .fold(Found::default(), Found::merge);
                 let t3 = Instant::now();
-                seconds[0] += (t1 - t0).as_secs_f64();
-                seconds[1] += (t2 - t1).as_secs_f64();
-                seconds[2] += (t3 - t2).as_secs_f64();
+                times += StageTimes {
+                    plate: (t1 - t0).as_secs_f64(),
+                    pairs: (t2 - t1).as_secs_f64(),
+                    gather_walls: (t3 - t2).as_secs_f64(),
+                    steps: 1,
+                    ..StageTimes::default()
+                };
                 let m = max_overlap(all.pair, all.wall);
                 overlap_max = overlap_max.max(m.overlap);
                 let stop = all.bad.is_some()
@@ -509,7 +514,7 @@ impl World {
                         plate_now,
                         last: all,
                         overlap_max,
-                        seconds,
+                        times,
                     });
                     break;
                 }
@@ -536,11 +541,8 @@ impl World {
         self.plate_now = end.plate_now;
         self.overlap_now = max_overlap(end.last.pair, end.last.wall);
         self.overlap_max = end.overlap_max;
-        let s = &mut self.timings.seconds;
-        s[1] += end.seconds[0];
-        s[3] += end.seconds[1];
-        s[4] += end.seconds[2];
-        self.timings.steps += end.steps;
+        debug_assert_eq!(end.times.steps, end.steps);
+        self.timings += end.times;
         self.lookahead = Some(super::Lookahead {
             dt,
             disp: end.last.disp,
