@@ -20,6 +20,8 @@
 
 use nalgebra::Vector3;
 
+use super::neighbor::ContactHistory;
+
 /// How the normal restitution is chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Restitution {
@@ -213,6 +215,80 @@ pub fn tangential_force(a: &TangentialArgs) -> (Vector3<f64>, Vector3<f64>) {
         xi = -(f + damp) / a.k_t;
     }
     (f, xi)
+}
+
+/// The geometry of one contact, the only part in which a grain pair and a grain-wall contact
+/// differ: each computes these and hands them to [`contact_force`] (as LAMMPS's
+/// `GranularModel::calculate_forces()` serves pairs, walls and region walls).
+#[derive(Debug, Clone, Copy)]
+pub struct ContactGeometry {
+    /// Unit normal n, from the other body towards grain i.
+    pub n: Vector3<f64>,
+    /// Overlap δ (σ), > 0.
+    pub overlap: f64,
+    /// Relative velocity v_i − v_j over the step (√(gσ)): moves the tangential spring.
+    pub v_rel: Vector3<f64>,
+    /// Relative velocity at the force time (√(gσ)): drives the dashpots.
+    pub v_rel_pred: Vector3<f64>,
+    /// a_i ω_i + a_j ω_j over the step (√(gσ)), a wall's term zero: the contact point's
+    /// relative velocity is v_rel − spin × n.
+    pub spin: Vector3<f64>,
+    /// The same at the force time.
+    pub spin_pred: Vector3<f64>,
+}
+
+/// A contact's force on grain i (mg; the other body gets −force) and n × F_t (mg), from
+/// which each body's torque follows (−a n × F_t).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactForce {
+    /// Force on grain i.
+    pub force: Vector3<f64>,
+    /// n × F_t.
+    pub n_cross_ft: Vector3<f64>,
+}
+
+/// The contact composition, written once for pairs and walls: activation (the damping fixed
+/// from the approach speed at first touch, the spring reset), the normal force, the
+/// tangential force with its cap, and their sum. Updates the history; `active` is set.
+#[inline(always)]
+pub fn contact_force(
+    g: &ContactGeometry,
+    c: &PairCoeffs,
+    dt: f64,
+    (hist, active): (&mut ContactHistory, &mut bool),
+) -> ContactForce {
+    let n = g.n;
+    let v_n = g.v_rel_pred.dot(&n);
+    if !*active {
+        *active = true;
+        hist.gamma_n = c.gamma_n_at_impact((-v_n).max(0.0));
+        hist.xi = Vector3::zeros();
+    }
+    let fn_mag = normal_force(&NormalArgs {
+        overlap: g.overlap,
+        v_n,
+        k_n: c.k_n,
+        m_eff: c.m_eff,
+        gamma_n: hist.gamma_n,
+    });
+    let v_c = g.v_rel - g.spin.cross(&n);
+    let v_t = v_c - n * v_c.dot(&n);
+    let v_cf = g.v_rel_pred - g.spin_pred.cross(&n);
+    let (f_t, xi) = tangential_force(&TangentialArgs {
+        xi: hist.xi,
+        n,
+        v_t,
+        v_t_dash: v_cf - n * v_cf.dot(&n),
+        dt,
+        k_t: c.k_t,
+        damping: c.m_eff * c.gamma_t_ratio * hist.gamma_n,
+        cap: c.mu * fn_mag.max(0.0),
+    });
+    hist.xi = xi;
+    ContactForce {
+        force: n * fn_mag + f_t,
+        n_cross_ft: n.cross(&f_t),
+    }
 }
 
 #[cfg(test)]

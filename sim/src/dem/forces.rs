@@ -26,8 +26,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::contact::tangential_force;
-use super::contact::{Material, NormalArgs, PairCoeffs, TangentialArgs, normal_force};
+use super::contact::{ContactForce, ContactGeometry, Material, PairCoeffs, contact_force};
 use super::neighbor::{ContactHistory, ListKind, NeighborList};
 use super::state::{Body, Particles, Species, SpeciesTable};
 use super::walls::{GrainKin, WallsNow, plane_contact, planes};
@@ -126,14 +125,9 @@ pub struct ForceEnv<'a> {
     pub table: &'a SpeciesTable,
 }
 
-/// The result of a pair: force on i (mg), n × F_t (mg), overlap (σ).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct PairForce {
-    /// Force on grain i (the row's grain); −force on j.
-    pub force: Vector3<f64>,
-    /// n × F_t; torque on i is −a_i n × F_t, on j −a_j n × F_t.
-    pub n_cross_ft: Vector3<f64>,
-}
+/// The result of a pair: force on i (mg; −force on j) and n × F_t (mg); the torque on i is
+/// −a_i n × F_t, on j −a_j n × F_t.
+pub type PairForce = ContactForce;
 
 /// Each half-list entry's share for its partner grain j, laid out in the transposed order
 /// ([`NeighborList::t_pos`]) so that grain j reads its shares as one contiguous run. The pair
@@ -275,47 +269,18 @@ pub fn pair_interaction(
         *active = false;
         return None;
     }
-    let c = env.coeffs.get(si, sj);
     let r = r2.sqrt();
-    let n = d * (1.0 / r);
-    let overlap = sum - r;
-    // v_half moves the tangential spring; v_pred (at the force time) drives the dashpots.
-    let v_rel = bi.vel - bj.vel;
-    let v_rel_f = bi.vel_pred - bj.vel_pred;
-    let v_n = v_rel_f.dot(&n);
-    if !*active {
-        *active = true;
-        hist.gamma_n = c.gamma_n_at_impact((-v_n).max(0.0));
-        hist.xi = Vector3::zeros();
-    }
-    let fn_mag = normal_force(&NormalArgs {
-        overlap,
-        v_n,
-        k_n: c.k_n,
-        m_eff: c.m_eff,
-        gamma_n: hist.gamma_n,
-    });
-    let v_c = v_rel - (bi.omega * ai + bj.omega * aj).cross(&n);
-    let v_t = v_c - n * v_c.dot(&n);
-    let v_cf = v_rel_f - (bi.omega_pred * ai + bj.omega_pred * aj).cross(&n);
-    let (f_t, xi) = tangential_force(&TangentialArgs {
-        xi: hist.xi,
-        n,
-        v_t,
-        v_t_dash: v_cf - n * v_cf.dot(&n),
-        dt: env.dt,
-        k_t: c.k_t,
-        damping: c.m_eff * c.gamma_t_ratio * hist.gamma_n,
-        cap: c.mu * fn_mag.max(0.0),
-    });
-    hist.xi = xi;
-    Some((
-        PairForce {
-            force: n * fn_mag + f_t,
-            n_cross_ft: n.cross(&f_t),
-        },
-        overlap,
-    ))
+    let geometry = ContactGeometry {
+        n: d * (1.0 / r),
+        overlap: sum - r,
+        v_rel: bi.vel - bj.vel,
+        v_rel_pred: bi.vel_pred - bj.vel_pred,
+        spin: bi.omega * ai + bj.omega * aj,
+        spin_pred: bi.omega_pred * ai + bj.omega_pred * aj,
+    };
+    let c = env.coeffs.get(si, sj);
+    let f = contact_force(&geometry, c, env.dt, (hist, active));
+    Some((f, geometry.overlap))
 }
 
 /// Stage "pair forces" of the half-list scheme: each grain's own-row sums (in entry order) of

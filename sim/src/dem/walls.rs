@@ -2,12 +2,13 @@
 //! plane at z_p(t) moving with v_p(t), normal +z), and the rigid sidewalls at x = 0 (normal +x)
 //! and x = Lx (normal −x). y is periodic and the top is open. Reduced units.
 //!
-//! The same kernels as grain-grain ([`super::contact`]) with the species-wall coefficients
-//! (m_eff = m_i), so e and t_c equal grain-grain's.
+//! The same contact composition as grain-grain ([`super::contact::contact_force`]; only the
+//! geometry differs: a plane's normal and distance, the wall's velocity, no spin of its own)
+//! with the species-wall coefficients (m_eff = m_i), so e and t_c equal grain-grain's.
 
 use nalgebra::Vector3;
 
-use super::contact::{NormalArgs, PairCoeffs, TangentialArgs, normal_force, tangential_force};
+use super::contact::{ContactGeometry, PairCoeffs, contact_force};
 use super::neighbor::ContactHistory;
 
 /// Which wall: index into a grain's wall histories.
@@ -100,40 +101,19 @@ pub fn plane_contact(
         *active = false;
         return None;
     }
-    let n = plane.normal;
-    let v_rel = g.vel - plane.velocity;
-    let v_rel_f = g.vel_pred - plane.velocity;
-    let v_n = v_rel_f.dot(&n);
-    if !*active {
-        *active = true;
-        hist.gamma_n = c.gamma_n_at_impact((-v_n).max(0.0));
-        hist.xi = Vector3::zeros();
-    }
-    let fn_mag = normal_force(&NormalArgs {
+    let geometry = ContactGeometry {
+        n: plane.normal,
         overlap,
-        v_n,
-        k_n: c.k_n,
-        m_eff: c.m_eff,
-        gamma_n: hist.gamma_n,
-    });
-    // Contact point at −a n from the centre: its velocity v − a ω × n.
-    let v_c = v_rel - (g.omega * g.radius).cross(&n);
-    let v_t = v_c - n * v_c.dot(&n);
-    let v_cf = v_rel_f - (g.omega_pred * g.radius).cross(&n);
-    let (f_t, xi) = tangential_force(&TangentialArgs {
-        xi: hist.xi,
-        n,
-        v_t,
-        v_t_dash: v_cf - n * v_cf.dot(&n),
-        dt,
-        k_t: c.k_t,
-        damping: c.m_eff * c.gamma_t_ratio * hist.gamma_n,
-        cap: c.mu * fn_mag.max(0.0),
-    });
-    hist.xi = xi;
+        v_rel: g.vel - plane.velocity,
+        v_rel_pred: g.vel_pred - plane.velocity,
+        // Contact point at −a n from the centre: its velocity v − a ω × n.
+        spin: g.omega * g.radius,
+        spin_pred: g.omega_pred * g.radius,
+    };
+    let f = contact_force(&geometry, c, dt, (hist, active));
     Some(WallOut {
-        force: n * fn_mag + f_t,
-        torque: -(n.cross(&f_t) * g.radius),
+        force: f.force,
+        torque: -(f.n_cross_ft * g.radius),
         overlap,
     })
 }

@@ -95,6 +95,65 @@ impl WorldConfig {
     };
 }
 
+impl WorldConfig {
+    /// What the force stages read at an instant whose plate is at `plate_now`: the one place
+    /// a [`ForceEnv`] is built (the serial step, the parallel region, the energy).
+    pub(crate) fn env<'a>(
+        &self,
+        coeffs: &'a CoeffTable,
+        table: &'a SpeciesTable,
+        plate_now: Option<(f64, f64)>,
+    ) -> ForceEnv<'a> {
+        ForceEnv {
+            coeffs,
+            ly: self.ly,
+            dt: self.dt,
+            gravity: self.gravity,
+            walls: WallsNow {
+                plate: plate_now,
+                sidewalls: self.sidewalls,
+            },
+            table,
+        }
+    }
+}
+
+/// Stage "plate": the clock one step on and the plate's height and exact velocity there. The
+/// serial step and the parallel region both advance the clock through this.
+#[inline]
+pub(crate) fn plate_stage(plate: &Plate, time: f64, dt: f64) -> (f64, Option<(f64, f64)>) {
+    let time = time + dt;
+    (time, plate.at(time))
+}
+
+/// Stage "guards": the first non-finite value (naming step, grain, field) or an overlap past
+/// the limit stops the run. The serial step and the parallel region both stop through this.
+pub(crate) fn guards(
+    step: u64,
+    bad: Option<NonFiniteAt>,
+    overlap: MaxOverlap,
+    limit: f64,
+) -> Result<(), DemError> {
+    if let Some(b) = bad {
+        return Err(DemError::NonFinite {
+            step,
+            particle: b.particle,
+            field: b.field,
+            value: b.value,
+        });
+    }
+    if overlap.overlap > limit {
+        return Err(DemError::Overlap {
+            step,
+            particle: overlap.i,
+            other: overlap.j,
+            overlap: overlap.overlap,
+            limit,
+        });
+    }
+    Ok(())
+}
+
 /// Wall-clock seconds spent in each stage of a step since the last reset, by name. The serial
 /// step fills every stage; a parallel region fills `plate`, `pairs` and `gather_walls` (its
 /// kick, drift and guards run inside those phases).
@@ -305,17 +364,7 @@ impl World {
     }
 
     fn env(&self) -> ForceEnv<'_> {
-        ForceEnv {
-            coeffs: &self.coeffs,
-            ly: self.config.ly,
-            dt: self.config.dt,
-            gravity: self.config.gravity,
-            walls: WallsNow {
-                plate: self.plate_now,
-                sidewalls: self.config.sidewalls,
-            },
-            table: &self.table,
-        }
+        self.config.env(&self.coeffs, &self.table, self.plate_now)
     }
 
     /// Re-derives the species table from the grains (after they were replaced wholesale, as a
@@ -350,17 +399,7 @@ impl World {
     /// sets the look-ahead); returns their durations and the first non-finite value.
     fn forces(&mut self, kick: bool, copies: bool) -> (f64, f64, Option<NonFiniteAt>) {
         let t0 = Instant::now();
-        let env = ForceEnv {
-            coeffs: &self.coeffs,
-            ly: self.config.ly,
-            dt: self.config.dt,
-            gravity: self.config.gravity,
-            walls: WallsNow {
-                plate: self.plate_now,
-                sidewalls: self.config.sidewalls,
-            },
-            table: &self.table,
-        };
+        let env = self.config.env(&self.coeffs, &self.table, self.plate_now);
         let p = &mut self.particles;
         let dt = self.config.dt;
         let (m1, t1, m2, bad) = match self.config.scheme {
@@ -473,8 +512,7 @@ impl World {
         };
         let t1 = Instant::now();
         self.steps += 1;
-        self.time += dt;
-        self.plate_now = self.plate.at(self.time);
+        (self.time, self.plate_now) = plate_stage(&self.plate, self.time, dt);
         let t2 = Instant::now();
         if exceeds_skin(&self.neighbors, &disp) {
             if ahead.is_some() {
@@ -518,25 +556,7 @@ impl World {
     }
 
     fn guard(&self, bad: Option<NonFiniteAt>) -> Result<(), DemError> {
-        if let Some(b) = bad {
-            return Err(DemError::NonFinite {
-                step: self.steps,
-                particle: b.particle,
-                field: b.field,
-                value: b.value,
-            });
-        }
-        let o = self.overlap_now;
-        if o.overlap > self.config.overlap_limit {
-            return Err(DemError::Overlap {
-                step: self.steps,
-                particle: o.i,
-                other: o.j,
-                overlap: o.overlap,
-                limit: self.config.overlap_limit,
-            });
-        }
-        Ok(())
+        guards(self.steps, bad, self.overlap_now, self.config.overlap_limit)
     }
 
     /// Runs `n` steps: the same bits as `n` calls of [`World::step`]. With more than one

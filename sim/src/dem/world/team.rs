@@ -39,13 +39,12 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use super::{StageTimes, World};
+use super::{StageTimes, World, guards, plate_stage};
 use crate::dem::DemError;
-use crate::dem::forces::{ForceEnv, ListView, MaxOverlap, max_overlap, pair_rows};
+use crate::dem::forces::{ListView, MaxOverlap, max_overlap, pair_rows};
 use crate::dem::gather::{Closing, GatherChunk, gather_chunk};
 use crate::dem::integrate::{NonFiniteAt, first_of};
 use crate::dem::neighbor::{Moved, skin_exceeded};
-use crate::dem::walls::WallsNow;
 
 /// The fewest grains for which a region is worth its barriers (below, [`World::step`]).
 pub const MIN_GRAINS: usize = 512;
@@ -356,9 +355,9 @@ impl World {
         let dt = self.config.dt;
         let n = self.particles.len();
         let limit = self.config.overlap_limit;
-        let (time0, overlap_max0) = (self.time, self.overlap_max);
-        let (plate, sidewalls, ly) = (&self.plate, self.config.sidewalls, self.config.ly);
-        let (coeffs, table, gravity) = (&self.coeffs, &self.table, self.config.gravity);
+        let (time0, overlap_max0, steps0) = (self.time, self.overlap_max, self.steps);
+        let (plate, config) = (&self.plate, self.config);
+        let (coeffs, table) = (&self.coeffs, &self.table);
         let p = &mut self.particles;
         let species = &p.species[..];
         let (builds, skin) = (self.neighbors.builds, self.neighbors.skin);
@@ -414,19 +413,9 @@ impl World {
             let mut end = None;
             for s in 0..max_steps {
                 let t0 = Instant::now();
-                time += dt;
-                let plate_now = plate.at(time);
-                let env = ForceEnv {
-                    coeffs,
-                    ly,
-                    dt,
-                    gravity,
-                    walls: WallsNow {
-                        plate: plate_now,
-                        sidewalls,
-                    },
-                    table,
-                };
+                let plate_now;
+                (time, plate_now) = plate_stage(plate, time, dt);
+                let env = config.env(coeffs, table, plate_now);
                 let t1 = Instant::now();
                 let mut mine = Found::default();
                 {
@@ -504,8 +493,7 @@ impl World {
                 };
                 let m = max_overlap(all.pair, all.wall);
                 overlap_max = overlap_max.max(m.overlap);
-                let stop = all.bad.is_some()
-                    || m.overlap > limit
+                let stop = guards(steps0 + s + 1, all.bad, m, limit).is_err()
                     || skin_exceeded((builds, skin), &all.disp);
                 if stop || s + 1 == max_steps {
                     end = Some(RegionEnd {
