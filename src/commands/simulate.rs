@@ -239,7 +239,21 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
         scene.grains()
     ));
     spinner.enable_steady_tick(std::time::Duration::from_millis(200));
-    let asked = || stop.any.load(std::sync::atomic::Ordering::Relaxed);
+    // The preparation asks this every 2000 steps: the stop flag, and (without a terminal,
+    // where the spinner is hidden) a line every 30 s so that a batch log shows it is alive.
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let said = std::cell::Cell::new(Instant::now());
+    let grains = scene.grains();
+    let asked = || {
+        if !tty && said.get().elapsed().as_secs_f64() >= 30.0 {
+            eprintln!(
+                "simulate: preparing {grains} grains, {:.0} s so far",
+                started.elapsed().as_secs_f64()
+            );
+            said.set(Instant::now());
+        }
+        stop.any.load(std::sync::atomic::Ordering::Relaxed)
+    };
     let (world, prep) = match prepare::prepare_until(&scene, &asked) {
         Err(SceneError::Interrupted) => {
             spinner.finish_and_clear();
