@@ -46,6 +46,9 @@ fn main() {
         None => {
             eprintln!("settling {} (untimed)...", scene.name);
             let p = scene.settle().expect("settles");
+            if let Some(dir) = cache.parent() {
+                let _ = std::fs::create_dir_all(dir);
+            }
             let _ = std::fs::write(&cache, start_to_text(&scene, &p));
             p
         }
