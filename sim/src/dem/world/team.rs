@@ -279,8 +279,12 @@ impl Width {
     pub fn choose(&mut self, pool: usize, left: u64) -> (usize, u64) {
         let (width, probe) = match self.rate {
             _ if self.fixed.is_some() => (self.fixed.unwrap_or(1), false),
-            [_, None] => (1, false),
-            [None, Some(_)] if self.since_probe < PROBE_EVERY_MIN => (1, false),
+            // Nothing measured yet: short regions first, the pool's (twice: its first wakes
+            // its threads and is not counted), then one thread's. Full-length regions on the
+            // pool before one thread was measured cost a busy machine dearly: 9 regions of
+            // up to 580 steps, each barrier stalled by a descheduled thread, made a 6-cycle
+            // `bench-layer` run beside one busy process 0.80-0.87x of one thread's speed.
+            [_, None] => (1, true),
             [None, Some(_)] => (0, true),
             _ if self.since_probe >= self.probe_every => (1 - self.current, true),
             _ => (self.current, false),
@@ -302,7 +306,7 @@ impl Width {
         }
         // The pool's first region pays for waking its threads and runs on equal shares before
         // [`Balance`] has learned any: it measures nothing about the machine.
-        if width == 1 && self.regions[1] == 1 && !probe {
+        if width == 1 && self.regions[1] == 1 {
             return;
         }
         let before = self.current;
@@ -619,6 +623,27 @@ mod tests {
         // Free again: the pool is taken back within a few probes.
         let back = drive(&mut w, 300, 1.0e7, 1.8e7);
         assert!(back[1] >= 300 - 70, "{back:?}");
+    }
+
+    #[test]
+    fn width_on_a_machine_busy_from_the_start_measures_both_on_short_regions_first() {
+        // Before one thread has been measured, the pool runs short regions only: on a busy
+        // machine its stalled barriers then cost two short regions, not eight long ones.
+        let mut w = Width::default();
+        let mut pool_steps = 0;
+        for k in 0..3 {
+            let (threads, steps) = w.choose(2, 1000);
+            assert_eq!(steps, PROBE_STEPS, "region {k}");
+            assert_eq!(threads, if k < 2 { 2 } else { 1 }, "region {k}");
+            let rate = if threads == 1 { 1.0e7 } else { 0.15e7 };
+            if threads == 2 {
+                pool_steps += steps;
+            }
+            w.record(steps, 1000, steps as f64 * 1000.0 / rate);
+        }
+        assert_eq!(pool_steps, 2 * PROBE_STEPS);
+        // One thread now, at full length.
+        assert_eq!(w.choose(2, 1000), (1, 1000));
     }
 
     use super::*;
