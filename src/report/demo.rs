@@ -49,6 +49,16 @@ fn val(x: f64, scale: f64, digits: usize, unit: &str) -> String {
     }
 }
 
+/// `x` in e-notation with three significant figures (for values such as a diffusion coefficient
+/// of 10⁻⁷ m²/s, which fixed decimals print as 0.000000).
+fn val_sci(x: f64, unit: &str) -> String {
+    if x.is_finite() {
+        format!("{x:.2e} {unit}")
+    } else {
+        "— (not measured)".into()
+    }
+}
+
 fn row(k: &str, v: String) -> (String, String) {
     (k.to_string(), v)
 }
@@ -179,7 +189,7 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
         ),
         row(
             "diffusion coefficient of far grains",
-            val(trk.diffusion_m2_s, 1.0, 6, "m²/s"),
+            val_sci(trk.diffusion_m2_s, "m²/s"),
         ),
         row(
             "kink speed at leak-out",
@@ -247,4 +257,16 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
     }
     b.push_str("</table>");
     crate::report::html::write(report, &page("kinkseg demo", &b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_small_diffusion_coefficient_is_printed_in_e_notation_not_as_zero() {
+        // The demo's far grains diffuse at ~4e-7 m²/s: six fixed decimals printed 0.000000.
+        assert_eq!(val_sci(4.4e-7, "m²/s"), "4.40e-7 m²/s");
+        assert_eq!(val_sci(f64::NAN, "m²/s"), "— (not measured)");
+    }
 }
