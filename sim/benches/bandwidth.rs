@@ -17,7 +17,11 @@ fn triad(a: &mut [f64], b: &[f64], c: &[f64], s: f64) {
 fn main() {
     // Three arrays of this many bytes in all: well inside the 1 MiB L2, inside the 8 MiB L3
     // and far outside it (the sizes of the AMD EPYC VM this was written on; `lscpu` says yours).
-    for (bytes, level) in [(384usize << 10, "L2"), (6 << 20, "L3"), (768 << 20, "memory")] {
+    for (bytes, level) in [
+        (384usize << 10, "L2"),
+        (6 << 20, "L3"),
+        (768 << 20, "memory"),
+    ] {
         let n = bytes / 24;
         let b = vec![1.0f64; n];
         let c = vec![2.0f64; n];
@@ -28,7 +32,12 @@ fn main() {
         for _ in 0..5 {
             let t0 = Instant::now();
             for _ in 0..passes.div_ceil(5) {
-                triad(black_box(&mut a), black_box(&b), black_box(&c), black_box(3.0));
+                triad(
+                    black_box(&mut a),
+                    black_box(&b),
+                    black_box(&c),
+                    black_box(3.0),
+                );
             }
             best = best.min(t0.elapsed().as_secs_f64() / passes.div_ceil(5) as f64);
         }

@@ -41,22 +41,23 @@ pub struct Facts {
     pub stages: Vec<Stage>,
 }
 
-fn val(x: f64, scale: f64, digits: usize, unit: &str) -> String {
+/// `x` as `shown` writes it, or "not measured" when it is not finite.
+fn measured(x: f64, shown: impl FnOnce(f64) -> String) -> String {
     if x.is_finite() {
-        format!("{:.*} {unit}", digits, x * scale)
+        shown(x)
     } else {
         "— (not measured)".into()
     }
 }
 
+fn val(x: f64, scale: f64, digits: usize, unit: &str) -> String {
+    measured(x, |x| format!("{:.*} {unit}", digits, x * scale))
+}
+
 /// `x` in e-notation with three significant figures (for values such as a diffusion coefficient
 /// of 10⁻⁷ m²/s, which fixed decimals print as 0.000000).
 fn val_sci(x: f64, unit: &str) -> String {
-    if x.is_finite() {
-        format!("{x:.2e} {unit}")
-    } else {
-        "— (not measured)".into()
-    }
+    measured(x, |x| format!("{x:.2e} {unit}"))
 }
 
 fn row(k: &str, v: String) -> (String, String) {

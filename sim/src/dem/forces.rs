@@ -125,10 +125,6 @@ pub struct ForceEnv<'a> {
     pub table: &'a SpeciesTable,
 }
 
-/// The result of a pair: force on i (mg; −force on j) and n × F_t (mg); the torque on i is
-/// −a_i n × F_t, on j −a_j n × F_t.
-pub type PairForce = ContactForce;
-
 /// Each half-list entry's share for its partner grain j, laid out in the transposed order
 /// ([`NeighborList::t_pos`]) so that grain j reads its shares as one contiguous run. The pair
 /// stage writes them from the row blocks' tasks, each entry by exactly one task, through
@@ -190,7 +186,7 @@ impl PartnerSlots {
 
     /// Writes the share of transposed position `t` (grain j's) and flags grain j.
     #[inline(always)]
-    fn store(&self, (t, j): (usize, usize), f: &PairForce) {
+    fn store(&self, (t, j): (usize, usize), f: &ContactForce) {
         self.any[j].store(true, Ordering::Relaxed);
         let b = &self.bits[6 * t..6 * t + 6];
         let v = [
@@ -259,7 +255,7 @@ pub fn pair_interaction(
     shift: i8,
     env: &ForceEnv,
     (hist, active): (&mut ContactHistory, &mut bool),
-) -> Option<(PairForce, f64)> {
+) -> Option<(ContactForce, f64)> {
     let mut d = bi.pos - bj.pos;
     d.y -= shift as f64 * env.ly;
     let (ai, aj) = (bi.radius, bj.radius);
@@ -439,7 +435,7 @@ pub(crate) fn pair_rows(
                     rn[i - r0] += f.n_cross_ft;
                     partner.store((t_pos[e] as usize, j), &f);
                 }
-                None if was => partner.store((t_pos[e] as usize, j), &PairForce::default()),
+                None if was => partner.store((t_pos[e] as usize, j), &ContactForce::default()),
                 None => {}
             }
         }

@@ -93,9 +93,7 @@ impl WorldConfig {
         ly: 10.0,
         sidewalls: None,
     };
-}
 
-impl WorldConfig {
     /// What the force stages read at an instant whose plate is at `plate_now`: the one place
     /// a [`ForceEnv`] is built (the serial step, the parallel region, the energy).
     pub(crate) fn env<'a>(
