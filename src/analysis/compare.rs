@@ -386,8 +386,13 @@ mod tests {
     const FLOW: &str = r#"{
   "simdir": "s", "strobes": 10, "pairs_used": 8, "period_s": 0.01,
   "kink_x_start_m": 0.004, "kink_x_end_m": 0.004, "kink_drift_m": 0.0,
+  "kink_drift_zone_widths": 0.0,
   "zone_width_m": 0.002, "zone_width_err_m": null, "zone_width_sigma": 6.0,
-  "zone_threshold_rule": "r", "u2_baseline_m3_s2": 1e-9, "u2_peak_m3_s2": 1e-8,
+  "zone_width_5pct_m": 0.0025, "zone_width_20pct_m": 0.0015,
+  "zone_width_grain_energy_m": null,
+  "zone_threshold_rule": "r", "u2_far_field_m3_s2": 1e-10, "u2_far_field_sd_m3_s2": 1e-11,
+  "far_field_bins": 40, "u2_peak_m3_s2": 1e-8, "zone_contrast": 990.0,
+  "zone_resolved": true, "zone_unresolved_reason": "", "block_periods": 2.0,
   "v_max_m_s": 0.2, "roll_circulation_time_s": 0.1, "roll_circulation_periods": 10.0,
   "downflow_at_kink_m_s": -0.001, "large_grains": 0,
   "large_mean_distance_start_m": null, "large_mean_distance_end_m": null

@@ -6,16 +6,26 @@
 //!   (x, h) grid of 1 σ, h the height above the local layer bottom (the lowest grain's bottom in
 //!   the grain's 1 σ column at that strobe), and averaged over y and time: the two
 //!   counter-rotating rolls ([`FlowField`]).
-//! - The vertically integrated |u|² against x (Fig. 4's inset): I(x) = ∫ φ(z) |u|² dz / φ₀, the
-//!   grains' volume-weighted sum Σ_column V_i |u_i|² / (φ₀ Ly Δx) per pair of strobes, φ₀ = 0.6
-//!   (a scale only: the zone rule is relative). No z bins enter, so I(x) does not depend on the
-//!   strobe phase: the earlier Σ_z ⟨|u|²⟩_bin Δz over lab-z bins counted a domain in flight
-//!   (dilated, more bins) more than a landed one, and the `demo` zone came out 1.32 mm strobed
-//!   at phase 0 and 0.66 mm at 2.2 rad.
+//! - The vertically integrated |u|² against x (Fig. 4's inset), read as the paper draws it:
+//!   I(ξ) = ∫ φ(ξ, h) |ū(ξ, h)|² dh, ū the mean field (averaged over y and time *before*
+//!   squaring: our reading of the paper's "vertically integrated |u|²" of the field its Fig. 2
+//!   shows), φ the packing fraction, h the height above the local layer bottom and
+//!   ξ = x − x_k(t) + x̄_k the kink-centred x (x_k(t) the kink at each pair of strobes, x̄_k its
+//!   mean). Away from the kink the mean field tends to zero, so I(ξ) does too: the grains'
+//!   diffusion and the y component, which the old rule's Σ V_i |u_i|² carried as a baseline
+//!   (5–9 mm/s rms against a down-flow of 1–11 mm/s), average out ([`FlowField::profile`]).
 //! - Trapping zone width, by the rule of [`zone_width`]: the contiguous region around the kink
-//!   where I exceeds baseline + 10 % of (peak − baseline); the baseline is the median of I
-//!   between Lx/4 from the kink and 5 σ from the walls. Its uncertainty: the spread of the width
-//!   over 4 consecutive time blocks, σ_w = std/√4.
+//!   where I exceeds F + 10 % of (peak − F), its ends interpolated between bins; F, the far
+//!   field, is the mean of I over the quiet window: farther than Lx/4 from the kink and at least
+//!   12 σ from each wall (the wall rolls reach 9–12 σ in), 0 in a box too short for one. The
+//!   widths at 5 % and 20 % are reported too, so that the threshold's weight is visible. Its
+//!   uncertainty: the spread of the width over 4 consecutive time blocks, σ_w = std/√4.
+//! - Whether a point is resolved ([`resolution`]): a quiet window of ≥ 2 bins, contrast
+//!   (peak − F) / sd(far-field bins) ≥ 5, and a kink drift of at most ¼ of the zone over the
+//!   run; otherwise the reason. The sweep's fit leaves unresolved points out by this rule only.
+//! - The old rule (every grain's own V_i |u_i|² in lab x, median baseline 5 σ from the walls,
+//!   whole bins) stays, for comparison only: [`grain_energy_width`],
+//!   `zone_width_grain_energy_m` in the summary.
 //! - Roll circulation time ≈ the perimeter of a roll (2 × (half zone width + layer height))
 //!   over the mean speed |u| inside it: an estimate of the outer streamline's period.
 //! - Large grains (species ≥ 1): mean distance to the kink at the first and last strobes.
@@ -142,11 +152,30 @@ fn column(x: f64, dx: f64, nx: usize) -> usize {
     ((x / dx) as isize).clamp(0, nx as isize - 1) as usize
 }
 
-/// Solid fraction the |u|² profile is scaled to (module docs).
+/// Solid fraction the old rule's profile is scaled to ([`FlowField::grain_energy_profile`]).
 pub const PHI_REF: f64 = 0.6;
 
-/// The (x, h) grid of the u-field (h: height above the local layer bottom) and the
-/// volume-weighted |u|² of each x column, summed over the pairs added.
+/// The fractions of (peak − far field) above the far field at which the zone's width is
+/// reported; [`RULE_FRACTION`] is the rule's, the other two show its sensitivity.
+pub const THRESHOLDS: [f64; 3] = [0.05, 0.10, 0.20];
+
+/// The threshold of the zone rule: 10 % of (peak − far field) above the far field.
+pub const RULE_FRACTION: f64 = 0.10;
+
+/// The far field is measured at least this far from each wall (in σ): the wall rolls of
+/// `paper-fig2` reach 9–12 σ in from each wall.
+pub const QUIET_WALL_SIGMA: f64 = 12.0;
+
+/// A point is resolved when its contrast is at least this ...
+pub const MIN_CONTRAST: f64 = 5.0;
+
+/// ... and its kink drifted at most this many zone widths over the run.
+pub const MAX_DRIFT_ZONES: f64 = 0.25;
+
+/// The (ξ, h) grid of the u-field, ξ the kink-centred x (module docs) and h the height above
+/// the local layer bottom: per cell the plain sums (for the arrows of the u-field plot) and the
+/// volume-weighted sums (for the mean field ū and the packing fraction φ); per column the old
+/// rule's Σ V_i |u_i|² in lab x.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlowField {
     /// Columns along x.
@@ -165,7 +194,16 @@ pub struct FlowField {
     pub uz: Vec<f64>,
     /// Velocities added per cell.
     pub count: Vec<f64>,
-    /// Σ V_i |u_i|² per x column (m³ · m²/s²).
+    /// Σ V_i per cell (m³): the packing fraction φ = Σ V / (Ly Δx Δh · pairs).
+    pub volume: Vec<f64>,
+    /// Σ V_i u_i per cell, [x, y, z] (m³ · m/s): ū = Σ V u / Σ V.
+    pub volume_u: Vec<[f64; 3]>,
+    /// Σ V_i |u_i|² per cell (m³ · m²/s²) and Σ V_i² (m⁶): the spread of u in the cell, for
+    /// the noise bias of |ū|² ([`FlowField::profile`]).
+    pub volume_u2: Vec<f64>,
+    /// Σ V_i² per cell (m⁶).
+    pub volume_sq: Vec<f64>,
+    /// Σ V_i |u_i|² per lab-x column (m³ · m²/s²): the old rule only.
     pub u2_volume: Vec<f64>,
 }
 
@@ -198,49 +236,189 @@ impl FlowField {
             ux: vec![0.0; n],
             uz: vec![0.0; n],
             count: vec![0.0; n],
+            volume: vec![0.0; n],
+            volume_u: vec![[0.0; 3]; n],
+            volume_u2: vec![0.0; n],
+            volume_sq: vec![0.0; n],
             u2_volume: vec![0.0; nx],
         })
     }
 
-    /// One grain's u at midpoint x and height h above the local bottom, of volume `vol`.
-    pub fn add(&mut self, x: f64, h: f64, u: [f64; 3], vol: f64) {
-        let ix = column(x, self.dx, self.nx);
+    /// One grain's u at kink-centred midpoint `xi` and height `h` above the local bottom, of
+    /// volume `vol`; `x_lab` (its lab midpoint) for the old rule's column. A `xi` outside the
+    /// box (the kink moved the grain's frame past a wall) is left out of the cells.
+    pub fn add(&mut self, (xi, x_lab): (f64, f64), h: f64, u: [f64; 3], vol: f64) {
+        let u2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+        self.u2_volume[column(x_lab, self.dx, self.nx)] += vol * u2;
+        if !(0.0..self.nx as f64 * self.dx).contains(&xi) {
+            return;
+        }
+        let ix = column(xi, self.dx, self.nx);
         let iz = ((h / self.dz) as isize).clamp(0, self.nz as isize - 1) as usize;
         let b = iz * self.nx + ix;
         self.ux[b] += u[0];
         self.uz[b] += u[2];
         self.count[b] += 1.0;
-        self.u2_volume[ix] += vol * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        self.volume[b] += vol;
+        self.volume_u2[b] += vol * u2;
+        self.volume_sq[b] += vol * vol;
+        for (s, c) in self.volume_u[b].iter_mut().zip(u) {
+            *s += vol * c;
+        }
     }
 
-    /// I(x) = Σ_column V_i |u_i|² / (φ₀ Ly Δx) per pair of strobes (module docs).
+    /// I(ξ) = Σ_h φ(ξ, h) |ū(ξ, h)|² Δh per column (m³/s²), over `pairs` pairs of strobes:
+    /// the mean field squared, weighted by the packing fraction (module docs). With
+    /// φ = W / (Ly Δx Δh · pairs), W = Σ V, and ū = Σ V u / W, a cell gives W |ū|² / (Ly Δx ·
+    /// pairs). |ū|² is the unbiased estimate: the square of a mean of noisy velocities exceeds the
+    /// square of the true mean by the variance of the mean, s² Σ V² / W² (s² the cell's weighted
+    /// variance of u, reliability weights), which is subtracted (clamped at 0); a cell with one
+    /// sample gives nothing. The samples are treated as independent; consecutive pairs share a
+    /// strobe, so a part of the noise floor remains.
     pub fn profile(&self, pairs: f64) -> Vec<f64> {
+        let area = self.ly * self.dx * pairs.max(1.0);
+        (0..self.nx)
+            .map(|ix| {
+                (0..self.nz)
+                    .map(|iz| {
+                        let b = iz * self.nx + ix;
+                        let (w, w2) = (self.volume[b], self.volume_sq[b]);
+                        if self.count[b] < 2.0 || w <= 0.0 {
+                            return 0.0;
+                        }
+                        let [a, c, d] = self.volume_u[b];
+                        let mean2 = (a * a + c * c + d * d) / (w * w);
+                        let spread = (self.volume_u2[b] - w * mean2).max(0.0);
+                        let var = spread / (w - w2 / w);
+                        let unbiased = (mean2 - var * w2 / (w * w)).max(0.0);
+                        w * unbiased / area
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// The old rule's profile, for comparison only: Σ_column V_i |u_i|² / (φ₀ Ly Δx) per pair
+    /// of strobes in lab x, φ₀ = [`PHI_REF`]: every grain's own |u|², so the grains' diffusion
+    /// and the y component stand in it as a baseline.
+    pub fn grain_energy_profile(&self, pairs: f64) -> Vec<f64> {
         let area = PHI_REF * self.ly * self.dx * pairs.max(1.0);
         self.u2_volume.iter().map(|v| v / area).collect()
     }
 }
 
-/// A zone found on a |u|² profile.
+/// A zone found on a profile I(ξ) by [`zone_width`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Zone {
-    /// Width (m).
+    /// Width at the rule's threshold, [`RULE_FRACTION`] (m).
     pub width_m: f64,
-    /// Baseline of I (the median far from the kink).
-    pub baseline: f64,
-    /// Peak of I near the kink.
+    /// Widths at each of [`THRESHOLDS`] (m).
+    pub widths_m: [f64; 3],
+    /// The far field F: the mean of I over the quiet window (0 where the box has none).
+    pub far_field: f64,
+    /// The standard deviation of I over the quiet window's bins (NaN with fewer than 2).
+    pub far_sd: f64,
+    /// Bins in the quiet window.
+    pub far_bins: usize,
+    /// Peak P of I near the kink.
     pub peak: f64,
 }
 
 impl Zone {
-    /// The threshold: baseline + 10 % of (peak − baseline).
+    /// The rule's threshold: F + 10 % of (P − F).
     pub fn threshold(&self) -> f64 {
-        self.baseline + 0.1 * (self.peak - self.baseline)
+        self.far_field + RULE_FRACTION * (self.peak - self.far_field)
+    }
+
+    /// Contrast (P − F) / sd(far-field bins): how far the peak stands above the far field's
+    /// bin-to-bin noise (NaN without a quiet window of two bins or more).
+    pub fn contrast(&self) -> f64 {
+        (self.peak - self.far_field) / self.far_sd
     }
 }
 
-/// The zone of the profile `prof` on bins of `dx` around the kink at `xk` (module docs); None
-/// when no bin is far enough from kink and walls for a baseline, or no peak rises above it.
+/// Whether bin centre `c` (m) lies in the quiet far-field window of a box `lx` long with the
+/// kink at `xk`: farther than Lx/4 from the kink and at least [`QUIET_WALL_SIGMA`] σ from each
+/// wall.
+pub fn in_quiet_window(c: f64, lx: f64, xk: f64, sigma: f64) -> bool {
+    let wall = QUIET_WALL_SIGMA * sigma;
+    (c - xk).abs() > lx / 4.0 && c >= wall && c <= lx - wall
+}
+
+/// The zone of the profile `prof` on bins of `dx` around the kink at `xk` (module docs): the
+/// far field F over [`in_quiet_window`] (0 where the box has no such bin), the peak P within
+/// Lx/8 of the kink, and for each fraction f of [`THRESHOLDS`] the width of the contiguous
+/// run of bins around the peak where I > F + f (P − F), its two ends placed by linear
+/// interpolation between the bins on either side of the crossing. None when no bin near the
+/// kink rises above F.
 pub fn zone_width(prof: &[f64], dx: f64, xk: f64, sigma: f64) -> Option<Zone> {
+    let n = prof.len();
+    if n == 0 {
+        return None;
+    }
+    let lx = n as f64 * dx;
+    let centre = |i: usize| (i as f64 + 0.5) * dx;
+    let far: Vec<f64> = (0..n)
+        .filter(|&i| in_quiet_window(centre(i), lx, xk, sigma))
+        .map(|i| prof[i])
+        .collect();
+    let far_field = if far.is_empty() {
+        0.0
+    } else {
+        far.iter().sum::<f64>() / far.len() as f64
+    };
+    let far_sd = if far.len() > 1 {
+        (far.iter().map(|v| (v - far_field).powi(2)).sum::<f64>() / (far.len() - 1) as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    let ik = ((xk / dx).max(0.0) as usize).min(n - 1);
+    let reach = (lx / 8.0 / dx) as usize;
+    let (lo_i, hi_i) = (ik.saturating_sub(reach), (ik + reach).min(n - 1));
+    let ip = (lo_i..=hi_i).max_by(|&a, &b| prof[a].total_cmp(&prof[b]))?;
+    let peak = prof[ip];
+    if peak.is_nan() || peak <= far_field {
+        return None;
+    }
+    let width_at = |f: f64| {
+        let thr = far_field + f * (peak - far_field);
+        let (mut a, mut b) = (ip, ip);
+        while a > 0 && prof[a - 1] > thr {
+            a -= 1;
+        }
+        while b + 1 < n && prof[b + 1] > thr {
+            b += 1;
+        }
+        // Where I crosses thr between bin k (below) and bin k ± 1 (above): a fraction
+        // (thr − I_k) / (I_{k±1} − I_k) of a bin from k's centre.
+        let left = if a == 0 {
+            0.0
+        } else {
+            centre(a - 1) + dx * (thr - prof[a - 1]) / (prof[a] - prof[a - 1])
+        };
+        let right = if b + 1 == n {
+            lx
+        } else {
+            centre(b + 1) - dx * (thr - prof[b + 1]) / (prof[b] - prof[b + 1])
+        };
+        right - left
+    };
+    let widths_m = THRESHOLDS.map(width_at);
+    Some(Zone {
+        width_m: width_at(RULE_FRACTION),
+        widths_m,
+        far_field,
+        far_sd,
+        far_bins: far.len(),
+        peak,
+    })
+}
+
+/// The old rule (before 2026-12-24), kept for comparison ([`FlowField::grain_energy_profile`]):
+/// the bins around the peak where the grains' own energy profile exceeds its median far
+/// from the kink (farther than Lx/4, 5 σ from the walls) + 10 % of (peak − median), counted in
+/// whole bins. NaN when it finds no zone.
+pub fn grain_energy_width(prof: &[f64], dx: f64, xk: f64, sigma: f64) -> f64 {
     let n = prof.len();
     let lx = n as f64 * dx;
     let centre = |i: usize| (i as f64 + 0.5) * dx;
@@ -253,19 +431,20 @@ pub fn zone_width(prof: &[f64], dx: f64, xk: f64, sigma: f64) -> Option<Zone> {
         .map(|i| prof[i])
         .collect();
     if far.is_empty() {
-        return None;
+        return f64::NAN;
     }
     far.sort_by(f64::total_cmp);
     let base = far[far.len() / 2];
-    let ik = ((xk / dx) as usize).min(n - 1);
+    let ik = ((xk / dx).max(0.0) as usize).min(n - 1);
     let lo_i = ik.saturating_sub((lx / 8.0 / dx) as usize);
     let hi_i = (ik + (lx / 8.0 / dx) as usize).min(n - 1);
-    let peak = prof[lo_i..=hi_i].iter().copied().fold(f64::MIN, f64::max);
-    if peak <= base {
-        return None;
+    let Some(ip) = (lo_i..=hi_i).max_by(|&a, &b| prof[a].total_cmp(&prof[b])) else {
+        return f64::NAN;
+    };
+    if prof[ip] <= base {
+        return f64::NAN;
     }
-    let thr = base + 0.1 * (peak - base);
-    let ip = (lo_i..=hi_i).max_by(|&a, &b| prof[a].total_cmp(&prof[b]))?;
+    let thr = base + 0.1 * (prof[ip] - base);
     let (mut a, mut b) = (ip, ip);
     while a > 0 && prof[a - 1] > thr {
         a -= 1;
@@ -273,15 +452,38 @@ pub fn zone_width(prof: &[f64], dx: f64, xk: f64, sigma: f64) -> Option<Zone> {
     while b + 1 < n && prof[b + 1] > thr {
         b += 1;
     }
-    Some(Zone {
-        width_m: (b - a + 1) as f64 * dx,
-        baseline: base,
-        peak,
-    })
+    (b - a + 1) as f64 * dx
+}
+
+/// Whether a point's zone is resolved ([`MIN_CONTRAST`], [`MAX_DRIFT_ZONES`], a quiet window),
+/// and if not, why: the reasons joined by "; " (empty when resolved).
+pub fn resolution(zone: &Zone, drift_m: f64) -> (bool, String) {
+    let mut why = Vec::new();
+    if zone.far_bins < 2 {
+        why.push(format!(
+            "no quiet far field: fewer than 2 bins lie farther than Lx/4 from the kink and {QUIET_WALL_SIGMA} σ from the walls (a longer box gives one)"
+        ));
+    } else if zone.contrast().is_nan() || zone.contrast() < MIN_CONTRAST {
+        why.push(format!(
+            "contrast {:.2} < {MIN_CONTRAST} (peak − far field over the far field's bin-to-bin sd)",
+            zone.contrast()
+        ));
+    }
+    let drift = drift_m.abs() / zone.width_m;
+    if drift_m.is_nan() {
+        why.push(
+            "the kink was not seen both early and late in the run: its drift is unknown".into(),
+        );
+    } else if drift.is_nan() || drift > MAX_DRIFT_ZONES {
+        why.push(format!(
+            "the kink drifted {drift:.2} zone widths (> {MAX_DRIFT_ZONES}) over the run"
+        ));
+    }
+    (why.is_empty(), why.join("; "))
 }
 
 /// The zone rule in one line, as written into the summary.
-pub const ZONE_RULE: &str = "I(x) = volume-weighted |u|^2 per unit area / 0.6 (no z bins: strobe-phase independent); zone where I > baseline + 10 % of (peak - baseline); baseline = median of I(x) farther than Lx/4 from the kink and 5 sigma from the walls; error = std of 4 time blocks / 2";
+pub const ZONE_RULE: &str = "I(xi) = sum over h of phi |mean u|^2 dh, the mean field u averaged over y and time (before squaring) in kink-centred xi = x - x_kink(t) + mean x_kink and height h above the local layer bottom, phi the packing fraction; zone where I > F + 10 % of (peak - F), ends interpolated; F = mean of I over bins farther than Lx/4 from the kink and 12 sigma from the walls (0 where there are none); error = std of 4 time blocks / 2; resolved when contrast (peak - F)/sd(far bins) >= 5 and kink drift <= 1/4 zone";
 
 /// A simulation's `analysis/analysis.json`, typed (SI). NaN is written as `null` and read back
 /// as NaN; a missing key is an error. Field order is the file's key order.
@@ -305,19 +507,43 @@ pub struct FlowSummary {
     /// End minus start (m).
     #[serde(deserialize_with = "crate::nan::de")]
     pub kink_drift_m: f64,
-    /// Trapping zone width (m).
+    /// |drift| in zone widths.
+    #[serde(deserialize_with = "crate::nan::de")]
+    pub kink_drift_zone_widths: f64,
+    /// Trapping zone width (m), at the rule's 10 %.
     pub zone_width_m: f64,
     /// Its uncertainty from 4 time blocks (m).
     #[serde(deserialize_with = "crate::nan::de")]
     pub zone_width_err_m: f64,
     /// Zone width in σ.
     pub zone_width_sigma: f64,
+    /// The width at 5 % of (peak − far field) (m).
+    pub zone_width_5pct_m: f64,
+    /// The width at 20 % (m).
+    pub zone_width_20pct_m: f64,
+    /// The old rule's width (every grain's own |u|², lab x, whole bins), for comparison (m).
+    #[serde(deserialize_with = "crate::nan::de")]
+    pub zone_width_grain_energy_m: f64,
     /// The rule (`ZONE_RULE`).
     pub zone_threshold_rule: String,
-    /// Baseline of I (m³/s²).
-    pub u2_baseline_m3_s2: f64,
+    /// Far field F of I (m³/s²).
+    pub u2_far_field_m3_s2: f64,
+    /// Its bins' standard deviation (m³/s²).
+    #[serde(deserialize_with = "crate::nan::de")]
+    pub u2_far_field_sd_m3_s2: f64,
+    /// Bins in the far-field window.
+    pub far_field_bins: usize,
     /// Peak of I (m³/s²).
     pub u2_peak_m3_s2: f64,
+    /// (peak − far field) / far-field sd.
+    #[serde(deserialize_with = "crate::nan::de")]
+    pub zone_contrast: f64,
+    /// Contrast ≥ 5, drift ≤ ¼ zone and a quiet window.
+    pub zone_resolved: bool,
+    /// Why not (empty when resolved).
+    pub zone_unresolved_reason: String,
+    /// Length of each of the 4 time blocks, in drive periods T.
+    pub block_periods: f64,
     /// V_max of the drive (m/s).
     #[serde(deserialize_with = "crate::nan::de")]
     pub v_max_m_s: f64,
@@ -422,6 +648,28 @@ pub fn analyse(
         .copied()
         .fold(0.0, f64::max)
         + 0.5 * sigma;
+    // Kink-centred coordinates: each pair's grains shifted by the mean kink x minus the kink x
+    // at that pair (the mean of its two strobes' where both saw it), so that a kink that moves
+    // does not smear the zone.
+    let valid: Vec<f64> = used
+        .iter()
+        .map(|&k| kx(k))
+        .filter(|v| v.is_finite())
+        .collect();
+    let xk = if valid.is_empty() {
+        p.kink_x_fallback_m
+    } else {
+        valid.iter().sum::<f64>() / valid.len() as f64
+    };
+    let kink_at = |k: usize| {
+        let (a, b) = (kx(k), kx(k + lag));
+        match (a.is_finite(), b.is_finite()) {
+            (true, true) => 0.5 * (a + b),
+            (true, false) => a,
+            (false, true) => b,
+            (false, false) => xk,
+        }
+    };
     let mut grid = FlowField::new(lx, ly, h1, sigma)?;
     let blocks = 4usize;
     let mut block_grids: Vec<FlowField> = (0..blocks)
@@ -434,6 +682,7 @@ pub fn analyse(
         }
         let dt = b.t_s - a.t_s;
         let (ha, hb) = (&heights[k], &heights[k + lag]);
+        let shift = xk - kink_at(k);
         for i in 0..a.x_m.len() {
             let u = [
                 (b.x_m[i] - a.x_m[i]) / dt,
@@ -450,22 +699,12 @@ pub fn analyse(
             }
             let (xm, hm) = (0.5 * (a.x_m[i] + b.x_m[i]), 0.5 * (ha[i] + hb[i]));
             let vol = 4.0 / 3.0 * std::f64::consts::PI * a.radius_m[i].powi(3);
-            grid.add(xm, hm, u, vol);
-            block_grids[n * blocks / used.len()].add(xm, hm, u, vol);
+            grid.add((xm + shift, xm), hm, u, vol);
+            block_grids[n * blocks / used.len()].add((xm + shift, xm), hm, u, vol);
         }
     }
     let pairs = used.len() as f64;
     let prof = grid.profile(pairs);
-    let valid: Vec<f64> = used
-        .iter()
-        .map(|&k| kx(k))
-        .filter(|v| v.is_finite())
-        .collect();
-    let xk = if valid.is_empty() {
-        p.kink_x_fallback_m
-    } else {
-        valid.iter().sum::<f64>() / valid.len() as f64
-    };
     let zone = zone_width(&prof, grid.dx, xk, sigma).ok_or(FlowError::NoPeak { kink_x_m: xk })?;
     let width = zone.width_m;
     let widths: Vec<f64> = block_grids
@@ -482,6 +721,7 @@ pub fn analyse(
     } else {
         f64::NAN
     };
+    let old_width = grain_energy_width(&grid.grain_energy_profile(pairs), grid.dx, xk, sigma);
     // Roll speed and down-flow at the kink.
     let (mut speed, mut cnt, mut down, mut dcnt) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for iz in 0..grid.nz {
@@ -525,6 +765,8 @@ pub fn analyse(
         .map(kx)
         .find(|v| v.is_finite())
         .unwrap_or(f64::NAN);
+    let drift = last_kink - first_kink;
+    let (resolved, why) = resolution(&zone, drift);
     let summary = FlowSummary {
         simdir: source.to_string(),
         strobes: strobes.len(),
@@ -532,13 +774,23 @@ pub fn analyse(
         period_s: p.period_s,
         kink_x_start_m: first_kink,
         kink_x_end_m: last_kink,
-        kink_drift_m: last_kink - first_kink,
+        kink_drift_m: drift,
+        kink_drift_zone_widths: drift.abs() / width,
         zone_width_m: width,
         zone_width_err_m: err,
         zone_width_sigma: width / sigma,
+        zone_width_5pct_m: zone.widths_m[0],
+        zone_width_20pct_m: zone.widths_m[2],
+        zone_width_grain_energy_m: old_width,
         zone_threshold_rule: ZONE_RULE.into(),
-        u2_baseline_m3_s2: zone.baseline,
+        u2_far_field_m3_s2: zone.far_field,
+        u2_far_field_sd_m3_s2: zone.far_sd,
+        far_field_bins: zone.far_bins,
         u2_peak_m3_s2: zone.peak,
+        zone_contrast: zone.contrast(),
+        zone_resolved: resolved,
+        zone_unresolved_reason: why,
+        block_periods: used.len() as f64 / blocks as f64 * 2.0 / lag as f64,
         v_max_m_s: p.v_max_m_s,
         roll_circulation_time_s: circ,
         roll_circulation_periods: circ / p.period_s,
@@ -561,8 +813,11 @@ pub fn analyse(
 mod tests {
     use super::*;
 
-    /// A constructed profile: baseline 1 everywhere, a plateau of 5 over bins 20..=29 (10 bins
-    /// of 0.1 mm) around the kink at 2.5 mm: the rule gives exactly 1 mm, baseline 1, peak 5.
+    /// A constructed profile: far field 1 everywhere, a plateau of 5 over bins 20..=29 (10 bins
+    /// of 0.1 mm) around the kink at 2.5 mm: the 10 % threshold is 1.4, crossed 0.1 of a bin
+    /// outside bin 19's centre and 0.9 of a bin outside bin 29's (linear interpolation between
+    /// centres), so the width is 10.8 bins; the quiet window is bins 50–87 (beyond Lx/4 of the
+    /// kink, 12 σ from the wall); the old rule counts whole bins (10).
     #[test]
     fn zone_width_of_a_constructed_profile() {
         let dx = 1e-4;
@@ -571,11 +826,201 @@ mod tests {
             *v = 5.0;
         }
         let z = zone_width(&prof, dx, 2.5e-3, 1e-4).unwrap();
-        assert!((z.width_m - 1e-3).abs() < 1e-12, "{}", z.width_m);
-        assert_eq!((z.baseline, z.peak), (1.0, 5.0));
+        assert!((z.width_m - 1.08e-3).abs() < 1e-12, "{}", z.width_m);
+        assert_eq!((z.far_field, z.peak, z.far_bins), (1.0, 5.0, 38));
+        assert_eq!(z.far_sd, 0.0);
         assert!((z.threshold() - 1.4).abs() < 1e-12);
+        let old = grain_energy_width(&prof, dx, 2.5e-3, 1e-4);
+        assert!((old - 1e-3).abs() < 1e-12, "{old}");
         // A flat profile has no zone.
         assert!(zone_width(&[1.0; 100], dx, 2.5e-3, 1e-4).is_none());
+    }
+
+    /// Interpolated ends on a Gaussian profile F + P exp(−x²/2s²): the width at fraction f is
+    /// 2s √(2 ln(1/f)) exactly; on bins of s/5 the linear interpolation between bin centres is
+    /// within 1 % of it at 5, 10 and 20 % (its error is second order in the bin over s).
+    #[test]
+    fn interpolated_widths_of_a_gaussian_profile_match_the_analytic_widths() {
+        let (sigma, s, dx) = (1e-4, 5e-4, 1e-4);
+        let n = 300;
+        let xk = 150.0 * dx;
+        let prof: Vec<f64> = (0..n)
+            .map(|i| {
+                let x = (i as f64 + 0.5) * dx - xk;
+                0.3 + 10.0 * (-x * x / (2.0 * s * s)).exp()
+            })
+            .collect();
+        let z = zone_width(&prof, dx, xk, sigma).unwrap();
+        assert!((z.far_field - 0.3).abs() < 1e-9, "{}", z.far_field);
+        // Bins 12–74 and 225–287: beyond 75 bins of the kink, 12 σ from each wall.
+        assert_eq!(z.far_bins, 2 * 63);
+        for (k, f) in THRESHOLDS.iter().enumerate() {
+            // The peak bin sits half a bin off the Gaussian's top: P is 10 × exp(−0.5²/50).
+            let p = 10.0 * (-(0.5f64 * dx).powi(2) / (2.0 * s * s)).exp();
+            let level = f * p / 10.0;
+            let exact = 2.0 * s * (2.0 * (1.0 / level).ln()).sqrt();
+            let rel = (z.widths_m[k] - exact).abs() / exact;
+            assert!(rel < 0.01, "f = {f}: {} vs {exact} ({rel})", z.widths_m[k]);
+        }
+        assert_eq!(z.width_m, z.widths_m[1]);
+    }
+
+    /// Strobes of grains whose mean velocity is a Gaussian roll field around the kink,
+    /// |ū| = U exp(−ξ²/4s²), plus zero-mean noise of 0.6 U rms on every grain and component:
+    /// the true profile is U² exp(−ξ²/2s²) times the layer's φh, so the zone at 10 % is
+    /// 2s √(2 ln 10) = 21.5 σ for s = 5 σ. `kink_speed` moves the kink (and the field with it)
+    /// by that many σ per strobe. The noise makes every grain's own |u|² 0.36 × 3 U² larger than
+    /// |ū|² everywhere: the old rule's baseline.
+    fn roll_strobes(kink_speed: f64) -> (Vec<Strobe>, Vec<f64>, FlowParams) {
+        let (sigma, period) = (1e-4, 1e-4);
+        let (nx, ny, nz) = (200usize, 4usize, 3usize);
+        let (lx, ly) = (nx as f64 * sigma, ny as f64 * sigma);
+        let (u0, s) = (0.01, 5.0 * sigma);
+        let dt = 2.0 * period;
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut noise = || {
+            // Sum of 4 uniforms: near-Gaussian, zero mean, variance 4/12.
+            let mut t = 0.0;
+            for _ in 0..4 {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                t += (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            }
+            t * 3f64.sqrt()
+        };
+        let strobes_n = 31;
+        let kinks: Vec<f64> = (0..strobes_n)
+            .map(|k| 0.5 * lx + (k as f64 - 15.0) * kink_speed * sigma)
+            .collect();
+        let mut base = vec![];
+        for ix in 0..nx {
+            for iy in 0..ny {
+                for iz in 0..nz {
+                    base.push([
+                        (ix as f64 + 0.5) * sigma,
+                        (iy as f64 + 0.5) * sigma,
+                        (iz as f64 + 0.5) * sigma,
+                    ]);
+                }
+            }
+        }
+        // Each strobe's positions: the last strobe's plus (ū + noise) dt, ū along x (any
+        // direction gives the same |ū|). With dt = 2T = 2e-4 s a grain moves at most 0.6 σ
+        // over the run, so it stays near its lattice site.
+        let mut strobes = vec![];
+        let mut pos = base;
+        for (k, &xk) in kinks.iter().enumerate() {
+            if k > 0 {
+                let xk_mid = 0.5 * (xk + kinks[k - 1]);
+                for p in pos.iter_mut() {
+                    let xi = p[0] - xk_mid;
+                    let mean = [u0 * (-xi * xi / (4.0 * s * s)).exp(), 0.0, 0.0];
+                    for c in 0..3 {
+                        p[c] += (mean[c] + 0.6 * u0 * noise()) * dt;
+                    }
+                }
+            }
+            strobes.push(Strobe {
+                t_s: k as f64 * dt,
+                x_m: pos.iter().map(|p| p[0]).collect(),
+                y_m: pos.iter().map(|p| p[1]).collect(),
+                z_m: pos.iter().map(|p| p[2]).collect(),
+                radius_m: vec![0.5 * sigma; pos.len()],
+                species: vec![0; pos.len()],
+            });
+        }
+        let params = FlowParams {
+            lx_m: lx,
+            ly_m: ly,
+            sigma_m: sigma,
+            layer_depth_m: nz as f64 * sigma,
+            period_s: period,
+            lag: 1,
+            skip: 0,
+            kink_x_fallback_m: 0.5 * lx,
+            v_max_m_s: 0.1,
+        };
+        (strobes, kinks, params)
+    }
+
+    /// The mean-field rule on the roll field: the zone comes out 21.5 σ within one bin (measured
+    /// 21.6 σ; the noise on 30 pairs of 2,400 grains is the tolerance's reason), the far
+    /// field within 2 % of the peak above zero (the noise averaged out and its bias removed),
+    /// the contrast high and the point resolved; the old rule's grain-energy baseline carries
+    /// the noise (over half of its peak).
+    #[test]
+    fn the_mean_field_rule_recovers_a_constructed_roll_zone() {
+        let (strobes, kinks, params) = roll_strobes(0.0);
+        let f = analyse(&strobes, &kinks, &params, "t").unwrap();
+        let exact = 2.0 * 5.0 * (2.0 * 10f64.ln()).sqrt();
+        let w = f.summary.zone_width_sigma;
+        assert!((w - exact).abs() < 1.0, "{w} σ vs {exact} σ");
+        assert!(
+            f.summary.zone_width_err_m < 1.0e-4,
+            "{}",
+            f.summary.zone_width_err_m
+        );
+        assert!(f.zone.far_field.abs() < 0.02 * f.zone.peak, "{:?}", f.zone);
+        assert!(
+            f.summary.zone_resolved,
+            "{}",
+            f.summary.zone_unresolved_reason
+        );
+        assert!(f.summary.zone_contrast > 5.0);
+        let old = f.field.grain_energy_profile(f.pairs);
+        let (edge, mid) = (old[20], old.iter().copied().fold(0.0, f64::max));
+        assert!(edge > 0.5 * mid, "old rule: far {edge}, peak {mid}");
+        // The widths at 5 % and 20 % bracket the rule's.
+        let s = &f.summary;
+        assert!(s.zone_width_5pct_m > s.zone_width_m && s.zone_width_m > s.zone_width_20pct_m);
+    }
+
+    /// The same field carried by a kink moving 0.5 σ a strobe (15 σ over the run): in
+    /// kink-centred coordinates the zone stays 21.5 σ within one bin (measured 20.8 σ; in lab x,
+    /// without the kink's positions, it is smeared over the 15 σ the kink travelled); the drift
+    /// (15 σ, 0.7 zones) marks it unresolved, with the reason.
+    #[test]
+    fn a_moving_kink_keeps_its_zone_width_and_is_marked_for_its_drift() {
+        let (strobes, kinks, params) = roll_strobes(0.5);
+        let f = analyse(&strobes, &kinks, &params, "t").unwrap();
+        let exact = 2.0 * 5.0 * (2.0 * 10f64.ln()).sqrt();
+        let w = f.summary.zone_width_sigma;
+        assert!((w - exact).abs() < 1.0, "{w} σ vs {exact} σ");
+        // Without the kink's positions (lab x) the same strobes give a smeared zone.
+        let lab = analyse(&strobes, &vec![f64::NAN; kinks.len()], &params, "t").unwrap();
+        let wl = lab.summary.zone_width_sigma;
+        assert!(wl > exact + 4.0, "lab x: {wl} σ");
+        assert!(!f.summary.zone_resolved);
+        assert!(
+            f.summary.zone_unresolved_reason.contains("drifted"),
+            "{}",
+            f.summary.zone_unresolved_reason
+        );
+    }
+
+    /// The resolution rule: each failure named, several joined.
+    #[test]
+    fn resolution_names_each_reason() {
+        let z = Zone {
+            width_m: 1e-3,
+            widths_m: [1.2e-3, 1e-3, 0.8e-3],
+            far_field: 1.0,
+            far_sd: 1.0,
+            far_bins: 10,
+            peak: 4.0,
+        };
+        let (ok, why) = resolution(&z, 1e-4);
+        assert!(!ok && why.starts_with("contrast 3.00 < 5"), "{why}");
+        let z = Zone { peak: 11.0, ..z };
+        assert_eq!(resolution(&z, 2e-4), (true, String::new()));
+        let (ok, why) = resolution(&Zone { far_bins: 1, ..z }, 5e-4);
+        assert!(
+            !ok && why.contains("no quiet far field") && why.contains("drifted 0.50"),
+            "{why}"
+        );
+        let (ok, why) = resolution(&z, f64::NAN);
+        assert!(!ok && why.contains("drift is unknown"), "{why}");
     }
 
     /// A grain at z = 1e80 m would ask for 10⁸⁴ grid rows: refused with the value named, not

@@ -61,10 +61,11 @@ pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
     let a = &f.summary;
     crate::io::summary::write(&out_dir.join("analysis.json"), a)?;
     let dx = f.field.dx;
+    let old = f.field.grain_energy_profile(f.pairs);
     write_atomic(&out_dir.join("u2_profile.csv"), |w| {
-        writeln!(w, "x_m,u2_integrated_m3_s2")?;
-        for (i, v) in f.profile.iter().enumerate() {
-            writeln!(w, "{},{}", (i as f64 + 0.5) * dx, v)?;
+        writeln!(w, "x_m,u2_integrated_m3_s2,u2_grain_energy_m3_s2")?;
+        for (i, (v, o)) in f.profile.iter().zip(&old).enumerate() {
+            writeln!(w, "{},{},{}", (i as f64 + 0.5) * dx, v, o)?;
         }
         Ok(())
     })?;
@@ -92,8 +93,25 @@ pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
         f.kink_x_m, a.kink_drift_m
     );
     println!(
-        "trapping zone width = {:.3e} ± {:.1e} m = {:.1} σ (V_max = {:.4} m/s)",
-        a.zone_width_m, a.zone_width_err_m, a.zone_width_sigma, a.v_max_m_s
+        "trapping zone width = {:.3e} ± {:.1e} m = {:.1} σ (V_max = {:.4} m/s); at 5 % and 20 %: {:.1} σ, {:.1} σ",
+        a.zone_width_m,
+        a.zone_width_err_m,
+        a.zone_width_sigma,
+        a.v_max_m_s,
+        a.zone_width_5pct_m / sigma,
+        a.zone_width_20pct_m / sigma
+    );
+    println!(
+        "far field {:.2e} m³/s² over {} bins (> Lx/4 from the kink, ≥ 12 σ from the walls), peak {:.2e}: contrast {:.1}; {}",
+        a.u2_far_field_m3_s2,
+        a.far_field_bins,
+        a.u2_peak_m3_s2,
+        a.zone_contrast,
+        if a.zone_resolved {
+            "resolved".to_string()
+        } else {
+            format!("UNRESOLVED: {}", a.zone_unresolved_reason)
+        }
     );
     println!(
         "down-flow at the kink {:.2e} m/s; roll circulation ≈ {:.1} T",

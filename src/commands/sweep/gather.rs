@@ -7,7 +7,11 @@
 //! (four blocks of equal width give err_i = 0). The standard errors come from the weighted
 //! normal equations, (XᵀWX)⁻¹; `*_err_scaled` multiply them by √max(1, χ²/dof) for when the
 //! scatter exceeds the error bars. Points that are missing, not finished or failed are listed
-//! in `sweep.csv` (with their status) and in `fit.json`, never silently dropped.
+//! in `sweep.csv` (with their status) and in `fit.json`, never silently dropped. A point whose
+//! zone the analysis marks unresolved (`zone_resolved = false`: contrast < 5, a kink drift over
+//! ¼ zone, or no quiet far field; [`crate::analysis::flow::resolution`]) has status
+//! `unresolved` with the reason, keeps its values in `sweep.csv`, is drawn hollow and is left
+//! out of the fit: by that stated rule only.
 
 use std::io::Write as _;
 use std::path::Path;
@@ -22,14 +26,22 @@ use crate::io::atomic::write_atomic;
 use crate::report::plot::{register_font, save_rgb_png};
 
 /// The analysis numbers copied into `sweep.csv`, in order, after the drive columns.
-pub const ANALYSIS_COLUMNS: [&str; 14] = [
+pub const ANALYSIS_COLUMNS: [&str; 22] = [
     "zone_width_m",
     "zone_width_err_m",
     "zone_width_sigma",
-    "u2_baseline_m3_s2",
+    "zone_width_5pct_m",
+    "zone_width_20pct_m",
+    "zone_width_grain_energy_m",
+    "u2_far_field_m3_s2",
+    "u2_far_field_sd_m3_s2",
+    "far_field_bins",
     "u2_peak_m3_s2",
+    "zone_contrast",
     "kink_x_start_m",
     "kink_drift_m",
+    "kink_drift_zone_widths",
+    "block_periods",
     "downflow_at_kink_m_s",
     "roll_circulation_time_s",
     "roll_circulation_periods",
@@ -118,7 +130,14 @@ fn read_row(dir: &Path, sweep: &Sweep, i: usize) -> Row {
             // Typed: a missing or misspelt key makes the point unreadable (said so), never a NaN.
             match crate::io::summary::read::<FlowSummary>(&path) {
                 Ok(a) => {
-                    row.status = "ok";
+                    // Unresolved (by the analysis's stated rule, never by hand): in sweep.csv
+                    // with its values and reason, hollow in the plot, out of the fit.
+                    if a.zone_resolved {
+                        row.status = "ok";
+                    } else {
+                        row.status = "unresolved";
+                        row.note = a.zone_unresolved_reason.clone();
+                    }
                     let v = serde_json::to_value(&a).unwrap_or_default();
                     for (k, c) in ANALYSIS_COLUMNS.iter().enumerate() {
                         row.values[k] = v.get(*c).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
@@ -186,6 +205,7 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
 
     let (mut x, mut y, mut s, mut e, mut used, mut not_used) =
         (vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut hollow: Vec<(f64, f64, f64)> = vec![];
     let sigma_m = rows
         .iter()
         .map(|r| r.sigma_m)
@@ -193,6 +213,13 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
         .unwrap_or(f64::NAN);
     for (p, r) in sweep.points.iter().zip(&rows) {
         let (w, err) = (r.values[0], r.values[1]);
+        if r.status == "unresolved" && w.is_finite() {
+            hollow.push((
+                r.drive.v_max_m_s,
+                w,
+                if err.is_finite() { err } else { 0.0 },
+            ));
+        }
         if r.status != "ok" {
             not_used.push(NotUsed {
                 point: p.name.clone(),
@@ -261,7 +288,14 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
     write_atomic(&dir.join("fit.json"), |w| Ok(w.write_all(json.as_bytes())?))?;
     let plot = dir.join(&sweep.file.output.plot_png);
     let mut footer = format!("{} of {} points", used.len(), sweep.points.len());
-    for status in ["failed", "unfinished", "missing", "unreadable", "ok"] {
+    for status in [
+        "unresolved",
+        "failed",
+        "unfinished",
+        "missing",
+        "unreadable",
+        "ok",
+    ] {
         // Short names (the index part) so that the line fits under the plot.
         let names: Vec<&str> = fj
             .points_not_used
@@ -275,7 +309,7 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
         }
     }
     let title = (sweep.file.name.as_str(), footer.as_str());
-    fig4_plot(&plot, title, (&x, &y, &e), fit, sigma_m)?;
+    fig4_plot(&plot, title, ((&x, &y, &e), &hollow), fit, sigma_m)?;
 
     println!(
         "gather {}: {} of {} points analysed",
@@ -308,7 +342,7 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
 fn fig4_plot(
     path: &Path,
     (name, footer): (&str, &str),
-    (x, y, e): (&[f64], &[f64], &[f64]),
+    ((x, y, e), hollow): ((&[f64], &[f64], &[f64]), &[(f64, f64, f64)]),
     fit: Option<Line>,
     sigma_m: f64,
 ) -> anyhow::Result<()> {
@@ -318,9 +352,12 @@ fn fig4_plot(
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-        let (mut x0, mut x1) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
-            (a.0.min(v), a.1.max(v))
-        });
+        let (mut x0, mut x1) = x
+            .iter()
+            .chain(hollow.iter().map(|h| &h.0))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
+                (a.0.min(v), a.1.max(v))
+            });
         if !x0.is_finite() {
             (x0, x1) = (0.08, 0.16);
         }
@@ -330,6 +367,7 @@ fn fig4_plot(
             .iter()
             .zip(e)
             .map(|(a, b)| (a + b) * 1e3)
+            .chain(hollow.iter().map(|h| (h.1 + h.2) * 1e3))
             .fold(0.5, f64::max)
             * 1.15;
         let caption = match fit {
@@ -372,7 +410,13 @@ fn fig4_plot(
             .map_err(|e| anyhow!("{e}"))?;
         }
         let cap = (x1 - x0) * 0.008;
-        for ((&v, &w), &err) in x.iter().zip(y).zip(e) {
+        let points = x
+            .iter()
+            .zip(y)
+            .zip(e)
+            .map(|((&v, &w), &err)| (v, w, err, true));
+        let hollows = hollow.iter().map(|&(v, w, err)| (v, w, err, false));
+        for (v, w, err, resolved) in points.chain(hollows) {
             let (lo, hi) = ((w - err) * 1e3, (w + err) * 1e3);
             for seg in [
                 vec![(v, lo), (v, hi)],
@@ -382,7 +426,13 @@ fn fig4_plot(
                 c.draw_series(std::iter::once(PathElement::new(seg, BLACK)))
                     .map_err(|e| anyhow!("{e}"))?;
             }
-            c.draw_series(std::iter::once(Circle::new((v, w * 1e3), 4, BLUE.filled())))
+            // Unresolved points (module docs) hollow, as the issue's Fig. 4 asks.
+            let style = if resolved {
+                BLUE.filled()
+            } else {
+                BLUE.stroke_width(2)
+            };
+            c.draw_series(std::iter::once(Circle::new((v, w * 1e3), 4, style)))
                 .map_err(|e| anyhow!("{e}"))?;
         }
         root.present().map_err(|e| anyhow!("{e}"))?;
@@ -406,12 +456,22 @@ mod tests {
             kink_x_start_m: 1.0,
             kink_x_end_m: 1.0,
             kink_drift_m: 1.0,
+            kink_drift_zone_widths: 1.0,
             zone_width_m: 1.0,
             zone_width_err_m: 1.0,
             zone_width_sigma: 1.0,
+            zone_width_5pct_m: 1.0,
+            zone_width_20pct_m: 1.0,
+            zone_width_grain_energy_m: 1.0,
             zone_threshold_rule: "r".into(),
-            u2_baseline_m3_s2: 1.0,
+            u2_far_field_m3_s2: 1.0,
+            u2_far_field_sd_m3_s2: 1.0,
+            far_field_bins: 1,
             u2_peak_m3_s2: 1.0,
+            zone_contrast: 1.0,
+            zone_resolved: true,
+            zone_unresolved_reason: String::new(),
+            block_periods: 1.0,
             v_max_m_s: 1.0,
             roll_circulation_time_s: 1.0,
             roll_circulation_periods: 1.0,
