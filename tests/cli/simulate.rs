@@ -154,9 +154,10 @@ fn analysis(dir: &Path) -> serde_json::Value {
 /// The |u|² zone rule does not depend on the strobe phase, and a still kink does not drift.
 /// The same run (the trajectory does not depend on when it is strobed) strobed at phase 0 and
 /// at 2.2 rad (0.35 T: one domain landed, the other in flight) gives zone widths that agree
-/// within 2 combined standard errors plus one bin of σ (the width is counted in bins); and
+/// within 2 combined standard errors plus one σ (a systematic allowance); and
 /// over the run the kink drifts by under a quarter of the zone width (the paper-fig2 check of
-/// issue 4 on a cheaper scene). Measured: 14.0 ± 1.1 σ at phase 0, 13.0 ± 1.1 σ at 2.2 rad,
+/// issue 4 on a cheaper scene). Measured with the rule before 2026-12-24 (the grains' own
+/// |u|²): 14.0 ± 1.1 σ at phase 0, 13.0 ± 1.1 σ at 2.2 rad,
 /// drifts 0.06 and −0.03 mm (the lab-z rule gave 7.0 ± 1.6 σ and 4.0 σ on the same runs).
 /// Slow (two 24-period runs of 1,440 grains: 17 min at a load average of 23 on 2 cores):
 /// `cargo test --release --test cli -- --ignored zone_width_does_not_depend`.

@@ -70,17 +70,10 @@ fn sweep_runs_locally_resumes_and_gathers() {
     ] {
         assert!(head.split(',').any(|h| h == c), "{c} missing: {head}");
     }
-    assert_eq!(
-        csv.lines().filter(|l| l.contains(",ok,")).count(),
-        2,
-        "{csv}"
-    );
-    let fit: serde_json::Value = serde_json::from_str(&read(&sw.join("fit.json"))).unwrap();
-    assert!(
-        fit["slope_s"].is_f64() && fit["intercept_err_m"].is_f64(),
-        "{fit}"
-    );
-    assert_eq!(fit["points_used"].as_array().unwrap().len(), 2, "{fit}");
+    // The tiny box (32 σ) has no quiet far field (bins > Lx/4 from the kink and ≥ 12 σ from
+    // the walls): both points are analysed, marked unresolved with that reason, kept in
+    // sweep.csv with their widths, drawn hollow and left out of the fit.
+    assert_unresolved_for_their_box(&sw);
     assert!(sw.join("fig4.png").is_file());
 
     // A rerun skips both points; a third point added to a new folder, a lost analysis redone.
@@ -316,12 +309,7 @@ fn slurm_sweep_runs_through_a_real_slurm() {
     }
     // The gather job wrote fit.json last but one; give it a moment to finish the plot.
     std::thread::sleep(Duration::from_secs(2));
-    let csv = read(&sw.join("sweep.csv"));
-    assert_eq!(
-        csv.lines().filter(|l| l.contains(",ok,")).count(),
-        2,
-        "{csv}"
-    );
+    assert_unresolved_for_their_box(&sw);
     let logs: Vec<String> = std::fs::read_dir(sw.join("logs"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -334,6 +322,29 @@ fn slurm_sweep_runs_through_a_real_slurm() {
         logs.iter().any(|l| l.starts_with("slurm-gather-")),
         "{logs:?}"
     );
+}
+
+/// Both points of a tiny sweep gathered as `unresolved` (no quiet far field in a 32 σ box),
+/// with their widths in sweep.csv, the reason in sweep.csv and fit.json, and no fit.
+fn assert_unresolved_for_their_box(sw: &Path) {
+    let csv = read(&sw.join("sweep.csv"));
+    let rows: Vec<&str> = csv.lines().filter(|l| l.contains(",unresolved,")).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    for r in rows {
+        assert!(r.contains("no quiet far field"), "{r}");
+        let width: f64 = r.split(',').nth(8).unwrap().parse().unwrap();
+        assert!(width > 0.0, "{r}");
+    }
     let fit: serde_json::Value = serde_json::from_str(&read(&sw.join("fit.json"))).unwrap();
-    assert!(fit["slope_s"].is_f64(), "{fit}");
+    assert!(fit["slope_s"].is_null(), "{fit}");
+    assert_eq!(fit["points_used"].as_array().unwrap().len(), 0, "{fit}");
+    let not_used = fit["points_not_used"].as_array().unwrap();
+    assert_eq!(not_used.len(), 2, "{fit}");
+    for n in not_used {
+        assert_eq!(n["status"], "unresolved", "{fit}");
+        assert!(
+            n["why"].as_str().unwrap().contains("no quiet far field"),
+            "{fit}"
+        );
+    }
 }

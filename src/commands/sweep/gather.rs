@@ -205,7 +205,7 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
 
     let (mut x, mut y, mut s, mut e, mut used, mut not_used) =
         (vec![], vec![], vec![], vec![], vec![], vec![]);
-    let mut hollow: Vec<(f64, f64, f64)> = vec![];
+    let mut shown: Vec<Shown> = vec![];
     let sigma_m = rows
         .iter()
         .map(|r| r.sigma_m)
@@ -214,11 +214,13 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
     for (p, r) in sweep.points.iter().zip(&rows) {
         let (w, err) = (r.values[0], r.values[1]);
         if r.status == "unresolved" && w.is_finite() {
-            hollow.push((
-                r.drive.v_max_m_s,
-                w,
-                if err.is_finite() { err } else { 0.0 },
-            ));
+            shown.push(Shown {
+                v_max_m_s: r.drive.v_max_m_s,
+                width_m: w,
+                err_m: if err.is_finite() { err } else { 0.0 },
+                a_max_g: r.drive.a_max_g,
+                resolved: false,
+            });
         }
         if r.status != "ok" {
             not_used.push(NotUsed {
@@ -236,6 +238,13 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
             x.push(r.drive.v_max_m_s);
             y.push(w);
             e.push(err);
+            shown.push(Shown {
+                v_max_m_s: r.drive.v_max_m_s,
+                width_m: w,
+                err_m: err,
+                a_max_g: r.drive.a_max_g,
+                resolved: true,
+            });
             s.push((err * err + r.sigma_m * r.sigma_m / 12.0).sqrt());
             used.push(p.name.clone());
         }
@@ -309,7 +318,7 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
         }
     }
     let title = (sweep.file.name.as_str(), footer.as_str());
-    fig4_plot(&plot, title, ((&x, &y, &e), &hollow), fit, sigma_m)?;
+    fig4_plot(&plot, title, &shown, fit, sigma_m)?;
 
     println!(
         "gather {}: {} of {} points analysed",
@@ -339,35 +348,62 @@ pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
     Ok(fit)
 }
 
+/// One point of the Fig. 4 plot.
+struct Shown {
+    v_max_m_s: f64,
+    width_m: f64,
+    err_m: f64,
+    a_max_g: f64,
+    /// Filled when resolved (and fitted), hollow when not.
+    resolved: bool,
+}
+
+/// Marker colours, one per a_max (in the order the a_max values first appear, sorted).
+const AMAX_COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+];
+
 fn fig4_plot(
     path: &Path,
     (name, footer): (&str, &str),
-    ((x, y, e), hollow): ((&[f64], &[f64], &[f64]), &[(f64, f64, f64)]),
+    shown: &[Shown],
     fit: Option<Line>,
     sigma_m: f64,
 ) -> anyhow::Result<()> {
     register_font();
     let (w, h) = (800u32, 600u32);
     let mut buf = vec![0u8; (w * h * 3) as usize];
+    // One marker colour and shape per a_max, as the paper's Fig. 4 has.
+    let mut a_maxes: Vec<f64> = shown.iter().map(|p| p.a_max_g).collect();
+    a_maxes.sort_by(f64::total_cmp);
+    a_maxes.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    let group = |a: f64| {
+        a_maxes
+            .iter()
+            .position(|v| (v - a).abs() < 1e-9)
+            .unwrap_or(0)
+    };
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-        let (mut x0, mut x1) = x
+        let (mut x0, mut x1) = shown
             .iter()
-            .chain(hollow.iter().map(|h| &h.0))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
-                (a.0.min(v), a.1.max(v))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+                (a.0.min(p.v_max_m_s), a.1.max(p.v_max_m_s))
             });
         if !x0.is_finite() {
             (x0, x1) = (0.08, 0.16);
         }
         let pad = ((x1 - x0) * 0.1).max(0.005);
         let (x0, x1) = ((x0 - pad).max(0.0), x1 + pad);
-        let ymax = y
+        let ymax = shown
             .iter()
-            .zip(e)
-            .map(|(a, b)| (a + b) * 1e3)
-            .chain(hollow.iter().map(|h| (h.1 + h.2) * 1e3))
+            .map(|p| (p.width_m + p.err_m) * 1e3)
             .fold(0.5, f64::max)
             * 1.15;
         let caption = match fit {
@@ -381,8 +417,8 @@ fn fig4_plot(
             None => format!("{name}: trapping-zone width (no fit)"),
         };
         let (main, foot) = root.split_vertically(h - 40);
-        let shown: String = footer.chars().take(150).collect();
-        foot.draw(&Text::new(shown, (12, 12), ("sans-serif", 12)))
+        let foot_text: String = footer.chars().take(150).collect();
+        foot.draw(&Text::new(foot_text, (12, 12), ("sans-serif", 12)))
             .map_err(|e| anyhow!("{e}"))?;
         let mut c = ChartBuilder::on(&main)
             .caption(caption, ("sans-serif", 17))
@@ -410,14 +446,9 @@ fn fig4_plot(
             .map_err(|e| anyhow!("{e}"))?;
         }
         let cap = (x1 - x0) * 0.008;
-        let points = x
-            .iter()
-            .zip(y)
-            .zip(e)
-            .map(|((&v, &w), &err)| (v, w, err, true));
-        let hollows = hollow.iter().map(|&(v, w, err)| (v, w, err, false));
-        for (v, w, err, resolved) in points.chain(hollows) {
-            let (lo, hi) = ((w - err) * 1e3, (w + err) * 1e3);
+        for p in shown {
+            let v = p.v_max_m_s;
+            let (lo, hi) = ((p.width_m - p.err_m) * 1e3, (p.width_m + p.err_m) * 1e3);
             for seg in [
                 vec![(v, lo), (v, hi)],
                 vec![(v - cap, lo), (v + cap, lo)],
@@ -426,15 +457,49 @@ fn fig4_plot(
                 c.draw_series(std::iter::once(PathElement::new(seg, BLACK)))
                     .map_err(|e| anyhow!("{e}"))?;
             }
-            // Unresolved points (module docs) hollow, as the Fig. 4 asks.
-            let style = if resolved {
-                BLUE.filled()
-            } else {
-                BLUE.stroke_width(2)
-            };
-            c.draw_series(std::iter::once(Circle::new((v, w * 1e3), 4, style)))
-                .map_err(|e| anyhow!("{e}"))?;
         }
+        // Markers per a_max, each with its legend entry; unresolved points hollow (module docs).
+        for (k, &a) in a_maxes.iter().enumerate() {
+            let colour = AMAX_COLOURS[k % AMAX_COLOURS.len()];
+            let style = |resolved: bool| {
+                if resolved {
+                    colour.filled()
+                } else {
+                    colour.stroke_width(2)
+                }
+            };
+            let marker =
+                move |x: f64, y: f64, st: ShapeStyle| -> DynElement<BitMapBackend, (f64, f64)> {
+                    match k % 3 {
+                        0 => Circle::new((x, y), 5, st).into_dyn(),
+                        1 => TriangleMarker::new((x, y), 6, st).into_dyn(),
+                        _ => Cross::new((x, y), 5, st.stroke_width(2)).into_dyn(),
+                    }
+                };
+            c.draw_series(
+                shown
+                    .iter()
+                    .filter(|p| group(p.a_max_g) == k)
+                    .map(|p| marker(p.v_max_m_s, p.width_m * 1e3, style(p.resolved))),
+            )
+            .map_err(|e| anyhow!("{e}"))?
+            .label(format!("a_max = {a} g"))
+            .legend(move |(x, y)| -> DynElement<BitMapBackend, (i32, i32)> {
+                let st = colour.filled();
+                match k % 3 {
+                    0 => Circle::new((x, y), 5, st).into_dyn(),
+                    1 => TriangleMarker::new((x, y), 6, st).into_dyn(),
+                    _ => Cross::new((x, y), 5, st.stroke_width(2)).into_dyn(),
+                }
+            });
+        }
+        c.configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
     save_rgb_png(path, w, h, buf).with_context(|| format!("plot {}", path.display()))
