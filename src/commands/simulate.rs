@@ -46,6 +46,11 @@ pub struct SimulateArgs {
     /// Start a run whose production alone is estimated at over a day.
     #[arg(long)]
     pub allow_long: bool,
+    /// A folder of settled deposits: the preparation's settling is read from it when a deposit
+    /// of the same inputs is there (bit-identical to settling again), else settled and stored
+    /// there (`sweep` passes DIR/deposits; docs/simulation.md).
+    #[arg(long, value_name = "DIR", conflicts_with = "resume")]
+    pub deposits: Option<PathBuf>,
     /// List the built-in DEM scenes and exit.
     #[arg(long)]
     pub list: bool,
@@ -212,6 +217,11 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     let scene = file.resolve()?;
     fits_in_memory(scene.grains(), spec)?;
     check_ranges(&scene, spec, args)?;
+    // A deposit is read (and a bad one refused) before the output folder is touched.
+    let cached = match &args.deposits {
+        Some(dir) => read_deposit(dir, &scene)?,
+        None => None,
+    };
     // Everything is validated: only now is the folder looked at. A scene file inside the
     // folder that --force replaces would be rewritten by its resolved copy: refused.
     if args.force && Path::new(spec).is_file() {
@@ -254,7 +264,8 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
         }
         stop.any.load(std::sync::atomic::Ordering::Relaxed)
     };
-    let (world, prep) = match prepare::prepare_until(&scene, &asked) {
+    let prepared = prepare::prepare_from(&scene, &asked, cached.as_ref().map(|c| c.1.clone()));
+    let (world, prep) = match prepared {
         Err(SceneError::Interrupted) => {
             spinner.finish_and_clear();
             eprintln!(
@@ -266,13 +277,24 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
             let by_term = stop.term.load(std::sync::atomic::Ordering::Relaxed);
             std::process::exit(if by_term { 143 } else { 130 });
         }
-        other => other?,
+        Ok((w, p, deposit)) => {
+            if let (Some(dir), None) = (&args.deposits, &cached) {
+                write_deposit(dir, &scene, &deposit)?;
+            }
+            (w, p)
+        }
+        Err(e) => return Err(e.into()),
     };
     spinner.finish_and_clear();
     eprintln!(
-        "prepared {} grains in {:.1} s{}",
+        "prepared {} grains in {:.1} s (settling {}, f/2 state and kink {:.1} s){}",
         world.particles().len(),
         started.elapsed().as_secs_f64(),
+        match &cached {
+            Some((path, _)) => format!("reused from {}", path.display()),
+            None => format!("{:.1} s", prep.settle_s),
+        },
+        prep.f2_s,
         match &prep.kink {
             Some(k) => format!(
                 "; one kink at x = {:.4} m ({} grains removed at the seam)",
@@ -285,6 +307,52 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
     let state = RunState::start(&scene, world, scene.file.cycles);
     let files = SimFiles::open(out, &scene, None)?;
     drive(&scene, state, files, od, &stop)
+}
+
+/// The deposit file of `scene` in `dir`: named by its key ([`prepare::deposit_key`]).
+fn deposit_path(dir: &Path, scene: &Scene) -> PathBuf {
+    dir.join(format!("{:016x}.deposit", prepare::deposit_key(scene)))
+}
+
+/// The settled deposit of `scene` from `dir`, if one is there. A file of that name that is
+/// not a deposit of this key is refused (never replaced: kinkseg did not write it so).
+fn read_deposit(
+    dir: &Path,
+    scene: &Scene,
+) -> anyhow::Result<Option<(PathBuf, kinkseg_sim::dem::Particles)>> {
+    if dir.exists() && !dir.is_dir() {
+        bail!("--deposits {}: not a folder", dir.display());
+    }
+    let path = deposit_path(dir, scene);
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+    let key = prepare::deposit_key(scene);
+    match kinkseg_sim::scene::deposit::from_bytes(key, &bytes) {
+        Ok(p) => Ok(Some((path, p))),
+        Err(e) => bail!(
+            "{}: {e}; remove it (kinkseg settles again and rewrites it) or choose another --deposits folder",
+            path.display()
+        ),
+    }
+}
+
+/// Stores `scene`'s settled deposit in `dir` (created if missing), by a temporary name and a
+/// rename, so that a point running beside this one reads either nothing or the whole file.
+fn write_deposit(
+    dir: &Path,
+    scene: &Scene,
+    deposit: &kinkseg_sim::dem::Particles,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let path = deposit_path(dir, scene);
+    if path.exists() {
+        // Another point settled the same deposit meanwhile: keep its file (same bytes).
+        return Ok(());
+    }
+    let bytes = kinkseg_sim::scene::deposit::to_bytes(prepare::deposit_key(scene), deposit);
+    write_atomic(&path, |w| Ok(w.write_all(&bytes)?))
 }
 
 /// What a resume found in the folder, all checked before any file is opened for writing.

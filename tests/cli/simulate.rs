@@ -158,7 +158,8 @@ fn analysis(dir: &Path) -> serde_json::Value {
 /// over the run the kink drifts by under a quarter of the zone width (the paper-fig2 check of
 /// issue 4 on a cheaper scene). Measured with the rule before 2026-12-24 (the grains' own
 /// |u|²): 14.0 ± 1.1 σ at phase 0, 13.0 ± 1.1 σ at 2.2 rad,
-/// drifts 0.06 and −0.03 mm (the lab-z rule gave 7.0 ± 1.6 σ and 4.0 σ on the same runs).
+/// drifts 0.06 and −0.03 mm (the lab-z rule gave 7.0 ± 1.6 σ and 4.0 σ on the same runs);
+/// with the mean-field rule (2026-12-24): 19.1 ± 1.4 σ and 16.2 ± 2.3 σ, drifts ±0.06 mm.
 /// Slow (two 24-period runs of 1,440 grains: 17 min at a load average of 23 on 2 cores):
 /// `cargo test --release --test cli -- --ignored zone_width_does_not_depend`.
 #[test]

@@ -75,6 +75,36 @@ fn sweep_runs_locally_resumes_and_gathers() {
     // sweep.csv with their widths, drawn hollow and left out of the fit.
     assert_unresolved_for_their_box(&sw);
     assert!(sw.join("fig4.png").is_file());
+    // The two points (a_max 5.1 and 5.3 g) share one settled deposit; a run of the base scene
+    // (another a_max) reads it instead of settling.
+    let deposits: Vec<_> = std::fs::read_dir(sw.join("deposits"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        deposits.len() == 1 && deposits[0].ends_with(".deposit"),
+        "{deposits:?}"
+    );
+    let alone = kinkseg(
+        &dir,
+        &[
+            "simulate",
+            "--scene",
+            "tiny-kink.toml",
+            "--out",
+            "alone",
+            "--cycles",
+            "0.5",
+            "--deposits",
+            "sw/deposits",
+        ],
+    );
+    assert!(alone.status.success(), "{}", text(&alone));
+    assert!(
+        String::from_utf8_lossy(&alone.stderr).contains("settling reused from"),
+        "{}",
+        text(&alone)
+    );
 
     // A rerun skips both points; a third point added to a new folder, a lost analysis redone.
     let t = Instant::now();

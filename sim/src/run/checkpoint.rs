@@ -54,17 +54,7 @@ fn read_hist(r: &mut Reader) -> Option<(ContactHistory, bool)> {
 
 /// Writes the dynamic state of `world`.
 pub fn write_world(w: &mut Writer, world: &World) {
-    let p = world.particles();
-    w.f64(world.time);
-    w.u64(world.steps);
-    for v in [&p.pos, &p.vel, &p.omega, &p.force, &p.torque] {
-        w.vecs(v);
-    }
-    for v in [&p.radius, &p.mass, &p.inv_mass, &p.inv_inertia] {
-        w.f64s(v);
-    }
-    w.ints(&p.species);
-    w.ints(&p.image_y);
+    write_particles(w, (world.time, world.steps), world.particles());
     let n = &world.neighbors;
     w.u64(u64::from(n.kind == ListKind::Half));
     w.f64(n.skin);
@@ -97,6 +87,20 @@ pub fn write_world(w: &mut Writer, world: &World) {
     w.u64(world.overlap_now.i as u64);
     w.u64(world.overlap_now.j.map_or(u64::MAX, |j| j as u64));
     w.f64(world.overlap_max);
+}
+
+/// Writes a clock (time τ, steps) and grains in the layout [`read_particles`] reads.
+pub fn write_particles(w: &mut Writer, (time, steps): (f64, u64), p: &Particles) {
+    w.f64(time);
+    w.u64(steps);
+    for v in [&p.pos, &p.vel, &p.omega, &p.force, &p.torque] {
+        w.vecs(v);
+    }
+    for v in [&p.radius, &p.mass, &p.inv_mass, &p.inv_inertia] {
+        w.f64s(v);
+    }
+    w.ints(&p.species);
+    w.ints(&p.image_y);
 }
 
 /// Reads the clock and the grains of a checkpoint: (time τ, steps, grains).

@@ -16,6 +16,7 @@
 //! | [`template`] | the keys checked all at once; a commented template of a scene |
 
 pub mod builtin;
+pub mod deposit;
 pub mod layer;
 pub mod prepare;
 pub mod reference;

@@ -52,6 +52,12 @@ pub struct Prepared {
     pub kink: Option<KinkLine>,
     /// Time at the end of preparation (τ).
     pub t_start: f64,
+    /// Whether steps 1–2 were skipped for a settled deposit given ([`prepare_from`]).
+    pub deposit_reused: bool,
+    /// Wall seconds of steps 1–2 (settling; about 0 when reused).
+    pub settle_s: f64,
+    /// Wall seconds of steps 3–5 (the f/2 periods, the kink and its check).
+    pub f2_s: f64,
 }
 
 /// Step 1: the packed grains above the plate's height `z0` (σ).
@@ -129,11 +135,29 @@ fn config(scene: &Scene, dt: f64) -> WorldConfig {
     }
 }
 
+/// The settling world's configuration (step 2): the scene's box and contact settings, the
+/// settling material's time step.
+pub fn settle_config(scene: &Scene) -> WorldConfig {
+    config(scene, SETTLE.t_c / 20.0)
+}
+
+/// The plate's height at t = 0 (σ), where the grains settle.
+fn settle_height(scene: &Scene) -> f64 {
+    scene.scales.length_to_red(scene.drive.z(0.0))
+}
+
+/// The key of `scene`'s settled deposit ([`super::deposit::key`]): equal for two scenes whose
+/// settling gives the same grains.
+pub fn deposit_key(scene: &Scene) -> u64 {
+    let z0 = settle_height(scene);
+    super::deposit::key(scene, &pack(scene, z0), z0)
+}
+
 /// Step 2: settles the packed grains on the plate at rest at z_p(0).
 pub fn settle(scene: &Scene, stop: Stop) -> Result<Particles, SceneError> {
-    let z0 = scene.scales.length_to_red(scene.drive.z(0.0));
+    let z0 = settle_height(scene);
     let coeffs = CoeffTable::uniform(&scene.species, &SETTLE);
-    let cfg = config(scene, SETTLE.t_c / 20.0);
+    let cfg = settle_config(scene);
     let mut w = World::new(
         pack(scene, z0),
         scene.species.clone(),
@@ -234,8 +258,25 @@ pub fn prepare(scene: &Scene) -> Result<(World, Prepared), SceneError> {
 /// [`prepare`], stopping with [`SceneError::Interrupted`] within [`STOP_CHUNK`] steps of
 /// `stop` turning true (Ctrl-C during a preparation of minutes).
 pub fn prepare_until(scene: &Scene, stop: Stop) -> Result<(World, Prepared), SceneError> {
-    let settled = settle(scene, stop)?;
-    let mut p = settled;
+    prepare_from(scene, stop, None).map(|(w, p, _)| (w, p))
+}
+
+/// [`prepare_until`] from a settled deposit when one is given (the grains [`settle`] gives for
+/// this scene, e.g. read back from a file with [`deposit_key`]'s key: the result is then the
+/// same bits), else settling first; returns the world, what was done, and the deposit.
+pub fn prepare_from(
+    scene: &Scene,
+    stop: Stop,
+    deposit: Option<Particles>,
+) -> Result<(World, Prepared, Particles), SceneError> {
+    let started = std::time::Instant::now();
+    let reused = deposit.is_some();
+    let settled = match deposit {
+        Some(p) => p,
+        None => settle(scene, stop)?,
+    };
+    let settle_s = started.elapsed().as_secs_f64();
+    let mut p = settled.clone();
     let v0 = scene.scales.velocity_to_red(scene.drive.v(0.0));
     for v in &mut p.vel {
         *v = Vector3::new(0.0, 0.0, v0);
@@ -261,7 +302,11 @@ pub fn prepare_until(scene: &Scene, stop: Stop) -> Result<(World, Prepared), Sce
                 painted_kinks: 0,
                 kink: None,
                 t_start: t,
+                deposit_reused: reused,
+                settle_s,
+                f2_s: started.elapsed().as_secs_f64() - settle_s,
             },
+            settled,
         ));
     };
     // The domains of the f/2 state over the 2T before t0: the sign of each (x, y) bin's f/2
@@ -355,7 +400,11 @@ pub fn prepare_until(scene: &Scene, stop: Stop) -> Result<(World, Prepared), Sce
             painted_kinks,
             kink,
             t_start: t,
+            deposit_reused: reused,
+            settle_s,
+            f2_s: started.elapsed().as_secs_f64() - settle_s,
         },
+        settled,
     ))
 }
 
@@ -463,6 +512,50 @@ f2_cycles = 16
         assert!(matches!(
             prepare_until(&scene, &stop),
             Err(SceneError::Interrupted)
+        ));
+    }
+
+    /// A settled deposit reused (through its file bytes) gives the same prepared world, bit for
+    /// bit, as settling; its key is the same for another a_max and f (the settling does not
+    /// read them) and differs for another seed; a deposit of another key or cut short is
+    /// refused.
+    #[test]
+    fn a_reused_deposit_prepares_the_same_world() {
+        let text = KINK_TEST
+            .replace("seed = true", "seed = false")
+            .replace("f2_cycles = 16", "f2_cycles = 1");
+        let scene = SceneFile::from_toml(&text).unwrap().resolve().unwrap();
+        let (fresh, prep, deposit) = prepare_from(&scene, &|| false, None).unwrap();
+        assert!(!prep.deposit_reused);
+        let key = deposit_key(&scene);
+        let bytes = crate::scene::deposit::to_bytes(key, &deposit);
+        let back = crate::scene::deposit::from_bytes(key, &bytes).unwrap();
+        let (reused, prep2, _) = prepare_from(&scene, &|| false, Some(back)).unwrap();
+        assert!(prep2.deposit_reused);
+        assert_eq!(fresh.steps, reused.steps);
+        assert_eq!(fresh.time.to_bits(), reused.time.to_bits());
+        assert_eq!(fresh.particles().pos, reused.particles().pos);
+        assert_eq!(fresh.particles().vel, reused.particles().vel);
+        assert_eq!(fresh.particles().omega, reused.particles().omega);
+
+        let other_drive = text.replace("a_max_g = 5.2", "a_max_g = 4.9\nfrequency_hz = 52");
+        let other_drive = other_drive.replace("frequency_hz = 69\n", "");
+        let other = SceneFile::from_toml(&other_drive)
+            .unwrap()
+            .resolve()
+            .unwrap();
+        assert_eq!(deposit_key(&other), key);
+        let seeded = text.replace("name = \"kink-test\"", "name = \"kink-test\"\nseed = 7");
+        let other_seed = SceneFile::from_toml(&seeded).unwrap().resolve().unwrap();
+        assert_ne!(deposit_key(&other_seed), key);
+        use crate::scene::deposit::{DepositError, from_bytes};
+        assert!(matches!(
+            from_bytes(key ^ 1, &bytes),
+            Err(DepositError::OtherKey { .. })
+        ));
+        assert!(matches!(
+            from_bytes(key, &bytes[..bytes.len() - 8]),
+            Err(DepositError::Corrupt(_))
         ));
     }
 

@@ -6,9 +6,12 @@
 //! passed on to the running ones, which write a checkpoint (a rerun resumes them).
 //!
 //! `run-point` is simulate + analyze through the same command lines a user types:
-//! `simulate --scene DIR/scenes/NAME.toml --out DIR/NAME` (or `simulate --resume DIR/NAME`
-//! when a checkpoint is there, nothing when the simulation has finished), then
-//! `analyze DIR/NAME --skip S`. A failure is written to `DIR/logs/NAME.failed`.
+//! `simulate --scene DIR/scenes/NAME.toml --out DIR/NAME --deposits DIR/deposits` (or
+//! `simulate --resume DIR/NAME` when a checkpoint is there, nothing when the simulation has
+//! finished), then `analyze DIR/NAME --skip S`. A failure is written to `DIR/logs/NAME.failed`.
+//! The points of one seed and box settle one deposit between them (`DIR/deposits/`,
+//! [`kinkseg_sim::scene::deposit`]): the first point to need it settles it (two that start
+//! together both do, and the second keeps the first's file), the rest read it.
 
 use std::io::Write as _;
 use std::os::unix::process::ExitStatusExt as _;
@@ -93,6 +96,9 @@ pub fn run_point(dir: &Path, index: usize, threads: Option<usize>) -> anyhow::Re
                 "--out".into(),
                 path_arg(&pd),
                 "--force".into(),
+                // One settled deposit per seed and box, shared by the points (its module docs).
+                "--deposits".into(),
+                path_arg(&dir.join("deposits")),
             ];
             w.extend(threads.iter().cloned());
             step(&w)?;
