@@ -2,10 +2,10 @@
 //! zone (Figs. 2 and 4).
 //!
 //! - Discrete velocity u(r, t) = (r(t + 2T) − r(t)) / 2T of every grain (strobes at one drive
-//!   phase, so both ends are at the same phase of the f/2 cycle), binned at the midpoint on an
-//!   (x, h) grid of 1 σ, h the height above the local layer bottom (the lowest grain's bottom in
-//!   the grain's 1 σ column at that strobe), and averaged over y and time: the two
-//!   counter-rotating rolls ([`FlowField`]).
+//!   phase, so both ends are at the same phase of the f/2 cycle), binned at the midpoint on a
+//!   (ξ, h) grid of 1 σ, ξ the kink-centred x (below) and h the height above the local layer
+//!   bottom (the lowest grain's bottom in the grain's 1 σ column at that strobe), and averaged
+//!   over y and time: the two counter-rotating rolls ([`FlowField`]).
 //! - The vertically integrated |u|² against x (Fig. 4's inset), read as the paper draws it:
 //!   I(ξ) = ∫ φ(ξ, h) |ū(ξ, h)|² dh, ū the mean field (averaged over y and time *before*
 //!   squaring: our reading of the paper's "vertically integrated |u|²" of the field its Fig. 2

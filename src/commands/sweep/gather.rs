@@ -3,8 +3,9 @@
 //! paper's Fig. 4 (width against V_max with error bars and the line) as a PNG.
 //!
 //! Weights: w_i = 1/s_i² with s_i² = err_i² + (σ/√12)², err_i the point's block error from
-//! `kinkseg analyze` and σ/√12 the rounding of a width counted in bins of one grain diameter σ
-//! (four blocks of equal width give err_i = 0). The standard errors come from the weighted
+//! `kinkseg analyze` and σ/√12 a floor of one 1 σ bin's rounding (the zone's ends are
+//! interpolated between bins, but four blocks of nearly equal width would otherwise give a
+//! point an error near 0 and all the weight). The standard errors come from the weighted
 //! normal equations, (XᵀWX)⁻¹; `*_err_scaled` multiply them by √max(1, χ²/dof) for when the
 //! scatter exceeds the error bars. Points that are missing, not finished or failed are listed
 //! in `sweep.csv` (with their status) and in `fit.json`, never silently dropped. A point whose
