@@ -11,9 +11,21 @@
 //! - **Kink speed at leak-out** (layer depths per 2T; the paper: about 2): the summaries' own
 //!   value ([`crate::trapping::Trapping::leak_kink_speed`]), so the report shows one number.
 //!
+//! One rule per quantity ([`Rules`]): every row but one is computed by the same code on both
+//! sides, and its verdict is the comparison's. The row that holds the measured grain-approach
+//! zone against the simulated |u|² width (or a sweep's fitted width at the measured V_max) is
+//! the paper's own comparison of two different rules: it gets a verdict only through the ratio
+//! R of the two rules measured on the simulation side (the simulation's grain-approach zone
+//! over its |u|² width), the measured zone held against R × the |u|² width with R's error
+//! propagated (R and W taken as independent); without a ratio it says so (*two rules*). On a
+//! single simulation R × W is the simulation's own grain-approach zone, so the two-rule row's
+//! verdict is the same-rule row's with a larger (conservatively propagated) error: the
+//! same-rule row is the test, the two-rule row shows R.
+//!
 //! Verdict ([`Quantity::verdict`]): *agrees* when |measured − simulated| ≤ 2·√(σ_m² + σ_s²),
-//! *differs* otherwise, *not available* when either side lacks the value, *no uncertainty*
-//! when either lacks its error.
+//! *differs* otherwise, *not available* when either side lacks the value (the row says why:
+//! [`Quantity::missing`]), *no uncertainty* when either lacks its error, *two rules* for a
+//! two-rule row without a ratio.
 
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +51,9 @@ pub enum Verdict {
     /// A side lacks the uncertainty.
     #[serde(rename = "no uncertainty")]
     NoUncertainty,
+    /// Two different rules and no ratio between them: no verdict.
+    #[serde(rename = "two rules")]
+    TwoRules,
 }
 
 impl Verdict {
@@ -49,8 +64,22 @@ impl Verdict {
             Verdict::Differs => "differs",
             Verdict::NotAvailable => "not available",
             Verdict::NoUncertainty => "no uncertainty",
+            Verdict::TwoRules => "two rules",
         }
     }
+}
+
+/// How the two sides of a quantity are measured (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Rules {
+    /// The same code on both sides.
+    Same,
+    /// Two different rules; `ratio` is R = (the simulation's value by the measured side's
+    /// rule) / (its value by the simulated side's rule), NaN when not measured.
+    Two {
+        /// R ± its error.
+        ratio: Estimate,
+    },
 }
 
 /// One compared quantity: value ± uncertainty on each side, in `unit`.
@@ -66,6 +95,10 @@ pub struct Quantity {
     pub simulated: Estimate,
     /// Where the simulated value comes from.
     pub simulated_from: String,
+    /// Same rule on both sides, or two.
+    pub rules: Rules,
+    /// Why a value is missing and what would give it (empty when both are there).
+    pub missing: String,
 }
 
 impl Quantity {
@@ -76,6 +109,37 @@ impl Quantity {
             measured,
             simulated,
             simulated_from: from.into(),
+            rules: Rules::Same,
+            missing: String::new(),
+        }
+    }
+
+    /// The same quantity with the reasons for a missing value on each side (each used only
+    /// when that side's value is missing).
+    fn why(mut self, measured: &str, simulated: &str) -> Self {
+        let mut r = Vec::new();
+        if !self.measured.value.is_finite() {
+            r.push(format!("measured: {measured}"));
+        }
+        if !self.simulated.value.is_finite() {
+            r.push(format!("simulated: {simulated}"));
+        }
+        self.missing = r.join("; ");
+        self
+    }
+
+    /// What the measured value is held against: the simulated value, or for two rules R × it
+    /// with R's error propagated, err² = (R σ_s)² + (s σ_R)² (NaN without R).
+    pub fn expected(&self) -> Estimate {
+        match self.rules {
+            Rules::Same => self.simulated,
+            Rules::Two { ratio } => {
+                let s = self.simulated;
+                Estimate {
+                    value: ratio.value * s.value,
+                    err: (ratio.value * s.err).hypot(s.value * ratio.err),
+                }
+            }
         }
     }
 
@@ -85,6 +149,12 @@ impl Quantity {
         if !(m.value.is_finite() && s.value.is_finite()) {
             return Verdict::NotAvailable;
         }
+        if let Rules::Two { ratio } = self.rules
+            && !ratio.value.is_finite()
+        {
+            return Verdict::TwoRules;
+        }
+        let s = self.expected();
         if !(m.err.is_finite() && s.err.is_finite()) {
             return Verdict::NoUncertainty;
         }
@@ -92,6 +162,55 @@ impl Quantity {
             Verdict::Agrees
         } else {
             Verdict::Differs
+        }
+    }
+}
+
+/// R = a / b with its error, (σ_R/R)² = (σ_a/a)² + (σ_b/b)² (the two taken as independent).
+pub fn ratio(a: Estimate, b: Estimate) -> Estimate {
+    let value = a.value / b.value;
+    Estimate {
+        value,
+        err: value.abs() * (a.err / a.value).hypot(b.err / b.value),
+    }
+}
+
+/// Why a tracked or simulated trapping summary lacks each value, from its own counts.
+struct Missing<'a>(&'a TrappingSummary);
+
+impl Missing<'_> {
+    fn frames(&self) -> Option<String> {
+        (self.0.frames < 10).then(|| {
+            format!(
+                "too few frames ({}; the analysis needs about 10 or more)",
+                self.0.frames
+            )
+        })
+    }
+    fn zone(&self) -> String {
+        self.frames().unwrap_or_else(|| {
+            "no grain approached the kink from outside the trap distance: start large grains farther from the kink than the zone (and 15 σ from the walls)".into()
+        })
+    }
+    fn trapped(&self) -> String {
+        self.frames().unwrap_or_else(|| {
+            if self.0.grains == 0 {
+                "no large grain was tracked".into()
+            } else {
+                "no kink line in the last fifth of the frames".into()
+            }
+        })
+    }
+    fn approach(&self) -> String {
+        self.frames().unwrap_or_else(|| {
+            "no grain moved towards the kink inside the zone (or no zone)".into()
+        })
+    }
+    fn leak(&self) -> String {
+        if self.0.leak_events == 0 {
+            "no leak event: no trapped grain left the kink; a kink moved faster (a Δφ step) would give one".into()
+        } else {
+            format!("{} leak event(s) without a kink speed", self.0.leak_events)
         }
     }
 }
@@ -139,9 +258,6 @@ impl ZoneFit {
     }
 }
 
-/// Where the measured zone width is compared.
-const ZONE: &str = "trapping zone width";
-
 /// The measured trapping against a sweep's fit at the measured `v_max` (m/s).
 pub fn against_sweep(
     measured: &TrappingSummary,
@@ -149,14 +265,26 @@ pub fn against_sweep(
     v_max: f64,
     sweep: &str,
 ) -> Vec<Quantity> {
-    vec![Quantity::new(
-        ZONE,
+    let mut q = Quantity::new(
+        ZONE_TWO_RULES,
         "mm",
         measured.zone_width().scaled(1e3),
         fit.at(v_max).scaled(1e3),
-        &format!("sweep fit at V_max = {v_max:.4} m/s ({sweep})"),
-    )]
+        &format!("|u|² width of the sweep's fit at V_max = {v_max:.4} m/s ({sweep}); two rules, no ratio measured"),
+    )
+    .why(
+        &Missing(measured).zone(),
+        "the sweep's fit gives no width (fewer than 2 resolved points?)",
+    );
+    q.rules = Rules::Two {
+        ratio: Estimate::NAN,
+    };
+    vec![q]
 }
+
+/// The two-rule zone row's name.
+const ZONE_TWO_RULES: &str =
+    "trapping zone width: grain approach (measured) vs |u|² (simulated), two rules";
 
 /// The measured trapping against a simulation: its flow's zone width, and its own large
 /// grains' trapping by the same rule as the measured side.
@@ -167,42 +295,58 @@ pub fn against_simulation(
 ) -> Vec<Quantity> {
     let same = "the simulation's own large grains, same rule";
     let (m, s) = (measured, simulated);
-    vec![
-        Quantity::new(
-            ZONE,
-            "mm",
-            m.zone_width().scaled(1e3),
-            flow.zone_width().scaled(1e3),
-            "|u|² profile of the simulation (analyze SIMDIR)",
+    let (mw, sw) = (Missing(m), Missing(s));
+    let flow_w = flow.zone_width().scaled(1e3);
+    let r = ratio(s.zone_width().scaled(1e3), flow_w);
+    let mut two = Quantity::new(
+        ZONE_TWO_RULES,
+        "mm",
+        m.zone_width().scaled(1e3),
+        flow_w,
+        &format!(
+            "|u|² profile of the simulation (analyze SIMDIR); ratio R = grain-approach / |u|² on the simulation = {:.3} ± {:.3}: R × |u|² is the same-rule row's simulated value",
+            r.value, r.err
         ),
+    )
+    .why(
+        &mw.zone(),
+        "no |u|² zone in analysis.json (rerun `kinkseg analyze SIMDIR`)",
+    );
+    two.rules = Rules::Two { ratio: r };
+    vec![
+        two,
         Quantity::new(
             "trapping zone width (grain-approach rule)",
             "mm",
             m.zone_width().scaled(1e3),
             s.zone_width().scaled(1e3),
             same,
-        ),
+        )
+        .why(&mw.zone(), &sw.zone()),
         Quantity::new(
             "trapped grains per unit kink length",
             "1/mm",
             m.trapped_per_length().scaled(1e-3),
             s.trapped_per_length().scaled(1e-3),
             same,
-        ),
+        )
+        .why(&mw.trapped(), &sw.trapped()),
         Quantity::new(
             "approach speed towards the kink",
             "mm/s",
             m.approach_speed().scaled(1e3),
             s.approach_speed().scaled(1e3),
             same,
-        ),
+        )
+        .why(&mw.approach(), &sw.approach()),
         Quantity::new(
             "kink speed at leak-out",
             "layer depths / 2T",
             m.leak_kink_speed_depths_per_2t(),
             s.leak_kink_speed_depths_per_2t(),
             same,
-        ),
+        )
+        .why(&mw.leak(), &sw.leak()),
     ]
 }
 
@@ -230,10 +374,24 @@ pub struct QuantityRow {
     pub unit: String,
     /// The verdict.
     pub verdict: Verdict,
+    /// `same` (one rule on both sides) or `two rules`.
+    pub rules: String,
+    /// For two rules: R, the ratio of the two rules on the simulation (NaN: not measured).
+    #[serde(deserialize_with = "crate::nan::de")]
+    pub ratio: f64,
+    /// Its uncertainty.
+    #[serde(deserialize_with = "crate::nan::de")]
+    pub ratio_err: f64,
+    /// Why a value is missing and what would give it (empty when both are there).
+    pub missing: String,
 }
 
 impl From<&Quantity> for QuantityRow {
     fn from(q: &Quantity) -> Self {
+        let (rules, r) = match q.rules {
+            Rules::Same => ("same", Estimate::NAN),
+            Rules::Two { ratio } => ("two rules", ratio),
+        };
         Self {
             measured: q.measured.value,
             measured_err: q.measured.err,
@@ -243,6 +401,10 @@ impl From<&Quantity> for QuantityRow {
             simulated_from: q.simulated_from.clone(),
             unit: q.unit.clone(),
             verdict: q.verdict(),
+            rules: rules.into(),
+            ratio: r.value,
+            ratio_err: r.err,
+            missing: q.missing.clone(),
         }
     }
 }
@@ -296,6 +458,94 @@ mod tests {
         assert_eq!(
             serde_json::to_string(&Verdict::NotAvailable).unwrap(),
             "\"not available\""
+        );
+    }
+
+    /// Two rules: no verdict without a ratio; with R the measured value is held against
+    /// R × simulated, err² = (R σ_s)² + (s σ_R)²: 2.0 ± 0.2 against 0.5 × (3.0 ± 0.3) with
+    /// R's error 0.05: expected 1.5 ± √(0.15² + 0.15²) = 1.5 ± 0.212, |2.0 − 1.5| = 0.5 ≤
+    /// 2 √(0.04 + 0.045) = 0.583: agrees; with σ_m = 0.1 the bound is 0.469: differs.
+    #[test]
+    fn a_two_rule_row_gets_its_verdict_only_through_the_ratio() {
+        let mut q = Quantity::new("zone", "mm", e(2.0, 0.2), e(3.0, 0.3), "t");
+        q.rules = Rules::Two {
+            ratio: Estimate::NAN,
+        };
+        assert_eq!(q.verdict(), Verdict::TwoRules);
+        assert_eq!(Verdict::TwoRules.as_str(), "two rules");
+        q.rules = Rules::Two {
+            ratio: e(0.5, 0.05),
+        };
+        let x = q.expected();
+        assert!((x.value - 1.5).abs() < 1e-12 && (x.err - 0.15f64.hypot(0.15)).abs() < 1e-12);
+        assert_eq!(q.verdict(), Verdict::Agrees);
+        q.measured = e(2.0, 0.1);
+        assert_eq!(q.verdict(), Verdict::Differs);
+        // Held directly (one rule), 2.0 against 3.0 would differ for either σ_m.
+        q.rules = Rules::Same;
+        assert_eq!(q.verdict(), Verdict::Differs);
+        let r = ratio(e(2.0, 0.2), e(4.0, 0.4));
+        assert!((r.value - 0.5).abs() < 1e-12 && (r.err - 0.5 * 0.1f64.hypot(0.1)).abs() < 1e-12);
+    }
+
+    /// A missing value names its side and the reason from the summary's own counts: a run
+    /// with no frames and no leak event says "too few frames" for the zone and "no leak event"
+    /// for the leak-out speed, on both sides; a sweep fit's row names the measured side only.
+    #[test]
+    fn a_missing_value_says_why() {
+        let p = TrappingParams {
+            frame_interval_s: 0.01,
+            period_s: 0.01,
+            layer_depth_m: 1e-3,
+            large_diameter_m: 5e-4,
+            trap_distance_m: 1e-3,
+            half_window: 2,
+            period_y_m: None,
+            kink_length_m: 1e-2,
+        };
+        let r = Trapping {
+            grains: Vec::new(),
+            zone_width_m: None,
+            approach_profile: Vec::new(),
+            approach_speed_m_s: None,
+            per_frame: Vec::new(),
+            trapped_per_length_per_m: e(f64::NAN, f64::NAN),
+            monolayer_bound_per_m: None,
+            diffusion_m2_s: None,
+            msd: Vec::new(),
+            leak_kink_speeds_m_s: Vec::new(),
+            max_held_kink_speed_m_s: 0.0,
+        };
+        let s = TrappingSummary::new("constructed", &r, &p);
+        let flow: FlowSummary = serde_json::from_str(FLOW).unwrap();
+        let q = against_simulation(&s, &flow, &s);
+        let row = |name: &str| q.iter().find(|q| q.name == name).unwrap();
+        let zone = row("trapping zone width (grain-approach rule)");
+        assert_eq!(zone.verdict(), Verdict::NotAvailable);
+        assert!(
+            zone.missing.starts_with("measured: too few frames (0")
+                && zone.missing.contains("; simulated: too few frames"),
+            "{}",
+            zone.missing
+        );
+        let leak = row("kink speed at leak-out");
+        assert!(leak.missing.contains("no leak event"), "{}", leak.missing);
+        // The two-rule row: measured side missing, the |u|² side present.
+        assert!(q[0].missing.starts_with("measured: ") && !q[0].missing.contains("simulated"));
+        let fit = ZoneFit {
+            slope_s: 0.01,
+            slope_err_s: 0.001,
+            intercept_m: 1e-3,
+            intercept_err_m: 1e-4,
+            cov_slope_intercept_m_s: 0.0,
+            chi2_per_dof: 1.0,
+        };
+        let sw = against_sweep(&s, &fit, 0.1, "sw");
+        assert!(matches!(sw[0].rules, Rules::Two { ratio } if ratio.value.is_nan()));
+        let row = QuantityRow::from(&sw[0]);
+        assert_eq!(
+            (row.rules.as_str(), row.verdict),
+            ("two rules", Verdict::NotAvailable)
         );
     }
 

@@ -197,6 +197,9 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
             q.verdict().as_str(),
             q.unit
         );
+        if !q.missing.is_empty() {
+            println!("    missing: {}", q.missing);
+        }
     }
     println!("compare: {}", out.join("report.html").display());
     Ok(())

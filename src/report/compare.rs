@@ -18,7 +18,7 @@ pub fn html_section(
     out: &Path,
 ) -> String {
     let mut s = format!(
-        "<h2>Measured vs simulated</h2><p>Measured: <code>{}</code>; simulated: <code>{}</code>; V<sub>max</sub> = {:.4} m/s. Verdict: agrees when |m − s| ≤ 2√(σ<sub>m</sub>² + σ<sub>s</sub>²).</p><table><tr><th>quantity</th><th>measured</th><th>simulated</th><th>verdict</th><th>simulated from</th></tr>",
+        "<h2>Measured vs simulated</h2><p>Measured: <code>{}</code>; simulated: <code>{}</code>; V<sub>max</sub> = {:.4} m/s. Verdict: agrees when |m − s| ≤ 2√(σ<sub>m</sub>² + σ<sub>s</sub>²). Each row but one uses the same rule on both sides; the two-rule row (the paper's comparison: grain approach against |u|²) is judged only through the ratio R of the two rules on the simulation, the measured value against R × simulated.</p><table><tr><th>quantity</th><th>measured</th><th>simulated</th><th>verdict</th><th>simulated from</th><th>why a value is missing</th></tr>",
         esc(&dirs.0.display().to_string()),
         esc(&dirs.1.display().to_string()),
         v_max_m_s
@@ -39,12 +39,13 @@ pub fn html_section(
         };
         let v = verdict.as_str();
         s.push_str(&format!(
-            "<tr><td>{} ({})</td><td>{}</td><td>{}</td><td class=\"{class}\">{v}</td><td>{}</td></tr>",
+            "<tr><td>{} ({})</td><td>{}</td><td>{}</td><td class=\"{class}\">{v}</td><td>{}</td><td>{}</td></tr>",
             esc(&q.name),
             esc(&q.unit),
             fmt(q.measured),
             fmt(q.simulated),
-            esc(&q.simulated_from)
+            esc(&q.simulated_from),
+            esc(&q.missing)
         ));
     }
     s.push_str("</table>");

@@ -219,7 +219,7 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
         &out.join("tracks/analysis/trajectories.png"),
         "trajectories",
     ));
-    b.push_str("<h2>Measured vs simulated (<code>tracks/compare/</code>)</h2><p>Verdict: agrees when |m − s| ≤ 2√(σ<sub>m</sub>² + σ<sub>s</sub>²).</p><table><tr><th>quantity</th><th>measured</th><th>simulated</th><th>verdict</th><th>simulated from</th></tr>");
+    b.push_str("<h2>Measured vs simulated (<code>tracks/compare/</code>)</h2><p>Verdict: agrees when |m − s| ≤ 2√(σ<sub>m</sub>² + σ<sub>s</sub>²). Each row but one uses the same rule on both sides; the two-rule row (the paper's comparison: grain approach against |u|²) is judged only through the ratio R of the two rules on the simulation, the measured value against R × simulated.</p><table><tr><th>quantity</th><th>measured</th><th>simulated</th><th>verdict</th><th>simulated from</th><th>why a value is missing</th></tr>");
     let fmt = |v: f64, e: f64| {
         if v.is_finite() {
             format!("{v:.4} ± {e:.4}")
@@ -229,13 +229,14 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
     };
     for q in &cmp.quantities {
         b.push_str(&format!(
-            "<tr><td>{} ({})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{} ({})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             esc(&q.name),
             esc(&q.unit),
             fmt(q.measured, q.measured_err),
             fmt(q.simulated, q.simulated_err),
             esc(q.verdict.as_str()),
-            esc(&q.simulated_from)
+            esc(&q.simulated_from),
+            esc(&q.missing)
         ));
     }
     b.push_str("</table>");

@@ -39,10 +39,25 @@ fn a_short_demo_ends_in_a_self_contained_report() {
     for x in q {
         let v = x["verdict"].as_str().unwrap();
         assert!(
-            ["agrees", "differs", "not available", "no uncertainty"].contains(&v),
+            [
+                "agrees",
+                "differs",
+                "not available",
+                "no uncertainty",
+                "two rules"
+            ]
+            .contains(&v),
             "{v}"
         );
+        // A missing value says why; a complete row says nothing.
+        let missing = x["missing"].as_str().unwrap();
+        let complete = x["measured"].is_f64() && x["simulated"].is_f64();
+        assert_eq!(missing.is_empty(), complete, "{x}");
     }
+    // Exactly one row holds two rules (the paper's comparison), and it carries its ratio.
+    let two: Vec<_> = q.iter().filter(|x| x["rules"] == "two rules").collect();
+    assert_eq!(two.len(), 1, "{cmp}");
+    assert!(two[0]["ratio"].is_f64() || two[0]["ratio"].is_null());
     // The report opens in a browser: where Chromium is installed (`.ci/run` does not install
     // it; `apt-get install chromium`), a headless screenshot is not blank.
     if let Some(shot) = chromium_screenshot(&d.join("report.html"), &dir) {
