@@ -131,16 +131,7 @@ impl Quantity {
     /// What the measured value is held against: the simulated value, or for two rules R × it
     /// with R's error propagated, err² = (R σ_s)² + (s σ_R)² (NaN without R).
     pub fn expected(&self) -> Estimate {
-        match self.rules {
-            Rules::Same => self.simulated,
-            Rules::Two { ratio } => {
-                let s = self.simulated;
-                Estimate {
-                    value: ratio.value * s.value,
-                    err: (ratio.value * s.err).hypot(s.value * ratio.err),
-                }
-            }
-        }
+        expected(self.rules, self.simulated)
     }
 
     /// The verdict by the module's rule.
@@ -163,6 +154,17 @@ impl Quantity {
         } else {
             Verdict::Differs
         }
+    }
+}
+
+/// What a measured value is held against under `rules` ([`Quantity::expected`]).
+fn expected(rules: Rules, s: Estimate) -> Estimate {
+    match rules {
+        Rules::Same => s,
+        Rules::Two { ratio } => Estimate {
+            value: ratio.value * s.value,
+            err: (ratio.value * s.err).hypot(s.value * ratio.err),
+        },
     }
 }
 
@@ -409,6 +411,32 @@ impl From<&Quantity> for QuantityRow {
     }
 }
 
+impl QuantityRow {
+    /// What the measured value is held against ([`Quantity::expected`]).
+    pub fn expected(&self) -> Estimate {
+        let s = Estimate {
+            value: self.simulated,
+            err: self.simulated_err,
+        };
+        if self.rules == "two rules" {
+            let ratio = Estimate {
+                value: self.ratio,
+                err: self.ratio_err,
+            };
+            expected(Rules::Two { ratio }, s)
+        } else {
+            s
+        }
+    }
+
+    /// How strong the test is: the smallest difference it could detect, 2√(σ_m² + σ_e²),
+    /// relative to the value held against (NaN where a value or an error is missing).
+    pub fn resolution(&self) -> f64 {
+        let e = self.expected();
+        2.0 * self.measured_err.hypot(e.err) / e.value.abs()
+    }
+}
+
 /// `compare.json`, typed (fields in the file's key order).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -486,6 +514,21 @@ mod tests {
         assert_eq!(q.verdict(), Verdict::Differs);
         let r = ratio(e(2.0, 0.2), e(4.0, 0.4));
         assert!((r.value - 0.5).abs() < 1e-12 && (r.err - 0.5 * 0.1f64.hypot(0.1)).abs() < 1e-12);
+        // compare.json's row holds the same: R × s, and the test's resolution
+        // 2√(0.1² + 0.212²)/1.5 = 0.313.
+        q.rules = Rules::Two {
+            ratio: e(0.5, 0.05),
+        };
+        let row = QuantityRow::from(&q);
+        assert_eq!(row.expected(), q.expected());
+        let want = 2.0 * 0.1f64.hypot(0.15f64.hypot(0.15)) / 1.5;
+        assert!(
+            (row.resolution() - want).abs() < 1e-12,
+            "{}",
+            row.resolution()
+        );
+        q.measured = e(f64::NAN, f64::NAN);
+        assert!(QuantityRow::from(&q).resolution().is_nan());
     }
 
     /// A missing value names its side and the reason from the summary's own counts: a run

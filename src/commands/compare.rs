@@ -187,15 +187,13 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| args.measured.join("compare"));
     write(&c, &out)?;
     for q in &c.quantities {
+        use crate::report::numbers::with_err;
         println!(
-            "{:<45} measured {:>10.4} ± {:<8.4} simulated {:>10.4} ± {:<8.4} {}  [{}]",
+            "{:<45} measured {:>18} simulated {:>18}  {}",
             format!("{} ({})", q.name, q.unit),
-            q.measured.value,
-            q.measured.err,
-            q.simulated.value,
-            q.simulated.err,
+            with_err(q.measured.value, q.measured.err),
+            with_err(q.simulated.value, q.simulated.err),
             q.verdict().as_str(),
-            q.unit
         );
         if !q.missing.is_empty() {
             println!("    missing: {}", q.missing);

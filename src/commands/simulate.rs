@@ -279,7 +279,14 @@ fn start(args: &SimulateArgs) -> anyhow::Result<()> {
         }
         Ok((w, p, deposit)) => {
             if let (Some(dir), None) = (&args.deposits, &cached) {
-                write_deposit(dir, &scene, &deposit)?;
+                // A cache: a deposit that cannot be stored costs the next run its settling,
+                // not this run its results.
+                if let Err(e) = write_deposit(dir, &scene, &deposit) {
+                    eprintln!(
+                        "warning: the settled deposit was not stored in {}: {e:#}",
+                        dir.display()
+                    );
+                }
             }
             (w, p)
         }

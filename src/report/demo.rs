@@ -60,6 +60,16 @@ fn val_sci(x: f64, unit: &str) -> String {
     measured(x, |x| format!("{x:.2e} {unit}"))
 }
 
+/// `v ± e` (scaled) to the error's significant figures with its unit, or "not measured".
+fn val_err(v: f64, e: f64, scale: f64, unit: &str) -> String {
+    measured(v, |v| {
+        format!(
+            "{} {unit}",
+            crate::report::numbers::with_err(v * scale, e * scale)
+        )
+    })
+}
+
 fn row(k: &str, v: String) -> (String, String) {
     (k.to_string(), v)
 }
@@ -84,6 +94,7 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
         "<h1>kinkseg demo</h1><p>The whole chain on the built-in <code>demo</code> scene (a kinked bidisperse layer: 48 σ × 10 σ, 5 grains deep, 10 glass grains of 3 σ started on the surface near the kink{left}): drive file, DEM simulation, its analysis, synthetic top-view frames, tracking, trapping measured from the frames, and the comparison with the simulation. {:.0} s on {} threads.</p>",
         f.wall_s, f.threads
     ));
+    b.push_str(&crate::report::compare::verdict_box(&cmp.quantities));
     b.push_str("<h2>Drive</h2>");
     b.push_str(&table(&[
         row("frequency f", val(dn("frequency_hz"), 1.0, 1, "Hz")),
@@ -101,11 +112,10 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
         row(
             "trapping zone width (|u|² rule)",
             format!(
-                "{} ± {} ({:.1} σ) at V<sub>max</sub> = {:.4} m/s",
-                val(sim.zone_width_m, 1e3, 3, "mm"),
-                val(sim.zone_width_err_m, 1e3, 3, "mm"),
-                sim.zone_width_sigma,
-                sim.v_max_m_s
+                "{} ({} σ) at V<sub>max</sub> = {} m/s",
+                val_err(sim.zone_width_m, sim.zone_width_err_m, 1e3, "mm"),
+                crate::report::numbers::sig3(sim.zone_width_sigma),
+                crate::report::numbers::sig3(sim.v_max_m_s)
             ),
         ),
         row(
@@ -194,20 +204,11 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
         ),
         row(
             "kink speed at leak-out",
-            format!(
-                "{} ± {}",
-                val(
-                    trk.leak_kink_speed_depths_per_2t,
-                    1.0,
-                    3,
-                    "layer depths / 2T"
-                ),
-                val(
-                    trk.leak_kink_speed_err_depths_per_2t,
-                    1.0,
-                    3,
-                    "layer depths / 2T"
-                )
+            val_err(
+                trk.leak_kink_speed_depths_per_2t,
+                trk.leak_kink_speed_err_depths_per_2t,
+                1.0,
+                "layer depths / 2T",
             ),
         ),
     ]));
@@ -219,34 +220,15 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
         &out.join("tracks/analysis/trajectories.png"),
         "trajectories",
     ));
-    b.push_str("<h2>Measured vs simulated (<code>tracks/compare/</code>)</h2><p>Verdict: agrees when |m − s| ≤ 2√(σ<sub>m</sub>² + σ<sub>s</sub>²). Each row but one uses the same rule on both sides; the two-rule row (the paper's comparison: grain approach against |u|²) is judged only through the ratio R of the two rules on the simulation, the measured value against R × simulated.</p><table><tr><th>quantity</th><th>measured</th><th>simulated</th><th>verdict</th><th>simulated from</th><th>why a value is missing</th></tr>");
-    let fmt = |v: f64, e: f64| {
-        if v.is_finite() {
-            format!("{v:.4} ± {e:.4}")
-        } else {
-            "—".into()
-        }
-    };
-    for q in &cmp.quantities {
-        b.push_str(&format!(
-            "<tr><td>{} ({})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(&q.name),
-            esc(&q.unit),
-            fmt(q.measured, q.measured_err),
-            fmt(q.simulated, q.simulated_err),
-            esc(q.verdict.as_str()),
-            esc(&q.simulated_from),
-            esc(&q.missing)
-        ));
-    }
-    b.push_str("</table>");
-    b.push_str(&img(
-        &out.join("tracks/compare/distance_side_by_side.png"),
-        "distance to the kink, measured and simulated",
-    ));
+    b.push_str("<h2>Measured vs simulated (<code>tracks/compare/</code>)</h2>");
+    b.push_str(&crate::report::compare::table(&cmp.quantities));
     b.push_str(&img(
         &out.join("tracks/compare/compare.png"),
         "measured vs simulated",
+    ));
+    b.push_str(&img(
+        &out.join("tracks/compare/distance_side_by_side.png"),
+        "distance to the kink, measured and simulated",
     ));
     b.push_str("<h2>Commands</h2><p>Each number above comes from one of these (run from the folder that holds the demo's output):</p><table><tr><th>stage</th><th>command</th><th>s</th></tr>");
     for s in &f.stages {

@@ -59,8 +59,8 @@ pub fn quiver_plot(
                 }
             }
         }
-        // Arrow length: the 90th percentile of the bins' speeds spans 0.9 of a cell; longer
-        // arrows (the few grains thrown high) are clipped at 1.5 cells.
+        // Arrow length: a round speed near the 90th percentile of the bins' speeds spans 0.9
+        // of a cell; longer arrows (the few grains thrown high) are clipped at 1.5 cells.
         let mut speeds: Vec<f64> = arrows
             .iter()
             .map(|a| (a.2 * a.2 + a.3 * a.3).sqrt())
@@ -71,19 +71,54 @@ pub fn quiver_plot(
             .copied()
             .unwrap_or(vmax)
             .max(1e-12);
-        let scale = 0.9 / p90;
+        let key_speed = round_speed(p90);
+        let cell = g.dx.min(g.dz) / sigma;
+        let scale = 0.9 * cell / key_speed;
+        // Pixels per σ on each axis, so that arrowheads are drawn in screen space.
+        let (px, pz) = c.plotting_area().get_pixel_range();
+        let sx = f64::from(px.end - px.start) / x1;
+        let sz = f64::from(pz.end - pz.start) / z1;
+        let mut draw_arrow =
+            |x: f64, z: f64, dx: f64, dz: f64, col: RGBColor| -> anyhow::Result<()> {
+                let (ex, ez) = (x + dx, z + dz);
+                let mut parts = vec![vec![(x, z), (ex, ez)]];
+                let (qx, qz) = (dx * sx, dz * sz);
+                let len = qx.hypot(qz);
+                if len > 1e-9 {
+                    let head = (0.35 * len).clamp(3.0, 7.0);
+                    let (ux, uz) = (qx / len, qz / len);
+                    for s in [-1.0f64, 1.0] {
+                        let (c0, s0) = (0.42f64.cos(), s * 0.42f64.sin());
+                        let (wx, wz) = (ux * c0 - uz * s0, ux * s0 + uz * c0);
+                        parts.push(vec![(ex, ez), (ex - head * wx / sx, ez - head * wz / sz)]);
+                    }
+                }
+                c.draw_series(
+                    parts
+                        .into_iter()
+                        .map(|p| PathElement::new(p, col.stroke_width(1))),
+                )
+                .map_err(|e| anyhow!("{e}"))?;
+                Ok(())
+            };
         for (x, z, ux, uz) in arrows {
             let len = (ux * ux + uz * uz).sqrt() * scale;
-            let clip = if len > 1.5 { 1.5 / len } else { 1.0 };
-            let (ex, ez) = (x + ux * scale * clip, z + uz * scale * clip);
-            c.draw_series(std::iter::once(PathElement::new(
-                vec![(x, z), (ex, ez)],
-                BLUE.stroke_width(1),
-            )))
-            .map_err(|e| anyhow!("{e}"))?;
-            c.draw_series(std::iter::once(Circle::new((ex, ez), 2, BLUE.filled())))
-                .map_err(|e| anyhow!("{e}"))?;
+            let clip = if len > 1.5 * cell {
+                1.5 * cell / len
+            } else {
+                1.0
+            };
+            draw_arrow(x, z, ux * scale * clip, uz * scale * clip, BLUE)?;
         }
+        // The key: one arrow of the round speed, top right.
+        let (kx, kz) = (x1 * 0.80, z1 * 0.92);
+        draw_arrow(kx, kz, key_speed * scale, 0.0, BLACK)?;
+        c.draw_series(std::iter::once(Text::new(
+            format!("= {} mm/s", crate::report::numbers::sig3(key_speed * 1e3)),
+            (kx + key_speed * scale + 0.6, kz + 0.25 * z1 / 10.0),
+            ("sans-serif", 15).into_font().color(&BLACK),
+        )))
+        .map_err(|e| anyhow!("{e}"))?;
         c.draw_series(std::iter::once(PathElement::new(
             vec![(xk / sigma, 0.0), (xk / sigma, z1)],
             RED.stroke_width(2),
@@ -92,6 +127,16 @@ pub fn quiver_plot(
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
     save_rgb_png(path, w, h, buf)
+}
+
+/// 1, 2 or 5 × a power of ten, the nearest at or below `v` (the key arrow's speed).
+fn round_speed(v: f64) -> f64 {
+    let p = 10f64.powf(v.log10().floor());
+    [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|&r| r <= v)
+        .unwrap_or(p)
 }
 
 /// The |u|² profile with the zone shaded and the threshold drawn.
@@ -148,4 +193,17 @@ pub fn profile_plot(
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
     save_rgb_png(path, w, h, buf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round_speed;
+
+    #[test]
+    fn the_key_arrow_takes_a_round_speed() {
+        assert_eq!(round_speed(0.0137), 0.01);
+        assert!((round_speed(0.0031) - 0.002).abs() < 1e-15);
+        assert!((round_speed(0.07) - 0.05).abs() < 1e-15);
+        assert_eq!(round_speed(1.0), 1.0);
+    }
 }

@@ -69,7 +69,8 @@ pub fn page(title: &str, body: &str) -> String {
 <style>body{{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em}}\
 td,th{{padding:2px 10px;text-align:left;vertical-align:top}}th{{font-weight:600}}\
 img{{max-width:100%;border:1px solid #ccc}}code,pre{{background:#f4f4f4}}\
-.ok{{color:#070}}.bad{{color:#b00}}</style></head><body>{body}</body></html>",
+.ok{{color:#070}}.bad{{color:#b00}}\
+.verdict{{border:2px solid #333;background:#f7f7ee;padding:0.5em 1em;margin:1em 0}}</style></head><body>{body}</body></html>",
         esc(title)
     )
 }

@@ -17,6 +17,23 @@ fn state_color(s: Option<&State>) -> plotters::style::RGBColor {
     }
 }
 
+/// The legend name of a grain's series: its final state's, on the first grain of each state
+/// (so that the colours have a key), else empty.
+fn state_label(s: Option<&State>, seen: &mut Vec<Option<State>>) -> &'static str {
+    let s = s.copied();
+    if seen.contains(&s) {
+        return "";
+    }
+    seen.push(s);
+    match s {
+        Some(State::Trapped) => "final state: trapped",
+        Some(State::Approaching) => "final state: approaching",
+        Some(State::Leaked) => "final state: leaked",
+        Some(State::Diffusing) => "final state: diffusing",
+        None => "no state",
+    }
+}
+
 /// The distance-to-kink chart (|d| in mm against t in T), also used side by side by compare.
 pub fn distance_chart(title: &str, r: &Trapping, p: &TrappingParams) -> Chart {
     let mut c = Chart {
@@ -29,9 +46,10 @@ pub fn distance_chart(title: &str, r: &Trapping, p: &TrappingParams) -> Chart {
     if let Some(w) = r.zone_width_m {
         c.guides.push((w.value * 0.5e3, "zone edge".into()));
     }
+    let mut seen = Vec::new();
     for g in &r.grains {
         c.series.push(Series::xy(
-            "",
+            state_label(g.state.last(), &mut seen),
             g.t_s
                 .iter()
                 .zip(&g.distance_m)
@@ -48,14 +66,15 @@ pub fn plots(out: &Path, r: &Trapping, p: &TrappingParams) -> anyhow::Result<()>
     let t = |s: f64| s / p.period_s;
     // Trajectories over the field, with the kink lines of the first and last frames.
     let mut traj = Chart {
-        title: "trajectories (colour: final state; kink: first frame black, last orange)".into(),
+        title: "trajectories, coloured by final state".into(),
         x_label: "x (mm)".into(),
         y_label: "y (mm)".into(),
         ..Chart::default()
     };
+    let mut seen = Vec::new();
     for g in &r.grains {
         traj.series.push(Series::xy(
-            "",
+            state_label(g.state.last(), &mut seen),
             g.x_m.iter().zip(&g.y_m).map(|(x, y)| (x * 1e3, y * 1e3)),
             state_color(g.state.last()),
             Mark::Line,

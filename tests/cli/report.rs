@@ -26,6 +26,18 @@ fn a_short_demo_ends_in_a_self_contained_report() {
     }
     let html = std::fs::read_to_string(d.join("report.html")).unwrap();
     assert!(html.contains("data:image/png;base64,"));
+    // The page opens with the verdict box: the question and the answer before the first
+    // section, and every missing value's reason in it.
+    let boxed = html.find("<b>Answer.</b>").expect("a verdict box");
+    assert!(
+        html.find("<b>Question.</b>").unwrap() < boxed
+            && boxed < html.find("<h2>Drive</h2>").unwrap(),
+        "the verdict box is not at the top"
+    );
+    // No number printed as NaN or as fixed decimals that round it to zero.
+    for bad in ["NaN", "0.000000", "0.0000 ± 0.0000", "inf "] {
+        assert!(!html.contains(bad), "report.html prints {bad:?}");
+    }
     assert!(
         !html.contains("src=\"sim/"),
         "a plot is linked, not embedded"
@@ -58,6 +70,17 @@ fn a_short_demo_ends_in_a_self_contained_report() {
     let two: Vec<_> = q.iter().filter(|x| x["rules"] == "two rules").collect();
     assert_eq!(two.len(), 1, "{cmp}");
     assert!(two[0]["ratio"].is_f64() || two[0]["ratio"].is_null());
+    let verdict_box = &html[..html.find("<h2>Drive</h2>").unwrap()];
+    for x in q {
+        let missing = x["missing"].as_str().unwrap();
+        if !missing.is_empty() {
+            let shown = missing
+                .replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;");
+            assert!(verdict_box.contains(&shown), "the box lacks {missing:?}");
+        }
+    }
     // The report opens in a browser: where Chromium is installed (`.ci/run` does not install
     // it; `apt-get install chromium`), a headless screenshot is not blank.
     if let Some(shot) = chromium_screenshot(&d.join("report.html"), &dir) {

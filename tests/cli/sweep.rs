@@ -105,6 +105,34 @@ fn sweep_runs_locally_resumes_and_gathers() {
         "{}",
         text(&alone)
     );
+    // A deposit file that is not one kinkseg wrote is refused, naming it, before any output
+    // folder exists; it is left as it was.
+    let dep = sw.join("deposits").join(&deposits[0]);
+    std::fs::write(&dep, b"not a deposit").unwrap();
+    let bad = kinkseg(
+        &dir,
+        &[
+            "simulate",
+            "--scene",
+            "tiny-kink.toml",
+            "--out",
+            "alone2",
+            "--cycles",
+            "0.5",
+            "--deposits",
+            "sw/deposits",
+        ],
+    );
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        !bad.status.success()
+            && err.contains(&deposits[0])
+            && err.contains("not a deposit kinkseg wrote"),
+        "{}",
+        text(&bad)
+    );
+    assert!(!dir.join("alone2").exists());
+    assert_eq!(std::fs::read(&dep).unwrap(), b"not a deposit");
 
     // A rerun skips both points; a third point added to a new folder, a lost analysis redone.
     let t = Instant::now();
