@@ -227,6 +227,7 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
         kink_max_width: 160.0,
         kink_min_domain: 48.0,
         no_kinks: false,
+        period_y: None,
         threads: Some(threads),
     };
     let t0 = std::time::Instant::now();

@@ -60,6 +60,33 @@ pub const GRAIN_NOISE_SIZE_PX: f64 = 2.0;
 /// See [`GRAIN_NOISE_SIZE_PX`].
 pub const GRAIN_MINMASS: f64 = 5500.0;
 
+/// Linking of the demo's grains: search range in grain diameters, memory in frames, no velocity
+/// predictor, trajectories shorter than [`LINK_MIN_LENGTH`] frames dropped. At the strobe (one
+/// frame a period) a large grain on the fluidised surface jumps 3–13 px (0.5–2 σ) in a random
+/// direction, so a predictor from the last step misleads and 12 px lost it; the box is periodic
+/// in y, which `track` takes from camera.toml. Measured on one 90-frame demo run (7 grains):
+/// search 12 px, memory 3, predictor: 174 trajectories; with y periodic 166; search 24 px,
+/// memory 5, no predictor: 45; and stubs under 4 frames dropped: 11 (1.6 a grain, one of
+/// them false), docs/demo.md.
+pub const LINK_SEARCH_DIAMETERS: f64 = 4.0 / 3.0;
+/// See [`LINK_SEARCH_DIAMETERS`].
+pub const LINK_MEMORY: usize = 5;
+/// See [`LINK_SEARCH_DIAMETERS`].
+pub const LINK_MIN_LENGTH: usize = 4;
+
+/// Trajectories in `tracks` (distinct `particle`) and grains in `truth` (distinct `id`).
+pub fn trajectory_count(truth: &Path, tracks: &Path) -> anyhow::Result<(usize, usize)> {
+    let t = read_columns(truth, &["id"])?;
+    let k = read_columns(tracks, &["particle"])?;
+    let distinct = |v: &[f64]| {
+        let mut v: Vec<u64> = v.iter().map(|&x| x as u64).collect();
+        v.sort_unstable();
+        v.dedup();
+        v.len()
+    };
+    Ok((distinct(&k[0]), distinct(&t[0])))
+}
+
 /// Periods of the f/2 demodulation behind each frame's kink line (measured on the demo's
 /// frames: 8, 12, 16, 24, 32 periods gave 6.1, 5.1, 5.0, 5.5, 5.3 px RMS; see docs/tracking.md).
 pub const KINK_PERIODS: usize = 16;
@@ -149,7 +176,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let px = PX_PER_SIGMA.to_string();
     let overlay = s("tracks/overlay.png");
     let diameter = (3.0 * PX_PER_SIGMA).to_string();
-    let search = (2.0 * PX_PER_SIGMA).to_string();
+    let search = (LINK_SEARCH_DIAMETERS * 3.0 * PX_PER_SIGMA).to_string();
+    let (memory, min_length) = (LINK_MEMORY.to_string(), LINK_MIN_LENGTH.to_string());
     let plan: Vec<(&'static str, Vec<&str>)> = vec![
         (
             "plate drive file",
@@ -192,6 +220,11 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 &diameter,
                 "--search-range",
                 &search,
+                "--memory",
+                &memory,
+                "--no-predict",
+                "--min-length",
+                &min_length,
                 "--noise-size",
                 &noise,
                 "--minmass",
@@ -230,6 +263,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         &out.join("frames/truth_particles.csv"),
         &out.join("tracks/features.csv"),
     )?;
+    let (trajectories, truth_grains) = trajectory_count(
+        &out.join("frames/truth_particles.csv"),
+        &out.join("tracks/tracks.csv"),
+    )?;
     let kinks = kink_score(
         &out.join("frames/truth_kinks.csv"),
         &out.join("tracks/kinks.csv"),
@@ -254,6 +291,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         wall_s: wall,
         threads: args.threads.unwrap_or_else(rayon::current_num_threads),
         grains,
+        trajectories,
+        truth_grains,
         kinks,
         tracker_kinks_used: tracker_kinks_ok,
         px_per_sigma: PX_PER_SIGMA,
@@ -264,7 +303,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     crate::report::demo::write(out, &facts, &report)?;
     let analysis: FlowSummary = crate::io::summary::read(&out.join("sim/analysis/analysis.json"))?;
     println!(
-        "demo: {wall:.0} s; zone width {:.2} mm; tracker recall {:.3}, precision {:.3}, RMS {:.3} px; kinks found in {}/{} frames (RMS {:.1} px); trapping from {}; report: {}",
+        "demo: {wall:.0} s; zone width {:.2} mm; tracker recall {:.3}, precision {:.3}, RMS {:.3} px, {trajectories} trajectories for {truth_grains} grains; kinks found in {}/{} frames (RMS {:.1} px); trapping from {}; report: {}",
         analysis.zone_width_m * 1e3,
         grains.recall,
         grains.precision,

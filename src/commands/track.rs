@@ -147,6 +147,11 @@ pub struct TrackArgs {
     /// Do not look for kinks.
     #[arg(long)]
     pub no_kinks: bool,
+    /// The period of y in px for linking (a grain leaving through the top edge comes back
+    /// through the bottom); 0: none. Default: the frames' height when their camera.toml says
+    /// they render a periodic simulation box (`source = "dem:…"`), else none.
+    #[arg(long, value_name = "PX")]
+    pub period_y: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
@@ -180,6 +185,7 @@ impl TrackArgs {
                 memory: self.memory,
                 predict: !self.no_predict,
                 max_subnet: self.max_subnet,
+                period_y: self.period_y.filter(|&p| p > 0.0),
             },
             min_length: self.min_length,
             kinks: KinkParams {
@@ -212,6 +218,19 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     }
 }
 
+/// The frames' height in px when `camera` (the input's camera.toml, if any) says they render a
+/// simulation box, which is periodic in y with the view one period high; else `None`.
+fn periodic_view_height(camera: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(camera).ok()?;
+    let t: toml::Table = toml::from_str(&text).ok()?;
+    let dem = t
+        .get("source")
+        .and_then(toml::Value::as_str)
+        .is_some_and(|s| s.starts_with("dem:"));
+    let h = t.get("height_px").and_then(toml::Value::as_integer)?;
+    (dem && h > 0).then_some(h as f64)
+}
+
 /// The largest grain diameter `--diameter` may give (px): the locate's kernels and margins
 /// grow with it (10,000 px asked 6.2 GB; 1e9 never finished). Larger grains than this on a
 /// camera frame are not grains to locate; bin the frames instead.
@@ -238,6 +257,11 @@ fn check_numbers(args: &TrackArgs) -> anyhow::Result<()> {
         bail!(
             "--diameter {d}: at most {MAX_DIAMETER_PX} px (the locate's kernels grow with the diameter); bin the frames for grains this large"
         );
+    }
+    if let Some(p) = args.period_y
+        && !(p.is_finite() && p >= 0.0)
+    {
+        bail!("--period-y {p}: must be a finite period in px > 0, or 0 for none");
     }
     if let Some(m) = args.minmass
         && !(m.is_finite() && m >= 0.0)
@@ -303,7 +327,10 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     names.extend(["track.toml".into(), "camera.toml".into()]);
     names.extend(overlay_inside);
     od.files(&names)?;
-    let cfg = args.config();
+    let mut cfg = args.config();
+    if args.period_y.is_none() {
+        cfg.link.period_y = periodic_view_height(&reader.folder().join("camera.toml"));
+    }
     let tty = std::io::stderr().is_terminal();
     let bar = if tty {
         let b = match reader.total() {

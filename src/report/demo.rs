@@ -29,6 +29,10 @@ pub struct Facts {
     pub threads: usize,
     /// Tracker's grains against truth.
     pub grains: GrainScore,
+    /// Trajectories the tracker wrote.
+    pub trajectories: usize,
+    /// Large grains in the render's truth.
+    pub truth_grains: usize,
     /// Tracker's kink lines against truth.
     pub kinks: KinkScore,
     /// Whether the trapping analysis used the tracker's kink lines (else the truth's).
@@ -155,6 +159,15 @@ pub fn write(out: &Path, f: &Facts, report: &Path) -> anyhow::Result<()> {
             format!("{:.3} / {:.3}", g.recall, g.precision),
         ),
         row("RMS position error", format!("{:.3} px", g.rms_px)),
+        row(
+            "trajectories",
+            format!(
+                "{} for {} grains ({} a grain; one grain kept whole would be 1)",
+                f.trajectories,
+                f.truth_grains,
+                crate::report::numbers::sig3(f.trajectories as f64 / f.truth_grains.max(1) as f64)
+            ),
+        ),
         row(
             "kink lines found",
             format!(

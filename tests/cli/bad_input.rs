@@ -88,6 +88,8 @@ fn track_refuses_numbers_it_cannot_use_before_reading_a_frame() {
         ("--search-range", "nan"),
         ("--separation", "-1"),
         ("--noise-size", "0"),
+        ("--period-y", "-60"),
+        ("--period-y", "nan"),
     ] {
         let arg = format!("{flag}={value}");
         let out = kinkseg(&dir, &["track", "fr", "--out", "t", &arg]);

@@ -139,6 +139,27 @@ fn synthetic_folder_defaults_parquet_overlay_camera() {
     let d = doc["locate"]["diameter"].as_float().unwrap();
     assert!((d - 14.0).abs() < 1.5, "estimated diameter {d} px, true 14");
     assert_eq!(doc["diameter_estimated"].as_bool(), Some(true));
+    // A lab's view is not periodic; a simulation's render is, one period high.
+    assert!(doc["link"].get("period_y").is_none(), "{doc}");
+    std::fs::write(
+        fdir.join("camera.toml"),
+        "m_per_px = 2.0e-5\nsource = \"dem:sim\"\nheight_px = 200\n",
+    )
+    .unwrap();
+    let out2 = dir.join("t2");
+    let o = kinkseg(
+        &dir,
+        &[
+            "track",
+            fdir.to_str().unwrap(),
+            "--out",
+            out2.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let doc2: toml::Table =
+        toml::from_str(&std::fs::read_to_string(out2.join("track.toml")).unwrap()).unwrap();
+    assert_eq!(doc2["link"]["period_y"].as_float(), Some(200.0), "{doc2}");
     let img = image::open(&overlay).unwrap();
     assert_eq!((img.width(), img.height()), (300, 200));
     // No temporary files left behind.

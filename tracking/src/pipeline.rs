@@ -104,6 +104,7 @@ impl Default for TrackConfig {
                 memory: 3,
                 predict: true,
                 max_subnet: 300,
+                period_y: None,
             },
             min_length: 1,
             kinks: KinkParams::default(),

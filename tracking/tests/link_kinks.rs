@@ -1,5 +1,5 @@
 //! Linking and kink details the scene tests do not isolate: the assignment is optimal, not
-//! greedy; an oversize subnetwork is split (and counted) instead of failing, and its links stay
+//! greedy; a grain crossing a periodic edge keeps its id; an oversize subnetwork is split (and counted) instead of failing, and its links stay
 //! right; memory bridges a gap; the period-difference kink method finds a kink whose domains
 //! swap brightness from one period to the next, with the same brightness levels on average.
 
@@ -13,7 +13,33 @@ fn linker(sr: f64, memory: usize, max_subnet: usize) -> Linker {
         memory,
         predict: false,
         max_subnet,
+        period_y: None,
     })
+}
+
+/// A grain that leaves through the top of a view one period high (y = 58 → 3 in a 60 px period)
+/// keeps its id when the linker knows the period, and starts a new track when it does not; a
+/// predicted velocity across the seam is the short way round (+5 px a frame, not −55).
+#[test]
+fn a_grain_crossing_the_periodic_edge_keeps_its_id() {
+    let run = |period_y: Option<f64>| {
+        let mut l = Linker::new(LinkParams {
+            search_range: 8.0,
+            memory: 0,
+            predict: true,
+            max_subnet: 100,
+            period_y,
+        });
+        let ys = [48.0, 53.0, 58.0, 3.0, 8.0];
+        ys.iter()
+            .enumerate()
+            .map(|(f, &y)| l.push(f, &[y], &[20.0])[0])
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(Some(60.0)), vec![0; 5]);
+    let plain = run(None);
+    assert_eq!(plain[2], 0);
+    assert_ne!(plain[3], 0, "{plain:?}");
 }
 
 #[test]

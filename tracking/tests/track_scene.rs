@@ -84,6 +84,7 @@ fn config() -> TrackConfig {
             memory: 2,
             predict: true,
             max_subnet: 300,
+            period_y: None,
         },
         ..Default::default()
     }

@@ -144,6 +144,7 @@ fn linking_matches_trackpy_trajectories() {
         memory: 2,
         predict: false,
         max_subnet: 300,
+        period_y: None,
     });
     let mut ours: Vec<(usize, u64, u64, usize)> = Vec::new(); // frame, y bits, x bits, particle
     for frame in 0..5 {

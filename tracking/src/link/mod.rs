@@ -15,6 +15,10 @@
 //!    [`LinkStats::oversize_subnets`], so the run says so instead of failing;
 //! 4. unmatched features start new tracks (ids 0, 1, … in order of appearance).
 //!
+//! With `period_y` (frames of a box periodic in y, one period high: a simulation's render) every
+//! distance, prediction and velocity takes the nearest image in y, so that a grain that leaves
+//! through the top edge and comes back through the bottom keeps its id.
+//!
 //! [`filter_stubs`] then keeps trajectories with at least `min_length` points.
 
 pub mod assign;
@@ -32,6 +36,28 @@ pub struct LinkParams {
     pub predict: bool,
     /// Largest subnetwork solved at full search range (sources).
     pub max_subnet: usize,
+    /// The period of y in px, when the field of view is one period of a periodic box.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub period_y: Option<f64>,
+}
+
+impl LinkParams {
+    /// `dy` reduced to the nearest image when y is periodic.
+    fn wrap_dy(&self, dy: f64) -> f64 {
+        match self.period_y {
+            Some(p) if p > 0.0 => dy - p * (dy / p).round(),
+            _ => dy,
+        }
+    }
+
+    /// The y shifts under which a feature can be the nearest image of a source.
+    fn images(&self) -> &'static [f64] {
+        if self.period_y.is_some_and(|p| p > 0.0) {
+            &[0.0, -1.0, 1.0]
+        } else {
+            &[0.0]
+        }
+    }
 }
 
 /// What the linker did, for the log and `track.toml`.
@@ -126,23 +152,29 @@ impl Linker {
             grid.entry(key(y[j], x[j])).or_default().push(j);
         }
         let ns = self.tracks.len();
+        let period = self.params.period_y.unwrap_or(0.0);
         let mut edges: Vec<(usize, usize, f64)> = Vec::new();
         for (s, &(py, px)) in preds.iter().enumerate() {
-            let (ky, kx) = key(py, px);
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if let Some(list) = grid.get(&(ky + dy, kx + dx)) {
-                        for &j in list {
-                            let d2 = (y[j] - py).powi(2) + (x[j] - px).powi(2);
-                            if d2 < sr * sr {
-                                edges.push((s, j, d2));
+            for &image in self.params.images() {
+                let py = py + image * period;
+                let (ky, kx) = key(py, px);
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        if let Some(list) = grid.get(&(ky + dy, kx + dx)) {
+                            for &j in list {
+                                let d2 = (y[j] - py).powi(2) + (x[j] - px).powi(2);
+                                if d2 < sr * sr {
+                                    edges.push((s, j, d2));
+                                }
                             }
                         }
                     }
                 }
             }
         }
-        edges.sort_by_key(|e| (e.0, e.1));
+        // A pair met through two images (a period under two search ranges) keeps the nearer.
+        edges.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
+        edges.dedup_by_key(|e| (e.0, e.1));
         let mut dest_of: Vec<Option<usize>> = vec![None; ns];
         self.solve(&edges, ns, sr, &mut dest_of);
         // 4. Update tracks and ids.
@@ -151,7 +183,8 @@ impl Linker {
             if let Some(j) = *d {
                 let t = &mut self.tracks[s];
                 let dt = (slot - t.slot) as f64;
-                t.vel = Some(((y[j] - t.y) / dt, (x[j] - t.x) / dt));
+                let dy = self.params.wrap_dy(y[j] - t.y);
+                t.vel = Some((dy / dt, (x[j] - t.x) / dt));
                 t.y = y[j];
                 t.x = x[j];
                 t.slot = slot;
@@ -181,7 +214,10 @@ impl Linker {
         self.tracks
             .iter()
             .filter(|o| o.id != t.id && o.vel.is_some())
-            .map(|o| ((o.y - t.y).powi(2) + (o.x - t.x).powi(2), o))
+            .map(|o| {
+                let dy = self.params.wrap_dy(o.y - t.y);
+                (dy * dy + (o.x - t.x).powi(2), o)
+            })
             .filter(|(d2, _)| *d2 < reach)
             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)))
             .and_then(|(_, o)| o.vel)

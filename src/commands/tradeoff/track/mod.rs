@@ -280,6 +280,7 @@ pub fn study(grid: &Grid, log: &mut dyn FnMut(&str)) -> anyhow::Result<Table> {
                         memory: 3,
                         predict: true,
                         max_subnet: 300,
+                        period_y: None,
                     });
                     let t = Instant::now();
                     for (slot, f) in raft_feats.iter().enumerate() {
