@@ -67,7 +67,7 @@ pub const GRAIN_MINMASS: f64 = 5500.0;
 /// in y, which `track` takes from camera.toml. Measured on one 90-frame demo run (7 grains):
 /// search 12 px, memory 3, predictor: 174 trajectories; with y periodic 166; search 24 px,
 /// memory 5, no predictor: 45; and stubs under 4 frames dropped: 11 (1.6 a grain, one of
-/// them false), docs/demo.md.
+/// them false), docs/tracking.md.
 pub const LINK_SEARCH_DIAMETERS: f64 = 4.0 / 3.0;
 /// See [`LINK_SEARCH_DIAMETERS`].
 pub const LINK_MEMORY: usize = 5;

@@ -65,8 +65,9 @@ fn cli(words: &[&str]) -> anyhow::Result<f64> {
     Ok(t.elapsed().as_secs_f64())
 }
 
-/// The quick DEM scene: the demo cut to 24 σ × 10 σ, 3 layers, 3 large grains started within
-/// ±4 σ of the kink, 4 periods to form the f/2 state.
+/// The quick DEM scene: the demo cut to 24 σ × 10 σ, 3 layers, 3 large grains of its first
+/// species started within ±4 σ of the kink, no subharmonic (a still kink), 4 periods to form the
+/// f/2 state.
 pub fn quick_scene() -> anyhow::Result<String> {
     let text = crate::io::scenes::dem("demo")
         .map(|s| s.toml)
@@ -88,10 +89,17 @@ pub fn quick_scene() -> anyhow::Result<String> {
     set(&mut t, &["layer", "lx_m"], (24.0 * sigma).into());
     set(&mut t, &["layer", "depth"], 3.0.into());
     set(&mut t, &["kink", "f2_cycles"], 4.0.into());
-    let large = t
+    // A still kink: no subharmonic, so no Δφ step.
+    set(&mut t, &["drive", "sub_ratio"], 0.0.into());
+    set(&mut t, &["drive", "dphi"], "const:0".into());
+    // One species, in one band near the kink.
+    let species = t
         .get_mut("large")
         .and_then(|v| v.as_array_mut())
-        .and_then(|a| a.first_mut())
+        .context("demo scene's [[large]]")?;
+    species.truncate(1);
+    let large = species
+        .first_mut()
         .and_then(|v| v.as_table_mut())
         .context("demo scene's [[large]]")?;
     large.insert("count".into(), 3.into());
@@ -104,7 +112,7 @@ pub fn quick_scene() -> anyhow::Result<String> {
 }
 
 /// A kinematic scene matched to the DEM scene `f`: its box, σ, layer depth, large grains (count,
-/// diameter, started within the band the DEM grains start in), a still kink at `kink_x_m`,
+/// diameter, started within the span of the bands the DEM grains start in), a still kink at `kink_x_m`,
 /// `frames` frames one strobe interval apart, at [`PX_PER_SIGMA`]. The rest (fills, flight
 /// height, motion) is the `kin-still` scene's.
 pub fn matching_scene(
@@ -132,13 +140,24 @@ pub fn matching_scene(
     s.ly_m = f.layer.ly_m;
     s.layer.sigma_m = sigma;
     s.layer.depth_m = f.layer.depth * sigma;
-    s.large.count = large.count;
+    // Every species of the first one's diameter (the demo's two bands, either side of the
+    // kink), started within the span of their bands.
+    let alike: Vec<_> = f
+        .large
+        .iter()
+        .filter(|g| g.diameter_m == large.diameter_m)
+        .collect();
+    s.large.count = alike.iter().map(|g| g.count).sum();
     s.large.diameter_m = large.diameter_m;
     s.large.start = "zone".into();
-    let (a, b) = (
-        large.x_min_m.unwrap_or(0.0),
-        large.x_max_m.unwrap_or(f.layer.lx_m),
-    );
+    let a = alike
+        .iter()
+        .map(|g| g.x_min_m.unwrap_or(0.0))
+        .fold(f64::INFINITY, f64::min);
+    let b = alike
+        .iter()
+        .map(|g| g.x_max_m.unwrap_or(f.layer.lx_m))
+        .fold(f64::NEG_INFINITY, f64::max);
     s.large.motion.zone_half_width_m = 0.5 * (b - a);
     s.kink.program = kinkseg_sim::kinematic::kink::KinkProgram::Still { x0_m: kink_x_m };
     s.kink.waviness_m = 0.5 * sigma;
