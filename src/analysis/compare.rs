@@ -472,6 +472,20 @@ mod tests {
     use super::*;
     use crate::trapping::{GrainHistory, State, Trapping, TrappingParams, TrappingSummary};
 
+    /// The trapping parameters both constructed-summary tests use.
+    fn params() -> TrappingParams {
+        TrappingParams {
+            frame_interval_s: 0.01,
+            period_s: 0.01,
+            layer_depth_m: 1e-3,
+            large_diameter_m: 5e-4,
+            trap_distance_m: 1e-3,
+            half_window: 2,
+            period_y_m: None,
+            kink_length_m: 1e-2,
+        }
+    }
+
     fn e(value: f64, err: f64) -> Estimate {
         Estimate { value, err }
     }
@@ -536,16 +550,7 @@ mod tests {
     /// for the leak-out speed, on both sides; a sweep fit's row names the measured side only.
     #[test]
     fn a_missing_value_says_why() {
-        let p = TrappingParams {
-            frame_interval_s: 0.01,
-            period_s: 0.01,
-            layer_depth_m: 1e-3,
-            large_diameter_m: 5e-4,
-            trap_distance_m: 1e-3,
-            half_window: 2,
-            period_y_m: None,
-            kink_length_m: 1e-2,
-        };
+        let p = params();
         let r = Trapping {
             grains: Vec::new(),
             zone_width_m: None,
@@ -613,16 +618,7 @@ mod tests {
     /// comparison now carry the same mean ± SE, so report.html shows one value.
     #[test]
     fn the_leak_out_speed_is_one_value_in_analysis_and_comparison() {
-        let p = TrappingParams {
-            frame_interval_s: 0.01,
-            period_s: 0.01,
-            layer_depth_m: 1e-3,
-            large_diameter_m: 5e-4,
-            trap_distance_m: 1e-3,
-            half_window: 2,
-            period_y_m: None,
-            kink_length_m: 1e-2,
-        };
+        let p = params();
         let r = Trapping {
             grains: vec![GrainHistory {
                 id: 0,
