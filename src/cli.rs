@@ -18,6 +18,9 @@ pub enum Command {
     /// Write plate-drive files (WAV, CSV, Keysight .arb) from f and one of A, a_max, V_max,
     /// with a Δφ(t) program.
     Drive(crate::commands::drive::DriveArgs),
+    /// Measure what the shaker did from a recording of the plate: delivered Γ, r, Δφ(t),
+    /// distortion, and with --played the shaker's transfer and its correction.
+    DriveCheck(crate::commands::drive_check::DriveCheckArgs),
     /// Run the DEM's known-answer physics checks and print them as a table (docs/engine.md, "Validation").
     Validate(crate::commands::validate::ValidateArgs),
     /// Throughput on fixed scenes; the last line is machine-readable.
@@ -48,6 +51,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Drive(args) => crate::commands::drive::run(&args),
+        Command::DriveCheck(args) => crate::commands::drive_check::run(&args),
         Command::Validate(args) => crate::commands::validate::run(&args),
         Command::Bench(args) => crate::commands::bench::run(&args),
         Command::Render(args) => crate::commands::render::run(&args),

@@ -12,12 +12,14 @@
 //! | [`flow`] | a simulation's strobes → u-field on the (x, h) grid, \|u\|² profile, zone width, rolls |
 //! | [`trapping`] | large grains against kink lines: distance, states, zone, MSD, leak-out; its summary |
 //! | [`compare`] | measured against simulated quantities, one verdict rule |
+//! | [`drive_check`] | a recording of the plate: delivered Γ, r, Δφ(t), distortion; the shaker's transfer and its correction |
 //! | [`kink_speed`] | the seeded kink followed through a run, its speed, the steering law |
 //! | [`scoring`] | the tracker's grains and kink lines held against the truth |
 //! | [`nan`] | NaN ↔ JSON `null`, so a summary round-trips and a missing key is an error |
 
 pub mod calibration;
 pub mod compare;
+pub mod drive_check;
 pub mod flow;
 pub mod kink_speed;
 pub mod nan;

@@ -81,6 +81,11 @@ pub struct DriveArgs {
     /// Also draw z(t) over the first 2T periods and Δφ(t) over the run into this PNG.
     #[arg(long, value_name = "FILE.png")]
     pub plot: Option<PathBuf>,
+    /// Pre-compensate a shaker's transfer measured by `kinkseg drive-check --played`: the file
+    /// gets A/G_f, r·G_f/G_sub and Δφ − δ, so that the plate receives the request (the sidecar
+    /// records the correction and the request).
+    #[arg(long, value_name = "drive-check.json")]
+    pub transfer: Option<PathBuf>,
     /// Write a drive outside the usual ranges (a_max over 20 g, A over 1 cm, r over 0.5).
     #[arg(long)]
     pub allow_unusual: bool,
@@ -122,6 +127,8 @@ pub struct DrivePlan {
     pub loop_periods: u64,
     /// Where a continuous step was moved from and to (s).
     pub step_move: Option<(f64, f64)>,
+    /// The correction applied (`--transfer`) and the request before it.
+    pub transfer: Option<crate::io::drive_files::SidecarTransfer>,
 }
 
 fn positive(name: &str, v: f64) -> anyhow::Result<f64> {
@@ -137,7 +144,40 @@ pub fn plan(args: &DriveArgs) -> anyhow::Result<DrivePlan> {
     let strength = Strength::choose(args.amp, args.a_max_g, args.a_max, args.v_max)?;
     let program = DphiProgram::parse(&args.dphi, None)?;
     let mut drive = PlateDrive::new(args.freq, strength, args.sub_ratio, program)?;
-    let unusual = drive.unusual();
+    let mut unusual = drive.unusual();
+    let transfer = match &args.transfer {
+        Some(path) => {
+            let t = crate::commands::drive_check::read_transfer(path)?;
+            if (t.frequency_hz - args.freq).abs() > 0.01 * args.freq {
+                bail!(
+                    "--transfer {}: measured at f = {} Hz, not at --freq {} Hz: a shaker's transfer holds at the frequencies it was measured at",
+                    path.display(),
+                    t.frequency_hz,
+                    args.freq
+                );
+            }
+            let target = crate::io::drive_files::SidecarTransfer {
+                file: path.display().to_string(),
+                gain_f: t.gain_f,
+                gain_sub: t.gain_sub,
+                phase_rad: t.phase_rad,
+                target_amplitude_m: drive.amplitude_m,
+                target_sub_ratio: drive.sub_ratio,
+                target_dphi: drive.dphi.to_program_string(),
+            };
+            drive.amplitude_m /= t.gain_f;
+            drive.sub_ratio *= t.gain_f / t.gain_sub;
+            drive.sub_phase_offset_rad = -t.phase_rad;
+            unusual.extend(
+                drive
+                    .unusual()
+                    .into_iter()
+                    .map(|u| format!("after the --transfer correction: {u}")),
+            );
+            Some(target)
+        }
+        None => None,
+    };
     if !unusual.is_empty() && !args.allow_unusual {
         bail!(
             "{}; give --allow-unusual to write it anyway",
@@ -273,6 +313,7 @@ pub fn plan(args: &DriveArgs) -> anyhow::Result<DrivePlan> {
         samples,
         loop_periods,
         step_move,
+        transfer,
     })
 }
 
@@ -500,6 +541,11 @@ pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
         step_requested_at_s: plan.step_move.map(|(from, _)| from),
         kinkseg_version: env!("CARGO_PKG_VERSION").into(),
         plot: plot_name,
+        sub_phase_offset_rad: plan
+            .transfer
+            .as_ref()
+            .map(|_| drive.sub_phase_offset_rad),
+        transfer: plan.transfer.clone(),
     };
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -582,6 +628,24 @@ fn print_summary(args: &DriveArgs, plan: &DrivePlan, s: &Sidecar, side: &Path) {
         d.sub_ratio,
         s.dphi
     );
+    if let Some(t) = &plan.transfer {
+        println!(
+            "transfer ({}): the file holds A/{:.4}, r·{:.4}/{:.4} and Δφ {:+.4} rad, so that the plate gets A = {:.6e} m, r = {}, Δφ = {}{}",
+            t.file,
+            t.gain_f,
+            t.gain_f,
+            t.gain_sub,
+            d.sub_phase_offset_rad,
+            t.target_amplitude_m,
+            t.target_sub_ratio,
+            t.target_dphi,
+            if s.scaling == "peak" {
+                " (peak scaling: the file's level is fixed, so the fundamental's gain is the amplifier's to set; r and Δφ are corrected in the file)"
+            } else {
+                ""
+            }
+        );
+    }
     if let Some((from, to)) = plan.step_move {
         let theta = (PI * d.frequency_hz * to).rem_euclid(PI);
         println!(

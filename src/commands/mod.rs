@@ -6,7 +6,8 @@
 //!
 //! | module | command |
 //! |---|---|
-//! | [`drive`] | `kinkseg drive`: sample the plate drive into files |
+//! | [`drive`] | `kinkseg drive`: sample the plate drive into files (`--transfer`: pre-compensated) |
+//! | [`drive_check`] | `kinkseg drive-check`: what the shaker delivered, its transfer and correction |
 //! | [`validate`] | `kinkseg validate`: the DEM's known-answer checks as a table |
 //! | [`bench`] | `kinkseg bench dem`: DEM throughput on built-in scenes |
 //! | [`bench_track`] | `kinkseg bench track`: the whole track run timed and scored on synthetic frames |
@@ -27,6 +28,7 @@ pub mod bench_track;
 pub mod compare;
 pub mod demo;
 pub mod drive;
+pub mod drive_check;
 pub mod kink_speed;
 pub mod render;
 pub mod simulate;

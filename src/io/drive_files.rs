@@ -372,6 +372,33 @@ pub struct Sidecar {
     /// that a rerun with --force may replace it.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub plot: Option<String>,
+    /// A constant added to the subharmonic's phase (rad): the correction's −δ, with
+    /// `--transfer`.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub sub_phase_offset_rad: Option<f64>,
+    /// The correction this file was written with (`--transfer`): what it undoes and the
+    /// request before it.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub transfer: Option<SidecarTransfer>,
+}
+
+/// The `[transfer]` table of a sidecar written with `kinkseg drive --transfer`.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct SidecarTransfer {
+    /// The drive-check.json it came from.
+    pub file: String,
+    /// The shaker's gain at f that the file undoes.
+    pub gain_f: f64,
+    /// The shaker's gain at f/2.
+    pub gain_sub: f64,
+    /// The shaker's δ = θ_sub − θ_fund/2 (rad).
+    pub phase_rad: f64,
+    /// The plate's requested A (m), before the correction.
+    pub target_amplitude_m: f64,
+    /// The requested r, before the correction.
+    pub target_sub_ratio: f64,
+    /// The requested Δφ program, before the correction.
+    pub target_dphi: String,
 }
 
 /// The sidecar's path: `<stem>.toml` beside `out`.

@@ -14,6 +14,7 @@
 //! | [`dem_frames`] | a simulation folder's strobes as spheres to render |
 //! | [`frames`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
 //! | [`drive_files`] | the WAV, CSV and Keysight .arb writers and the `<stem>.toml` sidecar |
+//! | [`recording`] | a recording of the plate for `drive-check`: a WAV channel or a CSV column, its rate and clipping |
 //! | [`scenes`] | the built-in scenes embedded from `data/scenes/`, and loading a scene by name or file |
 
 pub mod atomic;
@@ -23,6 +24,7 @@ pub mod dem_frames;
 pub mod drive_files;
 pub mod frames;
 pub mod outdir;
+pub mod recording;
 pub mod scenes;
 pub mod simdir;
 pub mod summary;

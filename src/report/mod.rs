@@ -14,6 +14,7 @@
 
 pub mod compare;
 pub mod demo;
+pub mod drive_check;
 pub mod flow;
 pub mod html;
 pub mod numbers;

@@ -233,7 +233,8 @@ fn every_readme_command_parses_and_the_quick_ones_run() {
     let quick: Vec<&Vec<String>> = commands
         .iter()
         .filter(|a| {
-            matches!(a[1].as_str(), "drive")
+            // (a drive with --transfer needs a drive-check's output first)
+            (a[1] == "drive" && !a.iter().any(|w| w == "--transfer"))
                 || a[1..] == ["simulate", "--list"]
                 || a.get(2).is_some_and(|w| w == "--print-scene")
         })

@@ -12,6 +12,7 @@ mod data_loss;
 mod dem;
 mod docs;
 mod drive;
+mod drive_check;
 mod extremes_drive;
 mod extremes_sim;
 mod extremes_track;

@@ -195,6 +195,9 @@ pub struct PlateDrive {
     pub sub_ratio: f64,
     /// The subharmonic's phase program Δφ(t).
     pub dphi: DphiProgram,
+    /// A constant added to the subharmonic's phase (rad): the pre-compensation of a shaker's
+    /// phase lag (`kinkseg drive --transfer`); 0 otherwise.
+    pub sub_phase_offset_rad: f64,
 }
 
 impl PlateDrive {
@@ -217,6 +220,7 @@ impl PlateDrive {
             amplitude_m,
             sub_ratio,
             dphi,
+            sub_phase_offset_rad: 0.0,
         })
     }
 
@@ -278,11 +282,12 @@ impl PlateDrive {
         2.0 / self.frequency_hz
     }
 
-    /// The subharmonic's phase θ(t) = πft + Δφ(t) and its derivatives (rad, rad/s, rad/s²).
+    /// The subharmonic's phase θ(t) = πft + Δφ(t) (+ the offset) and its derivatives (rad,
+    /// rad/s, rad/s²).
     pub fn sub_phase(&self, t_s: f64) -> PhaseState {
         let s = self.dphi.state(t_s);
         PhaseState {
-            phi: PI * self.frequency_hz * t_s + s.phi,
+            phi: PI * self.frequency_hz * t_s + s.phi + self.sub_phase_offset_rad,
             rate: PI * self.frequency_hz + s.rate,
             accel: s.accel,
         }
@@ -322,7 +327,8 @@ impl PlateDrive {
         let Some((t0, before, after)) = self.dphi.jump() else {
             return Err(DriveError::NoJumpToPlace(self.dphi.to_program_string()));
         };
-        let t_new = continuous_jump_time(self.frequency_hz, t0, before, after);
+        let off = self.sub_phase_offset_rad;
+        let t_new = continuous_jump_time(self.frequency_hz, t0, before + off, after + off);
         let DphiProgram::Step { to_rad, ramp_s, .. } = self.dphi else {
             unreachable!("jump() only answers for steps")
         };
@@ -342,7 +348,7 @@ impl PlateDrive {
         let Some((t0, before, after)) = self.dphi.jump() else {
             return Vec::new();
         };
-        let theta = PI * self.frequency_hz * t0 + before;
+        let theta = PI * self.frequency_hz * t0 + before + self.sub_phase_offset_rad;
         let dz = self.sub_ratio * self.amplitude_m * ((theta + after - before).sin() - theta.sin());
         // A placed jump leaves at most rounding error: 1e-9 of the largest possible jump.
         if dz.abs() > 1e-9 * self.sub_ratio * self.amplitude_m * 2.0 {
