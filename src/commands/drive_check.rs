@@ -54,6 +54,13 @@ pub struct DriveCheckArgs {
     /// CSV value column (default: the only one besides `t_s`).
     #[arg(long)]
     pub column: Option<String>,
+    /// A WAV channel that recorded the played signal beside the plate (1-based): gives the
+    /// shaker's own phases at f and at f/2.
+    #[arg(long, value_name = "N")]
+    pub reference_channel: Option<usize>,
+    /// The CSV column that recorded the played signal beside the plate.
+    #[arg(long, value_name = "NAME")]
+    pub reference_column: Option<String>,
     /// Sample rate of a CSV without a `t_s` column (Hz).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
@@ -205,6 +212,8 @@ struct Report<'a> {
     calibration: CalibrationOut,
     clipped_samples: usize,
     check: CheckOut<'a>,
+    /// θ_f and θ_sub against a reference channel of the played signal.
+    phases: Option<kinkseg_analysis::drive_check::AbsolutePhases>,
     played: Option<PlayedOut>,
     notes: Vec<String>,
 }
@@ -354,6 +363,12 @@ fn setup(a: &DriveCheckArgs) -> anyhow::Result<Setup> {
     if !wav && a.channel.is_some() {
         bail!("--channel applies to a WAV; a CSV's column is --column");
     }
+    if !wav && a.reference_channel.is_some() {
+        bail!("--reference-channel applies to a WAV; a CSV's is --reference-column");
+    }
+    if wav && a.reference_column.is_some() {
+        bail!("--reference-column applies to a CSV; a WAV's is --reference-channel");
+    }
     if wav && (a.column.is_some() || a.rate.is_some()) {
         bail!("--column and --rate apply to a CSV; a WAV names its channel (--channel) and rate");
     }
@@ -487,6 +502,23 @@ pub fn run(a: &DriveCheckArgs) -> anyhow::Result<()> {
         hop_periods: a.hop_periods,
     };
     let c = check(&rec, &params).with_context(|| format!("{}", a.recording.display()))?;
+    let phases = match (&a.reference_channel, &a.reference_column) {
+        (None, None) => None,
+        (rc, rcol) => {
+            let r = match rc {
+                Some(n) => read_wav(&a.recording, *n)?,
+                None => read_csv(&a.recording, rcol.as_deref(), a.rate)?,
+            };
+            let rrec = Recording {
+                rate_hz: r.rate_hz,
+                values: &r.values,
+                quantity: Quantity::Signal,
+            };
+            let rc = kinkseg_analysis::drive_check::check_at(&rrec, &params, c.frequency_hz)
+                .with_context(|| format!("{}: the reference", a.recording.display()))?;
+            Some(kinkseg_analysis::drive_check::absolute_phases(&c, &rc))
+        }
+    };
     let mut notes = Vec::new();
     if ch.clipped > 0 {
         notes.push(format!("{} samples clipped (--allow-clipped)", ch.clipped));
@@ -561,6 +593,7 @@ pub fn run(a: &DriveCheckArgs) -> anyhow::Result<()> {
         },
         clipped_samples: ch.clipped,
         check: check_out(&c),
+        phases,
         played: played.as_ref().map(|p| p.0.clone()),
         notes: notes.clone(),
     };
@@ -573,7 +606,7 @@ pub fn run(a: &DriveCheckArgs) -> anyhow::Result<()> {
     }
     let png = od.file("dphi.png")?;
     crate::report::drive_check::plot(&png, &c, played.as_ref().map(|p| &p.1))?;
-    print_summary(a, &c, played.as_ref().map(|p| &p.0), &notes);
+    print_summary(a, &c, phases.as_ref(), played.as_ref().map(|p| &p.0), &notes);
     Ok(())
 }
 
@@ -663,7 +696,13 @@ fn deg(r: f64) -> f64 {
     r * 180.0 / PI
 }
 
-fn print_summary(a: &DriveCheckArgs, c: &DriveCheck, p: Option<&PlayedOut>, notes: &[String]) {
+fn print_summary(
+    a: &DriveCheckArgs,
+    c: &DriveCheck,
+    phases: Option<&kinkseg_analysis::drive_check::AbsolutePhases>,
+    p: Option<&PlayedOut>,
+    notes: &[String],
+) {
     println!("drive-check {}", a.recording.display());
     println!(
         "  f = {:.5} Hz ({:+.1} ppm from {} Hz), {:.2} s, {} of {} windows live ({:.3} s a window)",
@@ -696,6 +735,13 @@ fn print_summary(a: &DriveCheckArgs, c: &DriveCheck, p: Option<&PlayedOut>, note
     if let Some(why) = &c.no_sub_line {
         println!("  {why}");
     }
+    if let Some(ph) = phases {
+        println!(
+            "  against the reference: θ_f = {:.4} ± {:.4} rad, θ_sub = {:.4} ± {:.4} rad (the plate's displacement against the played signal, {} windows)",
+            ph.phase_f_rad, ph.phase_f_err_rad, ph.phase_sub_rad, ph.phase_sub_err_rad, ph.windows
+        );
+    }
+
     if let Some(p) = p {
         println!(
             "  played {} (Δφ {}): starts at {:.4} s of the recording (by {}, coherence {:.3})",

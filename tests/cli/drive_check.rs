@@ -261,6 +261,29 @@ fn sox_lowpass_is_measured_as_its_rbj_biquad() {
     assert!((t("gain_f") / gf - 1.0).abs() < 1e-3, "{} vs {gf}", t("gain_f"));
     assert!((t("gain_sub") / gs - 1.0).abs() < 1e-3, "{} vs {gs}", t("gain_sub"));
     assert!((half(t("phase_rad") - (ps - 0.5 * pf))).abs() < 1e-3);
+    // The played signal recorded beside it (sox -M: channel 1 the file, 2 the filtered one)
+    // gives the filter's own phases at f and f/2.
+    let sox = std::process::Command::new("sox")
+        .current_dir(&dir)
+        .args(["-M", "d.wav", "lp.wav", "two.wav"])
+        .status()
+        .unwrap();
+    assert!(sox.success());
+    let o = kinkseg(
+        &dir,
+        &[
+            "drive-check", "two.wav", "--channel", "2", "--reference-channel", "1", "--quantity",
+            "signal", "--freq", "60", "--out", "chk2",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let j = json(&dir.join("chk2/drive-check.json"));
+    let wrap = |a: f64| {
+        let w = a.rem_euclid(2.0 * PI);
+        if w > PI { w - 2.0 * PI } else { w }
+    };
+    assert!(wrap(num(&j, &["phases", "phase_f_rad"]) - pf).abs() < 1e-3, "{j}");
+    assert!(wrap(num(&j, &["phases", "phase_sub_rad"]) - ps).abs() < 1e-3, "{j}");
 }
 
 #[test]

@@ -274,6 +274,78 @@ pub fn wrap(a: f64) -> f64 {
 
 /// Checks a recording of the plate against the nominal f.
 pub fn check(rec: &Recording, params: &CheckParams) -> Result<DriveCheck, DriveCheckError> {
+    check_inner(rec, params, None)
+}
+
+/// Checks a second channel of the same recording (the played signal, as a reference) at the
+/// frequency `frequency_hz` measured on the first, so that both have the same windows.
+pub fn check_at(
+    rec: &Recording,
+    params: &CheckParams,
+    frequency_hz: f64,
+) -> Result<DriveCheck, DriveCheckError> {
+    check_inner(rec, params, Some(frequency_hz))
+}
+
+/// The shaker's own phases at f and f/2 (displacement against the played signal, rad in
+/// (−π, π]), from a reference channel that recorded the played signal beside the plate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AbsolutePhases {
+    /// θ_f: the plate's fundamental against the played one.
+    pub phase_f_rad: f64,
+    /// θ_sub: the plate's subharmonic against the played one.
+    pub phase_sub_rad: f64,
+    /// Their standard errors from the windows' scatter (rad).
+    pub phase_f_err_rad: f64,
+    /// θ_sub's.
+    pub phase_sub_err_rad: f64,
+    /// Windows used (live in both).
+    pub windows: usize,
+}
+
+/// θ_f and θ_sub from the plate's check and the reference's (same windows: [`check_at`]).
+pub fn absolute_phases(plate: &DriveCheck, reference: &DriveCheck) -> AbsolutePhases {
+    let pairs: Vec<(&Window, &Window)> = plate
+        .windows
+        .iter()
+        .zip(&reference.windows)
+        .filter(|(p, r)| p.live && r.live)
+        .collect();
+    let circ = |d: &dyn Fn(&Window, &Window) -> f64| {
+        let (mut c, mut s) = (0.0, 0.0);
+        let ds: Vec<f64> = pairs.iter().map(|(p, r)| d(p, r)).collect();
+        for x in &ds {
+            c += x.cos();
+            s += x.sin();
+        }
+        // The median about the circular mean: a few windows across a Δφ step (where the
+        // plate's modulation lags the played one by the group delay) do not move it.
+        let m0 = s.atan2(c);
+        let m = wrap(m0 + median(ds.iter().map(|x| wrap(x - m0))));
+        let n = ds.len() as f64;
+        let sd = if ds.len() > 1 {
+            (ds.iter().map(|x| wrap(x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() / n.sqrt()
+        } else {
+            f64::NAN
+        };
+        (m, sd)
+    };
+    let (pf, ef) = circ(&|p, r| wrap(p.fundamental.phase_rad - r.fundamental.phase_rad));
+    let (ps, es) = circ(&|p, r| wrap(p.sub.phase_rad - r.sub.phase_rad));
+    AbsolutePhases {
+        phase_f_rad: pf,
+        phase_sub_rad: ps,
+        phase_f_err_rad: ef,
+        phase_sub_err_rad: es,
+        windows: pairs.len(),
+    }
+}
+
+fn check_inner(
+    rec: &Recording,
+    params: &CheckParams,
+    at: Option<f64>,
+) -> Result<DriveCheck, DriveCheckError> {
     let f = params.frequency_hz;
     if !(f.is_finite() && f > 0.0) {
         return Err(DriveCheckError::BadFrequency(f));
@@ -326,7 +398,7 @@ pub fn check(rec: &Recording, params: &CheckParams) -> Result<DriveCheck, DriveC
             percent: 100.0 * share.min(1.0),
         });
     }
-    let measured = measured_frequency(&first, &live, rec.rate_hz, f, params);
+    let measured = at.unwrap_or_else(|| measured_frequency(&first, &live, rec.rate_hz, f, params));
     let percent = 100.0 * (measured - f) / f;
     if percent.abs() > 1.0 {
         return Err(DriveCheckError::FrequencyMismatch {

@@ -282,3 +282,39 @@ fn the_shaker_models_transfer_is_recovered_and_its_correction_delivers_the_reque
     let (_, rms, max) = transfer::against_target(&cmpc, &target);
     assert!(rms < 0.02 && max < 0.06, "rms {rms} max {max}");
 }
+
+#[test]
+fn a_reference_channel_gives_the_shakers_own_phases_at_f_and_f2() {
+    let (f0, zeta) = (40.0, 0.3);
+    let n = (4.0 * RATE) as usize;
+    let prog = |_: f64| 0.7;
+    let u = |t: f64| drive(t, F, amp(), 0.01, &prog).0;
+    let plate = shaker(&u, n, f0, zeta);
+    let reference: Vec<f64> = (0..n).map(|k| u(k as f64 / RATE)).collect();
+    let p = check(
+        &Recording {
+            rate_hz: RATE,
+            values: &plate,
+            quantity: Quantity::Acceleration,
+        },
+        &CheckParams::new(F),
+    )
+    .unwrap();
+    let r = check_at(
+        &Recording {
+            rate_hz: RATE,
+            values: &reference,
+            quantity: Quantity::Signal,
+        },
+        &CheckParams::new(F),
+        p.frequency_hz,
+    )
+    .unwrap();
+    let ph = absolute_phases(&p, &r);
+    let (_, pf) = model_h(F, f0, zeta);
+    let (_, ps) = model_h(F / 2.0, f0, zeta);
+    // Noise-free: the start-up ring sits in the first window, the median-like circular mean
+    // of ~119 windows is within a few mrad of the closed form.
+    assert!(wrap(ph.phase_f_rad - pf).abs() < 5e-3, "{} vs {pf}", ph.phase_f_rad);
+    assert!(wrap(ph.phase_sub_rad - ps).abs() < 5e-3, "{} vs {ps}", ph.phase_sub_rad);
+}
