@@ -38,6 +38,9 @@ pub enum Command {
     KinkSpeed(crate::commands::kink_speed::KinkSpeedArgs),
     /// Render synthetic top-view frames with ground truth from a kinematic scene (or a DEM run).
     Render(crate::commands::render::RenderArgs),
+    /// Write a lab's camera.toml beside its frames: the scale, frame interval, strobe phase and
+    /// parity, each with where it came from.
+    Calibrate(crate::commands::calibrate::CalibrateArgs),
     /// Locate and link grains and find kink lines in frames (folder, glob, multi-page TIFF,
     /// .cine, video).
     Track(crate::commands::track::TrackArgs),
@@ -60,6 +63,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Compare(args) => crate::commands::compare::run(&args),
         Command::Demo(args) => crate::commands::demo::run(&args),
         Command::KinkSpeed(args) => crate::commands::kink_speed::run(&args),
+        Command::Calibrate(args) => crate::commands::calibrate::run(&args),
         Command::Track(args) => crate::commands::track::run(&args),
         Command::Sweep(args) => crate::commands::sweep::run(&args),
         Command::Tradeoff(args) => crate::commands::tradeoff::run(&args),

@@ -13,6 +13,7 @@
 //! | [`trapping`] | large grains against kink lines: distance, states, zone, MSD, leak-out; its summary |
 //! | [`compare`] | measured against simulated quantities, one verdict rule |
 //! | [`drive_check`] | a recording of the plate: delivered Γ, r, Δφ(t), distortion; the shaker's transfer and its correction |
+//! | [`lab_calibration`] | a lab's frames calibrated: walls in a brightness profile, the frame interval from time stamps, the strobe's phase and parity from a sync recording |
 //! | [`kink_speed`] | the seeded kink followed through a run, its speed, the steering law |
 //! | [`scoring`] | the tracker's grains and kink lines held against the truth |
 //! | [`nan`] | NaN ↔ JSON `null`, so a summary round-trips and a missing key is an error |
@@ -22,6 +23,7 @@ pub mod compare;
 pub mod drive_check;
 pub mod flow;
 pub mod kink_speed;
+pub mod lab_calibration;
 pub mod nan;
 pub mod scoring;
 pub mod stats;

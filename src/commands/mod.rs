@@ -15,6 +15,7 @@
 //! | [`analyze`] | `kinkseg analyze SIMDIR|TRACKDIR`: flow and zone, or trapping |
 //! | [`compare`] | `kinkseg compare`: measured vs simulated trapping, verdicts, report |
 //! | [`render`] | `kinkseg render`: frames + truth + camera.toml from a scene |
+//! | [`calibrate`] | `kinkseg calibrate`: a lab's camera.toml, each value with its provenance |
 //! | [`track`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
 //! | [`kink_speed`] | `kinkseg kink-speed`: kink speed against a constant Δφ (DEM) |
 //! | [`demo`] | `kinkseg demo`: simulate → analyze → render → track → report.html |
@@ -25,6 +26,7 @@
 pub mod analyze;
 pub mod bench;
 pub mod bench_track;
+pub mod calibrate;
 pub mod compare;
 pub mod demo;
 pub mod drive;

@@ -13,10 +13,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use kinkseg_sim::kinematic::KinematicScene;
 use kinkseg_sim::render::{Camera, Look, Rendered, Sensor, Spheres, render_frame};
 use rayon::prelude::*;
-use serde::Serialize;
 
 use crate::io::atomic::write_atomic;
-use crate::io::camera::CameraMeta;
+use crate::io::camera::{CameraMeta, CameraToml};
 use crate::io::frames::{FrameFormat, StackWriter, frame_path, write_frame};
 use crate::io::outdir::{Existing, OutputDir};
 
@@ -63,25 +62,6 @@ pub struct RenderArgs {
     /// did not write is never replaced).
     #[arg(long)]
     pub force: bool,
-}
-
-/// `camera.toml` (docs/file-formats.md), plus the frame size and the scale in σ.
-#[derive(Debug, Serialize)]
-struct CameraToml {
-    m_per_px: f64,
-    origin_m: [f64; 2],
-    frame_interval_s: f64,
-    drive_frequency_hz: f64,
-    strobe_phase_rad: f64,
-    strobe_parity: u8,
-    layer_depth_m: f64,
-    source: String,
-    width_px: usize,
-    height_px: usize,
-    frames: usize,
-    sigma_m: f64,
-    large_diameter_m: f64,
-    bits: u32,
 }
 
 /// Claims `--out` for `frames` frames (every file named before any is written: a file in the
@@ -345,20 +325,21 @@ where
     })?;
     let m = &job.meta;
     let cam = CameraToml {
-        m_per_px: camera.m_per_px,
-        origin_m: camera.origin_m,
-        frame_interval_s: m.frame_interval_s,
-        drive_frequency_hz: m.drive_frequency_hz,
-        strobe_phase_rad: m.strobe_phase_rad,
-        strobe_parity: m.strobe_parity,
-        layer_depth_m: m.layer_depth_m,
-        source: m.source.clone(),
-        width_px: camera.width,
-        height_px: camera.height,
-        frames: n,
-        sigma_m: m.sigma_m,
-        large_diameter_m: m.large_diameter_m,
-        bits: sensor.bits,
+        m_per_px: Some(camera.m_per_px),
+        origin_m: Some(camera.origin_m),
+        frame_interval_s: Some(m.frame_interval_s),
+        drive_frequency_hz: Some(m.drive_frequency_hz),
+        strobe_phase_rad: Some(m.strobe_phase_rad),
+        strobe_parity: Some(m.strobe_parity),
+        layer_depth_m: Some(m.layer_depth_m),
+        source: Some(m.source.clone()),
+        width_px: Some(camera.width),
+        height_px: Some(camera.height),
+        frames: Some(n),
+        sigma_m: Some(m.sigma_m),
+        large_diameter_m: Some(m.large_diameter_m),
+        bits: Some(sensor.bits),
+        provenance: None,
     };
     let text = toml::to_string(&cam)?;
     write_atomic(&args.out.join("camera.toml"), |w| {

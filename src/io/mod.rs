@@ -10,11 +10,12 @@
 //! | [`summary`] | the typed JSON summaries (analysis.json, compare.json, fit.json): read and written |
 //! | [`simdir`] | a simulation folder: series, kinks, the strobe spool and parquet, the checkpoint; the one strobe reader |
 //! | [`trackdir`] | a track folder: tracks and kink lines in SI by the calibration of camera.toml / track.toml |
-//! | [`camera`] | `camera.toml`, the render's description of its frames |
+//! | [`camera`] | `camera.toml`, the description of frames that render and calibrate write, and who wrote one |
 //! | [`dem_frames`] | a simulation folder's strobes as spheres to render |
 //! | [`frames`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
 //! | [`drive_files`] | the WAV, CSV and Keysight .arb writers and the `<stem>.toml` sidecar |
 //! | [`recording`] | a recording of the plate for `drive-check`: a WAV channel or a CSV column, its rate and clipping |
+//! | [`sync_recording`] | a lab's recording of the sync channel and the camera's triggers (WAV or CSV) for `calibrate` |
 //! | [`scenes`] | the built-in scenes embedded from `data/scenes/`, and loading a scene by name or file |
 
 pub mod atomic;
@@ -28,4 +29,5 @@ pub mod recording;
 pub mod scenes;
 pub mod simdir;
 pub mod summary;
+pub mod sync_recording;
 pub mod trackdir;

@@ -7,6 +7,7 @@ mod bad_input;
 mod bad_messages;
 mod bad_panics;
 mod bad_ranges;
+mod calibrate;
 mod common;
 mod data_loss;
 mod dem;
