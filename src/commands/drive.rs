@@ -541,10 +541,7 @@ pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
         step_requested_at_s: plan.step_move.map(|(from, _)| from),
         kinkseg_version: env!("CARGO_PKG_VERSION").into(),
         plot: plot_name,
-        sub_phase_offset_rad: plan
-            .transfer
-            .as_ref()
-            .map(|_| drive.sub_phase_offset_rad),
+        sub_phase_offset_rad: plan.transfer.as_ref().map(|_| drive.sub_phase_offset_rad),
         transfer: plan.transfer.clone(),
     };
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {

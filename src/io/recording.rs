@@ -100,10 +100,20 @@ pub fn clipped_runs(v: &[f64], full: f64) -> usize {
 
 /// Reads a CSV (through [`super::columns`]): column `column` (a header name; default the only
 /// column besides `t_s`), the rate from a `t_s` column (uniform to 1 %) or from `rate_hz`.
-pub fn read_csv(path: &Path, column: Option<&str>, rate_hz: Option<f64>) -> anyhow::Result<Channel> {
+pub fn read_csv(
+    path: &Path,
+    column: Option<&str>,
+    rate_hz: Option<f64>,
+) -> anyhow::Result<Channel> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
-    let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').map(str::trim).collect();
+    let header: Vec<&str> = text
+        .lines()
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::trim)
+        .collect();
     let has_time = header.contains(&"t_s");
     let values: Vec<&str> = header.iter().copied().filter(|h| *h != "t_s").collect();
     let col = match column {
@@ -121,7 +131,11 @@ pub fn read_csv(path: &Path, column: Option<&str>, rate_hz: Option<f64>) -> anyh
             values.join(", ")
         ),
     };
-    let names: Vec<&str> = if has_time { vec![col, "t_s"] } else { vec![col] };
+    let names: Vec<&str> = if has_time {
+        vec![col, "t_s"]
+    } else {
+        vec![col]
+    };
     let mut cols = super::columns::read_columns(path, &names)?;
     let v = cols.remove(0);
     let rate = match (rate_hz, has_time) {
@@ -129,13 +143,19 @@ pub fn read_csv(path: &Path, column: Option<&str>, rate_hz: Option<f64>) -> anyh
         (None, true) => {
             let t = &cols[0];
             if t.len() < 3 {
-                bail!("{}: {} rows: too few to take a rate from t_s", path.display(), t.len());
+                bail!(
+                    "{}: {} rows: too few to take a rate from t_s",
+                    path.display(),
+                    t.len()
+                );
             }
             let mean = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
             let (lo, hi) = t
                 .windows(2)
                 .map(|w| w[1] - w[0])
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(x), b.max(x))
+                });
             if mean.is_nan() || mean <= 0.0 || lo < 0.99 * mean || hi > 1.01 * mean {
                 bail!(
                     "{}: the t_s column is not uniformly sampled (steps from {lo:e} to {hi:e} s about a mean of {mean:e} s): resample it, or give --rate",
@@ -144,7 +164,10 @@ pub fn read_csv(path: &Path, column: Option<&str>, rate_hz: Option<f64>) -> anyh
             }
             1.0 / mean
         }
-        (None, false) => bail!("{}: no t_s column: give the sample rate with --rate", path.display()),
+        (None, false) => bail!(
+            "{}: no t_s column: give the sample rate with --rate",
+            path.display()
+        ),
     };
     Ok(Channel {
         values: v,
@@ -161,7 +184,10 @@ mod tests {
 
     #[test]
     fn clipping_counts_runs_not_single_peaks() {
-        assert_eq!(clipped_runs(&[0.5, 1.0, 0.2, -1.0, -1.0, -1.0, 0.0], 1.0), 3);
+        assert_eq!(
+            clipped_runs(&[0.5, 1.0, 0.2, -1.0, -1.0, -1.0, 0.0], 1.0),
+            3
+        );
         assert_eq!(clipped_runs(&[0.99, 1.0, 0.3], 1.0), 0);
     }
 }

@@ -66,6 +66,7 @@ pub fn plot(path: &Path, c: &DriveCheck, cmp: Option<&Comparison>) -> anyhow::Re
         PALETTE[2],
         Mark::Dots,
     ));
-    r.guides.push((c.sub_ratio, format!("median {:.4}", c.sub_ratio)));
+    r.guides
+        .push((c.sub_ratio, format!("median {:.4}", c.sub_ratio)));
     panels(path, &[dphi, r], (1400, 560))
 }

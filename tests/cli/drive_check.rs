@@ -31,7 +31,9 @@ fn read_channel1(path: &Path) -> Vec<f64> {
         hound::SampleFormat::Float => r.samples::<f32>().map(|s| f64::from(s.unwrap())).collect(),
         hound::SampleFormat::Int => {
             let full = f64::from((1i32 << (spec.bits_per_sample - 1)) - 1);
-            r.samples::<i32>().map(|s| f64::from(s.unwrap()) / full).collect()
+            r.samples::<i32>()
+                .map(|s| f64::from(s.unwrap()) / full)
+                .collect()
         }
     };
     raw.into_iter().step_by(ch).collect()
@@ -47,7 +49,8 @@ fn write_pcm(path: &Path, x: &[f64], bits: u16, rate: u32) {
     let full = f64::from((1i32 << (bits - 1)) - 1);
     let mut w = hound::WavWriter::create(path, spec).unwrap();
     for v in x {
-        w.write_sample((v.clamp(-1.0, 1.0) * full).round() as i32).unwrap();
+        w.write_sample((v.clamp(-1.0, 1.0) * full).round() as i32)
+            .unwrap();
     }
     w.finalize().unwrap();
 }
@@ -65,8 +68,14 @@ fn shaker(u: &[f64], rate: f64, f0: f64, zeta: f64) -> Vec<f64> {
         let um = 0.5 * (u0 + u1);
         out.push(acc(u0, z, v));
         let (k1z, k1v) = (v, acc(u0, z, v));
-        let (k2z, k2v) = (v + 0.5 * dt * k1v, acc(um, z + 0.5 * dt * k1z, v + 0.5 * dt * k1v));
-        let (k3z, k3v) = (v + 0.5 * dt * k2v, acc(um, z + 0.5 * dt * k2z, v + 0.5 * dt * k2v));
+        let (k2z, k2v) = (
+            v + 0.5 * dt * k1v,
+            acc(um, z + 0.5 * dt * k1z, v + 0.5 * dt * k1v),
+        );
+        let (k3z, k3v) = (
+            v + 0.5 * dt * k2v,
+            acc(um, z + 0.5 * dt * k2z, v + 0.5 * dt * k2v),
+        );
         let (k4z, k4v) = (v + dt * k3v, acc(u1, z + dt * k3z, v + dt * k3v));
         z += dt / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z);
         v += dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
@@ -108,7 +117,9 @@ fn record(dir: &Path, drive: &str, out: &str, lead: f64) -> std::path::PathBuf {
     let x: Vec<f64> = a
         .iter()
         .map(|a| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let r = ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
             a / G * 0.1 / 1.0 + 0.01 + 3.46e-4 * r
         })
@@ -132,8 +143,20 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
         let o = kinkseg(
             &dir,
             &[
-                "drive", "--freq", "60", "--a-max-g", "5", "--dphi", dphi, "--continuous-step",
-                "--duration", dur, "--rate", "16000", "--out", &wav,
+                "drive",
+                "--freq",
+                "60",
+                "--a-max-g",
+                "5",
+                "--dphi",
+                dphi,
+                "--continuous-step",
+                "--duration",
+                dur,
+                "--rate",
+                "16000",
+                "--out",
+                &wav,
             ]
             .into_iter()
             .filter(|a| name == "step" || *a != "--continuous-step")
@@ -145,8 +168,16 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
         let o = kinkseg(
             &dir,
             &[
-                "drive-check", &format!("{name}-rec.wav"), "--sensitivity", "100mV/g",
-                "--full-scale-v", "1", "--played", &format!("{name}.toml"), "--out", &chk,
+                "drive-check",
+                &format!("{name}-rec.wav"),
+                "--sensitivity",
+                "100mV/g",
+                "--full-scale-v",
+                "1",
+                "--played",
+                &format!("{name}.toml"),
+                "--out",
+                &chk,
             ],
         );
         assert!(o.status.success(), "{}", text(&o));
@@ -155,8 +186,16 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
         // Gains to 0.5 %: each window's line is good to ~1e-4 relative (noise 1e-4 of full
         // scale against a 0.5 full-scale fundamental), the f/2 line to ~4e-3, medians of
         // ~170 windows; the start-up ring (5/(ζω₀) = 66 ms) is in the first window only.
-        assert!((t("gain_f") / gf - 1.0).abs() < 5e-3, "{name}: G_f {} vs {gf}", t("gain_f"));
-        assert!((t("gain_sub") / gs - 1.0).abs() < 5e-3, "{name}: G_sub {} vs {gs}", t("gain_sub"));
+        assert!(
+            (t("gain_f") / gf - 1.0).abs() < 5e-3,
+            "{name}: G_f {} vs {gf}",
+            t("gain_f")
+        );
+        assert!(
+            (t("gain_sub") / gs - 1.0).abs() < 5e-3,
+            "{name}: G_sub {} vs {gs}",
+            t("gain_sub")
+        );
         // δ to 5 mrad: per window ~4e-3 rad, ~170 windows (measured: within 1.3 mrad).
         assert!(
             (half(t("phase_rad") - delta)).abs() < 5e-3,
@@ -176,8 +215,21 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
         let o = kinkseg(
             &dir,
             &[
-                "drive", "--freq", "60", "--a-max-g", "5", "--dphi", dphi, "--continuous-step",
-                "--duration", dur, "--rate", "16000", "--out", &wav_c, "--transfer",
+                "drive",
+                "--freq",
+                "60",
+                "--a-max-g",
+                "5",
+                "--dphi",
+                dphi,
+                "--continuous-step",
+                "--duration",
+                dur,
+                "--rate",
+                "16000",
+                "--out",
+                &wav_c,
+                "--transfer",
                 transfer.to_str().unwrap(),
             ]
             .into_iter()
@@ -195,8 +247,15 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
         let o = kinkseg(
             &dir,
             &[
-                "drive-check", &format!("{name}-rec2.wav"), "--sensitivity", "100mV/g",
-                "--full-scale-v", "1", "--played", &format!("{name}-corrected.toml"), "--out",
+                "drive-check",
+                &format!("{name}-rec2.wav"),
+                "--sensitivity",
+                "100mV/g",
+                "--full-scale-v",
+                "1",
+                "--played",
+                &format!("{name}-corrected.toml"),
+                "--out",
                 &chk2,
             ],
         );
@@ -206,10 +265,26 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
         // The plate's A and r within 0.5 % and 1 % of the request, Δφ(t) within 0.01 rad
         // RMS (0.05 at most) away from the program's events (measured: A 1.00000, r 1.0003 to
         // 1.0022, Δφ 0.0033 to 0.0039 rad RMS, 0.03 at most).
-        assert!((tg("delivered_amplitude_over_target") - 1.0).abs() < 5e-3, "{name}: A {}", tg("delivered_amplitude_over_target"));
-        assert!((tg("delivered_sub_ratio_over_target") - 1.0).abs() < 0.01, "{name}: r {}", tg("delivered_sub_ratio_over_target"));
-        assert!(tg("dphi_rms_rad") < 0.01, "{name}: Δφ RMS {}", tg("dphi_rms_rad"));
-        assert!(tg("dphi_max_rad") < 0.05, "{name}: Δφ max {}", tg("dphi_max_rad"));
+        assert!(
+            (tg("delivered_amplitude_over_target") - 1.0).abs() < 5e-3,
+            "{name}: A {}",
+            tg("delivered_amplitude_over_target")
+        );
+        assert!(
+            (tg("delivered_sub_ratio_over_target") - 1.0).abs() < 0.01,
+            "{name}: r {}",
+            tg("delivered_sub_ratio_over_target")
+        );
+        assert!(
+            tg("dphi_rms_rad") < 0.01,
+            "{name}: Δφ RMS {}",
+            tg("dphi_rms_rad")
+        );
+        assert!(
+            tg("dphi_max_rad") < 0.05,
+            "{name}: Δφ max {}",
+            tg("dphi_max_rad")
+        );
     }
 }
 
@@ -219,8 +294,20 @@ fn sox_lowpass_is_measured_as_its_rbj_biquad() {
     let o = kinkseg(
         &dir,
         &[
-            "drive", "--freq", "60", "--a-max-g", "5", "--dphi", "step:3,120deg",
-            "--continuous-step", "--duration", "6", "--rate", "8000", "--out", "d.wav",
+            "drive",
+            "--freq",
+            "60",
+            "--a-max-g",
+            "5",
+            "--dphi",
+            "step:3,120deg",
+            "--continuous-step",
+            "--duration",
+            "6",
+            "--rate",
+            "8000",
+            "--out",
+            "d.wav",
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -232,14 +319,26 @@ fn sox_lowpass_is_measured_as_its_rbj_biquad() {
     assert!(sox.success());
     let o = kinkseg(
         &dir,
-        &["drive-check", "lp.wav", "--quantity", "signal", "--played", "d.toml", "--out", "chk"],
+        &[
+            "drive-check",
+            "lp.wav",
+            "--quantity",
+            "signal",
+            "--played",
+            "d.toml",
+            "--out",
+            "chk",
+        ],
     );
     assert!(o.status.success(), "{}", text(&o));
     // sox's `lowpass 150` is the RBJ cookbook biquad with Q = 1/√2 at the file's rate.
     let (fs, fc, q) = (8000.0_f64, 150.0_f64, 0.5_f64.sqrt());
     let w0 = 2.0 * PI * fc / fs;
     let (al, c) = (w0.sin() / (2.0 * q), w0.cos());
-    let (b, a) = ([(1.0 - c) / 2.0, 1.0 - c, (1.0 - c) / 2.0], [1.0 + al, -2.0 * c, 1.0 - al]);
+    let (b, a) = (
+        [(1.0 - c) / 2.0, 1.0 - c, (1.0 - c) / 2.0],
+        [1.0 + al, -2.0 * c, 1.0 - al],
+    );
     let h = |f: f64| {
         let w = 2.0 * PI * f / fs;
         let z = |k: f64| ((-k * w).cos(), (-k * w).sin());
@@ -252,14 +351,25 @@ fn sox_lowpass_is_measured_as_its_rbj_biquad() {
             a[1] * z(1.0).1 + a[2] * z(2.0).1,
         );
         let g = 10f64.powf(-3.0 / 20.0);
-        (g * n_re.hypot(n_im) / d_re.hypot(d_im), n_im.atan2(n_re) - d_im.atan2(d_re))
+        (
+            g * n_re.hypot(n_im) / d_re.hypot(d_im),
+            n_im.atan2(n_re) - d_im.atan2(d_re),
+        )
     };
     let ((gf, pf), (gs, ps)) = (h(60.0), h(30.0));
     let j = json(&dir.join("chk/drive-check.json"));
     let t = |k: &str| num(&j, &["played", "transfer", k]);
     // Noise-free but for sox's float rounding: 0.1 % and 1 mrad.
-    assert!((t("gain_f") / gf - 1.0).abs() < 1e-3, "{} vs {gf}", t("gain_f"));
-    assert!((t("gain_sub") / gs - 1.0).abs() < 1e-3, "{} vs {gs}", t("gain_sub"));
+    assert!(
+        (t("gain_f") / gf - 1.0).abs() < 1e-3,
+        "{} vs {gf}",
+        t("gain_f")
+    );
+    assert!(
+        (t("gain_sub") / gs - 1.0).abs() < 1e-3,
+        "{} vs {gs}",
+        t("gain_sub")
+    );
     assert!((half(t("phase_rad") - (ps - 0.5 * pf))).abs() < 1e-3);
     // The played signal recorded beside it (sox -M: channel 1 the file, 2 the filtered one)
     // gives the filter's own phases at f and f/2.
@@ -272,8 +382,18 @@ fn sox_lowpass_is_measured_as_its_rbj_biquad() {
     let o = kinkseg(
         &dir,
         &[
-            "drive-check", "two.wav", "--channel", "2", "--reference-channel", "1", "--quantity",
-            "signal", "--freq", "60", "--out", "chk2",
+            "drive-check",
+            "two.wav",
+            "--channel",
+            "2",
+            "--reference-channel",
+            "1",
+            "--quantity",
+            "signal",
+            "--freq",
+            "60",
+            "--out",
+            "chk2",
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -282,8 +402,14 @@ fn sox_lowpass_is_measured_as_its_rbj_biquad() {
         let w = a.rem_euclid(2.0 * PI);
         if w > PI { w - 2.0 * PI } else { w }
     };
-    assert!(wrap(num(&j, &["phases", "phase_f_rad"]) - pf).abs() < 1e-3, "{j}");
-    assert!(wrap(num(&j, &["phases", "phase_sub_rad"]) - ps).abs() < 1e-3, "{j}");
+    assert!(
+        wrap(num(&j, &["phases", "phase_f_rad"]) - pf).abs() < 1e-3,
+        "{j}"
+    );
+    assert!(
+        wrap(num(&j, &["phases", "phase_sub_rad"]) - ps).abs() < 1e-3,
+        "{j}"
+    );
 }
 
 #[test]
@@ -291,42 +417,145 @@ fn bad_recordings_are_refused_or_flagged_with_the_reason() {
     let dir = scratch("drive_check_bad");
     let o = kinkseg(
         &dir,
-        &["drive", "--freq", "60", "--a-max-g", "5", "--duration", "2", "--rate", "8000", "--out", "d.wav"],
+        &[
+            "drive",
+            "--freq",
+            "60",
+            "--a-max-g",
+            "5",
+            "--duration",
+            "2",
+            "--rate",
+            "8000",
+            "--out",
+            "d.wav",
+        ],
     );
     assert!(o.status.success(), "{}", text(&o));
     let x = read_channel1(&dir.join("d.wav"));
     // Clipped: the signal at 3× into a 16-bit file.
     let clipped: Vec<f64> = x.iter().map(|v| 3.0 * v).collect();
     write_pcm(&dir.join("clipped.wav"), &clipped, 16, 8000);
-    let o = kinkseg(&dir, &["drive-check", "clipped.wav", "--quantity", "signal", "--freq", "60", "--out", "c1"]);
+    let o = kinkseg(
+        &dir,
+        &[
+            "drive-check",
+            "clipped.wav",
+            "--quantity",
+            "signal",
+            "--freq",
+            "60",
+            "--out",
+            "c1",
+        ],
+    );
     refused(&o, &["clipped", "--allow-clipped"]);
     assert!(!dir.join("c1").exists());
     // Too short for the window: 0.1 s against 8T = 0.133 s.
     write_pcm(&dir.join("short.wav"), &x[..800], 16, 8000);
-    let o = kinkseg(&dir, &["drive-check", "short.wav", "--quantity", "signal", "--freq", "60", "--out", "c2"]);
+    let o = kinkseg(
+        &dir,
+        &[
+            "drive-check",
+            "short.wav",
+            "--quantity",
+            "signal",
+            "--freq",
+            "60",
+            "--out",
+            "c2",
+        ],
+    );
     refused(&o, &["shorter than one analysis window"]);
     // The wrong rate in the header: 8000 Hz samples labelled 8400 Hz.
     write_pcm(&dir.join("rate.wav"), &x, 16, 8400);
-    let o = kinkseg(&dir, &["drive-check", "rate.wav", "--quantity", "signal", "--freq", "60", "--out", "c3"]);
+    let o = kinkseg(
+        &dir,
+        &[
+            "drive-check",
+            "rate.wav",
+            "--quantity",
+            "signal",
+            "--freq",
+            "60",
+            "--out",
+            "c3",
+        ],
+    );
     refused(&o, &["sample rate"]);
     // No sensitivity for an accelerometer.
-    let o = kinkseg(&dir, &["drive-check", "d.wav", "--freq", "60", "--out", "c4"]);
+    let o = kinkseg(
+        &dir,
+        &["drive-check", "d.wav", "--freq", "60", "--out", "c4"],
+    );
     refused(&o, &["--sensitivity"]);
     // No f/2 line (r = 0): flagged, and its transfer cannot correct a drive.
     let o = kinkseg(
         &dir,
-        &["drive", "--freq", "60", "--a-max-g", "5", "--sub-ratio", "0", "--duration", "2", "--rate", "8000", "--out", "r0.wav"],
+        &[
+            "drive",
+            "--freq",
+            "60",
+            "--a-max-g",
+            "5",
+            "--sub-ratio",
+            "0",
+            "--duration",
+            "2",
+            "--rate",
+            "8000",
+            "--out",
+            "r0.wav",
+        ],
     );
     assert!(o.status.success(), "{}", text(&o));
-    let o = kinkseg(&dir, &["drive-check", "r0.wav", "--quantity", "signal", "--played", "r0.toml", "--out", "c5"]);
+    let o = kinkseg(
+        &dir,
+        &[
+            "drive-check",
+            "r0.wav",
+            "--quantity",
+            "signal",
+            "--played",
+            "r0.toml",
+            "--out",
+            "c5",
+        ],
+    );
     refused(&o, &["r = 0"]);
-    let o = kinkseg(&dir, &["drive-check", "r0.wav", "--quantity", "signal", "--freq", "60", "--out", "c6"]);
+    let o = kinkseg(
+        &dir,
+        &[
+            "drive-check",
+            "r0.wav",
+            "--quantity",
+            "signal",
+            "--freq",
+            "60",
+            "--out",
+            "c6",
+        ],
+    );
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("no f/2 line"), "{}", text(&o));
     // A transfer file without a transfer.
     let o = kinkseg(
         &dir,
-        &["drive", "--freq", "60", "--a-max-g", "5", "--duration", "2", "--rate", "8000", "--out", "t.wav", "--transfer", "c6/drive-check.json"],
+        &[
+            "drive",
+            "--freq",
+            "60",
+            "--a-max-g",
+            "5",
+            "--duration",
+            "2",
+            "--rate",
+            "8000",
+            "--out",
+            "t.wav",
+            "--transfer",
+            "c6/drive-check.json",
+        ],
     );
     refused(&o, &["played.transfer"]);
     assert!(!dir.join("t.wav").exists());

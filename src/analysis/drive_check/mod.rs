@@ -364,12 +364,7 @@ fn check_inner(
             hop: hp,
         });
     }
-    if let Some((index, &value)) = rec
-        .values
-        .iter()
-        .enumerate()
-        .find(|(_, v)| !v.is_finite())
-    {
+    if let Some((index, &value)) = rec.values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(DriveCheckError::NotFinite { index, value });
     }
     let duration_s = rec.values.len() as f64 / rec.rate_hz;
@@ -385,13 +380,12 @@ fn check_inner(
     // Pass 1 at the nominal f, pass 2 at the f measured from pass 1's phase slope.
     let first = windows_at(rec, f, params);
     let live = live_mask(&first);
-    let share = median(
-        first
-            .iter()
-            .zip(&live)
-            .filter(|(_, l)| **l)
-            .map(|(w, _)| 0.5 * w.lines[1].amplitude.powi(2) / w.variance.max(f64::MIN_POSITIVE)),
-    );
+    let share =
+        median(
+            first.iter().zip(&live).filter(|(_, l)| **l).map(|(w, _)| {
+                0.5 * w.lines[1].amplitude.powi(2) / w.variance.max(f64::MIN_POSITIVE)
+            }),
+        );
     if share.is_nan() || share <= 0.5 {
         return Err(DriveCheckError::NoFundamental {
             frequency_hz: f,
@@ -425,7 +419,9 @@ fn windows_at(rec: &Recording, f: f64, params: &CheckParams) -> Vec<RawWindow> {
     let rate = rec.rate_hz;
     let omegas = LINE_MULTIPLES.map(|m| m * PI * f);
     let len = ((params.window_periods as f64 * 2.0 / f) * rate).round() as usize;
-    let hop = ((params.hop_periods as f64 * 2.0 / f) * rate).round().max(1.0) as usize;
+    let hop = ((params.hop_periods as f64 * 2.0 / f) * rate)
+        .round()
+        .max(1.0) as usize;
     let mut out = Vec::new();
     let mut start = 0;
     while start + len <= rec.values.len() {

@@ -84,7 +84,11 @@ fn a_clock_difference_of_50_ppm_is_measured() {
         quantity: Quantity::Acceleration,
     };
     let c = check(&rec, &CheckParams::new(F)).unwrap();
-    assert!((c.frequency_offset_ppm - 50.0).abs() < 1.0, "{}", c.frequency_offset_ppm);
+    assert!(
+        (c.frequency_offset_ppm - 50.0).abs() < 1.0,
+        "{}",
+        c.frequency_offset_ppm
+    );
     // ψ stays put although the fundamental's phase drifts by 2π·0.003 Hz·10 s = 0.19 rad.
     let psis: Vec<f64> = c.windows.iter().map(|w| w.psi_rad).collect();
     for p in &psis {
@@ -141,7 +145,10 @@ fn bad_recordings_are_refused_with_the_reason() {
     // A file whose rate is labelled 2 % wrong: the fundamental seems 2 % off (±1 % is allowed
     // as a clock difference).
     let e = check(&rec(&long, RATE * 1.02), &CheckParams::new(F)).unwrap_err();
-    assert!(matches!(e, DriveCheckError::FrequencyMismatch { .. }), "{e}");
+    assert!(
+        matches!(e, DriveCheckError::FrequencyMismatch { .. }),
+        "{e}"
+    );
     let mut nan = long.clone();
     nan[77] = f64::NAN;
     let e = check(&rec(&nan, RATE), &CheckParams::new(F)).unwrap_err();
@@ -228,11 +235,23 @@ fn the_shaker_models_transfer_is_recovered_and_its_correction_delivers_the_reque
     };
     let cmp = compare(&c, &played).unwrap();
     // τ to a tenth of a quarter hop (0.8 ms) and a bit: the step's window position.
-    assert!((cmp.alignment.offset_s - lead).abs() < 0.01, "{:?}", cmp.alignment);
+    assert!(
+        (cmp.alignment.offset_s - lead).abs() < 0.01,
+        "{:?}",
+        cmp.alignment
+    );
     // Gains to 0.5 % (the median of ~80 windows, each good to ~0.1 %: the start-up transient's
     // 5/(ζω₀) = 66 ms sits in the first window only).
-    assert!((cmp.transfer.gain_f / gf - 1.0).abs() < 5e-3, "{} {gf}", cmp.transfer.gain_f);
-    assert!((cmp.transfer.gain_sub / gs - 1.0).abs() < 5e-3, "{} {gs}", cmp.transfer.gain_sub);
+    assert!(
+        (cmp.transfer.gain_f / gf - 1.0).abs() < 5e-3,
+        "{} {gf}",
+        cmp.transfer.gain_f
+    );
+    assert!(
+        (cmp.transfer.gain_sub / gs - 1.0).abs() < 5e-3,
+        "{} {gs}",
+        cmp.transfer.gain_sub
+    );
     // δ to 0.01 rad (per-window error ~0.01 rad, ~80 windows).
     assert!(
         (wrap(2.0 * (cmp.transfer.phase_rad - delta_true)) / 2.0).abs() < 0.01,
@@ -267,8 +286,16 @@ fn the_shaker_models_transfer_is_recovered_and_its_correction_delivers_the_reque
         &CheckParams::new(F),
     )
     .unwrap();
-    assert!((cc.amplitude / a - 1.0).abs() < 5e-3, "{}", cc.amplitude / a);
-    assert!((cc.sub_ratio / r - 1.0).abs() < 0.01, "{}", cc.sub_ratio / r);
+    assert!(
+        (cc.amplitude / a - 1.0).abs() < 5e-3,
+        "{}",
+        cc.amplitude / a
+    );
+    assert!(
+        (cc.sub_ratio / r - 1.0).abs() < 0.01,
+        "{}",
+        cc.sub_ratio / r
+    );
     let played_c = Played {
         fundamental: ac,
         sub: rc * ac,
@@ -315,6 +342,14 @@ fn a_reference_channel_gives_the_shakers_own_phases_at_f_and_f2() {
     let (_, ps) = model_h(F / 2.0, f0, zeta);
     // Noise-free: the start-up ring sits in the first window, the median-like circular mean
     // of ~119 windows is within a few mrad of the closed form.
-    assert!(wrap(ph.phase_f_rad - pf).abs() < 5e-3, "{} vs {pf}", ph.phase_f_rad);
-    assert!(wrap(ph.phase_sub_rad - ps).abs() < 5e-3, "{} vs {ps}", ph.phase_sub_rad);
+    assert!(
+        wrap(ph.phase_f_rad - pf).abs() < 5e-3,
+        "{} vs {pf}",
+        ph.phase_f_rad
+    );
+    assert!(
+        wrap(ph.phase_sub_rad - ps).abs() < 5e-3,
+        "{} vs {ps}",
+        ph.phase_sub_rad
+    );
 }

@@ -248,7 +248,11 @@ pub fn compare(check: &DriveCheck, p: &Played) -> Result<Comparison, CompareErro
         Alignment {
             offset_s,
             by: by.into(),
-            coherence: if n > 0 { c.hypot(s) / n as f64 } else { f64::NAN },
+            coherence: if n > 0 {
+                c.hypot(s) / n as f64
+            } else {
+                f64::NAN
+            },
         }
     } else {
         // The sum, not the mean: an offset that leaves live windows outside the file scores
@@ -303,15 +307,16 @@ pub fn compare(check: &DriveCheck, p: &Played) -> Result<Comparison, CompareErro
         if let Some(tf) = file_time(w.t_s, tau, p) {
             // The file's start and end are events too (a shaker rings up from rest).
             let edge = !p.looped && (tf < check.window_s || tf > p.duration_s - check.window_s);
-            let near_event = edge || p.events_s.iter().any(|&e| {
-                let d = if p.looped {
-                    let d = (tf - e).rem_euclid(p.duration_s);
-                    d.min(p.duration_s - d)
-                } else {
-                    (tf - e).abs()
-                };
-                d < check.window_s
-            });
+            let near_event = edge
+                || p.events_s.iter().any(|&e| {
+                    let d = if p.looped {
+                        let d = (tf - e).rem_euclid(p.duration_s);
+                        d.min(p.duration_s - d)
+                    } else {
+                        (tf - e).abs()
+                    };
+                    d < check.window_s
+                });
             rows_src.push((w, tf, window_mean(p, tf, check.window_s), near_event));
         }
     }
