@@ -167,6 +167,8 @@ fn sweep_runs_locally_resumes_and_gathers() {
         text(&other)
     );
     // A missing point is listed by gather, not dropped.
+    let earlier = read(&sw.join("sweep.csv"));
+    std::fs::write(dir.join("earlier.csv"), &earlier).unwrap();
     std::fs::remove_dir_all(sw.join(names[0])).unwrap();
     let g = kinkseg(&dir, &["sweep", "gather", "sw"]);
     assert!(g.status.success(), "{}", text(&g));
@@ -181,6 +183,27 @@ fn sweep_runs_locally_resumes_and_gathers() {
     assert!(
         fit.contains("\"slope_s\": null") && fit.contains("missing"),
         "{fit}"
+    );
+    // An earlier gather of the same sweep (another folder or machine) fills the missing point,
+    // marked so; a point that is not the sweep's is refused.
+    let g = kinkseg(&dir, &["sweep", "gather", "sw", "--with", "earlier.csv"]);
+    assert!(g.status.success(), "{}", text(&g));
+    let csv = read(&sw.join("sweep.csv"));
+    let row0 = csv.lines().find(|l| l.contains(names[0])).unwrap();
+    let before = earlier.lines().find(|l| l.contains(names[0])).unwrap();
+    assert!(row0.contains("(from earlier.csv)"), "{row0}");
+    let status = |l: &str| l.split(',').nth(2).unwrap().to_string();
+    assert_eq!(status(row0), status(before), "{row0}\n{before}");
+    // The numbers are the earlier ones, column for column (all but the note).
+    let nums = |l: &str| l.split(',').take(20).map(str::to_string).collect::<Vec<_>>();
+    assert_eq!(nums(row0), nums(before));
+    let wrong = earlier.replace(",5.1,69,5.1,69,", ",5.1,69,5.1,70,");
+    std::fs::write(dir.join("wrong.csv"), wrong).unwrap();
+    let g = kinkseg(&dir, &["sweep", "gather", "sw", "--with", "wrong.csv"]);
+    assert!(
+        !g.status.success() && text(&g).contains("this sweep's has 5.1 g, 69 Hz"),
+        "{}",
+        text(&g)
     );
 }
 

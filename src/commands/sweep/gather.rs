@@ -168,9 +168,111 @@ fn read_row(dir: &Path, sweep: &Sweep, i: usize) -> Row {
 
 /// Runs `kinkseg sweep gather DIR`; returns the fit (None when fewer than two usable points).
 pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
+    run_with(dir, &[])
+}
+
+/// An earlier sweep.csv's rows by point name: (status, note, the analysis columns).
+type Earlier = std::collections::BTreeMap<String, (String, String, Vec<f64>, (f64, f64, f64))>;
+
+/// Reads an earlier gather's sweep.csv: only its analysed rows (`ok`, `unresolved`).
+fn read_earlier(path: &Path, sweep: &Sweep) -> anyhow::Result<Earlier> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("--with {}: cannot read", path.display()))?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        head.iter().position(|h| *h == name).with_context(|| {
+            format!(
+                "--with {}: no column `{name}`: not a sweep.csv of kinkseg sweep gather",
+                path.display()
+            )
+        })
+    };
+    let (ci, cs) = (col("name")?, col("status")?);
+    let (ca, cf, cv) = (col("a_max_g")?, col("f_hz")?, col("v_max_m_s")?);
+    let cols: Vec<usize> = ANALYSIS_COLUMNS
+        .iter()
+        .map(|c| col(c))
+        .collect::<anyhow::Result<_>>()?;
+    let mut out = Earlier::new();
+    for (n, line) in lines.enumerate() {
+        // The note (last column) may be quoted and hold commas: split the numbers off the front.
+        let fields: Vec<&str> = line.splitn(head.len(), ',').collect();
+        let get = |i: usize| fields.get(i).copied().unwrap_or("");
+        let status = get(cs);
+        if status != "ok" && status != "unresolved" {
+            continue;
+        }
+        let name = get(ci).to_string();
+        let Some(p) = sweep.points.iter().find(|p| p.name == name) else {
+            anyhow::bail!(
+                "--with {} line {}: point `{name}` is not a point of this sweep",
+                path.display(),
+                n + 2
+            );
+        };
+        let f = |i: usize| get(i).parse::<f64>().unwrap_or(f64::NAN);
+        let drive = (f(ca), f(cf), f(cv));
+        if (drive.0 - p.drive.a_max_g).abs() > 1e-9 || (drive.1 - p.drive.frequency_hz).abs() > 1e-9
+        {
+            anyhow::bail!(
+                "--with {} line {}: point `{name}` has a_max {} g, f {} Hz; this sweep's has {} g, {} Hz",
+                path.display(),
+                n + 2,
+                drive.0,
+                drive.1,
+                p.drive.a_max_g,
+                p.drive.frequency_hz
+            );
+        }
+        let values = cols.iter().map(|&c| f(c)).collect();
+        let note = fields
+            .last()
+            .copied()
+            .unwrap_or("")
+            .trim_matches('"')
+            .to_string();
+        out.insert(name, (status.to_string(), note, values, drive));
+    }
+    Ok(out)
+}
+
+/// `kinkseg sweep gather DIR --with EARLIER.csv…`.
+pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Option<Line>> {
     let sweep = load_dir(dir)?;
+    let mut earlier = Earlier::new();
+    for w in with {
+        for (k, v) in read_earlier(w, &sweep)? {
+            earlier
+                .entry(k)
+                .or_insert((v.0, format!("{} (from {})", v.1, w.display()), v.2, v.3));
+        }
+    }
     let rows: Vec<Row> = (0..sweep.points.len())
-        .map(|i| read_row(dir, &sweep, i))
+        .map(|i| {
+            let row = read_row(dir, &sweep, i);
+            match earlier.get(&sweep.points[i].name) {
+                Some((status, note, values, drive))
+                    if !matches!(row.status, "ok" | "unresolved") =>
+                {
+                    Row {
+                        status: if status == "ok" { "ok" } else { "unresolved" },
+                        note: note.trim_start().to_string(),
+                        drive: super::file::PointDrive {
+                            v_max_m_s: if drive.2.is_finite() {
+                                drive.2
+                            } else {
+                                row.drive.v_max_m_s
+                            },
+                            ..row.drive
+                        },
+                        values: values.clone(),
+                        sigma_m: row.sigma_m,
+                    }
+                }
+                _ => row,
+            }
+        })
         .collect();
     let mut csv = String::from("index,name,status");
     for k in &sweep.keys {

@@ -74,6 +74,11 @@ pub enum SweepAction {
     Gather {
         /// The sweep folder.
         dir: PathBuf,
+        /// The sweep.csv of an earlier gather of the same sweep (another folder or machine):
+        /// its analysed points fill those this folder has not analysed (repeatable; each such
+        /// row is marked in the note).
+        #[arg(long = "with", value_name = "SWEEP.csv")]
+        with: Vec<PathBuf>,
     },
     /// Run one point (simulate + analyze): what each local worker and each Slurm task runs.
     RunPoint {
@@ -197,7 +202,7 @@ pub fn prepare_dir(sweep: &Sweep, out: &Path) -> anyhow::Result<()> {
 /// Runs `kinkseg sweep`.
 pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     match &args.action {
-        Some(SweepAction::Gather { dir }) => gather::run(dir).map(|_| ()),
+        Some(SweepAction::Gather { dir, with }) => gather::run_with(dir, with).map(|_| ()),
         Some(SweepAction::RunPoint {
             dir,
             index,
