@@ -15,7 +15,7 @@
 //! | [`frames`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
 //! | [`drive_files`] | the WAV, CSV and Keysight .arb writers and the `<stem>.toml` sidecar |
 //! | [`recording`] | a recording of the plate for `drive-check`: a WAV channel or a CSV column, its rate and clipping |
-//! | [`sync_recording`] | a lab's recording of the sync channel and the camera's triggers (WAV or CSV) for `calibrate` |
+//! | [`sync_recording`] | the one WAV reader (PCM 8–32, float 32/64, EXTENSIBLE), and a lab's recording of the sync channel and the camera's triggers (WAV or CSV) for `calibrate` |
 //! | [`scenes`] | the built-in scenes embedded from `data/scenes/`, and loading a scene by name or file |
 
 pub mod atomic;

@@ -1,5 +1,5 @@
 //! Recordings for `kinkseg drive-check`: one channel of a WAV (any PCM width or float, through
-//! hound) or one column of a CSV, as samples in the recorder's unit (fractions of full scale
+//! [`super::sync_recording`], the one WAV reader) or one column of a CSV, as samples in the recorder's unit (fractions of full scale
 //! for a WAV, the column's numbers for a CSV) with the sample rate and the count of clipped
 //! samples (runs of at least two samples at the format's full scale).
 
@@ -22,56 +22,18 @@ pub struct Channel {
     pub description: String,
 }
 
-/// Reads `channel` (1-based) of a WAV file.
+/// Reads `channel` (1-based) of a WAV file, through the project's one WAV reader
+/// ([`super::sync_recording`]: PCM 8–32 bit, float 32/64, plain or WAVE_FORMAT_EXTENSIBLE).
 pub fn read_wav(path: &Path, channel: usize) -> anyhow::Result<Channel> {
-    let mut r = hound::WavReader::open(path)
-        .with_context(|| format!("{}: not a readable WAV file", path.display()))?;
-    let spec = r.spec();
-    let n_ch = usize::from(spec.channels);
-    if channel == 0 || channel > n_ch {
-        bail!(
-            "{}: --channel {channel} does not exist: the file has {n_ch} channel{} (1 to {n_ch})",
-            path.display(),
-            if n_ch == 1 { "" } else { "s" }
-        );
-    }
-    let (values, full): (Vec<f64>, f64) = match spec.sample_format {
-        hound::SampleFormat::Float => {
-            let mut v = Vec::new();
-            for (k, s) in r.samples::<f32>().enumerate() {
-                let s = s.with_context(|| format!("{}: sample {k}", path.display()))?;
-                if k % n_ch == channel - 1 {
-                    v.push(f64::from(s));
-                }
-            }
-            (v, 1.0)
-        }
-        hound::SampleFormat::Int => {
-            let max = f64::from((1u32 << (spec.bits_per_sample - 1)) - 1);
-            let mut v = Vec::new();
-            for (k, s) in r.samples::<i32>().enumerate() {
-                let s = s.with_context(|| format!("{}: sample {k}", path.display()))?;
-                if k % n_ch == channel - 1 {
-                    v.push(f64::from(s) / max);
-                }
-            }
-            (v, 1.0)
-        }
-    };
-    let clipped = clipped_runs(&values, full);
+    let r = super::sync_recording::read(path, &[&channel.to_string()])
+        .with_context(|| format!("--channel {channel}"))?;
+    let rate_hz = r.rate_hz.context("a WAV has a rate")?;
+    let values: Vec<f64> = r.channels[0].iter().map(|&v| f64::from(v)).collect();
     Ok(Channel {
-        clipped,
-        rate_hz: f64::from(spec.sample_rate),
-        channels: n_ch,
-        description: format!(
-            "WAV, {n_ch} channel{}, {} {}-bit, channel {channel}",
-            if n_ch == 1 { "" } else { "s" },
-            match spec.sample_format {
-                hound::SampleFormat::Float => "float",
-                hound::SampleFormat::Int => "pcm",
-            },
-            spec.bits_per_sample
-        ),
+        clipped: clipped_runs(&values, 1.0),
+        rate_hz,
+        channels: r.file_channels,
+        description: format!("{}, channel {channel}", r.description),
         values,
     })
 }
