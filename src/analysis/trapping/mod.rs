@@ -14,7 +14,9 @@
 //!    deep, rattle up to 2.4 diameters from the line). **Leaked**: once trapped, |d| > 2 × trap distance
 //!    (hysteresis, so that a grain rattling in the raft does not count as leaking).
 //! 4. **Trapping zone** (where grains start moving towards the kink): |d| binned in bins of one
-//!    trap distance; a bin counts as *approaching* when its mean v_r is below zero by more than
+//!    trap distance, over each grain's points *before* it first comes within the trap distance
+//!    (after that it rattles in the raft or is carried off: grains leaking out of a moving
+//!    kink's zone are not approaching it); a bin counts as *approaching* when its mean v_r is below zero by more than
 //!    two standard errors; the zone half-width is the outer edge of the contiguous run of such
 //!    bins starting at the trap distance; its uncertainty half a bin (uniform: bin/√12, ×2 for the
 //!    full width). Grains inside the zone and not trapped are **approaching**; beyond it,
@@ -435,7 +437,18 @@ pub fn analyse(
                 value: d.abs(),
             });
         }
-        for (d, v) in g.distance_m.iter().zip(&g.radial_speed_m_s) {
+        // Only a grain's points before it first reaches the trap distance: after that it
+        // rattles in the raft or leaks out (moving away), which is not an approach, and bins
+        // that mix grains coming in with grains carried off would hide the zone.
+        let first_trap = g
+            .distance_m
+            .iter()
+            .position(|d| d.abs() <= p.trap_distance_m)
+            .unwrap_or(g.distance_m.len());
+        for (d, v) in g.distance_m[..first_trap]
+            .iter()
+            .zip(&g.radial_speed_m_s[..first_trap])
+        {
             if d.is_finite() && v.is_finite() {
                 let b = (d.abs() / bin) as usize;
                 if b >= binned.len() {

@@ -126,7 +126,7 @@ pub struct TrappingSummary {
 }
 
 /// The rules in [`TrappingSummary::rules`].
-pub const RULES: &str = "kinkseg_analysis::trapping module docs: trapped |d| <= trap distance, leaked beyond 2x once trapped; zone edge = outer edge of the contiguous |d| bins (width = trap distance) whose mean d|d|/dt < -2 SE; MSD of diffusing stretches fitted by 4Dt + c; leak-out kink speed = mean +- SE of |kink speed| at the leak events";
+pub const RULES: &str = "kinkseg_analysis::trapping module docs: trapped |d| <= trap distance, leaked beyond 2x once trapped; zone edge = outer edge of the contiguous |d| bins (width = trap distance) whose mean d|d|/dt < -2 SE, over each grain's points before it is first trapped; MSD of diffusing stretches fitted by 4Dt + c; leak-out kink speed = mean +- SE of |kink speed| at the leak events";
 
 impl TrappingSummary {
     /// The summary of `r`, analysed with `p`, from `source` (a description of the input).

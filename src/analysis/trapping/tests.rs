@@ -156,3 +156,44 @@ fn bad_input_is_refused() {
         })
     ));
 }
+
+/// Grains carried in from 2.5–3.5 mm at 5 mm/s, and as many that were trapped and then leave
+/// outwards at 5 mm/s through the same distances (a kink that moved away): bins mixing both
+/// would average to no approach. Only the points before a grain is first trapped enter the
+/// approach profile, so the zone reaches out to where the incoming grains started.
+#[test]
+fn grains_leaving_a_moving_kink_do_not_hide_the_zone_of_those_coming_in() {
+    let p = params();
+    let frames = 100;
+    let (xk, v) = (0.01, 5e-3);
+    let mut tracks = Vec::new();
+    for id in 0..12u64 {
+        let side = if id % 2 == 0 { 1.0 } else { -1.0 };
+        let incoming = id < 6;
+        let start = 2.5e-3 + 0.2e-3 * (id % 6) as f64;
+        let mut tr = Track {
+            id,
+            ..Track::default()
+        };
+        for f in 0..frames as u64 {
+            let t = f as f64 * p.frame_interval_s;
+            let dist = if incoming {
+                (start - v * t).max(0.2e-3)
+            } else {
+                0.2e-3 + v * t
+            };
+            tr.frame.push(f);
+            tr.x.push(xk + side * dist);
+            tr.y.push(1e-3);
+        }
+        tracks.push(tr);
+    }
+    let r = analyse(&tracks, &straight(xk, frames), frames, &p).unwrap();
+    let w = r.zone_width_m.expect("a zone from the incoming grains").value;
+    // The incoming grains start at 2.5–3.5 mm: the run of approaching bins reaches their start
+    // to within one bin (0.5 mm).
+    assert!(w / 2.0 >= 2.5e-3 - p.trap_distance_m, "half width {}", w / 2.0);
+    let va = r.approach_speed_m_s.unwrap().value;
+    assert!((va + v).abs() < 0.1 * v, "approach {va}");
+    assert!(r.grains[6..].iter().all(|g| g.state.last() == Some(&State::Leaked)));
+}
