@@ -11,6 +11,7 @@
 //! | [`link`] | trajectories: optimal assignment per subnetwork, memory, velocity predictor |
 //! | [`kinks`] | kink polylines x(y) between the two f/2 domains, with persistent ids |
 //! | [`pipeline`] | the whole run over a stream of frames, parallel over frames, deterministic |
+//! | [`preview`] | locate on a few frames with the rejected candidates, no linking (`--preview`) |
 //! | [`synth`] | synthetic frames with exact truth, for tests and benchmarks |
 //!
 //! The tracker never depends on the simulator; a root-crate test holds the two together.
@@ -54,6 +55,7 @@ pub mod kinks;
 pub mod link;
 pub mod locate;
 pub mod pipeline;
+pub mod preview;
 pub mod synth;
 
 pub use error::{Result, TrackError};

@@ -3,7 +3,8 @@
 //! [`track`] is a list of stages, each timed ([`Timings`]):
 //! 1. **read**: the next batch of frames (decoded in parallel where the input allows);
 //! 2. on the first good frame only, **resolve** the automatic parameters (diameter, invert,
-//!    minmass; [`crate::locate::estimate`]) so that every frame uses the same, reported ones;
+//!    minmass; [`crate::locate::estimate`]) so that every frame uses the same, reported ones
+//!    (an ambiguous automatic minmass is passed to `warn`);
 //! 3. **locate**, then the kink **profiles**, each in parallel over the batch's frames (rayon;
 //!    results kept in frame order, so the output is identical for any thread count);
 //! 4. **link** the batch's features in frame order (streaming [`Linker`]);
@@ -27,8 +28,10 @@ use crate::frame::Frame;
 use crate::frame_input::FrameReader;
 use crate::kinks::{KinkMethod, KinkParams, KinkTracker, Profile, detect, profile};
 use crate::link::{LinkParams, LinkStats, Linker, filter_stubs};
-use crate::locate::estimate::{auto_minmass, dark_features, estimate_diameter};
-use crate::locate::{Features, LocateParams, RefineMethod, candidates, locate};
+use crate::locate::estimate::{
+    MinmassEvidence, choose_minmass, dark_features, estimate_diameter,
+};
+use crate::locate::{Features, LocateParams, RefineMethod, locate};
 
 /// `--invert`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -51,7 +54,8 @@ pub struct LocateOptions {
     pub invert: Invert,
     /// Minimum separation, px; default d + 1 for `centroid` (trackpy), 0.35 d otherwise.
     pub separation: Option<f64>,
-    /// Minimum mass; `None`: automatic (Otsu on the first frame, see `estimate`).
+    /// Minimum mass; `None`: automatic (the valley of the first frame's log-mass histogram,
+    /// see `locate::minmass`).
     pub minmass: Option<f64>,
     /// Sub-pixel method.
     pub refine: RefineMethod,
@@ -177,6 +181,8 @@ pub struct TrackOutput {
     pub minmass_auto: bool,
     /// Whether invert was decided automatically.
     pub invert_auto: bool,
+    /// What the automatic minmass saw and chose (`None` with `--minmass`).
+    pub minmass_evidence: Option<MinmassEvidence>,
     /// Features and trajectories.
     pub features: FeatureTable,
     /// Kink points.
@@ -197,8 +203,12 @@ pub struct TrackOutput {
     pub first_frame: Option<Frame>,
 }
 
+/// The parameters [`resolve`] chose and how: (params, diameter estimated, minmass automatic,
+/// invert automatic, the automatic minmass's evidence).
+pub type Resolved = (LocateParams, bool, bool, bool, Option<MinmassEvidence>);
+
 /// Resolves automatic locate options on `frame`.
-pub fn resolve(frame: &Frame, o: &LocateOptions) -> Result<(LocateParams, bool, bool, bool)> {
+pub fn resolve(frame: &Frame, o: &LocateOptions) -> Result<Resolved> {
     let provisional = o.diameter.unwrap_or(11.0);
     let invert_auto = o.invert == Invert::Auto;
     let mut invert = match o.invert {
@@ -234,15 +244,22 @@ pub fn resolve(frame: &Frame, o: &LocateOptions) -> Result<(LocateParams, bool, 
     }
     p.validate()?;
     let minmass_auto = o.minmass.is_none();
-    p.minmass = match o.minmass {
-        Some(m) => m,
-        None => auto_minmass(&candidates(frame, &p).0.mass),
+    let evidence = match o.minmass {
+        Some(m) => {
+            p.minmass = m;
+            None
+        }
+        None => {
+            let ev = choose_minmass(frame, &p);
+            p.minmass = ev.cut;
+            Some(ev)
+        }
     };
-    Ok((p, o.diameter.is_none(), minmass_auto, invert_auto))
+    Ok((p, o.diameter.is_none(), minmass_auto, invert_auto, evidence))
 }
 
 /// Runs the tracker over every selected frame of `reader`, calling `progress` after each
-/// batch and `warn` for every skipped frame.
+/// batch and `warn` for every skipped frame and an ambiguous automatic minmass.
 pub fn track(
     reader: &mut FrameReader,
     cfg: &TrackConfig,
@@ -280,7 +297,11 @@ pub fn track(
             && let Some(first) = frames.iter().flatten().next()
         {
             let t = Instant::now();
-            let (p, de, ma, ia) = resolve(first, &cfg.locate)?;
+            let (p, de, ma, ia, ev) = resolve(first, &cfg.locate)?;
+            if let Some(w) = ev.as_ref().and_then(|e| e.warning.as_deref()) {
+                warn(w);
+            }
+            out.minmass_evidence = ev;
             out.params = Some(p);
             out.diameter_estimated = de;
             out.minmass_auto = ma;

@@ -7,12 +7,11 @@
 //!   in log σ, and report d = 2√2·σ. Frames wider than 640 px are box-averaged down first.
 //! - **invert** ([`dark_features`]): dark grains on a bright layer give a negative skew of the
 //!   background-subtracted, lightly smoothed frame.
-//! - **minmass** ([`auto_minmass`]): Otsu's split of log(mass) over the first frame's candidate
-//!   maxima, used only when the two classes' mean masses differ by more than a factor 3 (a
-//!   clearly bimodal distribution of noise peaks and grains), and repeated on the upper class
-//!   while that is still clearly bimodal (texture peaks, then faint domain-edge peaks, then the
-//!   grains); with no clear split, 0 (keep all).
+//! - **minmass** ([`auto_minmass`]): the valley of the smoothed log-mass histogram of the first
+//!   frame's candidate maxima between the texture's peaks and the grains' narrow mode
+//!   ([`super::minmass`], which also reports the evidence and when the choice is ambiguous).
 
+pub use super::minmass::{MinmassEvidence, choose_minmass, minmass_evidence};
 use super::preprocess::{feature_skew, gaussian_blur};
 use crate::error::{Result, TrackError};
 use crate::frame::Frame;
@@ -144,43 +143,9 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
     Ok(d)
 }
 
-/// The automatic `minmass` from candidate masses (see the module docs).
+/// The automatic `minmass` from candidate masses alone ([`super::minmass`], a distribution
+/// with no valley taken as grains); a run uses [`choose_minmass`], which also has the frame's
+/// reference mass and reports the evidence.
 pub fn auto_minmass(masses: &[f64]) -> f64 {
-    let mut l: Vec<f64> = masses
-        .iter()
-        .filter(|&&m| m > 0.0)
-        .map(|m| m.ln())
-        .collect();
-    l.sort_by(|a, b| a.total_cmp(b));
-    let mut cut = 0.0;
-    let mut from = 0;
-    while let Some(split) = otsu_split(&l[from..]) {
-        cut = (0.5 * (l[from + split] + l[from + split + 1])).exp();
-        from += split + 1;
-    }
-    cut
-}
-
-/// Otsu's split of sorted values: the index of the last value of the lower class, when the
-/// class means differ by more than ln 3.
-fn otsu_split(l: &[f64]) -> Option<usize> {
-    if l.len() < 4 {
-        return None;
-    }
-    let n = l.len() as f64;
-    let total: f64 = l.iter().sum();
-    let (mut best, mut split, mut sum) = (f64::MIN, 0, 0.0);
-    for i in 0..l.len() - 1 {
-        sum += l[i];
-        let n0 = (i + 1) as f64;
-        let (m0, m1) = (sum / n0, (total - sum) / (n - n0));
-        let between = n0 * (n - n0) * (m0 - m1).powi(2);
-        if between > best {
-            best = between;
-            split = i;
-        }
-    }
-    let m0 = l[..=split].iter().sum::<f64>() / (split + 1) as f64;
-    let m1 = l[split + 1..].iter().sum::<f64>() / (l.len() - split - 1) as f64;
-    (m1 - m0 > 3f64.ln()).then_some(split)
+    minmass_evidence(masses, None).cut
 }

@@ -17,6 +17,7 @@ pub mod characterize;
 pub mod disk_fit;
 pub mod estimate;
 pub mod find;
+pub mod minmass;
 pub mod preprocess;
 pub mod refine;
 

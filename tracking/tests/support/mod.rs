@@ -1,0 +1,2 @@
+//! Test support shared by the tracking integration tests.
+pub mod model;
