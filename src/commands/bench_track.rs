@@ -200,7 +200,8 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
     let out = args.dir.join("kinkseg-out");
     let targs = crate::commands::track::TrackArgs {
         input: args.dir.join("frames").to_string_lossy().into_owned(),
-        out: out.clone(),
+        out: Some(out.clone()),
+        preview: None,
         force: true,
         diameter: Some(2.0 * RADIUS),
         invert: crate::commands::track::InvertArg::Yes,

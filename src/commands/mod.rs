@@ -17,6 +17,7 @@
 //! | [`render`] | `kinkseg render`: frames + truth + camera.toml from a scene |
 //! | [`calibrate`] | `kinkseg calibrate`: a lab's camera.toml, each value with its provenance |
 //! | [`track`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
+//! | [`track_preview`] | `kinkseg track --preview`: locate on 3 frames drawn, the mass histogram; no linking |
 //! | [`kink_speed`] | `kinkseg kink-speed`: kink speed against a constant Δφ (DEM) |
 //! | [`demo`] | `kinkseg demo`: simulate → analyze → render → track → report.html |
 //! | [`sweep`] | `kinkseg sweep`: a grid of scenes, local pool or Slurm array, gathered and fitted |
@@ -36,6 +37,7 @@ pub mod render;
 pub mod simulate;
 pub mod sweep;
 pub mod track;
+pub mod track_preview;
 pub mod tradeoff;
 pub mod validate;
 pub mod words;

@@ -7,6 +7,7 @@
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
+use crate::commands::track_preview::{dot, grey, line};
 use crate::io::outdir::{Existing, OutputDir};
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
@@ -64,8 +65,12 @@ pub struct TrackArgs {
     /// video (read through the ffmpeg command line).
     pub input: String,
     /// Output folder (created; a folder of an earlier track run is replaced only with --force).
-    #[arg(long, value_name = "TRACKDIR")]
-    pub out: PathBuf,
+    #[arg(long, value_name = "TRACKDIR", required_unless_present = "preview")]
+    pub out: Option<PathBuf>,
+    /// Preview instead of a run: locate on 3 frames spread over the input, draw the kept and
+    /// rejected candidates and the mass histogram into DIR, and stop (no linking).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "overlay"])]
+    pub preview: Option<PathBuf>,
     /// Replace an earlier `kinkseg track` output in --out (only the files it wrote).
     #[arg(long)]
     pub force: bool,
@@ -309,13 +314,26 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
         selection,
         max_pixels: Some(args.max_frame_pixels),
     };
+    let out_dir = match (&args.preview, &args.out) {
+        (Some(dir), _) => {
+            let pa = crate::commands::track_preview::PreviewArgs {
+                input: &args.input,
+                opts: &opts,
+                cfg: args.config(),
+                force: args.force,
+            };
+            return crate::commands::track_preview::run(&pa, dir);
+        }
+        (None, Some(o)) => o.as_path(),
+        (None, None) => bail!("--out TRACKDIR is needed (or --preview DIR)"),
+    };
     let mut reader =
         FrameReader::open(&args.input, &opts).with_context(|| format!("opening {}", args.input))?;
     let overlay_inside = match &args.overlay {
-        Some(p) => overlay_name(p, &args.out)?,
+        Some(p) => overlay_name(p, out_dir)?,
         None => None,
     };
-    let mut od = OutputDir::claim(&args.out, "track", Existing::RefuseUnlessForced, args.force)?;
+    let mut od = OutputDir::claim(out_dir, "track", Existing::RefuseUnlessForced, args.force)?;
     let ext = match args.format {
         FormatArg::Csv => "csv",
         FormatArg::Parquet => "parquet",
@@ -360,14 +378,14 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     )?;
     bar.finish_and_clear();
     let t_write = std::time::Instant::now();
-    write_tables(&out, &args.out, args.format)?;
+    write_tables(&out, out_dir, args.format)?;
     let camera = folder.join("camera.toml");
     let camera_copied = camera.is_file();
     if camera_copied {
         let text =
             std::fs::read(&camera).with_context(|| format!("reading {}", camera.display()))?;
         crate::io::atomic::write_atomic(
-            &args.out.join("camera.toml"),
+            &out_dir.join("camera.toml"),
             |w| Ok(w.write_all(&text)?),
         )?;
     }
@@ -387,7 +405,7 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
         write_s,
         started.elapsed().as_secs_f64(),
     )?;
-    crate::io::atomic::write_atomic(&args.out.join("track.toml"), |w| {
+    crate::io::atomic::write_atomic(&out_dir.join("track.toml"), |w| {
         Ok(w.write_all(toml_text.as_bytes())?)
     })?;
     let kept = out.features.keep.iter().filter(|&&k| k).count();
@@ -451,7 +469,7 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     );
     println!(
         "wrote {}/{{features,tracks,kinks}}.{ext}, track.toml{}",
-        args.out.display(),
+        out_dir.display(),
         if camera_copied { ", camera.toml" } else { "" }
     );
     Ok(())
@@ -476,6 +494,7 @@ struct TrackToml<'a> {
     minmass_auto: bool,
     minmass_rule: &'static str,
     locate: &'a kinkseg_tracking::locate::LocateParams,
+    minmass_evidence: Option<&'a kinkseg_tracking::locate::estimate::MinmassEvidence>,
     link: LinkParams,
     min_length: usize,
     kinks: &'a KinkParams,
@@ -543,8 +562,9 @@ fn track_toml(
         diameter_estimated: out.diameter_estimated,
         invert_auto: out.invert_auto,
         minmass_auto: out.minmass_auto,
-        minmass_rule: "Otsu split of log(mass) over the first frame's candidates, repeated on the upper class while its class means differ by more than 3x; 0 without a clear split",
+        minmass_rule: "the deepest valley of the first frame's smoothed log-mass histogram of candidates below a grain-like class (interquartile range under a factor 2, mode 3x the lower one); narrow and unimodal: 0; broad: above every candidate; see [minmass_evidence]",
         locate: p,
+        minmass_evidence: out.minmass_evidence.as_ref(),
         link,
         min_length: cfg.min_length,
         kinks: &cfg.kinks,
@@ -711,17 +731,7 @@ fn write_overlay(out: &TrackOutput, path: &Path) -> anyhow::Result<()> {
     let Some(frame) = &out.first_frame else {
         bail!("no frame to draw on")
     };
-    let (w, h) = (frame.width, frame.height);
-    let (lo, hi) = frame
-        .pixels
-        .iter()
-        .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
-    let span = (hi - lo).max(1.0);
-    let mut img = image::RgbImage::new(w as u32, h as u32);
-    for (i, &v) in frame.pixels.iter().enumerate() {
-        let g = (((v - lo) / span) * 200.0 + 20.0) as u8;
-        img.put_pixel((i % w) as u32, (i / w) as u32, image::Rgb([g, g, g]));
-    }
+    let mut img = grey(frame);
     let ft = &out.features;
     // Trajectories: points in frame order per particle.
     let mut by_particle: std::collections::BTreeMap<usize, Vec<(f64, f64)>> =
@@ -769,19 +779,4 @@ fn write_overlay(out: &TrackOutput, path: &Path) -> anyhow::Result<()> {
         img.write_to(wr, image::ImageFormat::Png)?;
         Ok(())
     })
-}
-
-fn dot(img: &mut image::RgbImage, x: f64, y: f64, c: image::Rgb<u8>) {
-    let (x, y) = (x.round() as i64, y.round() as i64);
-    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-        img.put_pixel(x as u32, y as u32, c);
-    }
-}
-
-fn line(img: &mut image::RgbImage, a: (f64, f64), b: (f64, f64), c: image::Rgb<u8>) {
-    let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).max(1);
-    for s in 0..=n {
-        let t = s as f64 / n as f64;
-        dot(img, a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), c);
-    }
 }

@@ -23,5 +23,6 @@ mod report;
 mod simulate;
 mod sweep;
 mod track;
+mod track_preview;
 mod tradeoff_dem;
 mod tradeoff_track;
