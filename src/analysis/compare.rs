@@ -298,22 +298,38 @@ pub fn against_simulation(
     let same = "the simulation's own large grains, same rule";
     let (m, s) = (measured, simulated);
     let (mw, sw) = (Missing(m), Missing(s));
-    let flow_w = flow.zone_width().scaled(1e3);
+    // An unresolved |u|² zone (the flow analysis's own rule: contrast, kink drift, quiet far
+    // field) is no value, here as in a sweep's fit.
+    let flow_w = if flow.zone_resolved {
+        flow.zone_width().scaled(1e3)
+    } else {
+        Estimate::NAN
+    };
+    let flow_why = if flow.zone_resolved {
+        "no |u|² zone in analysis.json (rerun `kinkseg analyze SIMDIR`)".to_string()
+    } else {
+        format!(
+            "the simulation's |u|² zone ({:.3} mm) is unresolved: {}",
+            flow.zone_width_m * 1e3,
+            flow.zone_unresolved_reason
+        )
+    };
     let r = ratio(s.zone_width().scaled(1e3), flow_w);
     let mut two = Quantity::new(
         ZONE_TWO_RULES,
         "mm",
         m.zone_width().scaled(1e3),
         flow_w,
-        &format!(
-            "|u|² profile of the simulation (analyze SIMDIR); ratio R = grain-approach / |u|² on the simulation = {:.3} ± {:.3}: R × |u|² is the same-rule row's simulated value",
-            r.value, r.err
-        ),
+        &if r.value.is_finite() {
+            format!(
+                "|u|² profile of the simulation (analyze SIMDIR); ratio R = grain-approach / |u|² on the simulation = {:.3} ± {:.3}: R × |u|² is the same-rule row's simulated value",
+                r.value, r.err
+            )
+        } else {
+            "|u|² profile of the simulation (analyze SIMDIR); the ratio R = grain-approach / |u|² on the simulation is not measured (one of the two is missing), so this row gets no verdict".to_string()
+        },
     )
-    .why(
-        &mw.zone(),
-        "no |u|² zone in analysis.json (rerun `kinkseg analyze SIMDIR`)",
-    );
+    .why(&mw.zone(), &flow_why);
     two.rules = Rules::Two { ratio: r };
     vec![
         two,
@@ -580,6 +596,19 @@ mod tests {
         assert!(leak.missing.contains("no leak event"), "{}", leak.missing);
         // The two-rule row: measured side missing, the |u|² side present.
         assert!(q[0].missing.starts_with("measured: ") && !q[0].missing.contains("simulated"));
+        // An unresolved |u|² zone is no value: said, with the flow analysis's reason.
+        let unresolved: FlowSummary = serde_json::from_str(&FLOW.replace(
+            "\"zone_resolved\": true, \"zone_unresolved_reason\": \"\"",
+            "\"zone_resolved\": false, \"zone_unresolved_reason\": \"the kink drifted 0.66 zone widths\"",
+        ))
+        .unwrap();
+        let q = against_simulation(&s, &unresolved, &s);
+        assert!(q[0].simulated.value.is_nan());
+        assert!(
+            q[0].missing.contains("simulated: the simulation's |u|² zone (2.000 mm) is unresolved: the kink drifted 0.66 zone widths"),
+            "{}",
+            q[0].missing
+        );
         let fit = ZoneFit {
             slope_s: 0.01,
             slope_err_s: 0.001,
