@@ -177,3 +177,35 @@ fn frames_with_no_grains_warn() {
     // Measured: 1 feature in 2 frames (of 106 texture peaks a frame: under 1 %).
     assert!(n <= 2, "{n} features on frames with no grains");
 }
+
+/// The automatic diameter on the project's own `kin-moving` render (large grains 15.8 px on a
+/// layer of 4 px small grains): it gave 2.90 px (the frame's edge answered the smallest
+/// scales); now the larger of the two scales that peak, measured 14.7 px.
+#[test]
+fn automatic_diameter_on_kin_moving_finds_the_large_grains() {
+    let dir = scratch("track-preview-kin");
+    let o = kinkseg(
+        &dir,
+        &[
+            "render",
+            "--scene",
+            "kin-moving",
+            "--frames",
+            "1",
+            "--out",
+            "f",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let o = kinkseg(&dir, &["track", "f", "--preview", "p"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let toml: toml::Table = std::fs::read_to_string(dir.join("p/preview.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let d = toml["locate"]["diameter"].as_float().unwrap();
+    assert!(
+        (d - 15.76).abs() < 0.15 * 15.76,
+        "estimated {d} px, large grains 15.76 px"
+    );
+}

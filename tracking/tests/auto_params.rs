@@ -254,17 +254,18 @@ fn diagnose_reference() {
     }
 }
 
-/// The automatic diameter on the second model's frames (true 17 px), printed. Measured
-/// (2026-12-24): sparse 17.26, glass 16.60, 16-bit 16.93; **noisy refused at 2.92 px** (the
-/// smallest scale wins on pixel noise and the JPEG blocks, the symptom seen on `kin-moving`'s
-/// 2.90 px) and **rafts 66.8 px** (a raft of 7 answers as one blob): not yet fixed, so not
-/// asserted; give `--diameter` on such frames.
+/// The automatic diameter on the second model's frames (true 17 px). Measured (2026-12-24):
+/// sparse 17.15, noisy 17.25 (refused at 2.92 px before the edge margin), glass 16.33, 16-bit
+/// 17.13; **rafts 68.6 px** (a raft of 7 answers as one blob: not fixed, so not asserted).
 #[test]
-#[ignore = "prints the estimated diameters (cargo test -- --ignored --nocapture)"]
 fn automatic_diameter_on_the_second_model() {
     use kinkseg_tracking::locate::estimate::estimate_diameter;
     for (name, m) in cases() {
         let t = &m.render(1)[0];
+        if name != "rafts" {
+            let d = estimate_diameter(&t.frame, true).unwrap();
+            assert!((d - 17.0).abs() < 1.5, "{name}: {d} px");
+        }
         println!(
             "{name}: estimated diameter {:?}",
             estimate_diameter(&t.frame, true).map(|d| (d * 100.0).round() / 100.0)

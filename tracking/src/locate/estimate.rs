@@ -4,7 +4,10 @@
 //!   disk of radius R answers the scale-normalised Laplacian of Gaussian most strongly at
 //!   σ = R/√2, so we take differences of Gaussians at σ = 1.0·1.19ⁱ, score each scale by the mean
 //!   of its 10 strongest local responses (of the feature polarity), interpolate the best scale
-//!   in log σ, and report d = 2√2·σ. Frames wider than 640 px are box-averaged down first.
+//!   in log σ, and report d = 2√2·σ. Where the score peaks twice (small grains of the layer and
+//!   the large grains), the largest scale peaking at least half as high as the best wins. Maxima within 3 σ of the larger scale of the frame's edge
+//!   are left out (the blur pads with zeros). Frames wider than 640 px are box-averaged down
+//!   first.
 //! - **invert** ([`dark_features`]): dark grains on a bright layer give a negative skew of the
 //!   background-subtracted, lightly smoothed frame.
 //! - **minmass** ([`auto_minmass`]): the valley of the smoothed log-mass histogram of the first
@@ -83,7 +86,10 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
             .map(|(a, b)| a - b)
             .collect();
         let mut peaks: Vec<f32> = Vec::new();
-        let m = ((sigmas[i] * 2.0) as usize).max(1);
+        // Outside the frame the blur sees zeros: keep 3 σ of the larger kernel from the edge
+        // (a margin of 2 σ of the smaller one let the frame's edge answer the smallest scales:
+        // 2.9 px on noisy frames of 17 px grains).
+        let m = (3.0 * sigmas[i + 1]).ceil() as usize;
         for y in m..h.saturating_sub(m) {
             for x in m..w.saturating_sub(m) {
                 let v = d[y * w + x];
@@ -115,11 +121,22 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
         };
         scores.push(score);
     }
-    let (best, best_score) =
+    let (top, best_score) =
         scores.iter().enumerate().fold(
             (0, f64::MIN),
             |acc, (i, &s)| if s > acc.1 { (i, s) } else { acc },
         );
+    // Two populations of blobs (a layer of small grains and the large grains on it, as in
+    // `kin-moving`: 10.2 at 4.5 px, 9.9 at 15 px) give two peaks of the score: the tracker
+    // wants the large grains, so the largest scale that peaks at least half as high as the best.
+    let best = (top + 1..scores.len().saturating_sub(1))
+        .rev()
+        .find(|&i| {
+            scores[i] >= 0.5 * best_score
+                && scores[i] >= scores[i - 1]
+                && scores[i] >= scores[i + 1]
+        })
+        .unwrap_or(top);
     if best_score <= 0.0 {
         return Err(refuse(
             "has no blob at any scale to estimate the diameter from".into(),
