@@ -218,7 +218,11 @@ fn histogram(pv: &Preview, path: &Path) -> anyhow::Result<()> {
             title: format!(
                 "candidate masses, frame {} ({})",
                 pv.frames.first().map_or(0, |f| f.frame.number),
-                evidence.verdict
+                if pv.evidence.is_some() {
+                    evidence.verdict
+                } else {
+                    "minmass given"
+                }
             ),
             x_label: "log10 mass (input counts)".into(),
             y_label: "candidates".into(),
