@@ -55,7 +55,9 @@ pub const PX_PER_SIGMA: f64 = 6.0;
 /// Bandpass σ (px) and least mass for the demo's grains, chosen on the first half of a demo
 /// run's 90 frames against the render's truth and checked on the second half (recall 0.60 →
 /// 0.69 there at the same precision, 0.83–0.84; the automatic choices, σ = d/4 and an Otsu
-/// minmass, lose the partly buried grains). The mass is in the 8-bit render's counts.
+/// minmass, lost the partly buried grains; the histogram-valley minmass of 2026-12-24 chose
+/// 6,992 on the carried-in demo's frames and kept 523 features against 664 at 5,500). The
+/// mass is in the 8-bit render's counts.
 pub const GRAIN_NOISE_SIZE_PX: f64 = 2.0;
 /// See [`GRAIN_NOISE_SIZE_PX`].
 pub const GRAIN_MINMASS: f64 = 5500.0;
