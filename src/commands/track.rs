@@ -384,10 +384,7 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     if camera_copied {
         let text =
             std::fs::read(&camera).with_context(|| format!("reading {}", camera.display()))?;
-        crate::io::atomic::write_atomic(
-            &out_dir.join("camera.toml"),
-            |w| Ok(w.write_all(&text)?),
-        )?;
+        crate::io::atomic::write_atomic(&out_dir.join("camera.toml"), |w| Ok(w.write_all(&text)?))?;
     }
     if let Some(path) = &args.overlay {
         write_overlay(&out, path)?;

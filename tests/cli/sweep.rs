@@ -195,7 +195,12 @@ fn sweep_runs_locally_resumes_and_gathers() {
     let status = |l: &str| l.split(',').nth(2).unwrap().to_string();
     assert_eq!(status(row0), status(before), "{row0}\n{before}");
     // The numbers are the earlier ones, column for column (all but the note).
-    let nums = |l: &str| l.split(',').take(20).map(str::to_string).collect::<Vec<_>>();
+    let nums = |l: &str| {
+        l.split(',')
+            .take(20)
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
     assert_eq!(nums(row0), nums(before));
     let wrong = earlier.replace(",5.1,69,5.1,69,", ",5.1,69,5.1,70,");
     std::fs::write(dir.join("wrong.csv"), wrong).unwrap();

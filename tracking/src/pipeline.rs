@@ -28,9 +28,7 @@ use crate::frame::Frame;
 use crate::frame_input::FrameReader;
 use crate::kinks::{KinkMethod, KinkParams, KinkTracker, Profile, detect, profile};
 use crate::link::{LinkParams, LinkStats, Linker, filter_stubs};
-use crate::locate::estimate::{
-    MinmassEvidence, choose_minmass, dark_features, estimate_diameter,
-};
+use crate::locate::estimate::{MinmassEvidence, choose_minmass, dark_features, estimate_diameter};
 use crate::locate::{Features, LocateParams, RefineMethod, locate};
 
 /// `--invert`.

@@ -189,11 +189,22 @@ fn grains_leaving_a_moving_kink_do_not_hide_the_zone_of_those_coming_in() {
         tracks.push(tr);
     }
     let r = analyse(&tracks, &straight(xk, frames), frames, &p).unwrap();
-    let w = r.zone_width_m.expect("a zone from the incoming grains").value;
+    let w = r
+        .zone_width_m
+        .expect("a zone from the incoming grains")
+        .value;
     // The incoming grains start at 2.5–3.5 mm: the run of approaching bins reaches their start
     // to within one bin (0.5 mm).
-    assert!(w / 2.0 >= 2.5e-3 - p.trap_distance_m, "half width {}", w / 2.0);
+    assert!(
+        w / 2.0 >= 2.5e-3 - p.trap_distance_m,
+        "half width {}",
+        w / 2.0
+    );
     let va = r.approach_speed_m_s.unwrap().value;
     assert!((va + v).abs() < 0.1 * v, "approach {va}");
-    assert!(r.grains[6..].iter().all(|g| g.state.last() == Some(&State::Leaked)));
+    assert!(
+        r.grains[6..]
+            .iter()
+            .all(|g| g.state.last() == Some(&State::Leaked))
+    );
 }
