@@ -125,3 +125,23 @@ pub fn poke_strobe(sim: &std::path::Path, column: &str, row: usize, value: f64) 
     let f = std::fs::File::create(sim.join("strobe.parquet")).unwrap();
     ParquetWriter::new(f).finish(&mut df).unwrap();
 }
+
+/// A WAV's spec and its channels in units of full scale (float, or PCM over its largest code).
+pub fn read_wav(path: &std::path::Path) -> (hound::WavSpec, Vec<Vec<f64>>) {
+    let mut r = hound::WavReader::open(path).unwrap();
+    let spec = r.spec();
+    let ch = spec.channels as usize;
+    let raw: Vec<f64> = match spec.sample_format {
+        hound::SampleFormat::Float => r.samples::<f32>().map(|s| f64::from(s.unwrap())).collect(),
+        hound::SampleFormat::Int => {
+            let full = f64::from((1i32 << (spec.bits_per_sample - 1)) - 1);
+            r.samples::<i32>()
+                .map(|s| f64::from(s.unwrap()) / full)
+                .collect()
+        }
+    };
+    let chans = (0..ch)
+        .map(|c| raw.iter().skip(c).step_by(ch).copied().collect())
+        .collect();
+    (spec, chans)
+}

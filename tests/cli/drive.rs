@@ -6,29 +6,10 @@ use std::path::Path;
 
 use kinkseg_sim::drive::{DphiProgram, PlateDrive, Strength};
 
-use crate::common::{kinkseg, scratch, text};
+use crate::common::{kinkseg, read_wav, scratch, text};
 
 fn sidecar(path: &Path) -> toml::Table {
     std::fs::read_to_string(path).unwrap().parse().unwrap()
-}
-
-fn read_wav(path: &Path) -> (hound::WavSpec, Vec<Vec<f64>>) {
-    let mut r = hound::WavReader::open(path).unwrap();
-    let spec = r.spec();
-    let ch = spec.channels as usize;
-    let raw: Vec<f64> = match spec.sample_format {
-        hound::SampleFormat::Float => r.samples::<f32>().map(|s| f64::from(s.unwrap())).collect(),
-        hound::SampleFormat::Int => {
-            let full = f64::from((1i32 << (spec.bits_per_sample - 1)) - 1);
-            r.samples::<i32>()
-                .map(|s| f64::from(s.unwrap()) / full)
-                .collect()
-        }
-    };
-    let chans = (0..ch)
-        .map(|c| raw.iter().skip(c).step_by(ch).copied().collect())
-        .collect();
-    (spec, chans)
 }
 
 /// Amplitude of the line at `freq_hz` in `x` sampled at `rate_hz` (an exact DFT bin when the

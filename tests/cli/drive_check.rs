@@ -6,7 +6,7 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use crate::common::{kinkseg, refused, scratch, text};
+use crate::common::{kinkseg, read_wav, refused, scratch, text};
 
 const G: f64 = 9.806_65;
 const RATE: u32 = 16_000;
@@ -21,22 +21,6 @@ fn num(v: &serde_json::Value, path: &[&str]) -> f64 {
         x = &x[*k];
     }
     x.as_f64().unwrap_or_else(|| panic!("{path:?} = {x}"))
-}
-
-fn read_channel1(path: &Path) -> Vec<f64> {
-    let mut r = hound::WavReader::open(path).unwrap();
-    let spec = r.spec();
-    let ch = usize::from(spec.channels);
-    let raw: Vec<f64> = match spec.sample_format {
-        hound::SampleFormat::Float => r.samples::<f32>().map(|s| f64::from(s.unwrap())).collect(),
-        hound::SampleFormat::Int => {
-            let full = f64::from((1i32 << (spec.bits_per_sample - 1)) - 1);
-            r.samples::<i32>()
-                .map(|s| f64::from(s.unwrap()) / full)
-                .collect()
-        }
-    };
-    raw.into_iter().step_by(ch).collect()
 }
 
 fn write_pcm(path: &Path, x: &[f64], bits: u16, rate: u32) {
@@ -104,7 +88,7 @@ fn record(dir: &Path, drive: &str, out: &str, lead: f64) -> std::path::PathBuf {
         .parse()
         .unwrap();
     let m_per_fs = side["m_per_full_scale"].as_float().unwrap();
-    let played = read_channel1(&dir.join(drive));
+    let played = read_wav(&dir.join(drive)).1.remove(0);
     let pad = (lead * f64::from(RATE)) as usize;
     let u: Vec<f64> = std::iter::repeat_n(0.0, pad)
         .chain(played.iter().map(|s| s * m_per_fs))
@@ -139,10 +123,9 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
         ("step", "step:3,120deg", "6"),
         ("sine", "sine:0.2,0.25", "8"),
     ] {
-        let wav = format!("{name}.wav");
-        let o = kinkseg(
-            &dir,
-            &[
+        // The step is placed where z stays continuous; a sine has no jump to place.
+        let drive = |out: &str, extra: &[&str]| {
+            let mut args = vec![
                 "drive",
                 "--freq",
                 "60",
@@ -150,38 +133,45 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
                 "5",
                 "--dphi",
                 dphi,
-                "--continuous-step",
                 "--duration",
                 dur,
                 "--rate",
                 "16000",
                 "--out",
-                &wav,
-            ]
-            .into_iter()
-            .filter(|a| name == "step" || *a != "--continuous-step")
-            .collect::<Vec<_>>(),
-        );
+                out,
+            ];
+            if name == "step" {
+                args.push("--continuous-step");
+            }
+            args.extend_from_slice(extra);
+            kinkseg(&dir, &args)
+        };
+        // The recording through the 100 mV/g accelerometer and 1 V recorder of `record`.
+        let check = |rec: &str, played: &str, out: &str| {
+            let o = kinkseg(
+                &dir,
+                &[
+                    "drive-check",
+                    rec,
+                    "--sensitivity",
+                    "100mV/g",
+                    "--full-scale-v",
+                    "1",
+                    "--played",
+                    played,
+                    "--out",
+                    out,
+                ],
+            );
+            assert!(o.status.success(), "{}", text(&o));
+            json(&dir.join(out).join("drive-check.json"))
+        };
+        let wav = format!("{name}.wav");
+        let o = drive(&wav, &[]);
         assert!(o.status.success(), "{}", text(&o));
         record(&dir, &wav, &format!("{name}-rec.wav"), 0.37);
         let chk = format!("{name}-check");
-        let o = kinkseg(
-            &dir,
-            &[
-                "drive-check",
-                &format!("{name}-rec.wav"),
-                "--sensitivity",
-                "100mV/g",
-                "--full-scale-v",
-                "1",
-                "--played",
-                &format!("{name}.toml"),
-                "--out",
-                &chk,
-            ],
-        );
-        assert!(o.status.success(), "{}", text(&o));
-        let j = json(&dir.join(&chk).join("drive-check.json"));
+        let j = check(&format!("{name}-rec.wav"), &format!("{name}.toml"), &chk);
         let t = |k: &str| num(&j, &["played", "transfer", k]);
         // Gains to 0.5 %: each window's line is good to ~1e-4 relative (noise 1e-4 of full
         // scale against a 0.5 full-scale fundamental), the f/2 line to ~4e-3, medians of
@@ -212,30 +202,7 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
         // Corrected and played again: the plate gets the request.
         let wav_c = format!("{name}-corrected.wav");
         let transfer = dir.join(&chk).join("drive-check.json");
-        let o = kinkseg(
-            &dir,
-            &[
-                "drive",
-                "--freq",
-                "60",
-                "--a-max-g",
-                "5",
-                "--dphi",
-                dphi,
-                "--continuous-step",
-                "--duration",
-                dur,
-                "--rate",
-                "16000",
-                "--out",
-                &wav_c,
-                "--transfer",
-                transfer.to_str().unwrap(),
-            ]
-            .into_iter()
-            .filter(|a| name == "step" || *a != "--continuous-step")
-            .collect::<Vec<_>>(),
-        );
+        let o = drive(&wav_c, &["--transfer", transfer.to_str().unwrap()]);
         assert!(o.status.success(), "{}", text(&o));
         let side: toml::Table = std::fs::read_to_string(dir.join(&wav_c).with_extension("toml"))
             .unwrap()
@@ -244,23 +211,11 @@ fn the_shaker_models_transfer_is_measured_and_drive_transfer_delivers_a_step_and
         assert!(side["transfer"]["target_dphi"].as_str().is_some());
         record(&dir, &wav_c, &format!("{name}-rec2.wav"), 0.21);
         let chk2 = format!("{name}-check2");
-        let o = kinkseg(
-            &dir,
-            &[
-                "drive-check",
-                &format!("{name}-rec2.wav"),
-                "--sensitivity",
-                "100mV/g",
-                "--full-scale-v",
-                "1",
-                "--played",
-                &format!("{name}-corrected.toml"),
-                "--out",
-                &chk2,
-            ],
+        let j = check(
+            &format!("{name}-rec2.wav"),
+            &format!("{name}-corrected.toml"),
+            &chk2,
         );
-        assert!(o.status.success(), "{}", text(&o));
-        let j = json(&dir.join(&chk2).join("drive-check.json"));
         let tg = |k: &str| num(&j, &["played", "target", k]);
         // The plate's A and r within 0.5 % and 1 % of the request, Δφ(t) within 0.01 rad
         // RMS (0.05 at most) away from the program's events (measured: A 1.00000, r 1.0003 to
@@ -432,7 +387,7 @@ fn bad_recordings_are_refused_or_flagged_with_the_reason() {
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
-    let x = read_channel1(&dir.join("d.wav"));
+    let x = read_wav(&dir.join("d.wav")).1.remove(0);
     // Clipped: the signal at 3× into a 16-bit file.
     let clipped: Vec<f64> = x.iter().map(|v| 3.0 * v).collect();
     write_pcm(&dir.join("clipped.wav"), &clipped, 16, 8000);

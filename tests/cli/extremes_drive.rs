@@ -9,7 +9,7 @@ use std::path::Path;
 
 use kinkseg_sim::drive::{DphiProgram, PlateDrive, Strength};
 
-use crate::common::{kinkseg, scratch, text};
+use crate::common::{kinkseg, read_wav, scratch, text};
 
 fn sidecar(path: &Path) -> toml::Table {
     std::fs::read_to_string(path).unwrap().parse().unwrap()
@@ -22,17 +22,6 @@ fn csv_rows(path: &Path) -> Vec<Vec<f64>> {
         .skip(1)
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect()
-}
-
-fn wav_channels(path: &Path) -> (u32, Vec<Vec<f64>>) {
-    let mut r = hound::WavReader::open(path).unwrap();
-    let spec = r.spec();
-    let ch = spec.channels as usize;
-    let raw: Vec<f64> = r.samples::<f32>().map(|s| f64::from(s.unwrap())).collect();
-    let chans = (0..ch)
-        .map(|c| raw.iter().skip(c).step_by(ch).copied().collect())
-        .collect();
-    (spec.sample_rate, chans)
 }
 
 /// Amplitude of the line at `freq_hz` (an exact DFT bin over whole periods of it).
@@ -105,7 +94,8 @@ fn nyquist_rate_is_refused_and_the_smallest_allowed_rate_works() {
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
-    let (rate, ch) = wav_channels(&dir.join("min.wav"));
+    let (spec, ch) = read_wav(&dir.join("min.wav"));
+    let rate = spec.sample_rate;
     assert_eq!(rate, 1840);
     assert_eq!(ch[0].len(), 40, "one 2T period at 20 samples per T");
     let side = sidecar(&dir.join("min.toml"));
@@ -193,7 +183,7 @@ fn a_table_of_one_row_is_a_constant_phase() {
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
-    let (_, ch) = wav_channels(&dir.join("t-sync.wav"));
+    let (_, ch) = read_wav(&dir.join("t-sync.wav"));
     let first_marker = ch[1].iter().position(|&s| s == 1.0).unwrap();
     assert_eq!(first_marker, (0.05f64 * 48_000.0).ceil() as usize);
     assert_eq!(
@@ -268,7 +258,7 @@ fn durations_of_one_sample() {
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
-    let (_, ch) = wav_channels(&dir.join("one.wav"));
+    let (_, ch) = read_wav(&dir.join("one.wav"));
     assert_eq!(ch[0].len(), 1);
     assert!((ch[0][0] - 0.9).abs() < 1e-7, "{}", ch[0][0]);
     assert_eq!(
@@ -374,7 +364,7 @@ fn durations_of_one_sample() {
         ],
     );
     assert!(o.status.success(), "{}", text(&o));
-    assert_eq!(wav_channels(&dir.join("zero.wav")).1[0], vec![0.0]);
+    assert_eq!(read_wav(&dir.join("zero.wav")).1[0], vec![0.0]);
     // An .arb of exactly 8 points is written.
     let eight = format!("{}", 8.0 / 48_000.0);
     let o = kinkseg(
