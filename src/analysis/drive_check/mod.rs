@@ -392,7 +392,7 @@ fn check_inner(
             percent: 100.0 * share.min(1.0),
         });
     }
-    let measured = at.unwrap_or_else(|| measured_frequency(&first, &live, rec.rate_hz, f, params));
+    let measured = at.unwrap_or_else(|| measured_frequency(&first, &live, f));
     let percent = 100.0 * (measured - f) / f;
     if percent.abs() > 1.0 {
         return Err(DriveCheckError::FrequencyMismatch {
@@ -454,13 +454,7 @@ fn live_mask(w: &[RawWindow]) -> Vec<bool> {
 }
 
 /// f from the slope of the fundamental's unwrapped phase over the longest live stretch.
-fn measured_frequency(
-    w: &[RawWindow],
-    live: &[bool],
-    _rate: f64,
-    f: f64,
-    _params: &CheckParams,
-) -> f64 {
+fn measured_frequency(w: &[RawWindow], live: &[bool], f: f64) -> f64 {
     let segs = segments(live);
     let Some(&(a, b)) = segs.iter().max_by_key(|(a, b)| b - a) else {
         return f;
