@@ -91,34 +91,51 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
         );
     }
     let base = crate::io::scenes::load_dem(&args.scene)?;
-    // Resumable: an earlier kink-speed output here is kept and reused value by value.
-    let mut od = crate::io::outdir::OutputDir::claim(
-        &args.out,
-        "kink-speed",
-        crate::io::outdir::Existing::Continue,
-        false,
-    )?;
+    let r = args.sub_ratio.unwrap_or(base.drive.sub_ratio);
+    if !r.is_finite() || r <= 0.0 {
+        bail!(
+            "scene {}: sub_ratio = {r}: the kink only moves with a subharmonic; give --sub-ratio R with R > 0",
+            args.scene
+        );
+    }
+    let picked: Vec<usize> = (0..args.values)
+        .filter(|k| args.only.is_empty() || args.only.contains(k))
+        .collect();
+    let scenes: Vec<(usize, f64, SceneFile)> = picked
+        .iter()
+        .map(|&k| {
+            let phi = 2.0 * std::f64::consts::PI * k as f64 / args.values as f64;
+            let mut scene = base.clone();
+            scene.drive.dphi = format!("const:{phi}");
+            if let Some(r) = args.sub_ratio {
+                scene.drive.sub_ratio = r;
+            }
+            scene.cycles = args.cycles;
+            (k, phi, scene)
+        })
+        .collect();
+    // Resumable: an earlier kink-speed output here is kept and reused value by value. With
+    // --only the folder is held just long enough to name this process's files (each value's
+    // run then holds its own folder), so that several processes share it; without it, the
+    // whole run holds it and writes the table.
+    let mut od = claim(&args.out, !args.only.is_empty())?;
     od.files(["kink_speed.csv", "kink_speed_fit.json", "kink_speed.png"])?;
-    let mut rows = Vec::new();
-    for k in (0..args.values).filter(|k| args.only.is_empty() || args.only.contains(k)) {
-        let phi = 2.0 * std::f64::consts::PI * k as f64 / args.values as f64;
-        let mut scene = base.clone();
-        scene.drive.dphi = format!("const:{phi}");
-        if let Some(r) = args.sub_ratio {
-            scene.drive.sub_ratio = r;
-        }
-        if scene.drive.sub_ratio <= 0.0 {
-            bail!(
-                "scene {}: sub_ratio = {}: the kink only moves with a subharmonic; give --sub-ratio",
-                args.scene,
-                scene.drive.sub_ratio
-            );
-        }
-        scene.cycles = args.cycles;
+    let mut runs = Vec::new();
+    for (k, phi, scene) in scenes {
         let file = od.file(&format!("dphi-{k}.toml"))?;
         let text = scene.to_toml();
         write_atomic(&file, |w| Ok(w.write_all(text.as_bytes())?))?;
         let dir = od.subdir(&format!("dphi-{k}"))?;
+        runs.push((k, phi, scene, file, dir));
+    }
+    let held = if args.only.is_empty() {
+        Some(od)
+    } else {
+        drop(od);
+        None
+    };
+    let mut rows = Vec::new();
+    for (k, phi, scene, file, dir) in runs {
         let (scene_arg, out_arg) = (file.display().to_string(), dir.display().to_string());
         let words = [
             "simulate", "--scene", &scene_arg, "--out", &out_arg, "--force",
@@ -161,7 +178,33 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
         }
         rows.push(m);
     }
-    write_table(args, &base, &rows)
+    match held {
+        Some(_od) => write_table(args, &base, &rows),
+        None => {
+            eprintln!(
+                "\n--only: no table written (another process may be running other values); run the same command without --only to reuse every finished value and write {}",
+                args.out.join("kink_speed.csv").display()
+            );
+            Ok(())
+        }
+    }
+}
+
+/// Claims the output folder; with `wait`, a folder held by another kink-speed process (which
+/// holds it only while naming its files) is waited for, up to a minute.
+fn claim(dir: &Path, wait: bool) -> anyhow::Result<crate::io::outdir::OutputDir> {
+    use crate::io::outdir::{Existing, OutDirError, OutputDir};
+    let start = std::time::Instant::now();
+    loop {
+        match OutputDir::claim(dir, "kink-speed", Existing::Continue, false) {
+            Err(OutDirError::Locked { .. })
+                if wait && start.elapsed() < std::time::Duration::from_secs(60) =>
+            {
+                std::thread::sleep(std::time::Duration::from_millis(200));
+            }
+            r => return Ok(r?),
+        }
+    }
 }
 
 fn measure(

@@ -18,6 +18,7 @@ mod extremes_drive;
 mod extremes_sim;
 mod extremes_track;
 mod fuzz_tables;
+mod kink_speed;
 mod render;
 mod report;
 mod simulate;
