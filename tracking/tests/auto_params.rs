@@ -12,8 +12,13 @@ use support::model::{Model, score};
 /// Locates every frame with the minmass chosen on the first; precision, recall (matched within
 /// d/2), the evidence and the features found.
 fn run(m: &Model, frames: usize) -> (f64, f64, MinmassEvidence, usize) {
+    run_at(m, frames, m.diameter)
+}
+
+/// [`run`] with the locator given `diameter` (px) instead of the true one.
+fn run_at(m: &Model, frames: usize, diameter: f64) -> (f64, f64, MinmassEvidence, usize) {
     let truth = m.render(frames);
-    let mut p = LocateParams::granular(m.diameter, 0.0, true, RefineMethod::Fit);
+    let mut p = LocateParams::granular(diameter, 0.0, true, RefineMethod::Fit);
     let ev = choose_minmass(&truth[0].frame, &p);
     p.minmass = ev.cut;
     let (mut found, mut all) = (Vec::new(), Vec::new());
@@ -254,21 +259,27 @@ fn diagnose_reference() {
     }
 }
 
-/// The automatic diameter on the second model's frames (true 17 px). Measured (2026-12-24):
-/// sparse 17.15, noisy 17.25 (refused at 2.92 px before the edge margin), glass 16.33, 16-bit
-/// 17.13; **rafts 68.6 px** (a raft of 7 answers as one blob: not fixed, so not asserted).
+/// The automatic diameter on the second model's frames (true 17 px), and the grains located
+/// with it. Measured (2026-12-24): sparse 17.15, noisy 17.25 (refused at 2.92 px before the
+/// edge margin), glass 16.33, 16-bit 17.13, rafts 13.75 px (68.6 px before rafts seen whole were
+/// left out: a grain among touching neighbours answers at a smaller scale); precision and recall
+/// 1.000 in every case with the estimate (on the rafts, 0.962 recall at 19 px and 0.571 at 21 px:
+/// too large a diameter is what loses grains).
 #[test]
 fn automatic_diameter_on_the_second_model() {
     use kinkseg_tracking::locate::estimate::estimate_diameter;
     for (name, m) in cases() {
         let t = &m.render(1)[0];
-        if name != "rafts" {
-            let d = estimate_diameter(&t.frame, true).unwrap();
-            assert!((d - 17.0).abs() < 1.5, "{name}: {d} px");
-        }
+        let d = estimate_diameter(&t.frame, true).unwrap();
+        let (p, r, _, n) = run_at(&m, 3, d);
         println!(
-            "{name}: estimated diameter {:?}",
-            estimate_diameter(&t.frame, true).map(|d| (d * 100.0).round() / 100.0)
+            "{name}: estimated diameter {d:.2} px; with it precision {p:.3} recall {r:.3} ({n} features)"
+        );
+        let allowed = if name == "rafts" { 0.25 } else { 0.1 };
+        assert!((d - 17.0).abs() < allowed * 17.0, "{name}: {d} px");
+        assert!(
+            p >= 0.98 && r >= 0.98,
+            "{name} at {d:.2} px: precision {p} recall {r}"
         );
     }
 }

@@ -5,7 +5,9 @@
 //!   σ = R/√2, so we take differences of Gaussians at σ = 1.0·1.19ⁱ, score each scale by the mean
 //!   of its 10 strongest local responses (of the feature polarity), interpolate the best scale
 //!   in log σ, and report d = 2√2·σ. Where the score peaks twice (small grains of the layer and
-//!   the large grains), the largest scale peaking at least half as high as the best wins. Maxima within 3 σ of the larger scale of the frame's edge
+//!   the large grains), the largest scale peaking at least half as high as the best wins, leaving
+//!   out a scale whose blobs sit on the blobs of a smaller peak (a raft of touching grains seen
+//!   whole, [`sits_on`]). Maxima within 3 σ of the larger scale of the frame's edge
 //!   are left out (the blur pads with zeros). Frames wider than 640 px are box-averaged down
 //!   first.
 //! - **invert** ([`dark_features`]): dark grains on a bright layer give a negative skew of the
@@ -78,6 +80,7 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
     }
     let blurred: Vec<Vec<f32>> = sigmas.iter().map(|&s| gaussian_blur(&p, w, h, s)).collect();
     let mut scores = Vec::new();
+    let mut maxima = Vec::new();
     for i in 0..sigmas.len() - 1 {
         // −DoG is positive at the centre of a bright blob of the matching scale.
         let d: Vec<f32> = blurred[i]
@@ -85,7 +88,7 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
             .zip(&blurred[i + 1])
             .map(|(a, b)| a - b)
             .collect();
-        let mut peaks: Vec<f32> = Vec::new();
+        let mut peaks: Vec<(f32, usize, usize)> = Vec::new();
         // Outside the frame the blur sees zeros: keep 3 σ of the larger kernel from the edge
         // (a margin of 2 σ of the smaller one let the frame's edge answer the smallest scales:
         // 2.9 px on noisy frames of 17 px grains).
@@ -108,18 +111,19 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
                     }
                 }
                 if is_max {
-                    peaks.push(v);
+                    peaks.push((v, x, y));
                 }
             }
         }
-        peaks.sort_by(|a, b| b.total_cmp(a));
+        peaks.sort_by(|a, b| b.0.total_cmp(&a.0));
         let k = peaks.len().min(10);
         let score = if k == 0 {
             0.0
         } else {
-            peaks[..k].iter().map(|&v| v as f64).sum::<f64>() / k as f64
+            peaks[..k].iter().map(|p| p.0 as f64).sum::<f64>() / k as f64
         };
         scores.push(score);
+        maxima.push(peaks);
     }
     let (top, best_score) =
         scores.iter().enumerate().fold(
@@ -129,13 +133,41 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
     // Two populations of blobs (a layer of small grains and the large grains on it, as in
     // `kin-moving`: 10.2 at 4.5 px, 9.9 at 15 px) give two peaks of the score: the tracker
     // wants the large grains, so the largest scale that peaks at least half as high as the best.
-    let best = (top + 1..scores.len().saturating_sub(1))
-        .rev()
-        .find(|&i| {
-            scores[i] >= 0.5 * best_score
-                && scores[i] >= scores[i - 1]
-                && scores[i] >= scores[i + 1]
+    // But a raft of touching grains also answers as one blob, at its own scale (the second
+    // model's rafts of 7: 7.5 at 67 px, 5.6 at 28 px, against 6.7 at 14 px for the grains): a
+    // peak whose blobs sit on the blobs of a smaller peak is the same objects seen whole, and
+    // is left out.
+    let diam = |i: usize| 2.0 * std::f64::consts::SQRT_2 * (sigmas[i] * sigmas[i + 1]).sqrt();
+    let peaks: Vec<usize> = (0..scores.len())
+        .filter(|&i| {
+            i == top
+                || (i > 0
+                    && i + 1 < scores.len()
+                    && scores[i] >= scores[i - 1]
+                    && scores[i] >= scores[i + 1])
         })
+        .collect();
+    let composite = |big: usize| {
+        peaks
+            .iter()
+            .filter(|&&j| j < big && scores[j] >= 0.5 * scores[big])
+            .any(|&small| {
+                sits_on(
+                    &maxima[big],
+                    &maxima[small],
+                    scores[small],
+                    0.3 * diam(big),
+                    w * h,
+                )
+            })
+    };
+    let whole: Vec<usize> = peaks.iter().copied().filter(|&i| !composite(i)).collect();
+    let whole_best = whole.iter().map(|&i| scores[i]).fold(f64::MIN, f64::max);
+    let best = whole
+        .iter()
+        .rev()
+        .find(|&&i| scores[i] >= 0.5 * whole_best)
+        .copied()
         .unwrap_or(top);
     if best_score <= 0.0 {
         return Err(refuse(
@@ -158,6 +190,45 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
         )));
     }
     Ok(d)
+}
+
+/// Whether the strongest blobs of a larger scale (`big`: up to its 10 strongest maxima, value
+/// and position) sit on the blobs of a smaller one: the median count of the smaller scale's
+/// strong maxima (at least half its score) within `radius` of each is at least 1 and at least 4
+/// times what a uniform scatter of them over the frame (`area` px²) would put there. Noise and a
+/// layer's texture scatter uniformly (ratio about 1 on the test frames) and a uniform large
+/// grain holds none; a raft of grains holds several (4 against 0.28 expected on the second
+/// model's rafts).
+fn sits_on(
+    big: &[(f32, usize, usize)],
+    small: &[(f32, usize, usize)],
+    small_score: f64,
+    radius: f64,
+    area: usize,
+) -> bool {
+    let strong: Vec<(f64, f64)> = small
+        .iter()
+        .filter(|p| p.0 as f64 >= 0.5 * small_score)
+        .map(|p| (p.1 as f64, p.2 as f64))
+        .collect();
+    let mut counts: Vec<usize> = big
+        .iter()
+        .take(10)
+        .map(|p| {
+            let (x, y) = (p.1 as f64, p.2 as f64);
+            strong
+                .iter()
+                .filter(|q| (q.0 - x).powi(2) + (q.1 - y).powi(2) <= radius * radius)
+                .count()
+        })
+        .collect();
+    if counts.is_empty() {
+        return false;
+    }
+    counts.sort_unstable();
+    let median = counts[counts.len() / 2] as f64;
+    let chance = strong.len() as f64 * std::f64::consts::PI * radius * radius / area as f64;
+    median >= 1.0 && median >= 4.0 * chance
 }
 
 /// The automatic `minmass` from candidate masses alone ([`super::minmass`], a distribution
