@@ -33,6 +33,7 @@ use crate::frame::Frame;
 use crate::link::assign::hungarian;
 
 pub mod ramp;
+mod step;
 
 /// How a (demodulated) profile becomes kink lines.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -440,20 +441,41 @@ pub fn detect(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
 }
 
 fn detect_crossings(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
-    let Some((t, lo, hi, sw)) = otsu(&prof.v) else {
-        return Vec::new();
-    };
+    if let Some(rows) = level_crossings(prof, p) {
+        let lines = chain(rows, prof, p);
+        if !lines.is_empty() {
+            return lines;
+        }
+    }
+    // One threshold cannot split the frame (uneven lighting larger than the domain contrast):
+    // local steps instead.
+    match step::step_crossings(prof, p.min_contrast, p.smooth_px) {
+        Some(rows) => chain(rows, prof, p),
+        None => Vec::new(),
+    }
+}
+
+/// Step 3: the crossings of Otsu's threshold in every row, or `None` when its two classes are
+/// not distinct domains.
+fn level_crossings(prof: &Profile, p: &KinkParams) -> Option<Vec<Vec<Crossing>>> {
+    let (t, lo, hi, sw) = otsu(&prof.v)?;
     if hi - lo < p.min_contrast * sw.max(1e-12) {
-        return Vec::new();
+        return None;
     }
     // A demodulated profile is +δ on one domain and −δ on the other (the domains swap every
     // period), so the kink is its zero crossing: the centre of a wide transition, where Otsu's
     // threshold, pulled by unequal domain areas, would sit to one side of it.
     let t = if p.period_frames > 0 { 0.0 } else { t };
     let hyst = 0.25 * (hi - lo);
-    let rows: Vec<Vec<Crossing>> = (0..prof.rows)
-        .map(|r| row_crossings(&prof.v[r * prof.cols..(r + 1) * prof.cols], prof, t, hyst))
-        .collect();
+    Some(
+        (0..prof.rows)
+            .map(|r| row_crossings(&prof.v[r * prof.cols..(r + 1) * prof.cols], prof, t, hyst))
+            .collect(),
+    )
+}
+
+/// Step 4: crossings chained row by row into lines.
+fn chain(rows: Vec<Vec<Crossing>>, prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
     // Chain crossings row by row.
     struct Chain {
         pts: Vec<(usize, f64)>,
@@ -545,8 +567,33 @@ fn detect_crossings(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
             }
         })
         .collect();
+    lines = without_duplicates(lines, prof.block_y as f64, p.max_step_px);
     lines.sort_by(|a, b| mean(&a.x).total_cmp(&mean(&b.x)));
     lines
+}
+
+/// Lines that retrace a longer one (over at least half of their rows, at a mean distance under
+/// `max_px`) are dropped: a chain broken by a jump and restarted beside itself.
+fn without_duplicates(mut lines: Vec<KinkLine>, dy: f64, max_px: f64) -> Vec<KinkLine> {
+    lines.sort_by(|a, b| b.y.len().cmp(&a.y.len()));
+    let mut kept: Vec<KinkLine> = Vec::new();
+    for l in lines {
+        let retraces = kept.iter().any(|k| {
+            let d: Vec<f64> =
+                l.y.iter()
+                    .zip(&l.x)
+                    .filter_map(|(y, x)| {
+                        let i = ((y - k.y[0]) / dy).round();
+                        (i >= 0.0 && (i as usize) < k.y.len()).then(|| (x - k.x[i as usize]).abs())
+                    })
+                    .collect();
+            2 * d.len() >= l.y.len() && mean(&d) < max_px
+        });
+        if !retraces {
+            kept.push(l);
+        }
+    }
+    kept
 }
 
 fn mean(v: &[f64]) -> f64 {

@@ -157,6 +157,13 @@ impl Model {
         out
     }
 
+    /// The true kink line at frame `t`: x (px) at row `y`, a curved line (±12 px) moving 3 px a
+    /// frame.
+    pub fn kink_x(&self, t: usize, y: f64) -> f64 {
+        let (wf, hf) = (self.width as f64, self.height as f64);
+        0.45 * wf + 3.0 * t as f64 + 12.0 * (2.0 * std::f64::consts::PI * y / hf).sin()
+    }
+
     /// Renders `frames` frames with their truth.
     pub fn render(&self, frames: usize) -> Vec<Truth> {
         let mut rng = ChaCha12Rng::seed_from_u64(self.seed);
@@ -207,10 +214,7 @@ impl Model {
         let (w, h) = (self.width, self.height);
         let (wf, hf) = (w as f64, h as f64);
         let r = 0.5 * self.diameter;
-        // Kink: a curved line moving 3 px a frame.
-        let kink_x = |y: f64| {
-            0.45 * wf + 3.0 * t as f64 + 12.0 * (2.0 * std::f64::consts::PI * y / hf).sin()
-        };
+        let kink_x = |y: f64| self.kink_x(t, y);
         let mut img = vec![0.0f64; w * h];
         for y in 0..h {
             for x in 0..w {
