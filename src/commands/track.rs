@@ -495,10 +495,19 @@ struct TrackToml<'a> {
     link: LinkParams,
     min_length: usize,
     kinks: &'a KinkParams,
+    kink_frames_found_by: KinkFoundBy,
     link_stats: &'a kinkseg_tracking::link::LinkStats,
     camera_toml_copied: bool,
     cine: Option<CineToml>,
     timings_s: Timings,
+}
+
+/// Frames whose kink lines the crossing method's one threshold found, and those its
+/// local-step fallback found (uneven lighting; docs/tracking.md).
+#[derive(serde::Serialize)]
+struct KinkFoundBy {
+    level: usize,
+    local_step: usize,
 }
 
 #[derive(serde::Serialize)]
@@ -565,6 +574,10 @@ fn track_toml(
         link,
         min_length: cfg.min_length,
         kinks: &cfg.kinks,
+        kink_frames_found_by: KinkFoundBy {
+            level: out.kinks.found_by_level,
+            local_step: out.kinks.found_by_local_step,
+        },
         link_stats: &out.link_stats,
         camera_toml_copied: camera_copied,
         cine: cine.map(|c| CineToml {

@@ -434,25 +434,55 @@ fn row_crossings(row: &[f32], prof: &Profile, t: f64, hyst: f64) -> Vec<Crossing
 
 /// Steps 3–4: the kinks of one profile (a frame's, or a difference of two), by `p.method`.
 pub fn detect(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
-    match p.method {
-        KinkMethod::Crossing => detect_crossings(prof, p),
-        KinkMethod::Ramp => ramp::detect_ramp(prof, p),
-    }
+    detect_found(prof, p).0
 }
 
-fn detect_crossings(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
+/// Which rule found a frame's kink lines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FoundBy {
+    /// The crossing method's one threshold (Otsu's split of the profile).
+    Level,
+    /// The crossing method's fallback: local steps ([`step`]).
+    LocalStep,
+    /// The ramp method.
+    Ramp,
+    /// No line.
+    None,
+}
+
+/// [`detect`], and which rule found the lines.
+pub fn detect_found(prof: &Profile, p: &KinkParams) -> (Vec<KinkLine>, FoundBy) {
+    let lines = match p.method {
+        KinkMethod::Crossing => return detect_crossings(prof, p),
+        KinkMethod::Ramp => ramp::detect_ramp(prof, p),
+    };
+    let by = if lines.is_empty() {
+        FoundBy::None
+    } else {
+        FoundBy::Ramp
+    };
+    (lines, by)
+}
+
+fn detect_crossings(prof: &Profile, p: &KinkParams) -> (Vec<KinkLine>, FoundBy) {
     if let Some(rows) = level_crossings(prof, p) {
         let lines = chain(rows, prof, p);
         if !lines.is_empty() {
-            return lines;
+            return (lines, FoundBy::Level);
         }
     }
     // One threshold cannot split the frame (uneven lighting larger than the domain contrast):
     // local steps instead.
-    match step::step_crossings(prof, p.min_contrast, p.smooth_px) {
+    let lines = match step::step_crossings(prof, p.min_contrast, p.smooth_px) {
         Some(rows) => chain(rows, prof, p),
         None => Vec::new(),
-    }
+    };
+    let by = if lines.is_empty() {
+        FoundBy::None
+    } else {
+        FoundBy::LocalStep
+    };
+    (lines, by)
 }
 
 /// Step 3: the crossings of Otsu's threshold in every row, or `None` when its two classes are

@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use crate::error::{Result, TrackError};
 use crate::frame::Frame;
 use crate::frame_input::FrameReader;
-use crate::kinks::{KinkMethod, KinkParams, KinkTracker, Profile, detect, profile};
+use crate::kinks::{FoundBy, KinkMethod, KinkParams, KinkTracker, Profile, detect_found, profile};
 use crate::link::{LinkParams, LinkStats, Linker, filter_stubs};
 use crate::locate::estimate::{MinmassEvidence, choose_minmass, dark_features, estimate_diameter};
 use crate::locate::{Features, LocateParams, RefineMethod, locate};
@@ -140,6 +140,11 @@ pub struct KinkTable {
     pub y: Vec<f64>,
     /// Column, px.
     pub x: Vec<f64>,
+    /// Frames whose lines the crossing method's one threshold found, and those its local-step
+    /// fallback found (uneven lighting).
+    pub found_by_level: usize,
+    /// See `found_by_level`.
+    pub found_by_local_step: usize,
 }
 
 /// Seconds spent per stage (wall clock).
@@ -468,7 +473,12 @@ impl KinkWindow {
                 }
             };
             if let Some(used) = used {
-                let lines = detect(&used, kp);
+                let (lines, by) = detect_found(&used, kp);
+                match by {
+                    FoundBy::Level => kinks.found_by_level += 1,
+                    FoundBy::LocalStep => kinks.found_by_local_step += 1,
+                    FoundBy::Ramp | FoundBy::None => {}
+                }
                 let ids = ktrack.push(&lines, kp.search_px);
                 for (l, id) in lines.iter().zip(ids) {
                     for (y, x) in l.y.iter().zip(&l.x) {

@@ -81,7 +81,10 @@ fn default_kinks_on_the_second_model() {
         println!(
             "second model, {name}: kink in {found}/{frames} frames, RMS {rms:.2} px over {n} uncovered points"
         );
-        assert!(found as f64 >= 0.95 * frames as f64, "{name}: {found}/{frames}");
+        assert!(
+            found as f64 >= 0.95 * frames as f64,
+            "{name}: {found}/{frames}"
+        );
         assert!(rms <= 2.0, "{name}: RMS {rms:.2} px");
     }
     let (found, frames, rms, _) = kink_score(&Model::empty(7), 10);

@@ -28,10 +28,6 @@ use super::{Crossing, Profile};
 
 /// Window of the step response either side of a column, px.
 pub const WINDOW_PX: f64 = 24.0;
-/// Width (σ) of the band term of the refinement, px.
-pub const BAND_PX: f64 = 6.0;
-/// Half-width of the step term of the refinement (a tanh), px.
-pub const STEP_PX: f64 = 6.0;
 
 /// The median of the finite values of `v` (NaN when none).
 fn median(v: &mut Vec<f32>) -> f32 {
