@@ -148,7 +148,7 @@ fn refine(row: &[f32], prof: &Profile, c: usize, l: usize, smooth_px: f64) -> Op
 }
 
 /// The step crossings of every profile row, or `None` when no row has a step beyond
-/// `min_contrast` · σ_S.
+/// 0.6 · `min_contrast` · σ_S.
 pub(super) fn step_crossings(
     prof: &Profile,
     min_contrast: f64,
@@ -179,7 +179,7 @@ pub(super) fn step_crossings(
             let mut order: Vec<usize> = (0..s.len())
                 .filter(|&c| (s[c] as f64 - centre as f64).abs() >= cut)
                 .collect();
-            order.sort_by(|&a, &b| s[b].abs().total_cmp(&s[a].abs()));
+            order.sort_by(|&a, &b| (s[b] - centre).abs().total_cmp(&(s[a] - centre).abs()));
             for c in order {
                 if picked.iter().all(|&q| q.abs_diff(c) >= 2 * l) {
                     picked.push(c);
