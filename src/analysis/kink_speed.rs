@@ -83,6 +83,12 @@ pub fn follow_seeded(frames: &[KinkFrame], x_seed: f64, lx: f64, margin: f64) ->
 /// The followed kink's speed (m/s) ± standard error: the slope of x against t over its points
 /// after the first `skip`, those within `margin` (m) of a wall left out (the kink stops there);
 /// NaN below three points.
+///
+/// The error is the larger of the fit's standard error and the spread of the slopes of
+/// [`SPEED_BLOCK_STROBES`]-strobe blocks (at least 3; standard deviation over √blocks) where
+/// there are 30 points or more. A kink's position wanders (±2–3 σ over about 50 T on
+/// `kink-steer`), so the residuals about the line are correlated and the fit's standard
+/// error alone understated the uncertainty 10 to 20 times on 300 T runs.
 pub fn kink_speed(track: &KinkTrack, skip: usize, lx: f64, margin: f64) -> Estimate {
     let (t, x): (Vec<f64>, Vec<f64>) = track
         .points
@@ -91,11 +97,33 @@ pub fn kink_speed(track: &KinkTrack, skip: usize, lx: f64, margin: f64) -> Estim
         .copied()
         .filter(|p| p.1 >= margin && p.1 <= lx - margin)
         .unzip();
-    fit_line(&t, &x, None).map_or(Estimate::NAN, |l| Estimate {
-        value: l.slope,
-        err: l.slope_err,
-    })
+    let Some(line) = fit_line(&t, &x, None) else {
+        return Estimate::NAN;
+    };
+    let n = t.len();
+    let mut err = line.slope_err;
+    if n >= 30 {
+        let blocks = (n / SPEED_BLOCK_STROBES).max(3);
+        let len = n / blocks;
+        let slopes: Vec<f64> = (0..blocks)
+            .filter_map(|b| fit_line(&t[b * len..(b + 1) * len], &x[b * len..(b + 1) * len], None))
+            .map(|l| l.slope)
+            .collect();
+        if slopes.len() >= 3 {
+            let m = slopes.iter().sum::<f64>() / slopes.len() as f64;
+            let var =
+                slopes.iter().map(|s| (s - m).powi(2)).sum::<f64>() / (slopes.len() - 1) as f64;
+            err = err.max((var / slopes.len() as f64).sqrt());
+        }
+    }
+    Estimate {
+        value: line.slope,
+        err,
+    }
 }
+
+/// Strobes per block of the kink speed's block error ([`kink_speed`]).
+pub const SPEED_BLOCK_STROBES: usize = 50;
 
 #[cfg(test)]
 mod tests {
@@ -125,6 +153,38 @@ mod tests {
         let near = kink_speed(&track, 0, 6.5, 0.5);
         assert!(near.value.is_finite());
         assert!(kink_speed(&track, 9, 100.0, 0.5).value.is_nan());
+    }
+
+    /// A kink drifting at 1 m/s on a wandering walk (steps of ±0.3 m, a fixed pseudo-random
+    /// sequence): the error is the blocks' spread, several times the line fit's alone.
+    #[test]
+    fn a_wandering_kink_gets_the_error_of_its_blocks() {
+        let mut x = 0.0;
+        let mut state = 12345u64;
+        let points: Vec<(f64, f64)> = (0..300)
+            .map(|k| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                x += 1.0 + if (state >> 33) % 2 == 0 { 0.3 } else { -0.3 };
+                (f64::from(k), x)
+            })
+            .collect();
+        let track = KinkTrack {
+            points: points.clone(),
+            extra_kink_frames: 0,
+            fate: "stayed".into(),
+        };
+        let v = kink_speed(&track, 0, 1e9, -1e9);
+        let (t, xs): (Vec<f64>, Vec<f64>) = points.into_iter().unzip();
+        let ols = fit_line(&t, &xs, None).unwrap();
+        assert_eq!(v.value, ols.slope);
+        assert!((v.value - 1.0).abs() < 4.0 * v.err, "{v:?}");
+        assert!(
+            v.err > 3.0 * ols.slope_err,
+            "{v:?} against {}",
+            ols.slope_err
+        );
     }
 
     /// The seeded kink is followed by id past a second kink and stops at the wall.
