@@ -605,7 +605,7 @@ fn chain(rows: Vec<Vec<Crossing>>, prof: &Profile, p: &KinkParams) -> Vec<KinkLi
 /// Lines that retrace a longer one (over at least half of their rows, at a mean distance under
 /// `max_px`) are dropped: a chain broken by a jump and restarted beside itself.
 fn without_duplicates(mut lines: Vec<KinkLine>, dy: f64, max_px: f64) -> Vec<KinkLine> {
-    lines.sort_by(|a, b| b.y.len().cmp(&a.y.len()));
+    lines.sort_by_key(|l| std::cmp::Reverse(l.y.len()));
     let mut kept: Vec<KinkLine> = Vec::new();
     for l in lines {
         let retraces = kept.iter().any(|k| {

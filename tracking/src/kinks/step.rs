@@ -166,7 +166,7 @@ pub(super) fn step_crossings(
     let centre = median(&mut all);
     let mut dev: Vec<f32> = all.iter().map(|v| (v - centre).abs()).collect();
     let sigma = 1.4826 * median(&mut dev) as f64;
-    if !(sigma > 0.0) {
+    if sigma.is_nan() || sigma <= 0.0 {
         return None;
     }
     let cut = 0.6 * min_contrast * sigma;
