@@ -4,7 +4,7 @@
 usage: harvest_table.py SIMDIR... > harvest.csv
 
 Each SIMDIR is a `kinkseg simulate` folder of a harvest scene on which `kinkseg analyze SIMDIR`
-has run (it writes SIMDIR/analysis/grains.csv and analysis.json). A large grain is delivered
+has run (it writes SIMDIR/analysis/trapping/grains.csv and analysis.json). A large grain is delivered
 when its last position lies within 16 σ (a quarter of the 64 σ box) of the right sidewall;
 the sweep speed is the kink's mean speed over the sweep (after the Δφ step at 0.72 s) from
 SIMDIR/kinks.csv, in m/s and in layer depths per 2T.
@@ -19,7 +19,7 @@ for d in sys.argv[1:]:
     depth = scene["layer"]["depth"]
     f = scene["drive"]["frequency_hz"]
     last = {}
-    for r in csv.DictReader(open(f"{d}/analysis/grains.csv")):
+    for r in csv.DictReader(open(f"{d}/analysis/trapping/grains.csv")):
         t = float(r["t_s"])
         if r["particle"] not in last or t >= last[r["particle"]][0]:
             last[r["particle"]] = (t, float(r["x_m"]), r["state"])
@@ -43,7 +43,7 @@ for d in sys.argv[1:]:
         v = sum((p[0] - mt) * (p[1] - mx) for p in pts2) / sum((p[0] - mt) ** 2 for p in pts2)
     else:
         v = math.nan
-    a = json.load(open(f"{d}/analysis/analysis.json"))
+    a = json.load(open(f"{d}/analysis/trapping/analysis.json"))
     rows.append({
         "run": d.rstrip("/").split("/")[-1],
         "a_max_g": scene["drive"]["a_max_g"],
@@ -54,7 +54,10 @@ for d in sys.argv[1:]:
         "delivered": delivered,
         "delivered_fraction": f"{delivered / n:.2f}" if n else "nan",
         "trapped_at_end": trapped,
-        "leak_events": a.get("leak_events", a.get("leaks", "")),
+        "leak_events": a["leak_events"],
+        "leak_kink_speed_depths_per_2t": f"{a['leak_kink_speed_depths_per_2t']:.3f}",
+        "leak_kink_speed_err_depths_per_2t": f"{a['leak_kink_speed_err_depths_per_2t']:.3f}",
+        "max_held_kink_speed_depths_per_2t": f"{a['max_held_kink_speed_depths_per_2t']:.3f}",
     })
 w = csv.DictWriter(sys.stdout, fieldnames=list(rows[0].keys()))
 w.writeheader()
