@@ -56,6 +56,8 @@ pub struct Model {
 pub struct Truth {
     pub frame: Frame,
     pub grains: Vec<(f64, f64)>,
+    /// Each of `grains`' index among the placed grains (the same grain in every frame).
+    pub ids: Vec<usize>,
 }
 
 impl Model {
@@ -290,14 +292,19 @@ impl Model {
             .iter()
             .map(|&v| (v * scale).round().clamp(0.0, max) as f32)
             .collect();
-        let grains = now
+        let inside = |g: &(f64, f64, f64, f64)| {
+            g.0 >= -0.5 && g.1 >= -0.5 && g.0 <= wf - 0.5 && g.1 <= hf - 0.5
+        };
+        let (ids, grains) = now
             .iter()
-            .filter(|g| g.0 >= -0.5 && g.1 >= -0.5 && g.0 <= wf - 0.5 && g.1 <= hf - 0.5)
-            .map(|g| (g.0, g.1))
-            .collect();
+            .enumerate()
+            .filter(|(_, g)| inside(g))
+            .map(|(k, g)| (k, (g.0, g.1)))
+            .unzip();
         Truth {
             frame: Frame::new(t, w, h, max as f32, pixels),
             grains,
+            ids,
         }
     }
 }

@@ -1,0 +1,93 @@
+//! Trajectories on the second frame model (`support/model.rs`, issue 20): 30 frames of each
+//! case, grains moving up to 1.5 px a frame, located with the diameter only (automatic
+//! minmass) and linked with the library's defaults (search range d/2, memory 3, velocity
+//! predictor). Target: ≤ 1.1 trajectories a true grain. The model's grains move on straight
+//! lines through each other, which a layer's grains cannot; two disks passing through each
+//! other may swap ids in any tracker, so the target is held over the grains that never come
+//! within 1.2 d of another (and over the rafts, which move as one), and the count over all
+//! grains is printed beside it. Measured (2026-12-24): 1.000 a grain in every case over
+//! those; over all grains sparse 1.083, noisy 1.083, rafts 1.000, glass 1.417, 16-bit 1.250.
+//! `--nocapture` prints the table.
+
+mod support;
+
+use kinkseg_tracking::TrackConfig;
+use kinkseg_tracking::link::Linker;
+use kinkseg_tracking::locate::estimate::choose_minmass;
+use kinkseg_tracking::locate::{LocateParams, RefineMethod, locate};
+use support::model::Model;
+
+/// Trajectories a true grain, over all grains and over those that never come within 1.2 d of
+/// another (the model's grains pass through each other, which a layer's do not, and a crossing
+/// may swap two ids); the counts of grains in each.
+fn trajectories(m: &Model, frames: usize) -> ((f64, usize), (f64, usize)) {
+    let truth = m.render(frames);
+    let n = truth
+        .iter()
+        .flat_map(|tr| tr.ids.iter())
+        .max()
+        .map_or(0, |&k| k + 1);
+    let mut crossing = vec![false; n];
+    for tr in &truth {
+        for (a, &ga) in tr.grains.iter().zip(&tr.ids) {
+            if tr
+                .grains
+                .iter()
+                .zip(&tr.ids)
+                .any(|(b, &gb)| gb != ga && (a.0 - b.0).hypot(a.1 - b.1) < 1.2 * m.diameter)
+            {
+                crossing[ga] = true;
+            }
+        }
+    }
+    let mut p = LocateParams::granular(m.diameter, 0.0, true, RefineMethod::Fit);
+    p.minmass = choose_minmass(&truth[0].frame, &p).cut;
+    let mut lp = TrackConfig::default().link;
+    lp.search_range = 0.5 * m.diameter;
+    let mut linker = Linker::new(lp);
+    let mut ids = vec![std::collections::BTreeSet::new(); n];
+    for (t, tr) in truth.iter().enumerate() {
+        let f = locate(&tr.frame, &p);
+        let id = linker.push(t, &f.y, &f.x);
+        for k in 0..f.x.len() {
+            // The true grain within d/2 (grains are at least d apart: one at most).
+            if let Some(g) = tr
+                .grains
+                .iter()
+                .position(|g| (g.0 - f.x[k]).hypot(g.1 - f.y[k]) < 0.5 * m.diameter)
+            {
+                ids[tr.ids[g]].insert(id[k]);
+            }
+        }
+    }
+    let per = |keep: &dyn Fn(usize) -> bool| {
+        let seen: Vec<usize> = (0..n).filter(|&g| keep(g) && !ids[g].is_empty()).collect();
+        let total: usize = seen.iter().map(|&g| ids[g].len()).sum();
+        (total as f64 / seen.len().max(1) as f64, seen.len())
+    };
+    (per(&|_| true), per(&|g| !crossing[g]))
+}
+
+#[test]
+fn about_one_trajectory_a_grain_on_the_second_model() {
+    for (name, m) in [
+        ("sparse", Model::sparse(1)),
+        ("noisy", Model::noisy(2)),
+        ("rafts", Model::rafts(3)),
+        ("glass", Model::glass(4)),
+        ("16-bit", Model::sixteen(5)),
+    ] {
+        let ((all, n_all), (apart, n_apart)) = trajectories(&m, 30);
+        println!(
+            "second model, {name}: {all:.3} trajectories a grain ({n_all} grains), {apart:.3} over the {n_apart} that cross no other"
+        );
+        // Rafts move as one (their members touch throughout): all of them count.
+        let (per, n) = if name == "rafts" {
+            (all, n_all)
+        } else {
+            (apart, n_apart)
+        };
+        assert!(n >= 15, "{name}: {n} grains to score");
+        assert!(per <= 1.1, "{name}: {per:.3} trajectories a grain");
+    }
+}
