@@ -158,6 +158,7 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
                     scores[small],
                     0.3 * diam(big),
                     w * h,
+                    diam(big) / diam(small),
                 )
             })
     };
@@ -194,8 +195,11 @@ pub fn estimate_diameter(frame: &Frame, dark: bool) -> Result<f64> {
 
 /// Whether the strongest blobs of a larger scale (`big`: up to its 10 strongest maxima, value
 /// and position) sit on the blobs of a smaller one: the median count of the smaller scale's
-/// strong maxima (at least half its score) within `radius` of each is at least 1 and at least 4
-/// times what a uniform scatter of them over the frame (`area` px²) would put there. Noise and a
+/// strong maxima (at least half its score) within `radius` of each is at least 2 (or 1 where
+/// the larger scale is at least 1.8 times the smaller, `scale_ratio`: a group around one
+/// grain) and at least 4 times what a uniform scatter of them over the frame (`area` px²)
+/// would put there. One smaller blob in a blob not much larger is the same object at two
+/// scales (a small grain and its shading on the demo's frames: 3.9 against 5.5 px). Noise and a
 /// layer's texture scatter uniformly (ratio about 1 on the test frames) and a uniform large
 /// grain holds none; a raft of grains holds several (4 against 0.28 expected on the second
 /// model's rafts).
@@ -205,6 +209,7 @@ fn sits_on(
     small_score: f64,
     radius: f64,
     area: usize,
+    scale_ratio: f64,
 ) -> bool {
     let strong: Vec<(f64, f64)> = small
         .iter()
@@ -228,7 +233,10 @@ fn sits_on(
     counts.sort_unstable();
     let median = counts[counts.len() / 2] as f64;
     let chance = strong.len() as f64 * std::f64::consts::PI * radius * radius / area as f64;
-    median >= 1.0 && median >= 4.0 * chance
+    // One smaller blob inside is the same object seen at two scales (a grain and its shading)
+    // unless the larger is about twice as large: a group around one grain (a raft's centre).
+    let group = median >= 2.0 || (median >= 1.0 && scale_ratio >= 1.8);
+    group && median >= 4.0 * chance
 }
 
 /// The automatic `minmass` from candidate masses alone ([`super::minmass`], a distribution
