@@ -201,3 +201,64 @@ pub(super) fn step_crossings(
         .collect();
     any.then_some(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A profile of `rows` identical rows: a level with a lighting slope, a step of `step`
+    /// counts at `x0` px smoothed as the profile is (a tanh of `smooth` px), and a band of
+    /// `band` counts along it; columns are 2 px blocks.
+    fn profile(rows: usize, x0: f64, step: f64, band: f64, smooth: f64) -> Profile {
+        let cols = 200;
+        let mut v = Vec::with_capacity(rows * cols);
+        for _ in 0..rows {
+            for c in 0..cols {
+                let x = 2.0 * c as f64 + 0.5;
+                let u = x - x0;
+                v.push(
+                    (150.0 + 0.09 * x - 0.5 * step * (u / smooth).tanh()
+                        + band * (-(u / (1.5 * smooth)).powi(2)).exp()) as f32,
+                );
+            }
+        }
+        Profile {
+            rows,
+            cols,
+            v,
+            block_x: 2,
+            block_y: 4,
+        }
+    }
+
+    /// The refinement puts the crossing on the step whatever the band's sign, under a
+    /// lighting slope (0.09 counts a px, as ±12 % over 400 px of a 150-count layer).
+    #[test]
+    fn the_refined_crossing_is_the_step_for_either_band() {
+        for band in [25.0, 0.0, -25.0] {
+            let p = profile(1, 181.3, 20.0, band, 4.0);
+            let c = (181.3 / 2.0) as usize;
+            let x = refine(&p.v, &p, c + 3, 12, 4.0).unwrap();
+            assert!((x - 181.3).abs() < 0.3, "band {band}: {x}");
+        }
+    }
+
+    /// Rows with no step give no crossings; a step gives one per row, falling (bright left).
+    #[test]
+    fn a_step_gives_one_crossing_a_row_and_a_flat_profile_none() {
+        let flat = profile(20, 181.3, 0.0, 0.0, 4.0);
+        assert!(step_crossings(&flat, 5.0, 4.0).is_none());
+        // Noise, so that the response has a spread to scale the cut by.
+        let mut p = profile(20, 181.3, 20.0, 25.0, 4.0);
+        let mut s = 1u32;
+        for v in &mut p.v {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            *v += ((s >> 8) as f32 / 16_777_216.0 - 0.5) * 2.0;
+        }
+        let rows = step_crossings(&p, 5.0, 4.0).expect("a step");
+        for r in &rows {
+            assert_eq!(r.len(), 1, "{r:?}");
+            assert!(!r[0].rising && (r[0].x - 181.3).abs() < 1.0, "{r:?}");
+        }
+    }
+}
