@@ -49,14 +49,14 @@ fn trajectories(m: &Model, frames: usize) -> ((f64, usize), (f64, usize)) {
     for (t, tr) in truth.iter().enumerate() {
         let f = locate(&tr.frame, &p);
         let id = linker.push(t, &f.y, &f.x);
-        for k in 0..f.x.len() {
-            // The true grain within d/2 (grains are at least d apart: one at most).
+        for ((&x, &y), &idk) in f.x.iter().zip(&f.y).zip(&id) {
+            // The first true grain within d/2 (two only where grains pass through each other).
             if let Some(g) = tr
                 .grains
                 .iter()
-                .position(|g| (g.0 - f.x[k]).hypot(g.1 - f.y[k]) < 0.5 * m.diameter)
+                .position(|g| (g.0 - x).hypot(g.1 - y) < 0.5 * m.diameter)
             {
-                ids[tr.ids[g]].insert(id[k]);
+                ids[tr.ids[g]].insert(idk);
             }
         }
     }
