@@ -98,18 +98,13 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
             args.scene
         );
     }
-    let picked: Vec<usize> = (0..args.values)
+    let scenes: Vec<(usize, f64, SceneFile)> = (0..args.values)
         .filter(|k| args.only.is_empty() || args.only.contains(k))
-        .collect();
-    let scenes: Vec<(usize, f64, SceneFile)> = picked
-        .iter()
-        .map(|&k| {
+        .map(|k| {
             let phi = 2.0 * std::f64::consts::PI * k as f64 / args.values as f64;
             let mut scene = base.clone();
             scene.drive.dphi = format!("const:{phi}");
-            if let Some(r) = args.sub_ratio {
-                scene.drive.sub_ratio = r;
-            }
+            scene.drive.sub_ratio = r;
             scene.cycles = args.cycles;
             (k, phi, scene)
         })
@@ -128,12 +123,8 @@ pub fn run(args: &KinkSpeedArgs) -> anyhow::Result<()> {
         let dir = od.subdir(&format!("dphi-{k}"))?;
         runs.push((k, phi, scene, file, dir));
     }
-    let held = if args.only.is_empty() {
-        Some(od)
-    } else {
-        drop(od);
-        None
-    };
+    // Held to the end without --only; with it, released here.
+    let held = args.only.is_empty().then_some(od);
     let mut rows = Vec::new();
     for (k, phi, scene, file, dir) in runs {
         let (scene_arg, out_arg) = (file.display().to_string(), dir.display().to_string());

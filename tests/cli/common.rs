@@ -57,21 +57,22 @@ pub fn started_until_checkpoint(
     child
 }
 
+/// Runs `kinkseg render --scene SCENE --frames N --out OUT` plus `extra` in `dir`.
+pub fn render(
+    dir: &std::path::Path,
+    scene: &str,
+    frames: &str,
+    out: &str,
+    extra: &[&str],
+) -> Output {
+    let mut args = vec!["render", "--scene", scene, "--frames", frames, "--out", out];
+    args.extend_from_slice(extra);
+    kinkseg(dir, &args)
+}
+
 /// Two noiseless frames of the kinematic scene `kin-still` rendered into `dir/name`.
 pub fn rendered_frames(dir: &std::path::Path, name: &str) -> PathBuf {
-    let out = kinkseg(
-        dir,
-        &[
-            "render",
-            "--scene",
-            "kin-still",
-            "--frames",
-            "2",
-            "--out",
-            name,
-            "--noiseless",
-        ],
-    );
+    let out = render(dir, "kin-still", "2", name, &["--noiseless"]);
     assert!(out.status.success(), "{}", text(&out));
     dir.join(name)
 }

@@ -1,23 +1,12 @@
 //! `kinkseg render` end to end: frames, truth and camera.toml from the built-in kinematic
 //! scenes, read back as a user's script would.
 
-use crate::common::{kinkseg, scratch, text};
+use crate::common::{kinkseg, render, scratch, text};
 
 #[test]
 fn kinematic_scene_renders_frames_truth_and_camera() {
     let dir = scratch("render");
-    let out = kinkseg(
-        &dir,
-        &[
-            "render",
-            "--scene",
-            "kin-moving",
-            "--frames",
-            "3",
-            "--out",
-            "f",
-        ],
-    );
+    let out = render(&dir, "kin-moving", "3", "f", &[]);
     assert!(out.status.success(), "{}", text(&out));
     let f = dir.join("f");
     for k in 0..3 {
@@ -93,18 +82,7 @@ fn kinematic_scene_renders_frames_truth_and_camera() {
     let kinks = std::fs::read_to_string(f.join("truth_kinks.csv")).unwrap();
     assert!(kinks.starts_with("frame,kink,y,x\n"));
     // A rerun into the same folder needs --force; bad scenes are named.
-    let again = kinkseg(
-        &dir,
-        &[
-            "render",
-            "--scene",
-            "kin-moving",
-            "--frames",
-            "1",
-            "--out",
-            "f",
-        ],
-    );
+    let again = render(&dir, "kin-moving", "1", "f", &[]);
     assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--force"));
     let bad = kinkseg(&dir, &["render", "--scene", "kin-nowhere", "--out", "g"]);
     assert!(

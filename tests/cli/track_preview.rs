@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use model::{Model, Truth, score};
 
-use crate::common::{kinkseg, scratch, text};
+use crate::common::{kinkseg, render, scratch, text};
 
 fn write_frames(dir: &Path, frames: &[Truth]) -> PathBuf {
     let f = dir.join("frames");
@@ -184,18 +184,7 @@ fn frames_with_no_grains_warn() {
 #[test]
 fn automatic_diameter_on_kin_moving_finds_the_large_grains() {
     let dir = scratch("track-preview-kin");
-    let o = kinkseg(
-        &dir,
-        &[
-            "render",
-            "--scene",
-            "kin-moving",
-            "--frames",
-            "1",
-            "--out",
-            "f",
-        ],
-    );
+    let o = render(&dir, "kin-moving", "1", "f", &[]);
     assert!(o.status.success(), "{}", text(&o));
     let o = kinkseg(&dir, &["track", "f", "--preview", "p"]);
     assert!(o.status.success(), "{}", text(&o));

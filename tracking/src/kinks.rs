@@ -447,7 +447,7 @@ pub enum FoundBy {
     /// The ramp method.
     Ramp,
     /// No line.
-    None,
+    NoLine,
 }
 
 /// [`detect`], and which rule found the lines.
@@ -457,7 +457,7 @@ pub fn detect_found(prof: &Profile, p: &KinkParams) -> (Vec<KinkLine>, FoundBy) 
         KinkMethod::Ramp => ramp::detect_ramp(prof, p),
     };
     let by = if lines.is_empty() {
-        FoundBy::None
+        FoundBy::NoLine
     } else {
         FoundBy::Ramp
     };
@@ -478,7 +478,7 @@ fn detect_crossings(prof: &Profile, p: &KinkParams) -> (Vec<KinkLine>, FoundBy) 
         None => Vec::new(),
     };
     let by = if lines.is_empty() {
-        FoundBy::None
+        FoundBy::NoLine
     } else {
         FoundBy::LocalStep
     };

@@ -477,7 +477,7 @@ impl KinkWindow {
                 match by {
                     FoundBy::Level => kinks.found_by_level += 1,
                     FoundBy::LocalStep => kinks.found_by_local_step += 1,
-                    FoundBy::Ramp | FoundBy::None => {}
+                    FoundBy::Ramp | FoundBy::NoLine => {}
                 }
                 let ids = ktrack.push(&lines, kp.search_px);
                 for (l, id) in lines.iter().zip(ids) {

@@ -43,21 +43,11 @@ fn run_at(m: &Model, frames: usize, diameter: f64) -> (f64, f64, MinmassEvidence
     (precision, recall, ev, n)
 }
 
-fn cases() -> Vec<(&'static str, Model)> {
-    vec![
-        ("sparse", Model::sparse(1)),
-        ("noisy", Model::noisy(2)),
-        ("rafts", Model::rafts(3)),
-        ("glass", Model::glass(4)),
-        ("16-bit", Model::sixteen(5)),
-    ]
-}
-
 /// Precision and recall measured here (2026-12-24; docs/tracking.md quotes them): 1.000 and
 /// 1.000 in every case; asserted at 0.98 (the target), a margin of 2 features in 108.
 #[test]
 fn second_model_precision_and_recall() {
-    for (name, m) in cases() {
+    for (name, m) in Model::cases() {
         let (p, r, ev, n) = run(&m, 3);
         println!(
             "second model, {name}: precision {p:.3} recall {r:.3} ({n} features) minmass {:.1} ({}, valley {:.1e})",
@@ -268,7 +258,7 @@ fn diagnose_reference() {
 #[test]
 fn automatic_diameter_on_the_second_model() {
     use kinkseg_tracking::locate::estimate::estimate_diameter;
-    for (name, m) in cases() {
+    for (name, m) in Model::cases() {
         let t = &m.render(1)[0];
         let d = estimate_diameter(&t.frame, true).unwrap();
         let (p, r, _, n) = run_at(&m, 3, d);

@@ -70,13 +70,7 @@ fn kink_score(m: &Model, frames: usize) -> (usize, usize, f64, usize) {
 /// not asserted. With no kink drawn, no line may be found.
 #[test]
 fn default_kinks_on_the_second_model() {
-    for (name, m) in [
-        ("sparse", Model::sparse(1)),
-        ("noisy", Model::noisy(2)),
-        ("rafts", Model::rafts(3)),
-        ("glass", Model::glass(4)),
-        ("16-bit", Model::sixteen(5)),
-    ] {
+    for (name, m) in Model::cases() {
         let (found, frames, rms, n) = kink_score(&m, 10);
         println!(
             "second model, {name}: kink in {found}/{frames} frames, RMS {rms:.2} px over {n} uncovered points"

@@ -70,13 +70,7 @@ fn trajectories(m: &Model, frames: usize) -> ((f64, usize), (f64, usize)) {
 
 #[test]
 fn about_one_trajectory_a_grain_on_the_second_model() {
-    for (name, m) in [
-        ("sparse", Model::sparse(1)),
-        ("noisy", Model::noisy(2)),
-        ("rafts", Model::rafts(3)),
-        ("glass", Model::glass(4)),
-        ("16-bit", Model::sixteen(5)),
-    ] {
+    for (name, m) in Model::cases() {
         let ((all, n_all), (apart, n_apart)) = trajectories(&m, 30);
         println!(
             "second model, {name}: {all:.3} trajectories a grain ({n_all} grains), {apart:.3} over the {n_apart} that cross no other"

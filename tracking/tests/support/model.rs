@@ -123,6 +123,18 @@ impl Model {
         }
     }
 
+    /// The five cases the tracker is held to, with their seeds: sparse, noisy, rafts, glass
+    /// highlights and 16-bit.
+    pub fn cases() -> Vec<(&'static str, Model)> {
+        vec![
+            ("sparse", Model::sparse(1)),
+            ("noisy", Model::noisy(2)),
+            ("rafts", Model::rafts(3)),
+            ("glass", Model::glass(4)),
+            ("16-bit", Model::sixteen(5)),
+        ]
+    }
+
     /// Grain centres at frame 0 and their velocities, px/frame.
     fn place(&self, rng: &mut ChaCha12Rng) -> Vec<(f64, f64, f64, f64)> {
         let d = self.diameter;
