@@ -48,6 +48,10 @@ pub enum Command {
     Sweep(crate::commands::sweep::SweepArgs),
     /// Speed against accuracy: each knob's cost and error measured against a reference run.
     Tradeoff(crate::commands::tradeoff::TradeoffArgs),
+    /// Write a scene, prepared by kinkseg, as a LAMMPS deck (past one machine: MPI, Slurm).
+    Export(crate::commands::export::ExportArgs),
+    /// Read a LAMMPS run of an exported deck back into a simulation folder.
+    Import(crate::commands::import::ImportArgs),
 }
 
 /// Runs one parsed command line.
@@ -67,6 +71,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Track(args) => crate::commands::track::run(&args),
         Command::Sweep(args) => crate::commands::sweep::run(&args),
         Command::Tradeoff(args) => crate::commands::tradeoff::run(&args),
+        Command::Export(args) => crate::commands::export::run(&args),
+        Command::Import(args) => crate::commands::import::run(&args),
     }
 }
 

@@ -22,6 +22,8 @@
 //! | [`demo`] | `kinkseg demo`: simulate → analyze → render → track → report.html |
 //! | [`sweep`] | `kinkseg sweep`: a grid of scenes, local pool or Slurm array, gathered and fitted |
 //! | [`tradeoff`] | `kinkseg tradeoff`: speed against accuracy, one study per knob |
+//! | [`export`] | `kinkseg export lammps`: a prepared scene as a LAMMPS deck |
+//! | [`import`] | `kinkseg import lammps`: a LAMMPS run of a deck as a simulation folder |
 //! | [`words`] | a subcommand's typed arguments from the words a user types |
 
 pub mod analyze;
@@ -32,6 +34,8 @@ pub mod compare;
 pub mod demo;
 pub mod drive;
 pub mod drive_check;
+pub mod export;
+pub mod import;
 pub mod kink_speed;
 pub mod render;
 pub mod simulate;

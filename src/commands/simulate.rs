@@ -74,7 +74,7 @@ const SIM_FILES: [&str; 7] = [
     "run.toml",
 ];
 
-fn resolved_text(scene: &Scene) -> String {
+pub(crate) fn resolved_text(scene: &Scene) -> String {
     format!(
         "# resolved scene, written by kinkseg {} (git {}); every default filled in\n# grains: {:?} per species; dt = {} τ, τ = {} s; rotation: {}\n{}",
         env!("CARGO_PKG_VERSION"),
@@ -146,7 +146,7 @@ fn stop_flag() -> anyhow::Result<Stop> {
 
 /// Refuses, with the estimate, a scene whose grains cannot fit in this machine's available
 /// memory (`MemAvailable` of /proc/meminfo; not checked where that is unknown).
-fn fits_in_memory(grains: usize, spec: &str) -> anyhow::Result<()> {
+pub(crate) fn fits_in_memory(grains: usize, spec: &str) -> anyhow::Result<()> {
     let need = grains as f64 * kinkseg_sim::scene::BYTES_PER_GRAIN as f64;
     let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
         t.lines()
@@ -323,7 +323,7 @@ fn deposit_path(dir: &Path, scene: &Scene) -> PathBuf {
 
 /// The settled deposit of `scene` from `dir`, if one is there. A file of that name that is
 /// not a deposit of this key is refused (never replaced: kinkseg did not write it so).
-fn read_deposit(
+pub(crate) fn read_deposit(
     dir: &Path,
     scene: &Scene,
 ) -> anyhow::Result<Option<(PathBuf, kinkseg_sim::dem::Particles)>> {
@@ -347,7 +347,7 @@ fn read_deposit(
 
 /// Stores `scene`'s settled deposit in `dir` (created if missing), by a temporary name and a
 /// rename, so that a point running beside this one reads either nothing or the whole file.
-fn write_deposit(
+pub(crate) fn write_deposit(
     dir: &Path,
     scene: &Scene,
     deposit: &kinkseg_sim::dem::Particles,

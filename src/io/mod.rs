@@ -16,6 +16,7 @@
 //! | [`drive_files`] | the WAV, CSV and Keysight .arb writers and the `<stem>.toml` sidecar |
 //! | [`recording`] | a recording of the plate for `drive-check`: a WAV channel or a CSV column, its rate and clipping |
 //! | [`sync_recording`] | the one WAV reader (PCM 8–32, float 32/64, EXTENSIBLE), and a lab's recording of the sync channel and the camera's triggers (WAV or CSV) for `calibrate` |
+//! | [`lammps`] | the LAMMPS bridge: a deck's data file, input script and numbers; the run's dumps and averages read back |
 //! | [`scenes`] | the built-in scenes embedded from `data/scenes/`, and loading a scene by name or file |
 
 pub mod atomic;
@@ -24,6 +25,7 @@ pub mod columns;
 pub mod dem_frames;
 pub mod drive_files;
 pub mod frames;
+pub mod lammps;
 pub mod outdir;
 pub mod recording;
 pub mod scenes;

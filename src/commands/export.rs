@@ -1,0 +1,239 @@
+//! `kinkseg export lammps --scene NAME|FILE --out DECK`: a scene prepared by kinkseg
+//! (deposited, settled, driven into the f/2 state, kink seeded: the same preparation as
+//! `simulate`, bit for bit) written as a LAMMPS deck that runs its production: `data.lmp`,
+//! `in.kinkseg`, `deck.toml`, `scene.toml`, `README.md` (every departure from kinkseg's model,
+//! the command lines) and `run.sbatch`. `kinkseg import lammps DECK --out SIMDIR` reads the
+//! run back (docs/lammps.md).
+
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use clap::{Args, Subcommand};
+use kinkseg_sim::scene::{Scene, prepare};
+
+use crate::io::atomic::write_atomic;
+use crate::io::lammps::data_file::{DataBox, data_file};
+use crate::io::lammps::deck::{self, DECK_FORMAT, DeckToml};
+use crate::io::outdir::{Existing, OutputDir};
+
+/// Arguments of `kinkseg export`.
+#[derive(Debug, Clone, Args)]
+pub struct ExportArgs {
+    /// What to export to.
+    #[command(subcommand)]
+    pub to: ExportTo,
+}
+
+/// The targets of `kinkseg export`.
+#[derive(Debug, Clone, Subcommand)]
+pub enum ExportTo {
+    /// A LAMMPS deck (GRANULAR package, any MPI rank count) of a scene that kinkseg prepares.
+    Lammps(ExportLammpsArgs),
+}
+
+/// Arguments of `kinkseg export lammps`.
+#[derive(Debug, Clone, Args)]
+pub struct ExportLammpsArgs {
+    /// The scene: a built-in name (`simulate --list`) or a TOML file.
+    #[arg(long)]
+    pub scene: String,
+    /// The deck's folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Override the scene's production cycles (periods T; fractions allowed).
+    #[arg(long)]
+    pub cycles: Option<f64>,
+    /// Replace a deck kinkseg wrote there (a folder that also holds a LAMMPS run's outputs is
+    /// renamed aside, never emptied).
+    #[arg(long)]
+    pub force: bool,
+    /// Threads of the preparation (default: all cores); the deck does not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// A folder of settled deposits, as `simulate --deposits`.
+    #[arg(long, value_name = "DIR")]
+    pub deposits: Option<PathBuf>,
+    /// Export a drive outside the usual ranges (as `simulate --allow-unusual`).
+    #[arg(long)]
+    pub allow_unusual: bool,
+}
+
+/// The command's name in a folder's manifest.
+const COMMAND: &str = "export lammps";
+
+/// The files a deck holds (those `--force` replaces).
+const DECK_FILES: [&str; 6] = [
+    "data.lmp",
+    "in.kinkseg",
+    "deck.toml",
+    "scene.toml",
+    "README.md",
+    "run.sbatch",
+];
+
+/// LAMMPS's rate on one core here (particle-steps/s: `bench-layer`, gran/hooke/history, AMD
+/// EPYC, 2026-12-23, docs/benchmarks.md), for the deck's cost estimate.
+pub const LAMMPS_PARTICLE_STEPS_PER_CORE_S: f64 = 1.28e7;
+
+/// Runs `kinkseg export`.
+pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
+    match &args.to {
+        ExportTo::Lammps(a) => lammps(a),
+    }
+}
+
+fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
+    let mut file = crate::io::scenes::load_dem(&a.scene)?;
+    if let Some(c) = a.cycles {
+        if !(c.is_finite() && c > 0.0) {
+            bail!("--cycles {c}: production cycles must be a positive number of periods T");
+        }
+        file.cycles = c;
+    }
+    let scene = file.resolve()?;
+    let unusual = scene.drive.unusual();
+    if !unusual.is_empty() && !a.allow_unusual {
+        bail!(
+            "scene {}: {}; give --allow-unusual to export it anyway",
+            a.scene,
+            unusual.join("; ")
+        );
+    }
+    super::simulate::fits_in_memory(scene.grains(), &a.scene)?;
+    // Everything the deck's texts need from the scene alone is checked before the disk.
+    deck::dphi_variables(&scene).with_context(|| format!("scene {}", a.scene))?;
+    OutputDir::preflight(&a.out, COMMAND, Existing::RefuseUnlessForced, a.force)?;
+    let cached = match &a.deposits {
+        Some(dir) => super::simulate::read_deposit(dir, &scene)?,
+        None => None,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()?;
+    let started = Instant::now();
+    eprintln!(
+        "export: preparing {} grains as `simulate` does (deposition, settling, f/2 state, kink)",
+        scene.grains()
+    );
+    let never = || false;
+    let (world, prep, deposit) = pool.install(|| {
+        prepare::prepare_from(&scene, &never, cached.as_ref().map(|c| c.1.clone()))
+    })?;
+    if let (Some(dir), None) = (&a.deposits, &cached)
+        && let Err(e) = super::simulate::write_deposit(dir, &scene, &deposit)
+    {
+        eprintln!(
+            "warning: the settled deposit was not stored in {}: {e:#}",
+            dir.display()
+        );
+    }
+    let t0 = world.time;
+    let clock = deck::clock(&scene, t0, scene.file.cycles);
+    let p = world.particles();
+    let (amp, r) = (
+        scene.scales.length_to_red(scene.drive.amplitude_m),
+        scene.drive.sub_ratio,
+    );
+    let zmax = p.pos.iter().fold(0.0f64, |m, x| m.max(x.z));
+    let data = data_file(
+        &format!(
+            "kinkseg scene {} prepared at t = {t0} tau (reduced units: sigma, small-grain mass, tau)",
+            scene.file.name
+        ),
+        p,
+        &scene.species,
+        &DataBox {
+            lx: scene.lx,
+            ly: scene.ly,
+            zlo: -(amp * (1.0 + r) + 2.0),
+            zhi: zmax + 20.0,
+        },
+    );
+    let id = deck::deck_id(&data, &deck::input_script(&scene, &clock, t0, "")?);
+    let script = deck::input_script(&scene, &clock, t0, &id)?;
+    let (e, v_at) = crate::io::lammps::coeffs::deck_restitution(&scene);
+    let (bins_x, bins_y) = deck::bins(&scene);
+    let numbers = DeckToml {
+        format: DECK_FORMAT,
+        deck_id: id.clone(),
+        kinkseg: format!(
+            "{} (git {})",
+            env!("CARGO_PKG_VERSION"),
+            env!("KINKSEG_GIT_HASH")
+        ),
+        scene: scene.file.name.clone(),
+        start: "prepared".into(),
+        grains: p.len(),
+        sigma_m: scene.scales.sigma_m,
+        tau_s: scene.scales.tau_s(),
+        t0_tau: t0,
+        dt_tau: clock.dt,
+        steps_per_period: clock.steps_per_period,
+        sample_every_steps: clock.sample_every,
+        strobe_first_step: clock.strobe_first_step,
+        strobe_first_index: clock.strobe_first_index,
+        strobe_every_steps: clock.strobe_every,
+        run_steps: clock.run_steps,
+        restitution: e,
+        restitution_at_m_s: if matches!(
+            scene.material.restitution,
+            kinkseg_sim::dem::Restitution::Constant(_)
+        ) {
+            0.0
+        } else {
+            scene.scales.velocity_to_si(v_at)
+        },
+        bins_x,
+        bins_y,
+    };
+    let particle_steps = p.len() as f64 * clock.run_steps as f64;
+    let core_hours = particle_steps / LAMMPS_PARTICLE_STEPS_PER_CORE_S / 3600.0;
+    let readme = crate::io::lammps::deck::readme(&scene, &numbers, core_hours);
+    let sbatch = crate::io::lammps::deck::sbatch(&scene, core_hours);
+    let mut od = OutputDir::claim(&a.out, COMMAND, Existing::RefuseUnlessForced, a.force)?;
+    od.files(DECK_FILES)?;
+    let texts: [(&str, String); 6] = [
+        ("data.lmp", data),
+        ("in.kinkseg", script),
+        ("deck.toml", toml::to_string(&numbers)?),
+        ("scene.toml", super::simulate::resolved_text(&scene)),
+        ("README.md", readme),
+        ("run.sbatch", sbatch),
+    ];
+    for (name, text) in &texts {
+        write_atomic(&a.out.join(name), |w| Ok(w.write_all(text.as_bytes())?))?;
+    }
+    println!(
+        "export: deck {id} of {} grains in {} (prepared in {:.1} s{}); {} steps of dt = {:.4e} τ ({} a period), e = {e} for every contact",
+        p.len(),
+        a.out.display(),
+        started.elapsed().as_secs_f64(),
+        match &prep.kink {
+            Some(k) => format!(
+                ", one kink at x = {:.4} m",
+                scene.scales.length_to_si(k.mean_x())
+            ),
+            None => String::new(),
+        },
+        clock.run_steps,
+        clock.dt,
+        clock.steps_per_period
+    );
+    println!(
+        "run it: cd {} && lmp -in in.kinkseg   (about {core_hours:.2} core-hours at {LAMMPS_PARTICLE_STEPS_PER_CORE_S:.2e} particle-steps/s a core); then kinkseg import lammps {} --out SIMDIR",
+        a.out.display(),
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// The scene a deck was written from (its scene.toml), for the import.
+pub fn deck_scene(dir: &std::path::Path) -> anyhow::Result<Scene> {
+    let path = dir.join("scene.toml");
+    let text = crate::io::scenes::read_scene_toml(&path)?;
+    Ok(kinkseg_sim::scene::SceneFile::from_toml(&text)
+        .with_context(|| format!("in {}", path.display()))?
+        .resolve()?)
+}
