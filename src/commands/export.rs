@@ -55,6 +55,10 @@ pub struct ExportLammpsArgs {
     /// A folder of settled deposits, as `simulate --deposits`.
     #[arg(long, value_name = "DIR")]
     pub deposits: Option<PathBuf>,
+    /// MPI ranks of the deck's batch script and README command lines (the deck itself runs on
+    /// any number).
+    #[arg(long, default_value_t = 4)]
+    pub ranks: usize,
     /// Export a drive outside the usual ranges (as `simulate --allow-unusual`).
     #[arg(long)]
     pub allow_unusual: bool,
@@ -91,6 +95,9 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
             bail!("--cycles {c}: production cycles must be a positive number of periods T");
         }
         file.cycles = c;
+    }
+    if a.ranks == 0 {
+        bail!("--ranks 0: a deck runs on at least one MPI rank");
     }
     let scene = file.resolve()?;
     let unusual = scene.drive.unusual();
@@ -190,8 +197,8 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
     };
     let particle_steps = p.len() as f64 * clock.run_steps as f64;
     let core_hours = particle_steps / LAMMPS_PARTICLE_STEPS_PER_CORE_S / 3600.0;
-    let readme = crate::io::lammps::deck::readme(&scene, &numbers, core_hours);
-    let sbatch = crate::io::lammps::deck::sbatch(&scene, core_hours);
+    let readme = crate::io::lammps::deck::readme(&scene, &numbers, core_hours, a.ranks);
+    let sbatch = crate::io::lammps::deck::sbatch(&scene, core_hours, a.ranks);
     let mut od = OutputDir::claim(&a.out, COMMAND, Existing::RefuseUnlessForced, a.force)?;
     od.files(DECK_FILES)?;
     let texts: [(&str, String); 6] = [

@@ -19,6 +19,7 @@ mod extremes_sim;
 mod extremes_track;
 mod fuzz_tables;
 mod kink_speed;
+mod lammps;
 mod render;
 mod report;
 mod simulate;

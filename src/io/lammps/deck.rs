@@ -375,7 +375,7 @@ pub fn deck_id(data: &str, script: &str) -> String {
 
 /// The deck's `README.md`: what it is, how to run it, and every departure from kinkseg's
 /// model (docs/lammps.md has the measured consequences).
-pub fn readme(scene: &Scene, d: &DeckToml, core_hours: f64) -> String {
+pub fn readme(scene: &Scene, d: &DeckToml, core_hours: f64, ranks: usize) -> String {
     let sc = &scene.scales;
     let e_line = match scene.material.restitution {
         kinkseg_sim::dem::Restitution::Constant(e) => format!(
@@ -402,8 +402,8 @@ pub fn readme(scene: &Scene, d: &DeckToml, core_hours: f64) -> String {
          In this folder (LAMMPS with the GRANULAR package; Debian's `lammps` has it):\n\n\
          ```\n\
          lmp -in in.kinkseg                          # one core\n\
-         mpirun -np 4 lmp -in in.kinkseg             # 4 MPI ranks (as root: add --allow-run-as-root)\n\
-         sbatch run.sbatch                           # a Slurm job (edit --ntasks and --time)\n\
+         mpirun -np {ranks} lmp -in in.kinkseg             # {ranks} MPI ranks (as root: add --allow-run-as-root)\n\
+         sbatch run.sbatch                           # a Slurm job of {ranks} ranks (edit --ntasks, --time)\n\
          kinkseg import lammps . --out SIMDIR        # then analyze, render, track, compare as usual\n\
          ```\n\n\
          Estimated cost: {core_hours:.3} core-hours ({minutes:.1} min on one core) at \
@@ -457,10 +457,11 @@ pub fn readme(scene: &Scene, d: &DeckToml, core_hours: f64) -> String {
     )
 }
 
-/// The deck's `run.sbatch`: one job of `ntasks` MPI ranks, its time limit twice the estimate
-/// on that many ranks at perfect scaling (at least 10 minutes).
-pub fn sbatch(scene: &Scene, core_hours: f64) -> String {
-    let ntasks = 4;
+/// The deck's `run.sbatch`: one job of `ntasks` MPI ranks started by `mpirun` (Open MPI takes
+/// the ranks from the allocation; `srun` would need Slurm's PMI, which not every site has),
+/// its time limit twice the estimate on that many ranks at perfect scaling (at least 10
+/// minutes).
+pub fn sbatch(scene: &Scene, core_hours: f64, ntasks: usize) -> String {
     let limit_min = ((core_hours * 60.0 / ntasks as f64) * 2.0).ceil().max(10.0) as u64;
     format!(
         "#!/bin/bash\n\
@@ -471,7 +472,7 @@ pub fn sbatch(scene: &Scene, core_hours: f64) -> String {
          #SBATCH --output=slurm-%j.out\n\
          set -euo pipefail\n\
          cd \"${{SLURM_SUBMIT_DIR:-.}}\"\n\
-         srun lmp -in in.kinkseg\n",
+         mpirun -np \"${{SLURM_NTASKS:-{ntasks}}}\" lmp -in in.kinkseg -nocite\n",
         name = scene.file.name,
         h = limit_min / 60,
         m = limit_min % 60,

@@ -1,0 +1,186 @@
+//! The LAMMPS bridge end to end: a small kinked scene exported, run by LAMMPS on two MPI
+//! ranks, imported, analysed and rendered; the imported folder holds the files and columns of
+//! a `simulate` folder of the same scene, on the same clock. Needs `lmp` and `mpirun`
+//! (Debian's `lammps` and `openmpi-bin`, which `.ci/run` installs).
+
+use std::path::Path;
+use std::process::Command;
+
+use polars::prelude::*;
+
+use crate::common::{kinkseg, scratch, text};
+
+const TINY_KINK: &str = include_str!("../../data/fixtures/tiny-kink-scene.toml");
+
+/// Runs the deck in `deck` with `mpirun -np ranks` (as root: the flags Open MPI needs).
+fn run_lammps(deck: &Path, ranks: usize) {
+    let status = Command::new("mpirun")
+        .args(["--allow-run-as-root", "--oversubscribe", "-np"])
+        .arg(ranks.to_string())
+        .args(["lmp", "-in", "in.kinkseg", "-screen", "none", "-nocite"])
+        .current_dir(deck)
+        .status()
+        .expect("mpirun and lmp on PATH: install Debian's lammps and openmpi-bin (.ci/run does)");
+    let log = std::fs::read_to_string(deck.join("log.lammps")).unwrap_or_default();
+    assert!(status.success(), "LAMMPS failed:\n{log}");
+}
+
+fn strobe(dir: &Path) -> DataFrame {
+    let f = std::fs::File::open(dir.join("strobe.parquet")).unwrap();
+    ParquetReader::new(f).finish().unwrap()
+}
+
+fn header(path: &Path) -> String {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string()
+}
+
+fn column(df: &DataFrame, name: &str) -> Vec<f64> {
+    df.column(name)
+        .unwrap()
+        .cast(&DataType::Float64)
+        .unwrap()
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect()
+}
+
+/// Mean kink x (m) of each frame of kinks.csv.
+fn kink_x(dir: &Path) -> Vec<(u64, f64)> {
+    let text = std::fs::read_to_string(dir.join("kinks.csv")).unwrap();
+    let mut out: Vec<(u64, f64, usize)> = Vec::new();
+    for l in text.lines().skip(1) {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let frame = v[0] as u64;
+        match out.last_mut() {
+            Some(last) if last.0 == frame => {
+                last.1 += v[4];
+                last.2 += 1;
+            }
+            _ => out.push((frame, v[4], 1)),
+        }
+    }
+    out.into_iter().map(|(f, s, n)| (f, s / n as f64)).collect()
+}
+
+#[test]
+fn export_run_on_two_ranks_import_analyse_render() {
+    let dir = scratch("lammps-bridge");
+    std::fs::write(dir.join("tiny.toml"), TINY_KINK).unwrap();
+    let out = kinkseg(
+        &dir,
+        &[
+            "export", "lammps", "--scene", "tiny.toml", "--out", "deck", "--cycles", "3",
+            "--threads", "1",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    for f in [
+        "data.lmp",
+        "in.kinkseg",
+        "deck.toml",
+        "scene.toml",
+        "README.md",
+        "run.sbatch",
+    ] {
+        assert!(dir.join("deck").join(f).is_file(), "deck/{f}");
+    }
+    let readme = std::fs::read_to_string(dir.join("deck/README.md")).unwrap();
+    assert!(readme.contains("e = 0.7"), "{readme}");
+    assert!(readme.contains("mpirun -np"), "{readme}");
+    // Importing before LAMMPS ran says what to do.
+    let early = kinkseg(&dir, &["import", "lammps", "deck", "--out", "early"]);
+    assert!(!early.status.success());
+    assert!(text(&early).contains("run LAMMPS in"), "{}", text(&early));
+    assert!(!dir.join("early").exists(), "a refused import makes no folder");
+
+    run_lammps(&dir.join("deck"), 2);
+    let out = kinkseg(&dir, &["import", "lammps", "deck", "--out", "imported"]);
+    assert!(out.status.success(), "{}", text(&out));
+
+    // The same scene by kinkseg's own engine, for the file contract and the clock.
+    let out = kinkseg(
+        &dir,
+        &[
+            "simulate", "--scene", "tiny.toml", "--out", "native", "--cycles", "3", "--threads",
+            "1",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let (imp, nat) = (dir.join("imported"), dir.join("native"));
+    for f in ["series.csv", "kinks.csv"] {
+        assert_eq!(header(&imp.join(f)), header(&nat.join(f)), "{f}");
+    }
+    let (si, sn) = (strobe(&imp), strobe(&nat));
+    assert_eq!(si.schema(), sn.schema(), "strobe.parquet's columns and types");
+    assert_eq!(si.height(), sn.height(), "strobe rows: same grains, same strobes");
+    // The strobe instants agree to a step of either engine (the deck's step is ≤ kinkseg's).
+    let (ti, tn) = (column(&si, "t_s"), column(&sn, "t_s"));
+    let dt_s = 4.1e-5 / 20.0;
+    for (a, b) in ti.iter().zip(&tn) {
+        assert!((a - b).abs() <= dt_s, "strobe t {a} vs {b}");
+    }
+    // The first sample is the prepared state itself: the same plate and centre of mass.
+    let first = |d: &Path| -> Vec<f64> {
+        std::fs::read_to_string(d.join("series.csv"))
+            .unwrap()
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect()
+    };
+    let (fi, fn_) = (first(&imp), first(&nat));
+    for k in 0..4 {
+        assert!(
+            (fi[k] - fn_[k]).abs() <= 1e-12 * fn_[k].abs().max(1e-9),
+            "series column {k}: {} vs {}",
+            fi[k],
+            fn_[k]
+        );
+    }
+    // The kink is found by the same detector in both, within a grain diameter at its first frame.
+    let (ki, kn) = (kink_x(&imp), kink_x(&nat));
+    assert!(!ki.is_empty() && !kn.is_empty(), "kinks: {ki:?} / {kn:?}");
+    assert_eq!(ki[0].0, kn[0].0, "the first frame with a kink line");
+    assert!(
+        (ki[0].1 - kn[0].1).abs() < 165e-6,
+        "kink x {} vs {} m",
+        ki[0].1,
+        kn[0].1
+    );
+    let run = std::fs::read_to_string(imp.join("run.toml")).unwrap();
+    assert!(run.contains("source = \"lammps\"") && run.contains("threads = 2"), "{run}");
+
+    // analyze and render take it as any simulation folder.
+    let out = kinkseg(&dir, &["analyze", "imported"]);
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(imp.join("analysis/analysis.json").is_file());
+    let out = kinkseg(&dir, &["render", "imported", "--out", "frames"]);
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(dir.join("frames/camera.toml").is_file());
+
+    // Outputs of another deck are refused by their title, naming the file.
+    let out = kinkseg(
+        &dir,
+        &[
+            "export", "lammps", "--scene", "tiny.toml", "--out", "other", "--cycles", "2",
+            "--threads", "1",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    for f in ["series.txt", "height.txt", "strobe.dump", "log.lammps"] {
+        std::fs::copy(dir.join("deck").join(f), dir.join("other").join(f)).unwrap();
+    }
+    let out = kinkseg(&dir, &["import", "lammps", "other", "--out", "wrong"]);
+    assert!(!out.status.success());
+    let t = text(&out);
+    assert!(t.contains("series.txt") && t.contains("another deck"), "{t}");
+    assert!(!dir.join("wrong").exists());
+}
