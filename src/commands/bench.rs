@@ -12,6 +12,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use kinkseg_sim::dem::{ForceScheme, PairCoeffs, Particles, World};
+
+use crate::io::lammps::coeffs::Granular;
 use kinkseg_sim::scene::layer::{BUILTIN, LayerScene, builtin, start_from_text, start_to_text};
 
 /// Arguments of `kinkseg bench`.
@@ -327,29 +329,32 @@ fn write_lammps(scene: &LayerScene, p: &Particles, cycles: f64, dir: &Path) -> a
         false,
     )?;
     od.files(["start.data", "params.lmp"])?;
+    // The same data-file writer and contact coefficients as `kinkseg export lammps`.
     let zmax = p.pos.iter().fold(0.0f64, |m, x| m.max(x.z));
-    let mut d = format!(
-        "kinkseg {} settled start (reduced units: sigma, m, tau)\n\n{} atoms\n1 atom types\n\n\
-         0 {} xlo xhi\n0 {} ylo yhi\n-4 {} zlo zhi\n\nAtoms # sphere\n\n",
-        scene.name,
-        p.len(),
-        scene.lx,
-        scene.ly,
-        zmax + 60.0
+    let d = crate::io::lammps::data_file::data_file(
+        &format!(
+            "kinkseg {} settled start (reduced units: sigma, m, tau)",
+            scene.name
+        ),
+        p,
+        &[kinkseg_sim::dem::Species::UNIT],
+        &crate::io::lammps::data_file::DataBox {
+            lx: scene.lx,
+            ly: scene.ly,
+            zlo: -4.0,
+            zhi: zmax + 60.0,
+        },
     );
-    let rho = kinkseg_sim::dem::Species::UNIT.density;
-    for (i, x) in p.pos.iter().enumerate() {
-        d.push_str(&format!("{} 1 1 {rho} {} {} {}\n", i + 1, x.x, x.y, x.z));
-    }
     write_file(&dir.join("start.data"), d.as_bytes())?;
     let m = &scene.material;
-    let pair = PairCoeffs::new(m, 0.5);
-    let wall = PairCoeffs::new(m, 1.0);
+    let e = m.restitution.stiffness_e();
+    let pair = Granular::from_coeffs(&PairCoeffs::new(m, 0.5), e);
+    let wall = Granular::from_coeffs(&PairCoeffs::new(m, 1.0), e);
     let drive = scene.drive()?;
     let sc = scene.scales();
     let amp = sc.length_to_red(drive.amplitude_m);
     let omega = drive.omega() * sc.tau_s();
-    let gn = pair.gamma_n_at_impact(1.0);
+    let gn = pair.gamma_n;
     let v0 = sc.velocity_to_red(drive.v(0.0));
     let steps = (cycles * scene.steps_per_cycle()).round().max(1.0) as u64;
     let vars = format!(
@@ -362,10 +367,10 @@ fn write_lammps(scene: &LayerScene, p: &Particles, cycles: f64, dir: &Path) -> a
         scene.name,
         pair.k_n,
         pair.k_t,
-        gn * m.gamma_t_ratio,
+        gn * pair.x_gamma_t,
         wall.k_n,
         wall.k_t,
-        m.mu,
+        pair.mu,
         scene.dt,
         scene.lx,
         p.len()

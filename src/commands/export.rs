@@ -16,6 +16,7 @@ use kinkseg_sim::scene::{Scene, prepare};
 use crate::io::atomic::write_atomic;
 use crate::io::lammps::data_file::{DataBox, data_file};
 use crate::io::lammps::deck::{self, DECK_FORMAT, DeckToml};
+use crate::io::lammps::lattice::Lattice;
 use crate::io::outdir::{Existing, OutputDir};
 
 /// Arguments of `kinkseg export`.
@@ -59,6 +60,11 @@ pub struct ExportLammpsArgs {
     /// any number).
     #[arg(long, default_value_t = 4)]
     pub ranks: usize,
+    /// Who prepares the layer: `prepared` (kinkseg, here: settled, f/2 state, kink seeded,
+    /// bit for bit as `simulate`) or `lattice` (kinkseg's packed lattice at rest, and the deck
+    /// settles, drives and seeds the kink itself: for scenes too large to prepare here).
+    #[arg(long, value_parser = ["prepared", "lattice"], default_value = "prepared")]
+    pub start: String,
     /// Export a drive outside the usual ranges (as `simulate --allow-unusual`).
     #[arg(long)]
     pub allow_unusual: bool,
@@ -124,21 +130,47 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
         "export: preparing {} grains as `simulate` does (deposition, settling, f/2 state, kink)",
         scene.grains()
     );
-    let never = || false;
-    let (world, prep, deposit) = pool.install(|| {
-        prepare::prepare_from(&scene, &never, cached.as_ref().map(|c| c.1.clone()))
-    })?;
-    if let (Some(dir), None) = (&a.deposits, &cached)
-        && let Err(e) = super::simulate::write_deposit(dir, &scene, &deposit)
-    {
-        eprintln!(
-            "warning: the settled deposit was not stored in {}: {e:#}",
-            dir.display()
-        );
-    }
-    let t0 = world.time;
+    let lattice = a.start == "lattice";
+    let (particles, t0, plan, kink_note) = if lattice {
+        // Step 1 only (cheap at any size): the deck does the rest.
+        let z0 = scene.scales.length_to_red(scene.drive.z(0.0));
+        let packed = prepare::pack(&scene, z0);
+        let c = deck::clock(&scene, 0.0, scene.file.cycles);
+        let plan = Lattice::plan(&scene, c.dt, c.steps_per_period);
+        let t0 = plan.t_production;
+        let note = match scene.kink_x {
+            Some(x) => format!(
+                "; the deck seeds the kink at x = {:.4} m",
+                scene.scales.length_to_si(x)
+            ),
+            None => String::new(),
+        };
+        (packed, t0, Some(plan), note)
+    } else {
+        let never = || false;
+        let (world, prep, deposit) = pool.install(|| {
+            prepare::prepare_from(&scene, &never, cached.as_ref().map(|c| c.1.clone()))
+        })?;
+        if let (Some(dir), None) = (&a.deposits, &cached)
+            && let Err(e) = super::simulate::write_deposit(dir, &scene, &deposit)
+        {
+            eprintln!(
+                "warning: the settled deposit was not stored in {}: {e:#}",
+                dir.display()
+            );
+        }
+        let note = match &prep.kink {
+            Some(k) => format!(
+                ", one kink at x = {:.4} m",
+                scene.scales.length_to_si(k.mean_x())
+            ),
+            None => String::new(),
+        };
+        let t0 = world.time;
+        (world.particles().clone(), t0, None, note)
+    };
     let clock = deck::clock(&scene, t0, scene.file.cycles);
-    let p = world.particles();
+    let p = &particles;
     let (amp, r) = (
         scene.scales.length_to_red(scene.drive.amplitude_m),
         scene.drive.sub_ratio,
@@ -146,8 +178,13 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
     let zmax = p.pos.iter().fold(0.0f64, |m, x| m.max(x.z));
     let data = data_file(
         &format!(
-            "kinkseg scene {} prepared at t = {t0} tau (reduced units: sigma, small-grain mass, tau)",
-            scene.file.name
+            "kinkseg scene {} {} (reduced units: sigma, small-grain mass, tau)",
+            scene.file.name,
+            if lattice {
+                "packed at rest: the deck settles it".to_string()
+            } else {
+                format!("prepared at t = {t0} tau")
+            }
         ),
         p,
         &scene.species,
@@ -158,8 +195,11 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
             zhi: zmax + 20.0,
         },
     );
-    let id = deck::deck_id(&data, &deck::input_script(&scene, &clock, t0, "")?);
-    let script = deck::input_script(&scene, &clock, t0, &id)?;
+    let id = deck::deck_id(
+        &data,
+        &deck::input_script(&scene, &clock, t0, "", plan.as_ref())?,
+    );
+    let script = deck::input_script(&scene, &clock, t0, &id, plan.as_ref())?;
     let (e, v_at) = crate::io::lammps::coeffs::deck_restitution(&scene);
     let (bins_x, bins_y) = deck::bins(&scene);
     let numbers = DeckToml {
@@ -171,7 +211,7 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
             env!("KINKSEG_GIT_HASH")
         ),
         scene: scene.file.name.clone(),
-        start: "prepared".into(),
+        start: a.start.clone(),
         grains: p.len(),
         sigma_m: scene.scales.sigma_m,
         tau_s: scene.scales.tau_s(),
@@ -213,17 +253,11 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
         write_atomic(&a.out.join(name), |w| Ok(w.write_all(text.as_bytes())?))?;
     }
     println!(
-        "export: deck {id} of {} grains in {} (prepared in {:.1} s{}); {} steps of dt = {:.4e} τ ({} a period), e = {e} for every contact",
+        "export: deck {id} of {} grains in {} ({} in {:.1} s{kink_note}); {} steps of dt = {:.4e} τ ({} a period), e = {e} for every contact",
         p.len(),
         a.out.display(),
+        if lattice { "packed" } else { "prepared" },
         started.elapsed().as_secs_f64(),
-        match &prep.kink {
-            Some(k) => format!(
-                ", one kink at x = {:.4} m",
-                scene.scales.length_to_si(k.mean_x())
-            ),
-            None => String::new(),
-        },
         clock.run_steps,
         clock.dt,
         clock.steps_per_period

@@ -149,15 +149,15 @@ fn lammps(a: &ImportLammpsArgs) -> anyhow::Result<()> {
     let text = format!("{header}{}", super::simulate::resolved_text(&scene));
     write_atomic(&out.join("scene.toml"), |w| Ok(w.write_all(text.as_bytes())?))?;
     let largest_overlap = write_series(out, &scene, &d, &series.rows)?;
-    let strobes = write_strobes(&a.deck, out, &scene, &d)?;
+    let (strobes, grains) = write_strobes(&a.deck, out, &scene, &d)?;
     od.forget(SPOOL)?;
     let kinks = write_kinks(&a.deck, out, &scene, &d, &strobes)?;
     let (wall_s, ranks) = loop_time(&log);
-    let rows = strobes.len() as u64 * d.grains as u64;
-    let psteps = d.grains as f64 * d.run_steps as f64;
+    let rows = strobes.len() as u64 * grains as u64;
+    let psteps = grains as f64 * d.run_steps as f64;
     let run_toml = format!(
         "grains = {}\nframes = {}\nstrobe_rows = {rows}\nwall_s = {wall_s}\nparticle_steps_per_s = {}\nthreads = {ranks}\nlargest_overlap_m = {largest_overlap}\nsource = \"lammps\"\ndeck_id = \"{}\"\nlammps = \"{}\"\n",
-        d.grains,
+        grains,
         strobes.len(),
         if wall_s > 0.0 { psteps / wall_s } else { 0.0 },
         d.deck_id,
@@ -167,7 +167,7 @@ fn lammps(a: &ImportLammpsArgs) -> anyhow::Result<()> {
     println!(
         "import: {} strobes of {} grains, {} series rows, {kinks} kink frames from {} into {} (LAMMPS: {wall_s:.1} s on {ranks} ranks)",
         strobes.len(),
-        d.grains,
+        grains,
         series.rows.len(),
         a.deck.display(),
         out.display()
@@ -232,13 +232,14 @@ struct StrobeAt {
     t: f64,
 }
 
-/// strobe.parquet from strobe.dump, through kinkseg's spool; returns the strobes.
+/// strobe.parquet from strobe.dump, through kinkseg's spool; returns the strobes and the
+/// grains a strobe.
 fn write_strobes(
     deck: &Path,
     out: &Path,
     scene: &Scene,
     d: &DeckToml,
-) -> anyhow::Result<Vec<StrobeAt>> {
+) -> anyhow::Result<(Vec<StrobeAt>, usize)> {
     let path = deck.join("strobe.dump");
     let s = scene.scales;
     let vel = s.velocity_m_s();
@@ -248,6 +249,7 @@ fn write_strobes(
             .with_context(|| format!("creating {}", spool_path.display()))?,
     );
     let mut strobes = Vec::new();
+    let mut expected: Option<usize> = None;
     let mut failure: Option<anyhow::Error> = None;
     let result = read_dump(&path, |snap| {
         let j = strobes.len() as u64;
@@ -263,12 +265,19 @@ fn write_strobes(
                 snap.step
             )));
         }
-        if snap.rows.len() != d.grains {
+        // A deck that seeds its own kink deletes grains at the seam: its count is the dump's.
+        let grains = if d.start == "lattice" && j == 0 {
+            snap.rows.len()
+        } else {
+            expected.unwrap_or(d.grains)
+        };
+        expected = Some(grains);
+        if snap.rows.len() != grains {
             return Err(fail(format!(
                 "step {}: {} atoms, the deck has {} grains (atoms lost?)",
                 snap.step,
                 snap.rows.len(),
-                d.grains
+                grains
             )));
         }
         let col = |name: &str| {
@@ -325,7 +334,7 @@ fn write_strobes(
         bail!("{}: no snapshots", path.display());
     }
     finish_strobe(out)?;
-    Ok(strobes)
+    Ok((strobes, expected.unwrap_or(0)))
 }
 
 /// kinks.csv by the simulation's own detector over the run's height field, with the runner's

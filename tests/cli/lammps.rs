@@ -184,3 +184,35 @@ fn export_run_on_two_ranks_import_analyse_render() {
     assert!(t.contains("series.txt") && t.contains("another deck"), "{t}");
     assert!(!dir.join("wrong").exists());
 }
+
+#[test]
+fn a_lattice_deck_settles_drives_and_seeds_its_own_kink() {
+    // `--start lattice`: data.lmp holds kinkseg's packed grains at rest; LAMMPS settles them,
+    // drives them into the f/2 state and seeds the kink (for scenes too large to prepare here).
+    let dir = scratch("lammps-lattice");
+    std::fs::write(dir.join("tiny.toml"), TINY_KINK).unwrap();
+    let out = kinkseg(
+        &dir,
+        &[
+            "export", "lammps", "--scene", "tiny.toml", "--out", "deck", "--start", "lattice",
+            "--cycles", "3",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let script = std::fs::read_to_string(dir.join("deck/in.kinkseg")).unwrap();
+    assert!(script.contains("fix             settled all halt"), "{script}");
+    assert!(script.contains("delete_atoms    overlap"), "{script}");
+    run_lammps(&dir.join("deck"), 2);
+    let out = kinkseg(&dir, &["import", "lammps", "deck", "--out", "imported"]);
+    assert!(out.status.success(), "{}", text(&out));
+    // The tiny scene's kink is seeded at the centre, x = 16 σ = 2.64 mm: the detector finds it
+    // there within Lx/8 (kinkseg's own preparation check).
+    let k = kink_x(&dir.join("imported"));
+    assert!(!k.is_empty(), "no kink line in the lattice deck's run");
+    for (frame, x) in &k {
+        assert!(
+            (x - 2.64e-3).abs() <= 5.28e-3 / 8.0,
+            "frame {frame}: kink at {x} m"
+        );
+    }
+}

@@ -20,6 +20,7 @@ mod extremes_track;
 mod fuzz_tables;
 mod kink_speed;
 mod lammps;
+mod lammps_physics;
 mod render;
 mod report;
 mod simulate;

@@ -224,14 +224,11 @@ pub fn input_script(
     c: &DeckClock,
     t0: f64,
     id: &str,
+    lattice: Option<&super::lattice::Lattice>,
 ) -> Result<String, DeckError> {
     let sc = &scene.scales;
-    let d = &scene.drive;
-    let (pairs, walls) = table(scene);
+    let (_, walls) = table(scene);
     let (e, v_at) = deck_restitution(scene);
-    let amp = sc.length_to_red(d.amplitude_m);
-    let omega = d.omega() * sc.tau_s();
-    let pi_f = std::f64::consts::PI * d.frequency_hz * sc.tau_s();
     let (lx, ly) = (scene.lx, scene.ly);
     let (nx, ny) = bins(scene);
     let mut s = String::new();
@@ -275,35 +272,25 @@ pub fn input_script(
         },
         skin = scene.file.contact.neighbor_skin,
     );
-    for (a, b, g) in &pairs {
-        let _ = writeln!(s, "pair_coeff      {} {} {}", a + 1, b + 1, g.words());
-    }
-    let _ = write!(
-        s,
-        "timestep        {dt:e}\n\
-         fix             integrate all nve/sphere\n\
-         fix             gravity all gravity 1.0 vector 0 0 -1\n\
-         # The drive (docs/drive.md): t is kinkseg's time (τ), step 0 at t0.\n\
-         variable        t equal {t0:e}+step*dt\n",
-        dt = c.dt
+    s.push_str(
+        "fix             integrate all nve/sphere\n\
+         fix             gravity all gravity 1.0 vector 0 0 -1\n",
     );
-    s.push_str(&dphi_variables(scene)?);
-    let _ = write!(
-        s,
-        "variable        zp equal {amp:e}*(sin({omega:e}*v_t)+{r:e}*sin({pi_f:e}*v_t+v_dphi+{off:e}))\n\
-         region          plate plane 0 0 0 0 0 1 side in move NULL NULL v_zp units box\n",
-        r = d.sub_ratio,
-        off = d.sub_phase_offset_rad
-    );
-    for (k, w) in walls.iter().enumerate() {
-        let t = k + 1;
-        let _ = write!(
-            s,
-            "group           species_{t} type {t}\n\
-             fix             sidewalls_{t} species_{t} wall/gran granular {w} xplane 0.0 {lx:e}\n\
-             fix             plate_{t} species_{t} wall/gran/region granular {w} region plate\n",
-            w = w.words()
-        );
+    match lattice {
+        None => {
+            s.push_str(&physics(scene, c.dt, t0)?);
+            s.push_str(PLATE_REGION);
+            s.push_str(&walls_text(&walls, lx, ""));
+        }
+        Some(l) => {
+            s.push_str(&super::lattice::stages(scene, l, c.dt)?);
+            let _ = write!(
+                s,
+                "# Production: kinkseg's time t0 = {t0:e} τ at step 0.\n\
+                 reset_timestep  0\n\
+                 variable        t equal {t0:e}+step*dt\n"
+            );
+        }
     }
     let sigma_small = 1.0;
     let _ = write!(
@@ -346,6 +333,61 @@ pub fn input_script(
         steps = c.run_steps,
     );
     Ok(s)
+}
+
+/// The plate: a plane region moved by the variable `zp` (defined before a run uses it).
+pub(crate) const PLATE_REGION: &str =
+    "region          plate plane 0 0 0 0 0 1 side in move NULL NULL v_zp units box\n";
+
+/// The production contact law and drive from kinkseg time `t_origin` (τ) at step 0: pair
+/// coefficients, the step, and the variables `t`, `dphi`, `zp`.
+pub(crate) fn physics(scene: &Scene, dt: f64, t_origin: f64) -> Result<String, DeckError> {
+    let sc = &scene.scales;
+    let d = &scene.drive;
+    let (pairs, _) = table(scene);
+    let mut s = pair_coeffs(&pairs);
+    let _ = write!(
+        s,
+        "timestep        {dt:e}\n\
+         # The drive (docs/drive.md): t is kinkseg's time (τ).\n\
+         variable        t equal {t_origin:e}+step*dt\n"
+    );
+    s.push_str(&dphi_variables(scene)?);
+    let _ = writeln!(
+        s,
+        "variable        zp equal {amp:e}*(sin({omega:e}*v_t)+{r:e}*sin({pi_f:e}*v_t+v_dphi+{off:e}))",
+        amp = sc.length_to_red(d.amplitude_m),
+        omega = d.omega() * sc.tau_s(),
+        pi_f = std::f64::consts::PI * d.frequency_hz * sc.tau_s(),
+        r = d.sub_ratio,
+        off = d.sub_phase_offset_rad
+    );
+    Ok(s)
+}
+
+/// `pair_coeff` lines of every species pair.
+pub(crate) fn pair_coeffs(pairs: &[(usize, usize, super::coeffs::Granular)]) -> String {
+    let mut s = String::new();
+    for (a, b, g) in pairs {
+        let _ = writeln!(s, "pair_coeff      {} {} {}", a + 1, b + 1, g.words());
+    }
+    s
+}
+
+/// The sidewalls and the plate, one fix each per species (its own k_n), named with `prefix`.
+pub(crate) fn walls_text(walls: &[super::coeffs::Granular], lx: f64, prefix: &str) -> String {
+    let mut s = String::new();
+    for (k, w) in walls.iter().enumerate() {
+        let t = k + 1;
+        let _ = write!(
+            s,
+            "group           species_{t} type {t}\n\
+             fix             {prefix}sidewalls_{t} species_{t} wall/gran granular {w} xplane 0.0 {lx:e}\n\
+             fix             {prefix}plate_{t} species_{t} wall/gran/region granular {w} region plate\n",
+            w = w.words()
+        );
+    }
+    s
 }
 
 /// max(a, b) as a LAMMPS formula (its `max()` is a reduction over a compute's vector).

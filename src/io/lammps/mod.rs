@@ -7,6 +7,7 @@
 //! | [`coeffs`] | the scene's contact law as `pair_style granular` / `wall/gran granular` coefficients, and which e a constant-e deck uses |
 //! | [`data_file`] | a `read_data` file of grains (atom_style sphere), shared with `bench dem --write-lammps` |
 //! | [`deck`] | the deck's numbers (`deck.toml`: time origin, step, strobe and sample steps) and its input script, README and batch script |
+//! | [`lattice`] | the deck's own preparation (settling, f/2 state, kink) for scenes too large to prepare here |
 //! | [`read`] | the run's outputs: `dump custom` snapshots, `fix ave/time` and `fix ave/chunk` files |
 //!
 //! Reduced units inside a deck, as in the engine (`units lj`: σ = 1, the small grain's mass 1,
@@ -16,4 +17,5 @@
 pub mod coeffs;
 pub mod data_file;
 pub mod deck;
+pub mod lattice;
 pub mod read;
