@@ -126,11 +126,23 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
         .num_threads(a.threads.unwrap_or(0))
         .build()?;
     let started = Instant::now();
-    eprintln!(
-        "export: preparing {} grains as `simulate` does (deposition, settling, f/2 state, kink)",
-        scene.grains()
-    );
     let lattice = a.start == "lattice";
+    if !lattice {
+        // kinkseg's preparation here: at most 100 τ of settling at t_c/20 = 0.001 τ, then the
+        // f/2 periods at the scene's step (simulate's one-thread rate).
+        let settle_steps = lattice_plan_settle_steps();
+        let f2_steps = scene.file.kink.f2_cycles * scene.period() / scene.dt;
+        let seconds = scene.grains() as f64 * (settle_steps + f2_steps) / 1.0e7;
+        if seconds > 86_400.0 {
+            bail!(
+                "scene {}: kinkseg's preparation of {} grains here would take up to {:.1} days (settling and {} T of the f/2 state at 1e7 particle-steps/s): give --start lattice, so that the deck settles, drives and seeds the kink in LAMMPS",
+                a.scene,
+                scene.grains(),
+                seconds / 86_400.0,
+                scene.file.kink.f2_cycles
+            );
+        }
+    }
     let (particles, t0, plan, kink_note) = if lattice {
         // Step 1 only (cheap at any size): the deck does the rest.
         let z0 = scene.scales.length_to_red(scene.drive.z(0.0));
@@ -147,6 +159,10 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
         };
         (packed, t0, Some(plan), note)
     } else {
+        eprintln!(
+            "export: preparing {} grains as `simulate` does (deposition, settling, f/2 state, kink)",
+            scene.grains()
+        );
         let never = || false;
         let (world, prep, deposit) = pool.install(|| {
             prepare::prepare_from(&scene, &never, cached.as_ref().map(|c| c.1.clone()))
@@ -170,6 +186,7 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
         (world.particles().clone(), t0, None, note)
     };
     let clock = deck::clock(&scene, t0, scene.file.cycles);
+    let (bins_x, bins_y) = deck::bins(&scene);
     let p = &particles;
     let (amp, r) = (
         scene.scales.length_to_red(scene.drive.amplitude_m),
@@ -201,7 +218,6 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
     );
     let script = deck::input_script(&scene, &clock, t0, &id, plan.as_ref())?;
     let (e, v_at) = crate::io::lammps::coeffs::deck_restitution(&scene);
-    let (bins_x, bins_y) = deck::bins(&scene);
     let numbers = DeckToml {
         format: DECK_FORMAT,
         deck_id: id.clone(),
@@ -235,9 +251,19 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
         bins_x,
         bins_y,
     };
-    let particle_steps = p.len() as f64 * clock.run_steps as f64;
+    // The deck's own preparation (lattice): settling up to its limit, the f/2 state, T.
+    let prep_steps = plan.as_ref().map_or(0.0, |l| {
+        lattice_plan_settle_steps() + (l.f2_steps + l.steps_per_period) as f64
+    });
+    let particle_steps = p.len() as f64 * (clock.run_steps as f64 + prep_steps);
+    // What the run writes (text): series and height field every sample, every grain a strobe.
+    let samples = clock.run_steps / clock.sample_every + 1;
+    let strobes = clock.run_steps / clock.strobe_every + 1;
+    let output_gb = (samples as f64 * (bins_x * bins_y) as f64 * 50.0
+        + strobes as f64 * p.len() as f64 * 230.0)
+        / 1e9;
     let core_hours = particle_steps / LAMMPS_PARTICLE_STEPS_PER_CORE_S / 3600.0;
-    let readme = crate::io::lammps::deck::readme(&scene, &numbers, core_hours, a.ranks);
+    let readme = crate::io::lammps::deck::readme(&scene, &numbers, core_hours, a.ranks, output_gb);
     let sbatch = crate::io::lammps::deck::sbatch(&scene, core_hours, a.ranks);
     let mut od = OutputDir::claim(&a.out, COMMAND, Existing::RefuseUnlessForced, a.force)?;
     od.files(DECK_FILES)?;
@@ -263,11 +289,16 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
         clock.steps_per_period
     );
     println!(
-        "run it: cd {} && lmp -in in.kinkseg   (about {core_hours:.2} core-hours at {LAMMPS_PARTICLE_STEPS_PER_CORE_S:.2e} particle-steps/s a core); then kinkseg import lammps {} --out SIMDIR",
+        "run it: cd {} && lmp -in in.kinkseg   (about {core_hours:.2} core-hours at {LAMMPS_PARTICLE_STEPS_PER_CORE_S:.2e} particle-steps/s a core, {output_gb:.2} GB of outputs); then kinkseg import lammps {} --out SIMDIR",
         a.out.display(),
         a.out.display()
     );
     Ok(())
+}
+
+/// The settling's longest run in steps (kinkseg's and the lattice deck's: 100 τ at 0.001 τ).
+fn lattice_plan_settle_steps() -> f64 {
+    crate::io::lammps::lattice::SETTLE_MAX_TAU / (kinkseg_sim::scene::prepare::SETTLE.t_c / 20.0)
 }
 
 /// The scene a deck was written from (its scene.toml), for the import.

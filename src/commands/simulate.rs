@@ -193,10 +193,11 @@ fn check_ranges(
     let seconds = steps * scene.grains() as f64 / ESTIMATE_PARTICLE_STEPS_PER_S;
     if seconds > LONG_RUN_S && !args.allow_long {
         bail!(
-            "scene {spec}: {:.3e} steps of {} grains would take about {:.1} days of production at {ESTIMATE_PARTICLE_STEPS_PER_S:e} particle-steps/s (one thread here): lower --cycles, or give --allow-long to start it (it checkpoints and resumes)",
+            "scene {spec}: {:.3e} steps of {} grains would take about {:.1} days of production at {ESTIMATE_PARTICLE_STEPS_PER_S:e} particle-steps/s (one thread here) and {:.1} GB of memory: lower --cycles, give --allow-long to start it (it checkpoints and resumes), or run it past one machine with `kinkseg export lammps --scene {spec} --start lattice` (docs/lammps.md)",
             steps,
             scene.grains(),
-            seconds / 86_400.0
+            seconds / 86_400.0,
+            scene.grains() as f64 * kinkseg_sim::scene::BYTES_PER_GRAIN as f64 / 1e9
         );
     }
     Ok(())

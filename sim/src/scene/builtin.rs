@@ -67,6 +67,10 @@ pub const DEM: &[BuiltIn] = &[
         name: "tradeoff-fidelity",
         toml: include_str!("../../../data/scenes/tradeoff-fidelity.toml"),
     },
+    BuiltIn {
+        name: "whole-cell",
+        toml: include_str!("../../../data/scenes/whole-cell.toml"),
+    },
 ];
 
 /// The built-in DEM scene called `name`.

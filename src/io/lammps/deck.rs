@@ -417,7 +417,13 @@ pub fn deck_id(data: &str, script: &str) -> String {
 
 /// The deck's `README.md`: what it is, how to run it, and every departure from kinkseg's
 /// model (docs/lammps.md has the measured consequences).
-pub fn readme(scene: &Scene, d: &DeckToml, core_hours: f64, ranks: usize) -> String {
+pub fn readme(
+    scene: &Scene,
+    d: &DeckToml,
+    core_hours: f64,
+    ranks: usize,
+    output_gb: f64,
+) -> String {
     let sc = &scene.scales;
     let e_line = match scene.material.restitution {
         kinkseg_sim::dem::Restitution::Constant(e) => format!(
@@ -437,8 +443,7 @@ pub fn readme(scene: &Scene, d: &DeckToml, core_hours: f64, ranks: usize) -> Str
     format!(
         "# LAMMPS deck of the kinkseg scene `{name}`\n\n\
          Written by `kinkseg export lammps` (kinkseg {kinkseg}); deck id `{id}`. {grains} grains, \
-         prepared by kinkseg (deposition, settling, {f2} T of driving into the f/2 state, kink seeded: \
-         the same preparation as `kinkseg simulate`), then {cycles} T of production here: {steps} \
+         {prepared}, then {cycles} T of production here: {steps} \
          steps of dt = {dt:.6e} τ ({nt} a period T = {period:.6e} s).\n\n\
          ## Run it\n\n\
          In this folder (LAMMPS with the GRANULAR package; Debian's `lammps` has it):\n\n\
@@ -448,9 +453,10 @@ pub fn readme(scene: &Scene, d: &DeckToml, core_hours: f64, ranks: usize) -> Str
          sbatch run.sbatch                           # a Slurm job of {ranks} ranks (edit --ntasks, --time)\n\
          kinkseg import lammps . --out SIMDIR        # then analyze, render, track, compare as usual\n\
          ```\n\n\
-         Estimated cost: {core_hours:.3} core-hours ({minutes:.1} min on one core) at \
+         Estimated cost: {core_hours:.3} core-hours ({minutes:.1} min on one core{prep}) at \
          1.28 × 10⁷ particle-steps/s a core, LAMMPS's rate on `bench-layer` measured on a 2-core \
-         AMD EPYC machine (docs/benchmarks.md); more ranks divide it by less than their number.\n\n\
+         AMD EPYC machine (docs/benchmarks.md); more ranks divide it by less than their number. \
+         The outputs take about {output_gb:.2} GB (text).\n\n\
          The run writes `log.lammps`, `series.txt` (t, plate z, centre-of-mass z, kinetic energy, \
          largest overlap; {spp} a period), `height.txt` (the mean height in {bx} × {by} columns of \
          the box, at the same instants: kinkseg's kink detector reads them) and `strobe.dump` \
@@ -458,7 +464,7 @@ pub fn readme(scene: &Scene, d: &DeckToml, core_hours: f64, ranks: usize) -> Str
          whose title is not this deck's id.\n\n\
          ## Units\n\n\
          `units lj` with σ = {sigma:e} m (the small grain's diameter), the small grain's mass \
-         and g = 1: τ = √(σ/g) = {tau:e} s, velocities in √(gσ) = {vel:e} m/s. Time 0 of this run \
+         and g = 1: τ = √(σ/g) = {tau:e} s, velocities in √(gσ) = {vel:e} m/s. Step 0 of the production run \
          is kinkseg's t = {t0:.9} τ (the plate's phase continues from the preparation).\n\n\
          ## Departures from kinkseg's model\n\n\
          {e_line}\n\
@@ -475,12 +481,44 @@ pub fn readme(scene: &Scene, d: &DeckToml, core_hours: f64, ranks: usize) -> Str
          (exact between small grains; a pair with a large grain counts as if both were small) and \
          the walls from each grain's distance to them.\n\
          - **Walls per species**: one `wall/gran` and one `wall/gran/region` fix per species, so \
-         that each species meets the walls with its own k_n (m_eff = its mass), as in kinkseg.\n",
+         that each species meets the walls with its own k_n (m_eff = its mass), as in kinkseg.\n{lattice_part}",
+        lattice_part = if d.start == "lattice" {
+            "\n## Preparation by the deck\n\n\
+             kinkseg's steps 2–4 (sim/src/scene/prepare.rs), run by LAMMPS: settling with kinkseg's \
+             settling material (t_c = 0.02 τ, e = 0.3) until the kinetic energy is under 10⁻⁴ mgσ a \
+             grain (`fix halt`, at most 100 τ); every grain given the plate's v(0); the f/2 periods to \
+             kinkseg's composition instant t0; the state at t0 kept, one period T run, the grains that \
+             were right of the kink's x at t0 put back into their t0 state (moved with the plate), and \
+             those of them overlapping a grain of the other set deleted. Departures: the composition is \
+             the plain one (kinkseg also paints over kinks that the f/2 state formed by itself, and \
+             stops unless exactly one kink is seen: check `kinks.csv` after the import); a grain is in \
+             its t0 or its t0 + T state, never both or neither; the number of grains after the seam is \
+             the dump's.\n"
+        } else {
+            ""
+        },
+        prepared = if d.start == "lattice" {
+            format!(
+                "packed by kinkseg (its lattice at rest) and prepared by this deck: settling, {} T of \
+                 driving into the f/2 state, the kink seeded (see \"Preparation by the deck\" below)",
+                scene.file.kink.f2_cycles
+            )
+        } else {
+            format!(
+                "prepared by kinkseg (deposition, settling, {} T of driving into the f/2 state, kink \
+                 seeded: the same preparation as `kinkseg simulate`)",
+                scene.file.kink.f2_cycles
+            )
+        },
+        prep = if d.start == "lattice" {
+            ", with the deck's own preparation at its longest settling"
+        } else {
+            ""
+        },
         name = scene.file.name,
         kinkseg = d.kinkseg,
         id = d.deck_id,
         grains = d.grains,
-        f2 = scene.file.kink.f2_cycles,
         cycles = scene.file.cycles,
         steps = d.run_steps,
         dt = d.dt_tau,
