@@ -42,8 +42,25 @@ pub enum ImportFrom {
 /// Arguments of `kinkseg import lammps`.
 #[derive(Debug, Clone, Args)]
 pub struct ImportLammpsArgs {
-    /// The deck's folder, after LAMMPS ran in it.
-    pub deck: PathBuf,
+    /// The deck's folder, after LAMMPS ran in it (or --dump, for a run without a deck).
+    #[arg(required_unless_present = "dump")]
+    pub deck: Option<PathBuf>,
+    /// A plain `dump custom` text file of your own LAMMPS or LIGGGHTS run (no deck): give
+    /// --scene (σ, species, box, drive) and --units; each snapshot becomes a strobe.
+    #[arg(long, conflicts_with = "deck", requires_all = ["scene", "units"])]
+    pub dump: Option<PathBuf>,
+    /// With --dump: the kinkseg scene (name or file) that describes the run.
+    #[arg(long, requires = "dump")]
+    pub scene: Option<String>,
+    /// With --dump: the run's units, `lj` (σ, τ, √(gσ) of the scene) or `si` (m, s, m/s).
+    #[arg(long, requires = "dump", value_parser = ["lj", "si"])]
+    pub units: Option<String>,
+    /// With --dump and no `ITEM: TIME` in it: the run's step, in its time unit.
+    #[arg(long, requires = "dump")]
+    pub timestep: Option<f64>,
+    /// With --dump: kinkseg's time (s) at the run's step 0 (the drive's phase there).
+    #[arg(long, requires = "dump", default_value_t = 0.0)]
+    pub time_origin_s: f64,
     /// The simulation folder to write.
     #[arg(long)]
     pub out: PathBuf,
@@ -92,6 +109,13 @@ pub fn read_deck_toml(deck: &Path) -> anyhow::Result<DeckToml> {
     Ok(d)
 }
 
+/// A deck's import: its folder and the output.
+struct DeckImport<'a> {
+    deck: &'a Path,
+    out: &'a Path,
+    force: bool,
+}
+
 /// Checks that a LAMMPS output's titles carry this deck's id.
 fn check_title(path: &Path, titles: &[String], id: &str) -> anyhow::Result<()> {
     let want = format!("kinkseg deck {id}");
@@ -105,9 +129,26 @@ fn check_title(path: &Path, titles: &[String], id: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn lammps(a: &ImportLammpsArgs) -> anyhow::Result<()> {
-    let d = read_deck_toml(&a.deck)?;
-    let scene = super::export::deck_scene(&a.deck)?;
+fn lammps(args: &ImportLammpsArgs) -> anyhow::Result<()> {
+    let Some(deck) = &args.deck else {
+        let dump = args.dump.as_deref().expect("clap: a deck or --dump");
+        return super::import_dump::import(&super::import_dump::DumpImport {
+            dump,
+            scene: args.scene.as_deref().expect("clap: --dump requires --scene"),
+            units: args.units.as_deref().expect("clap: --dump requires --units"),
+            timestep: args.timestep,
+            time_origin_s: args.time_origin_s,
+            out: &args.out,
+            force: args.force,
+        });
+    };
+    let a = DeckImport {
+        deck,
+        out: &args.out,
+        force: args.force,
+    };
+    let d = read_deck_toml(a.deck)?;
+    let scene = super::export::deck_scene(a.deck)?;
     for name in ["series.txt", "height.txt", "strobe.dump"] {
         let p = a.deck.join(name);
         if !p.is_file() {
@@ -125,15 +166,15 @@ fn lammps(a: &ImportLammpsArgs) -> anyhow::Result<()> {
     if series.rows.is_empty() {
         bail!("{}: no rows: the run did not start", series_path.display());
     }
-    if a.force && a.out.exists() && same_folder(&a.out, &a.deck) {
+    if a.out.exists() && same_folder(a.out, a.deck) {
         bail!(
             "--out {}: that is the deck's own folder; import into another",
             a.out.display()
         );
     }
-    let mut od = OutputDir::claim(&a.out, COMMAND, Existing::RefuseUnlessForced, a.force)?;
+    let mut od = OutputDir::claim(a.out, COMMAND, Existing::RefuseUnlessForced, a.force)?;
     od.files(SIM_FILES)?;
-    let out = a.out.as_path();
+    let out = a.out;
     let log = std::fs::read_to_string(a.deck.join("log.lammps")).unwrap_or_default();
     let version = log
         .lines()
@@ -149,9 +190,9 @@ fn lammps(a: &ImportLammpsArgs) -> anyhow::Result<()> {
     let text = format!("{header}{}", super::simulate::resolved_text(&scene));
     write_atomic(&out.join("scene.toml"), |w| Ok(w.write_all(text.as_bytes())?))?;
     let largest_overlap = write_series(out, &scene, &d, &series.rows)?;
-    let (strobes, grains) = write_strobes(&a.deck, out, &scene, &d)?;
+    let (strobes, grains) = write_strobes(a.deck, out, &scene, &d)?;
     od.forget(SPOOL)?;
-    let kinks = write_kinks(&a.deck, out, &scene, &d, &strobes)?;
+    let kinks = write_kinks(a.deck, out, &scene, &d, &strobes)?;
     let (wall_s, ranks) = loop_time(&log);
     let rows = strobes.len() as u64 * grains as u64;
     let psteps = grains as f64 * d.run_steps as f64;

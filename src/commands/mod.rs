@@ -24,6 +24,7 @@
 //! | [`tradeoff`] | `kinkseg tradeoff`: speed against accuracy, one study per knob |
 //! | [`export`] | `kinkseg export lammps`: a prepared scene as a LAMMPS deck |
 //! | [`import`] | `kinkseg import lammps`: a LAMMPS run of a deck as a simulation folder |
+//! | [`import_dump`] | `kinkseg import lammps --dump`: a plain `dump custom` of a user's own run |
 //! | [`words`] | a subcommand's typed arguments from the words a user types |
 
 pub mod analyze;
@@ -36,6 +37,7 @@ pub mod drive;
 pub mod drive_check;
 pub mod export;
 pub mod import;
+pub mod import_dump;
 pub mod kink_speed;
 pub mod render;
 pub mod simulate;

@@ -166,6 +166,36 @@ fn export_run_on_two_ranks_import_analyse_render() {
     assert!(out.status.success(), "{}", text(&out));
     assert!(dir.join("frames/camera.toml").is_file());
 
+    // The deck's strobe.dump read as a plain dump of someone's own run: the same grains.
+    let deck: toml::Table =
+        toml::from_str(&std::fs::read_to_string(dir.join("deck/deck.toml")).unwrap()).unwrap();
+    let num = |k: &str| deck[k].as_float().unwrap();
+    let origin = format!("{:e}", num("t0_tau") * num("tau_s"));
+    let step = format!("{:e}", num("dt_tau"));
+    let plain = |scene: &str, out: &str| {
+        kinkseg(
+            &dir,
+            &[
+                "import", "lammps", "--dump", "deck/strobe.dump", "--scene", scene, "--units", "lj",
+                "--timestep", &step, "--time-origin-s", &origin, "--out", out,
+            ],
+        )
+    };
+    let out = plain("tiny.toml", "plain");
+    assert!(out.status.success(), "{}", text(&out));
+    let sp = strobe(&dir.join("plain"));
+    assert_eq!(sp.height(), si.height());
+    for c in ["x_m", "y_m", "z_m", "vz_m_s", "t_s"] {
+        assert_eq!(column(&sp, c), column(&si, c), "{c}");
+    }
+    let out = kinkseg(&dir, &["analyze", "plain"]);
+    assert!(out.status.success(), "{}", text(&out));
+    // The wrong scene for the dump: its box is refused, named.
+    let out = plain("bench-layer", "plain-wrong");
+    assert!(!out.status.success());
+    assert!(text(&out).contains("box x [0"), "{}", text(&out));
+    assert!(!dir.join("plain-wrong").exists());
+
     // Outputs of another deck are refused by their title, naming the file.
     let out = kinkseg(
         &dir,

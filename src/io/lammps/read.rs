@@ -180,6 +180,10 @@ pub struct Snapshot {
     pub columns: Vec<String>,
     /// Rows, one per atom, in the file's order.
     pub rows: Vec<Vec<f64>>,
+    /// `ITEM: TIME` (`dump_modify time yes`), in the run's time unit.
+    pub time: Option<f64>,
+    /// `ITEM: UNITS` (`dump_modify units yes`): the run's `units` style.
+    pub units: Option<String>,
 }
 
 impl Snapshot {
@@ -195,8 +199,19 @@ pub fn read_dump(
     mut each: impl FnMut(Snapshot) -> Result<(), ReadError>,
 ) -> Result<(), ReadError> {
     let mut lines = Lines::new(path)?;
+    let (mut time, mut units) = (None, None);
     while let Some(l) = lines.next_line()? {
         if l.trim().is_empty() {
+            continue;
+        }
+        // `dump_modify units yes` and `time yes` put these before the step.
+        if l.trim() == "ITEM: UNITS" {
+            units = Some(lines.expect("the units style")?.trim().to_string());
+            continue;
+        }
+        if l.trim() == "ITEM: TIME" {
+            let t = lines.expect("the time")?;
+            time = Some(lines.numbers(&t, 1, "the time")?[0]);
             continue;
         }
         if l.trim() != "ITEM: TIMESTEP" {
@@ -247,6 +262,8 @@ pub fn read_dump(
             bounds,
             columns,
             rows,
+            time: time.take(),
+            units: units.take(),
         })?;
     }
     Ok(())
