@@ -246,3 +246,76 @@ fn a_lattice_deck_settles_drives_and_seeds_its_own_kink() {
         );
     }
 }
+
+/// The drive as the deck writes it, evaluated by LAMMPS itself at instants t, for a scene with
+/// `dphi` (and r = 0.1, so that Δφ shows in z).
+fn lammps_plate(dphi: &str, times: &[f64]) -> (kinkseg_sim::drive::PlateDrive, Vec<(f64, f64)>) {
+    let text = TINY_KINK.replace(
+        "a_max_g = 5.2",
+        &format!("a_max_g = 5.2\nsub_ratio = 0.1\ndphi = \"{dphi}\""),
+    );
+    let scene = kinkseg_sim::scene::SceneFile::from_toml(&text)
+        .unwrap()
+        .resolve()
+        .unwrap();
+    let mut script = String::from("units lj\n");
+    script.push_str(&kinkseg::io::lammps::deck::physics(&scene, 1e-3, 0.0).unwrap());
+    // Keep the variables; t becomes a loop over the instants (in τ).
+    let script: String = script
+        .lines()
+        .filter(|l| !l.starts_with("pair_coeff") && !l.starts_with("timestep"))
+        .filter(|l| !l.starts_with("variable        t equal"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let tau = scene.scales.tau_s();
+    let list: Vec<String> = times.iter().map(|t| format!("{:e}", t / tau)).collect();
+    let script = format!(
+        "variable t index {}\n{script}label loop\nprint \"PLATE ${{t}} ${{dphi}} ${{zp}}\"\nnext t\njump SELF loop\n",
+        list.join(" ")
+    );
+    let dir = scratch(&format!("lammps-drive-{}", dphi.replace([':', ',', '/', '.'], "_")));
+    std::fs::write(dir.join("in.drive"), script).unwrap();
+    let out = Command::new("lmp")
+        .args(["-in", "in.drive", "-log", "none", "-nocite"])
+        .current_dir(&dir)
+        .output()
+        .expect("lmp on PATH");
+    let so = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{so}");
+    let sigma = scene.scales.sigma_m;
+    let got = so
+        .lines()
+        .filter_map(|l| l.strip_prefix("PLATE "))
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            (v[1], v[2] * sigma)
+        })
+        .collect();
+    (scene.drive, got)
+}
+
+#[test]
+fn the_decks_drive_is_kinksegs_drive() {
+    // Δφ(t) and z(t) evaluated by LAMMPS from the deck's variables against kinkseg's own
+    // PlateDrive, for each program kind (a table tabulated as clamped linear pieces).
+    let dir = scratch("lammps-drive-table");
+    let table = dir.join("dphi.csv");
+    std::fs::write(&table, "t_s,dphi_rad\n0.01,0\n0.02,1.5\n0.035,-0.5\n0.05,2\n").unwrap();
+    let programs = [
+        "const:1.2".to_string(),
+        "step:0.02,3.14159,0.01".to_string(),
+        "sine:2,3".to_string(),
+        format!("table:{}", table.display()),
+    ];
+    let times: Vec<f64> = (0..61).map(|k| k as f64 * 1e-3).collect();
+    for p in &programs {
+        // kinkseg's side: the scene's own PlateDrive, the one the engine moves the plate by.
+        let (drive, got) = lammps_plate(p, &times);
+        assert_eq!(got.len(), times.len(), "{p}: {got:?}");
+        for (t, (dphi, z)) in times.iter().zip(&got) {
+            // LAMMPS prints 15 significant digits; the amplitude is ~0.27 mm.
+            assert!((dphi - drive.dphi.phi(*t)).abs() < 1e-9, "{p} at {t}: Δφ {dphi}");
+            assert!((z - drive.z(*t)).abs() < 1e-12, "{p} at {t}: z {z} vs {}", drive.z(*t));
+        }
+    }
+}

@@ -341,7 +341,7 @@ pub(crate) const PLATE_REGION: &str =
 
 /// The production contact law and drive from kinkseg time `t_origin` (τ) at step 0: pair
 /// coefficients, the step, and the variables `t`, `dphi`, `zp`.
-pub(crate) fn physics(scene: &Scene, dt: f64, t_origin: f64) -> Result<String, DeckError> {
+pub fn physics(scene: &Scene, dt: f64, t_origin: f64) -> Result<String, DeckError> {
     let sc = &scene.scales;
     let d = &scene.drive;
     let (pairs, _) = table(scene);
