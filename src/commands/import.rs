@@ -134,8 +134,14 @@ fn lammps(args: &ImportLammpsArgs) -> anyhow::Result<()> {
         let dump = args.dump.as_deref().expect("clap: a deck or --dump");
         return super::import_dump::import(&super::import_dump::DumpImport {
             dump,
-            scene: args.scene.as_deref().expect("clap: --dump requires --scene"),
-            units: args.units.as_deref().expect("clap: --dump requires --units"),
+            scene: args
+                .scene
+                .as_deref()
+                .expect("clap: --dump requires --scene"),
+            units: args
+                .units
+                .as_deref()
+                .expect("clap: --dump requires --units"),
             timestep: args.timestep,
             time_origin_s: args.time_origin_s,
             out: &args.out,
@@ -188,7 +194,9 @@ fn lammps(args: &ImportLammpsArgs) -> anyhow::Result<()> {
         d.deck_id
     );
     let text = format!("{header}{}", super::simulate::resolved_text(&scene));
-    write_atomic(&out.join("scene.toml"), |w| Ok(w.write_all(text.as_bytes())?))?;
+    write_atomic(&out.join("scene.toml"), |w| {
+        Ok(w.write_all(text.as_bytes())?)
+    })?;
     let largest_overlap = write_series(out, &scene, &d, &series.rows)?;
     let (strobes, grains) = write_strobes(a.deck, out, &scene, &d)?;
     od.forget(SPOOL)?;
@@ -204,7 +212,9 @@ fn lammps(args: &ImportLammpsArgs) -> anyhow::Result<()> {
         d.deck_id,
         version.replace('"', "'")
     );
-    write_atomic(&out.join("run.toml"), |w| Ok(w.write_all(run_toml.as_bytes())?))?;
+    write_atomic(&out.join("run.toml"), |w| {
+        Ok(w.write_all(run_toml.as_bytes())?)
+    })?;
     println!(
         "import: {} strobes of {} grains, {} series rows, {kinks} kink frames from {} into {} (LAMMPS: {wall_s:.1} s on {ranks} ranks)",
         strobes.len(),
@@ -231,17 +241,12 @@ fn loop_time(log: &str) -> (f64, usize) {
             let w: Vec<&str> = rest.split_whitespace().collect();
             Some((w.first()?.parse().ok()?, w.get(2)?.parse().ok()?))
         })
-        .last()
+        .next_back()
         .unwrap_or((0.0, 1))
 }
 
 /// series.csv in SI; returns the largest overlap (m).
-fn write_series(
-    out: &Path,
-    scene: &Scene,
-    d: &DeckToml,
-    rows: &[Vec<f64>],
-) -> anyhow::Result<f64> {
+fn write_series(out: &Path, scene: &Scene, d: &DeckToml, rows: &[Vec<f64>]) -> anyhow::Result<f64> {
     let s = &scene.scales;
     let energy = s.mass_kg * s.gravity_m_s2 * s.sigma_m;
     let mut largest = 0.0f64;
@@ -359,10 +364,7 @@ fn write_strobes(
         if let Err(e) = spool.write_all(&buf) {
             failure = Some(e.into());
         }
-        strobes.push(StrobeAt {
-            step: snap.step,
-            t,
-        });
+        strobes.push(StrobeAt { step: snap.step, t });
         Ok(())
     });
     result?;
@@ -487,6 +489,9 @@ fn write_kinks(
         emit(next_strobe, st.t, &mut windows, &mut previous, &mut next_id);
         next_strobe += 1;
     }
-    write_atomic(&out.join("kinks.csv"), |w| Ok(w.write_all(text.as_bytes())?))?;
+    write_atomic(
+        &out.join("kinks.csv"),
+        |w| Ok(w.write_all(text.as_bytes())?),
+    )?;
     Ok(frames_with_kinks)
 }

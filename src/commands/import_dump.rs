@@ -62,11 +62,7 @@ fn read_frames(a: &DumpImport, scene: &Scene) -> anyhow::Result<Vec<Frame>> {
     let s = scene.scales;
     let (len, time, vel) = match a.units {
         "lj" => (1.0, 1.0, 1.0),
-        _ => (
-            1.0 / s.sigma_m,
-            1.0 / s.tau_s(),
-            1.0 / s.velocity_m_s(),
-        ),
+        _ => (1.0 / s.sigma_m, 1.0 / s.tau_s(), 1.0 / s.velocity_m_s()),
     };
     let mut ids: Option<Vec<i64>> = None;
     let mut frames = Vec::new();
@@ -103,7 +99,11 @@ fn read_frames(a: &DumpImport, scene: &Scene) -> anyhow::Result<Vec<Frame>> {
             ));
         }
         let (id, ty) = (need(&["id"])?, need(&["type"])?);
-        let (x, y, z) = (need(&["xu", "x"])?, need(&["yu", "y"])?, need(&["zu", "z"])?);
+        let (x, y, z) = (
+            need(&["xu", "x"])?,
+            need(&["yu", "y"])?,
+            need(&["zu", "z"])?,
+        );
         let (vx, vy, vz) = (need(&["vx"])?, need(&["vy"])?, need(&["vz"])?);
         let iy = if snap.column("yu").is_some() {
             None
@@ -123,7 +123,14 @@ fn read_frames(a: &DumpImport, scene: &Scene) -> anyhow::Result<Vec<Frame>> {
                 path,
                 format!(
                     "step {}: box x [{}, {}], y [{}, {}] in {} units; the scene's is x [0, {:e}] m, y {:e} m long (walls at x = 0 and Lx, y periodic)",
-                    snap.step, bx[0], bx[1], by[0], by[1], a.units, scene.file.layer.lx_m, scene.file.layer.ly_m
+                    snap.step,
+                    bx[0],
+                    bx[1],
+                    by[0],
+                    by[1],
+                    a.units,
+                    scene.file.layer.lx_m,
+                    scene.file.layer.ly_m
                 ),
             ));
         }
@@ -133,7 +140,8 @@ fn read_frames(a: &DumpImport, scene: &Scene) -> anyhow::Result<Vec<Frame>> {
             (None, None) => {
                 return Err(fail(
                     path,
-                    "no ITEM: TIME in the dump: give --timestep (the run's step, in its time unit)".into(),
+                    "no ITEM: TIME in the dump: give --timestep (the run's step, in its time unit)"
+                        .into(),
                 ));
             }
         } + s.time_to_red(a.time_origin_s);
@@ -170,7 +178,10 @@ fn read_frames(a: &DumpImport, scene: &Scene) -> anyhow::Result<Vec<Frame>> {
                     path,
                     format!(
                         "step {}: atom {} has type {}, the scene has {} species (type k is species k − 1)",
-                        snap.step, r[id], r[ty], scene.species.len()
+                        snap.step,
+                        r[id],
+                        r[ty],
+                        scene.species.len()
                     ),
                 ));
             }
@@ -182,7 +193,8 @@ fn read_frames(a: &DumpImport, scene: &Scene) -> anyhow::Result<Vec<Frame>> {
                 _ => 0.5 * scene.species[sp].diameter,
             });
             let yy = r[y] + iy.map_or(0.0, |c| r[c] * (by[1] - by[0]));
-            f.pos.push([(r[x] - bx[0]) * len, (yy - by[0]) * len, r[z] * len]);
+            f.pos
+                .push([(r[x] - bx[0]) * len, (yy - by[0]) * len, r[z] * len]);
             f.vel.push([r[vx] * vel, r[vy] * vel, r[vz] * vel]);
         }
         frames.push(f);
@@ -197,7 +209,11 @@ fn read_frames(a: &DumpImport, scene: &Scene) -> anyhow::Result<Vec<Frame>> {
 /// The largest overlap (σ) of a frame: grain pairs by a cell list (y periodic), the plate at
 /// `plate_z` and the sidewalls.
 fn largest_overlap(f: &Frame, lx: f64, ly: f64, plate_z: f64) -> f64 {
-    let dmax = f.radius.iter().fold(0.0f64, |m, r| m.max(2.0 * r)).max(1e-9);
+    let dmax = f
+        .radius
+        .iter()
+        .fold(0.0f64, |m, r| m.max(2.0 * r))
+        .max(1e-9);
     let nx = ((lx / dmax).floor() as usize).max(1);
     let ny = ((ly / dmax).floor() as usize).max(1);
     let zmin = f.pos.iter().fold(f64::INFINITY, |m, p| m.min(p[2]));
@@ -288,7 +304,12 @@ pub fn import(a: &DumpImport) -> anyhow::Result<()> {
     file.output.strobe_every_periods = every;
     file.cycles = (frames.len() as u32 * every) as f64;
     let scene = file.resolve()?;
-    let mut od = OutputDir::claim(a.out, "import lammps", Existing::RefuseUnlessForced, a.force)?;
+    let mut od = OutputDir::claim(
+        a.out,
+        "import lammps",
+        Existing::RefuseUnlessForced,
+        a.force,
+    )?;
     od.files([
         "scene.toml",
         "series.csv",
@@ -305,9 +326,14 @@ pub fn import(a: &DumpImport) -> anyhow::Result<()> {
         a.units
     );
     let text = format!("{header}{}", super::simulate::resolved_text(&scene));
-    write_atomic(&out.join("scene.toml"), |w| Ok(w.write_all(text.as_bytes())?))?;
+    write_atomic(&out.join("scene.toml"), |w| {
+        Ok(w.write_all(text.as_bytes())?)
+    })?;
     let s = scene.scales;
-    let (mut spool, mut series) = (Vec::new(), String::from("t_s,plate_z_m,com_z_m,kinetic_energy_j,max_overlap_m\n"));
+    let (mut spool, mut series) = (
+        Vec::new(),
+        String::from("t_s,plate_z_m,com_z_m,kinetic_energy_j,max_overlap_m\n"),
+    );
     let mut largest = 0.0f64;
     for (j, f) in frames.iter().enumerate() {
         let (mut mz, mut m, mut ke) = (0.0, 0.0, 0.0);
@@ -349,7 +375,9 @@ pub fn import(a: &DumpImport) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", out.join(SPOOL).display()))?;
     finish_strobe(out)?;
     od.forget(SPOOL)?;
-    write_atomic(&out.join("series.csv"), |w| Ok(w.write_all(series.as_bytes())?))?;
+    write_atomic(&out.join("series.csv"), |w| {
+        Ok(w.write_all(series.as_bytes())?)
+    })?;
     let kink_frames = kinks(out, &scene, &frames, every)?;
     let grains = frames[0].pos.len();
     let run_toml = format!(
@@ -359,7 +387,9 @@ pub fn import(a: &DumpImport) -> anyhow::Result<()> {
         s.length_to_si(largest),
         a.dump.display().to_string().replace('"', "'")
     );
-    write_atomic(&out.join("run.toml"), |w| Ok(w.write_all(run_toml.as_bytes())?))?;
+    write_atomic(&out.join("run.toml"), |w| {
+        Ok(w.write_all(run_toml.as_bytes())?)
+    })?;
     println!(
         "import: {} snapshots of {grains} grains from {} (every {every} T, strobe phase {:.3} rad), {kink_frames} kink frames, into {}",
         frames.len(),
@@ -419,6 +449,9 @@ fn kinks(out: &Path, scene: &Scene, frames: &[Frame], every: u32) -> anyhow::Res
             "note: the snapshots are {every} T apart; the kink detector needs them one T apart, so kinks.csv holds no lines"
         );
     }
-    write_atomic(&out.join("kinks.csv"), |w| Ok(w.write_all(text.as_bytes())?))?;
+    write_atomic(
+        &out.join("kinks.csv"),
+        |w| Ok(w.write_all(text.as_bytes())?),
+    )?;
     Ok(found)
 }

@@ -108,7 +108,14 @@ fn bench_dem_writes_the_lammps_scene() {
         .lines()
         .find(|l| l.split_whitespace().count() == 10 && l.starts_with("96 1 "))
         .unwrap();
-    assert_eq!(atom.split_whitespace().nth(2).unwrap().parse::<f64>().unwrap(), 1.0);
+    assert_eq!(
+        atom.split_whitespace()
+            .nth(2)
+            .unwrap()
+            .parse::<f64>()
+            .unwrap(),
+        1.0
+    );
     let params = std::fs::read_to_string(dir.join("lmp/params.lmp")).unwrap();
     // k_n of a unit pair (m_eff = 1/2) at e = 0.7, t_c = 0.005: 199 936; walls twice that.
     let var = |name: &str| -> f64 {

@@ -75,8 +75,16 @@ fn export_run_on_two_ranks_import_analyse_render() {
     let out = kinkseg(
         &dir,
         &[
-            "export", "lammps", "--scene", "tiny.toml", "--out", "deck", "--cycles", "3",
-            "--threads", "1",
+            "export",
+            "lammps",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            "deck",
+            "--cycles",
+            "3",
+            "--threads",
+            "1",
         ],
     );
     assert!(out.status.success(), "{}", text(&out));
@@ -97,7 +105,10 @@ fn export_run_on_two_ranks_import_analyse_render() {
     let early = kinkseg(&dir, &["import", "lammps", "deck", "--out", "early"]);
     assert!(!early.status.success());
     assert!(text(&early).contains("run LAMMPS in"), "{}", text(&early));
-    assert!(!dir.join("early").exists(), "a refused import makes no folder");
+    assert!(
+        !dir.join("early").exists(),
+        "a refused import makes no folder"
+    );
 
     run_lammps(&dir.join("deck"), 2);
     let out = kinkseg(&dir, &["import", "lammps", "deck", "--out", "imported"]);
@@ -107,7 +118,14 @@ fn export_run_on_two_ranks_import_analyse_render() {
     let out = kinkseg(
         &dir,
         &[
-            "simulate", "--scene", "tiny.toml", "--out", "native", "--cycles", "3", "--threads",
+            "simulate",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            "native",
+            "--cycles",
+            "3",
+            "--threads",
             "1",
         ],
     );
@@ -117,8 +135,16 @@ fn export_run_on_two_ranks_import_analyse_render() {
         assert_eq!(header(&imp.join(f)), header(&nat.join(f)), "{f}");
     }
     let (si, sn) = (strobe(&imp), strobe(&nat));
-    assert_eq!(si.schema(), sn.schema(), "strobe.parquet's columns and types");
-    assert_eq!(si.height(), sn.height(), "strobe rows: same grains, same strobes");
+    assert_eq!(
+        si.schema(),
+        sn.schema(),
+        "strobe.parquet's columns and types"
+    );
+    assert_eq!(
+        si.height(),
+        sn.height(),
+        "strobe rows: same grains, same strobes"
+    );
     // The strobe instants agree to a step of either engine (the deck's step is ≤ kinkseg's).
     let (ti, tn) = (column(&si, "t_s"), column(&sn, "t_s"));
     let dt_s = 4.1e-5 / 20.0;
@@ -156,7 +182,10 @@ fn export_run_on_two_ranks_import_analyse_render() {
         kn[0].1
     );
     let run = std::fs::read_to_string(imp.join("run.toml")).unwrap();
-    assert!(run.contains("source = \"lammps\"") && run.contains("threads = 2"), "{run}");
+    assert!(
+        run.contains("source = \"lammps\"") && run.contains("threads = 2"),
+        "{run}"
+    );
 
     // analyze and render take it as any simulation folder.
     let out = kinkseg(&dir, &["analyze", "imported"]);
@@ -176,8 +205,20 @@ fn export_run_on_two_ranks_import_analyse_render() {
         kinkseg(
             &dir,
             &[
-                "import", "lammps", "--dump", "deck/strobe.dump", "--scene", scene, "--units", "lj",
-                "--timestep", &step, "--time-origin-s", &origin, "--out", out,
+                "import",
+                "lammps",
+                "--dump",
+                "deck/strobe.dump",
+                "--scene",
+                scene,
+                "--units",
+                "lj",
+                "--timestep",
+                &step,
+                "--time-origin-s",
+                &origin,
+                "--out",
+                out,
             ],
         )
     };
@@ -200,8 +241,16 @@ fn export_run_on_two_ranks_import_analyse_render() {
     let out = kinkseg(
         &dir,
         &[
-            "export", "lammps", "--scene", "tiny.toml", "--out", "other", "--cycles", "2",
-            "--threads", "1",
+            "export",
+            "lammps",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            "other",
+            "--cycles",
+            "2",
+            "--threads",
+            "1",
         ],
     );
     assert!(out.status.success(), "{}", text(&out));
@@ -211,7 +260,10 @@ fn export_run_on_two_ranks_import_analyse_render() {
     let out = kinkseg(&dir, &["import", "lammps", "other", "--out", "wrong"]);
     assert!(!out.status.success());
     let t = text(&out);
-    assert!(t.contains("series.txt") && t.contains("another deck"), "{t}");
+    assert!(
+        t.contains("series.txt") && t.contains("another deck"),
+        "{t}"
+    );
     assert!(!dir.join("wrong").exists());
 }
 
@@ -224,13 +276,24 @@ fn a_lattice_deck_settles_drives_and_seeds_its_own_kink() {
     let out = kinkseg(
         &dir,
         &[
-            "export", "lammps", "--scene", "tiny.toml", "--out", "deck", "--start", "lattice",
-            "--cycles", "3",
+            "export",
+            "lammps",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            "deck",
+            "--start",
+            "lattice",
+            "--cycles",
+            "3",
         ],
     );
     assert!(out.status.success(), "{}", text(&out));
     let script = std::fs::read_to_string(dir.join("deck/in.kinkseg")).unwrap();
-    assert!(script.contains("fix             settled all halt"), "{script}");
+    assert!(
+        script.contains("fix             settled all halt"),
+        "{script}"
+    );
     assert!(script.contains("delete_atoms    overlap"), "{script}");
     run_lammps(&dir.join("deck"), 2);
     let out = kinkseg(&dir, &["import", "lammps", "deck", "--out", "imported"]);
@@ -273,7 +336,10 @@ fn lammps_plate(dphi: &str, times: &[f64]) -> (kinkseg_sim::drive::PlateDrive, V
         "variable t index {}\n{script}label loop\nprint \"PLATE ${{t}} ${{dphi}} ${{zp}}\"\nnext t\njump SELF loop\n",
         list.join(" ")
     );
-    let dir = scratch(&format!("lammps-drive-{}", dphi.replace([':', ',', '/', '.'], "_")));
+    let dir = scratch(&format!(
+        "lammps-drive-{}",
+        dphi.replace([':', ',', '/', '.'], "_")
+    ));
     std::fs::write(dir.join("in.drive"), script).unwrap();
     let out = Command::new("lmp")
         .args(["-in", "in.drive", "-log", "none", "-nocite"])
@@ -300,7 +366,11 @@ fn the_decks_drive_is_kinksegs_drive() {
     // PlateDrive, for each program kind (a table tabulated as clamped linear pieces).
     let dir = scratch("lammps-drive-table");
     let table = dir.join("dphi.csv");
-    std::fs::write(&table, "t_s,dphi_rad\n0.01,0\n0.02,1.5\n0.035,-0.5\n0.05,2\n").unwrap();
+    std::fs::write(
+        &table,
+        "t_s,dphi_rad\n0.01,0\n0.02,1.5\n0.035,-0.5\n0.05,2\n",
+    )
+    .unwrap();
     let programs = [
         "const:1.2".to_string(),
         "step:0.02,3.14159,0.01".to_string(),
@@ -314,8 +384,15 @@ fn the_decks_drive_is_kinksegs_drive() {
         assert_eq!(got.len(), times.len(), "{p}: {got:?}");
         for (t, (dphi, z)) in times.iter().zip(&got) {
             // LAMMPS prints 15 significant digits; the amplitude is ~0.27 mm.
-            assert!((dphi - drive.dphi.phi(*t)).abs() < 1e-9, "{p} at {t}: Δφ {dphi}");
-            assert!((z - drive.z(*t)).abs() < 1e-12, "{p} at {t}: z {z} vs {}", drive.z(*t));
+            assert!(
+                (dphi - drive.dphi.phi(*t)).abs() < 1e-9,
+                "{p} at {t}: Δφ {dphi}"
+            );
+            assert!(
+                (z - drive.z(*t)).abs() < 1e-12,
+                "{p} at {t}: z {z} vs {}",
+                drive.z(*t)
+            );
         }
     }
 }

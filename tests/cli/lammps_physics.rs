@@ -82,7 +82,10 @@ fn lammps_physics_bench_layer_centre_of_mass() {
     let out = kinkseg(&dir, &["import", "lammps", "deck", "--out", "imported"]);
     assert!(out.status.success(), "{}", text(&out));
     let sigma = 165e-6;
-    let (a, b) = (com_series(&dir.join("imported")), com_series(&dir.join("native")));
+    let (a, b) = (
+        com_series(&dir.join("imported")),
+        com_series(&dir.join("native")),
+    );
     let n = a.len().min(b.len());
     let (ma, mb) = (phase_means(&a[..n], 40), phase_means(&b[..n], 40));
     let worst = ma
@@ -90,7 +93,8 @@ fn lammps_physics_bench_layer_centre_of_mass() {
         .zip(&mb)
         .map(|(x, y)| (x - y).abs() / sigma)
         .fold(0.0f64, f64::max);
-    let range = mb.iter().cloned().fold(f64::MIN, f64::max) - mb.iter().cloned().fold(f64::MAX, f64::min);
+    let range =
+        mb.iter().cloned().fold(f64::MIN, f64::max) - mb.iter().cloned().fold(f64::MAX, f64::min);
     eprintln!(
         "bench-layer, 20 T: centre of mass at 40 phases of 2T, largest difference {worst:.3} σ ({:.1} % of the {:.2} σ range)",
         100.0 * worst * sigma / range,
@@ -119,7 +123,14 @@ fn lammps_physics_kinked_layer_zone() {
     let dir = scratch("lammps-physics-kink");
     std::fs::write(dir.join("narrow.toml"), NARROW_CONSTANT_E).unwrap();
     for args in [
-        &["export", "lammps", "--scene", "narrow.toml", "--out", "deck"][..],
+        &[
+            "export",
+            "lammps",
+            "--scene",
+            "narrow.toml",
+            "--out",
+            "deck",
+        ][..],
         &["simulate", "--scene", "narrow.toml", "--out", "native"][..],
     ] {
         let out = kinkseg(&dir, args);

@@ -70,7 +70,11 @@ pub fn table(scene: &Scene) -> (Vec<(usize, usize, Granular)>, Vec<Granular>) {
     let mut pairs = Vec::new();
     for a in 0..n {
         for b in a..n {
-            pairs.push((a, b, Granular::from_coeffs(&scene.coeffs.pair[a * n + b], e)));
+            pairs.push((
+                a,
+                b,
+                Granular::from_coeffs(&scene.coeffs.pair[a * n + b], e),
+            ));
         }
     }
     let walls = scene

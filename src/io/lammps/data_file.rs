@@ -96,7 +96,11 @@ mod tests {
         assert_eq!(w[8], "-2");
         let vel = t.lines().skip_while(|l| *l != "Velocities").nth(2).unwrap();
         assert_eq!(
-            vel.split_whitespace().nth(3).unwrap().parse::<f64>().unwrap(),
+            vel.split_whitespace()
+                .nth(3)
+                .unwrap()
+                .parse::<f64>()
+                .unwrap(),
             -1.0 / 7.0
         );
     }

@@ -203,11 +203,7 @@ pub fn dphi_variables(scene: &Scene) -> Result<String, DeckError> {
                         )
                     })
                     .collect();
-                let _ = writeln!(
-                    out,
-                    "variable        dphi_{k} equal {}",
-                    terms.join("+")
-                );
+                let _ = writeln!(out, "variable        dphi_{k} equal {}", terms.join("+"));
                 parts.push(format!("v_dphi_{k}"));
             }
             parts.insert(0, format!("{:e}", dphi_rad[0]));
@@ -259,10 +255,11 @@ pub fn input_script(
         git = env!("KINKSEG_GIT_HASH"),
         sigma = sc.sigma_m,
         tau = sc.tau_s(),
-        e_note = if v_at > 0.0 && matches!(
-            scene.material.restitution,
-            kinkseg_sim::dem::Restitution::VelocityDependent { .. }
-        ) {
+        e_note = if v_at > 0.0
+            && matches!(
+                scene.material.restitution,
+                kinkseg_sim::dem::Restitution::VelocityDependent { .. }
+            ) {
             format!(
                 " (the scene's e(v) at V_max = {:.4} m/s)",
                 sc.velocity_to_si(v_at)
@@ -322,7 +319,10 @@ pub fn input_script(
             &max2("c_radius-(z-v_zp)", "c_radius-x"),
             &format!("c_radius-({lx:e}-x)")
         ),
-        overlap = max2(&max2(&format!("{sigma_small}-c_closest"), "c_wall_overlap"), "0"),
+        overlap = max2(
+            &max2(&format!("{sigma_small}-c_closest"), "c_wall_overlap"),
+            "0"
+        ),
         ns = c.sample_every,
         dx = lx / nx as f64,
         dy = ly / ny as f64,

@@ -135,7 +135,10 @@ pub fn stages(scene: &Scene, l: &Lattice, dt: f64) -> Result<String, DeckError> 
         steps = (SETTLE_MAX_TAU / l.settle_dt).round() as u64
     );
     for k in 1..=scene.species.len() {
-        let _ = writeln!(s, "unfix           settle_sidewalls_{k}\nunfix           settle_plate_{k}");
+        let _ = writeln!(
+            s,
+            "unfix           settle_sidewalls_{k}\nunfix           settle_plate_{k}"
+        );
     }
     let _ = write!(
         s,

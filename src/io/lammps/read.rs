@@ -85,10 +85,9 @@ impl Lines {
         let v: Result<Vec<f64>, _> = line.split_whitespace().map(str::parse::<f64>).collect();
         match v {
             Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
-            Ok(v) if v.len() != n => Err(self.fail(format!(
-                "{} values where {what} has {n}: `{line}`",
-                v.len()
-            ))),
+            Ok(v) if v.len() != n => {
+                Err(self.fail(format!("{} values where {what} has {n}: `{line}`", v.len())))
+            }
             _ => Err(self.fail(format!(
                 "not {n} finite numbers ({what}): `{}`",
                 line.trim()
