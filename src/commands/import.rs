@@ -52,6 +52,11 @@ pub struct ImportLammpsArgs {
     /// With --dump: the kinkseg scene (name or file) that describes the run.
     #[arg(long, requires = "dump")]
     pub scene: Option<String>,
+    /// With --dump: the drive of the run, from the sidecar `<stem>.toml` that `kinkseg drive`
+    /// wrote for the lab's or the run's drive file (its A, f, r and Δφ program replace the
+    /// scene's).
+    #[arg(long, requires = "dump", value_name = "SIDECAR.toml")]
+    pub drive: Option<PathBuf>,
     /// With --dump: the run's units, `lj` (σ, τ, √(gσ) of the scene) or `si` (m, s, m/s).
     #[arg(long, requires = "dump", value_parser = ["lj", "si"])]
     pub units: Option<String>,
@@ -144,6 +149,7 @@ fn lammps(args: &ImportLammpsArgs) -> anyhow::Result<()> {
                 .expect("clap: --dump requires --units"),
             timestep: args.timestep,
             time_origin_s: args.time_origin_s,
+            drive: args.drive.as_deref(),
             out: &args.out,
             force: args.force,
         });

@@ -34,6 +34,8 @@ pub struct DumpImport<'a> {
     pub timestep: Option<f64>,
     /// kinkseg's time (s) of the run's step 0.
     pub time_origin_s: f64,
+    /// A drive sidecar whose drive replaces the scene's.
+    pub drive: Option<&'a Path>,
     /// The simulation folder.
     pub out: &'a Path,
     /// Replace an earlier import.
@@ -206,6 +208,34 @@ fn read_frames(a: &DumpImport, scene: &Scene) -> anyhow::Result<Vec<Frame>> {
     Ok(frames)
 }
 
+/// Sets the scene's drive from a `kinkseg drive` sidecar: A, f, r and the Δφ program.
+fn drive_from_sidecar(file: &mut SceneFile, path: &Path) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading --drive {}", path.display()))?;
+    let t: toml::Table = toml::from_str(&text).with_context(|| format!("in {}", path.display()))?;
+    let num = |k: &str| {
+        t.get(k)
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: no number `{k}`: not a drive sidecar written by `kinkseg drive`",
+                    path.display()
+                )
+            })
+    };
+    file.drive.frequency_hz = num("frequency_hz")?;
+    file.drive.amplitude_m = Some(num("amplitude_m")?);
+    file.drive.a_max_g = None;
+    file.drive.v_max_m_s = None;
+    file.drive.sub_ratio = num("sub_ratio")?;
+    file.drive.dphi = t
+        .get("dphi")
+        .and_then(|v| v.as_str())
+        .ok_or_else(|| anyhow::anyhow!("{}: no string `dphi`", path.display()))?
+        .to_string();
+    Ok(())
+}
+
 /// The largest overlap (σ) of a frame: grain pairs by a cell list (y periodic), the plate at
 /// `plate_z` and the sidewalls.
 fn largest_overlap(f: &Frame, lx: f64, ly: f64, plate_z: f64) -> f64 {
@@ -278,6 +308,9 @@ pub fn import(a: &DumpImport) -> anyhow::Result<()> {
         bail!("--timestep {dt}: the run's step must be a positive number");
     }
     let mut file: SceneFile = crate::io::scenes::load_dem(a.scene)?;
+    if let Some(path) = a.drive {
+        drive_from_sidecar(&mut file, path)?;
+    }
     let scene0 = file.resolve()?;
     let frames = read_frames(a, &scene0)?;
     let period = scene0.period();

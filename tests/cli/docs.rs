@@ -109,7 +109,7 @@ fn print_scene_templates_read_back_as_the_same_scenes() {
     let listed = kinkseg(&dir, &["simulate", "--list"]);
     assert_eq!(
         String::from_utf8_lossy(&listed.stdout).lines().count(),
-        8,
+        9,
         "{}",
         text(&listed)
     );

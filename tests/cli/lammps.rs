@@ -231,6 +231,50 @@ fn export_run_on_two_ranks_import_analyse_render() {
     }
     let out = kinkseg(&dir, &["analyze", "plain"]);
     assert!(out.status.success(), "{}", text(&out));
+    // The drive from a `kinkseg drive` sidecar instead of the scene's: the same drive here.
+    let out = kinkseg(
+        &dir,
+        &[
+            "drive",
+            "--freq",
+            "69",
+            "--a-max-g",
+            "5.2",
+            "--sub-ratio",
+            "0",
+            "--duration",
+            "0.1",
+            "--out",
+            "drive.wav",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let out = kinkseg(
+        &dir,
+        &[
+            "import",
+            "lammps",
+            "--dump",
+            "deck/strobe.dump",
+            "--scene",
+            "tiny.toml",
+            "--drive",
+            "drive.toml",
+            "--units",
+            "lj",
+            "--timestep",
+            &step,
+            "--time-origin-s",
+            &origin,
+            "--out",
+            "plain-drive",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    assert_eq!(
+        std::fs::read(dir.join("plain-drive/series.csv")).unwrap(),
+        std::fs::read(dir.join("plain/series.csv")).unwrap()
+    );
     // The wrong scene for the dump: its box is refused, named.
     let out = plain("bench-layer", "plain-wrong");
     assert!(!out.status.success());

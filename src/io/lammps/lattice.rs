@@ -28,7 +28,7 @@ use kinkseg_sim::scene::Scene;
 use kinkseg_sim::scene::prepare::{SETTLE, SETTLED_KE, composition_instant};
 
 use super::coeffs::Granular;
-use super::deck::{DeckError, PLATE_REGION, pair_coeffs, physics, walls_text};
+use super::script::{DeckError, PLATE_REGION, pair_coeffs, physics, walls_text};
 
 /// The longest settling (τ), as kinkseg's.
 pub const SETTLE_MAX_TAU: f64 = 100.0;

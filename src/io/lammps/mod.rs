@@ -8,6 +8,7 @@
 //! | [`data_file`] | a `read_data` file of grains (atom_style sphere), shared with `bench dem --write-lammps` |
 //! | [`deck`] | the deck's numbers (`deck.toml`: time origin, step, strobe and sample steps) and its input script, README and batch script |
 //! | [`lattice`] | the deck's own preparation (settling, f/2 state, kink) for scenes too large to prepare here |
+//! | [`script`] | the script's shared pieces: Δφ(t) and z(t) as LAMMPS variables, the coefficients, the walls |
 //! | [`read`] | the run's outputs: `dump custom` snapshots, `fix ave/time` and `fix ave/chunk` files |
 //!
 //! Reduced units inside a deck, as in the engine (`units lj`: σ = 1, the small grain's mass 1,
@@ -19,3 +20,4 @@ pub mod data_file;
 pub mod deck;
 pub mod lattice;
 pub mod read;
+pub mod script;

@@ -340,6 +340,6 @@ mod tests {
         assert_eq!(blocks[1].step, 10);
         assert_eq!(blocks[1].chunks[1], [1.5, 1.0, 3.0, 3.0]);
         let e = read_ave_time(&p2, 2).unwrap_err().to_string();
-        assert!(e.contains("h.txt, line 4"), "{e}");
+        assert!(e.contains("h.txt, line 5"), "{e}");
     }
 }
