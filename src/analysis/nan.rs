@@ -4,6 +4,13 @@
 
 use serde::{Deserialize, Deserializer};
 
+/// The default of a field added to a summary after files were written without it: NaN (so
+/// an older summary still reads, its new value unknown). Fields that were always there keep
+/// no default.
+pub fn missing() -> f64 {
+    f64::NAN
+}
+
 /// Deserialises a number or `null` (→ NaN).
 pub fn de<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))

@@ -7,7 +7,8 @@
 //!   centre-of-mass height, averaged at each of the 40 phases of the 2T cycle, agrees within
 //!   0.5 σ at every phase (a deck written by hand gave 0.37 σ).
 //! - a kinked layer (`fig4-narrow`'s 64 σ × 4 σ box with the deck's constant e, 40 T): the kink
-//!   survives in LAMMPS, and the zone width agrees within 2 combined standard errors.
+//!   survives in LAMMPS, and the zone width, the kink's drift and the down-flow at the kink
+//!   agree within 2 combined standard errors.
 
 use std::path::Path;
 use std::process::Command;
@@ -169,4 +170,17 @@ fn lammps_physics_kinked_layer_zone() {
         f(&s[0], "downflow_at_kink_m_s") < 0.0,
         "grains flow down at the kink in LAMMPS too"
     );
+    // The drift and the down-flow within 2 combined standard errors (4 time blocks each).
+    for (key, err) in [
+        ("kink_drift_m", "kink_drift_err_m"),
+        ("downflow_at_kink_m_s", "downflow_at_kink_err_m_s"),
+    ] {
+        let (a, b) = (f(&s[0], key), f(&s[1], key));
+        let se = f(&s[0], err).hypot(f(&s[1], err));
+        assert!(
+            (a - b).abs() <= 2.0 * se,
+            "{key}: {a} vs {b}, 2 combined SE = {}",
+            2.0 * se
+        );
+    }
 }

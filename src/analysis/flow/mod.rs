@@ -361,6 +361,15 @@ pub struct FlowSummary {
     pub roll_circulation_periods: f64,
     /// Mean u_z within 1.5 σ of the kink (m/s; negative: down).
     pub downflow_at_kink_m_s: f64,
+    /// Its uncertainty from the same 4 time blocks as the width's (m/s); NaN in summaries
+    /// written before it existed.
+    #[serde(default = "crate::nan::missing", deserialize_with = "crate::nan::de")]
+    pub downflow_at_kink_err_m_s: f64,
+    /// The drift's uncertainty (m), for a kink that wanders like a random walk: the drift is the
+    /// sum of its displacements over the 4 time blocks, so its SE is √4 × their SD; NaN in
+    /// summaries written before it existed.
+    #[serde(default = "crate::nan::missing", deserialize_with = "crate::nan::de")]
+    pub kink_drift_err_m: f64,
     /// Large grains (species ≥ 1).
     pub large_grains: usize,
     /// Their mean |x − kink x| at the first strobe used (m).
@@ -547,6 +556,26 @@ pub fn analyse(
             }
         }
     }
+    // The same down-flow in each time block, for its uncertainty.
+    let block_down: Vec<f64> = block_grids
+        .iter()
+        .filter_map(|g| {
+            let per = pairs / blocks as f64;
+            let (mut d, mut n) = (0.0, 0.0);
+            for iz in 0..g.nz {
+                for ix in 0..g.nx {
+                    let b = iz * g.nx + ix;
+                    let x = (ix as f64 + 0.5) * g.dx;
+                    if g.count[b] > per * 0.05 && (x - xk).abs() < (1.5 * sigma).min(0.5 * width) {
+                        d += g.uz[b] / g.count[b];
+                        n += 1.0;
+                    }
+                }
+            }
+            (n > 0.0).then(|| d / n)
+        })
+        .collect();
+    let down_err = standard_error(&block_down);
     let mean_speed = speed / cnt.max(1.0);
     let circ = 2.0 * (0.5 * width + p.layer_depth_m) / mean_speed.max(1e-12);
     let large: Vec<usize> = (0..strobes[0].x_m.len())
@@ -574,6 +603,15 @@ pub fn analyse(
         .find(|v| v.is_finite())
         .unwrap_or(f64::NAN);
     let drift = last_kink - first_kink;
+    // The kink's displacement over each time block (first to last strobe in it that saw it).
+    let steps: Vec<f64> = used
+        .chunks(used.len().div_ceil(blocks).max(1))
+        .filter_map(|c| {
+            let seen: Vec<f64> = c.iter().map(|&k| kx(k)).filter(|x| x.is_finite()).collect();
+            (seen.len() >= 2).then(|| seen[seen.len() - 1] - seen[0])
+        })
+        .collect();
+    let drift_err = standard_error(&steps) * steps.len() as f64;
     let (resolved, why) = resolution(&zone, drift);
     let summary = FlowSummary {
         simdir: source.to_string(),
@@ -603,6 +641,8 @@ pub fn analyse(
         roll_circulation_time_s: circ,
         roll_circulation_periods: circ / p.period_s,
         downflow_at_kink_m_s: down / dcnt.max(1.0),
+        downflow_at_kink_err_m_s: down_err,
+        kink_drift_err_m: drift_err,
         large_grains: large.len(),
         large_mean_distance_start_m: dist(used[0]),
         large_mean_distance_end_m: dist(strobes.len() - 1),
@@ -619,3 +659,13 @@ pub fn analyse(
 
 #[cfg(test)]
 mod tests;
+
+/// The standard error of the mean of `v` (NaN with fewer than 2 values).
+fn standard_error(v: &[f64]) -> f64 {
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() / n.sqrt()
+}

@@ -280,3 +280,10 @@ fn refuses_a_velocity_that_is_not_finite() {
     .unwrap_err();
     assert!(matches!(e, FlowError::Velocity { grain: 1, .. }), "{e}");
 }
+
+#[test]
+fn block_errors_are_the_spread_over_root_n() {
+    // SD of 1, 2, 3, 4 is √(5/3) = 1.29099; over √4: 0.645497. Fewer than two values: NaN.
+    assert!((super::standard_error(&[1.0, 2.0, 3.0, 4.0]) - 0.645_497).abs() < 1e-6);
+    assert!(super::standard_error(&[1.0]).is_nan());
+}

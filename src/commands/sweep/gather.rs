@@ -644,6 +644,8 @@ mod tests {
             roll_circulation_time_s: 1.0,
             roll_circulation_periods: 1.0,
             downflow_at_kink_m_s: 1.0,
+            downflow_at_kink_err_m_s: 1.0,
+            kink_drift_err_m: 1.0,
             large_grains: 1,
             large_mean_distance_start_m: 1.0,
             large_mean_distance_end_m: 1.0,
