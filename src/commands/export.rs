@@ -83,9 +83,14 @@ const DECK_FILES: [&str; 6] = [
     "run.sbatch",
 ];
 
-/// LAMMPS's rate on one core here (particle-steps/s: `bench-layer`, gran/hooke/history, AMD
-/// EPYC, 2026-12-23, docs/benchmarks.md), for the deck's cost estimate.
-pub const LAMMPS_PARTICLE_STEPS_PER_CORE_S: f64 = 1.28e7;
+/// A deck's rate on one MPI rank here (particle-steps/s): the exported `paper-fig2` deck,
+/// 12,769 grains, 1 T, 54.6–57.8 s (AMD EPYC, 2026-12-24, load average 3 from two niced runs;
+/// docs/lammps.md), for the deck's cost estimate.
+pub const LAMMPS_PARTICLE_STEPS_PER_CORE_S: f64 = 8.0e6;
+
+/// The same deck's parallel efficiency on 2 ranks (1.62× the speed of one: 32.5–36.7 s), which
+/// the estimate for a run on several ranks assumes.
+pub const LAMMPS_TWO_RANK_EFFICIENCY: f64 = 0.81;
 
 /// Runs `kinkseg export`.
 pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
@@ -262,7 +267,9 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
     let output_gb = (samples as f64 * (bins_x * bins_y) as f64 * 50.0
         + strobes as f64 * p.len() as f64 * 230.0)
         / 1e9;
-    let core_hours = particle_steps / LAMMPS_PARTICLE_STEPS_PER_CORE_S / 3600.0;
+    // Core-hours on several ranks, at the 2-rank efficiency measured here.
+    let core_hours =
+        particle_steps / (LAMMPS_PARTICLE_STEPS_PER_CORE_S * LAMMPS_TWO_RANK_EFFICIENCY) / 3600.0;
     let readme = crate::io::lammps::deck::readme(&scene, &numbers, core_hours, a.ranks, output_gb);
     let sbatch = crate::io::lammps::deck::sbatch(&scene, core_hours, a.ranks);
     let mut od = OutputDir::claim(&a.out, COMMAND, Existing::RefuseUnlessForced, a.force)?;
@@ -289,7 +296,7 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
         clock.steps_per_period
     );
     println!(
-        "run it: cd {} && lmp -in in.kinkseg   (about {core_hours:.2} core-hours at {LAMMPS_PARTICLE_STEPS_PER_CORE_S:.2e} particle-steps/s a core, {output_gb:.2} GB of outputs); then kinkseg import lammps {} --out SIMDIR",
+        "run it: cd {} && lmp -in in.kinkseg   (about {core_hours:.2} core-hours on several ranks: {LAMMPS_PARTICLE_STEPS_PER_CORE_S:.1e} particle-steps/s on one, {LAMMPS_TWO_RANK_EFFICIENCY} efficiency on two, measured here; {output_gb:.2} GB of outputs); then kinkseg import lammps {} --out SIMDIR",
         a.out.display(),
         a.out.display()
     );

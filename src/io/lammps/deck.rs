@@ -304,9 +304,11 @@ pub fn readme(
          sbatch run.sbatch                           # a Slurm job of {ranks} ranks (edit --ntasks, --time)\n\
          kinkseg import lammps . --out SIMDIR        # then analyze, render, track, compare as usual\n\
          ```\n\n\
-         Estimated cost: {core_hours:.3} core-hours ({minutes:.1} min on one core{prep}) at \
-         1.28 × 10⁷ particle-steps/s a core, LAMMPS's rate on `bench-layer` measured on a 2-core \
-         AMD EPYC machine (docs/benchmarks.md); more ranks divide it by less than their number. \
+         Estimated cost: {core_hours:.3} core-hours ({minutes:.1} min of one core's time{prep}) \
+         on several ranks, from the exported `paper-fig2` deck measured on a 2-core AMD EPYC \
+         machine: 8.0 × 10⁶ particle-steps/s on one rank, 1.62× that on two (an efficiency of \
+         0.81, assumed for more ranks; docs/lammps.md). An estimate: a cluster's cores and \
+         network differ. \
          The outputs take about {output_gb:.2} GB (text).\n\n\
          The run writes `log.lammps`, `series.txt` (t, plate z, centre-of-mass z, kinetic energy, \
          largest overlap; {spp} a period), `height.txt` (the mean height in {bx} × {by} columns of \
