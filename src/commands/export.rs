@@ -168,9 +168,22 @@ fn lammps(a: &ExportLammpsArgs) -> anyhow::Result<()> {
             "export: preparing {} grains as `simulate` does (deposition, settling, f/2 state, kink)",
             scene.grains()
         );
-        let never = || false;
+        // The preparation asks this every 2000 steps: a line every 30 s, so that a long one
+        // shows it is alive (Ctrl-C stops it; nothing is written before it ends).
         let (world, prep, deposit) = pool.install(|| {
-            prepare::prepare_from(&scene, &never, cached.as_ref().map(|c| c.1.clone()))
+            let said = std::cell::Cell::new(Instant::now());
+            let alive = || {
+                if said.get().elapsed().as_secs_f64() >= 30.0 {
+                    eprintln!(
+                        "export: preparing {} grains, {:.0} s so far",
+                        scene.grains(),
+                        started.elapsed().as_secs_f64()
+                    );
+                    said.set(Instant::now());
+                }
+                false
+            };
+            prepare::prepare_from(&scene, &alive, cached.as_ref().map(|c| c.1.clone()))
         })?;
         if let (Some(dir), None) = (&a.deposits, &cached)
             && let Err(e) = super::simulate::write_deposit(dir, &scene, &deposit)

@@ -178,6 +178,24 @@ fn lammps(args: &ImportLammpsArgs) -> anyhow::Result<()> {
     if series.rows.is_empty() {
         bail!("{}: no rows: the run did not start", series_path.display());
     }
+    // height.txt's title too, from its first line, before anything is written.
+    let height_path = a.deck.join("height.txt");
+    let mut first = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(
+            std::fs::File::open(&height_path)
+                .with_context(|| format!("reading {}", height_path.display()))?,
+        ),
+        &mut first,
+    )
+    .with_context(|| format!("reading {}", height_path.display()))?;
+    let first = first
+        .trim_start()
+        .strip_prefix('#')
+        .unwrap_or("")
+        .trim()
+        .to_string();
+    check_title(&height_path, &[first], &d.deck_id)?;
     if a.out.exists() && same_folder(a.out, a.deck) {
         bail!(
             "--out {}: that is the deck's own folder; import into another",
