@@ -440,3 +440,49 @@ fn the_decks_drive_is_kinksegs_drive() {
         }
     }
 }
+
+/// The deck's own batch script through the Slurm that `.ci/run` starts: `sbatch --wait
+/// run.sbatch` (2 ranks by `mpirun` inside the allocation), then the import.
+#[test]
+#[ignore = "needs a running Slurm (sbatch): .ci/run starts one"]
+fn slurm_runs_an_exported_deck() {
+    let dir = scratch("lammps-slurm");
+    std::fs::write(dir.join("tiny.toml"), TINY_KINK).unwrap();
+    let out = kinkseg(
+        &dir,
+        &[
+            "export",
+            "lammps",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            "deck",
+            "--cycles",
+            "2",
+            "--ranks",
+            "2",
+            "--threads",
+            "1",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let out = Command::new("sbatch")
+        .args(["--wait", "run.sbatch"])
+        .current_dir(dir.join("deck"))
+        // As root, Open MPI asks for both (the job inherits this environment).
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .output()
+        .expect("sbatch on PATH");
+    let logs: String = std::fs::read_dir(dir.join("deck"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with("slurm-"))
+        .map(|e| std::fs::read_to_string(e.path()).unwrap_or_default())
+        .collect();
+    assert!(out.status.success(), "sbatch: {}\n{logs}", text(&out));
+    let out = kinkseg(&dir, &["import", "lammps", "deck", "--out", "imported"]);
+    assert!(out.status.success(), "{}\n{logs}", text(&out));
+    let run = std::fs::read_to_string(dir.join("imported/run.toml")).unwrap();
+    assert!(run.contains("threads = 2"), "{run}");
+}
