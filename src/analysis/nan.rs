@@ -1,6 +1,7 @@
 //! NaN in JSON summaries. serde_json writes a non-finite f64 as `null`; these read `null` back
 //! as NaN, so that a summary round-trips. A *missing* key stays an error (the field has no
-//! default), which is the point: a misspelt key must never become a silent NaN.
+//! default), which is the point: a misspelt key must never become a silent NaN. The one
+//! exception is a field added after summaries were written without it ([`missing`]).
 
 use serde::{Deserialize, Deserializer};
 

@@ -12,9 +12,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use kinkseg_sim::dem::{ForceScheme, PairCoeffs, Particles, World};
+use kinkseg_sim::scene::layer::{BUILTIN, LayerScene, builtin, start_from_text, start_to_text};
 
 use crate::io::lammps::coeffs::Granular;
-use kinkseg_sim::scene::layer::{BUILTIN, LayerScene, builtin, start_from_text, start_to_text};
 
 /// Arguments of `kinkseg bench`.
 #[derive(Debug, Clone, Args)]
