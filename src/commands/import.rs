@@ -15,11 +15,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand};
-use kinkseg_sim::observe::kinks::{F2Accumulator, KinkLine, join_kinks};
 use kinkseg_sim::scene::Scene;
 
 use crate::io::atomic::write_atomic;
 use crate::io::lammps::deck::{DECK_FORMAT, DeckToml};
+use crate::io::lammps::kink_windows::{KinkWindows, kink_rows};
 use crate::io::lammps::read::{read_ave_chunk, read_ave_time, read_dump};
 use crate::io::outdir::{Existing, OutputDir};
 use crate::io::simdir::{SPOOL, finish_strobe};
@@ -78,7 +78,7 @@ pub struct ImportLammpsArgs {
 const COMMAND: &str = "import lammps";
 
 /// The files an imported simulation folder holds.
-const SIM_FILES: [&str; 6] = [
+pub(crate) const SIM_FILES: [&str; 6] = [
     "scene.toml",
     "series.csv",
     "kinks.csv",
@@ -217,10 +217,7 @@ fn lammps(args: &ImportLammpsArgs) -> anyhow::Result<()> {
         a.deck.display(),
         d.deck_id
     );
-    let text = format!("{header}{}", super::simulate::resolved_text(&scene));
-    write_atomic(&out.join("scene.toml"), |w| {
-        Ok(w.write_all(text.as_bytes())?)
-    })?;
+    write_scene(out, &scene, &header)?;
     let largest_overlap = write_series(out, &scene, &d, &series.rows)?;
     let (strobes, grains) = write_strobes(a.deck, out, &scene, &d)?;
     od.forget(SPOOL)?;
@@ -248,6 +245,15 @@ fn lammps(args: &ImportLammpsArgs) -> anyhow::Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// SIMDIR/scene.toml of an import: the resolved scene after a `header` comment naming the
+/// run's source.
+pub(crate) fn write_scene(out: &Path, scene: &Scene, header: &str) -> anyhow::Result<()> {
+    let text = format!("{header}{}", super::simulate::resolved_text(scene));
+    write_atomic(&out.join("scene.toml"), |w| {
+        Ok(w.write_all(text.as_bytes())?)
+    })
 }
 
 fn same_folder(a: &Path, b: &Path) -> bool {
@@ -414,59 +420,25 @@ fn write_kinks(
     d: &DeckToml,
     strobes: &[StrobeAt],
 ) -> anyhow::Result<usize> {
-    let period = scene.period();
     let every = u64::from(scene.file.output.strobe_every_periods.max(1));
-    let phase = scene
-        .file
-        .output
-        .strobe_phase_rad
-        .rem_euclid(std::f64::consts::TAU)
-        / std::f64::consts::TAU;
-    let strobe_time = |m: u64| (m as f64 + phase) * period;
-    let new_window = || F2Accumulator::new(scene.lx, scene.ly, 1.0, 2.0, 1.0 / period);
     let m0 = d.strobe_first_index;
-    let mut windows = [(m0, new_window()), (m0 + every, new_window())];
-    if (windows[0].1.nx, windows[0].1.ny) != (d.bins_x, d.bins_y) {
+    let mut windows = KinkWindows::new(scene, m0, every, 1e-9 * d.dt_tau);
+    if windows.bins() != (d.bins_x, d.bins_y) {
+        let (nx, ny) = windows.bins();
         bail!(
-            "{}: bins_x, bins_y = {}, {}, but the scene's detector has {} × {} columns: a deck of another scene",
+            "{}: bins_x, bins_y = {}, {}, but the scene's detector has {nx} × {ny} columns: a deck of another scene",
             deck.join("deck.toml").display(),
             d.bins_x,
-            d.bins_y,
-            windows[0].1.nx,
-            windows[0].1.ny
+            d.bins_y
         );
     }
-    let eps = 1e-9 * d.dt_tau;
-    let s = scene.scales;
-    let mut previous: Vec<KinkLine> = Vec::new();
-    let mut next_id = 0u32;
     let mut next_strobe = 0usize;
     let mut frames_with_kinks = 0usize;
     let mut text = String::from("frame,t_s,kink,y_m,x_m\n");
-    let mut emit = |j: usize,
-                    t: f64,
-                    windows: &mut [(u64, F2Accumulator); 2],
-                    previous: &mut Vec<KinkLine>,
-                    next_id: &mut u32| {
-        let m = m0 + j as u64 * every;
-        if let Some(w) = windows.iter().position(|(start, _)| m >= start + 2) {
-            let acc = std::mem::replace(&mut windows[w], (m, new_window())).1;
-            let lines = join_kinks(&acc, &acc.crossings(0.2), previous, 8.0, next_id);
-            for k in &lines {
-                for (y, x) in &k.points {
-                    text.push_str(&format!(
-                        "{j},{},{},{},{}\n",
-                        s.time_to_si(t),
-                        k.id,
-                        s.length_to_si(*y),
-                        s.length_to_si(*x)
-                    ));
-                }
-            }
-            if !lines.is_empty() {
-                frames_with_kinks += 1;
-            }
-            *previous = lines;
+    let mut emit = |j: usize, t: f64, windows: &mut KinkWindows| {
+        if let Some(lines) = windows.strobe(m0 + j as u64 * every) {
+            kink_rows(&mut text, scene, j, t, lines);
+            frames_with_kinks += usize::from(!lines.is_empty());
         }
     };
     let path = deck.join("height.txt");
@@ -474,8 +446,7 @@ fn write_kinks(
         // Strobes before this sample's step fire first; one at the same step after it (the
         // runner's order within a step: sample, then strobe).
         while next_strobe < strobes.len() && strobes[next_strobe].step < block.step {
-            let st = strobes[next_strobe];
-            emit(next_strobe, st.t, &mut windows, &mut previous, &mut next_id);
+            emit(next_strobe, strobes[next_strobe].t, &mut windows);
             next_strobe += 1;
         }
         if block.chunks.len() != d.bins_x * d.bins_y {
@@ -493,24 +464,17 @@ fn write_kinks(
         }
         let t = d.t0_tau + block.step as f64 * d.dt_tau;
         let (mut x, mut y, mut z) = (Vec::new(), Vec::new(), Vec::new());
-        for c in &block.chunks {
-            if c[2] > 0.0 {
-                x.push(c[0]);
-                y.push(c[1]);
-                z.push(c[3]);
-            }
+        for c in block.chunks.iter().filter(|c| c[2] > 0.0) {
+            x.push(c[0]);
+            y.push(c[1]);
+            z.push(c[3]);
         }
-        for (start, acc) in windows.iter_mut() {
-            if strobe_time(*start) <= t + eps {
-                acc.add(t, &x, &y, &z);
-            }
-        }
+        windows.sample(t, &x, &y, &z);
         Ok(())
     })?;
     check_title(&path, &titles, &d.deck_id)?;
     while next_strobe < strobes.len() {
-        let st = strobes[next_strobe];
-        emit(next_strobe, st.t, &mut windows, &mut previous, &mut next_id);
+        emit(next_strobe, strobes[next_strobe].t, &mut windows);
         next_strobe += 1;
     }
     write_atomic(

@@ -14,10 +14,10 @@ use std::io::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, bail};
-use kinkseg_sim::observe::kinks::{F2Accumulator, KinkLine, join_kinks};
 use kinkseg_sim::scene::{Scene, SceneFile};
 
 use crate::io::atomic::write_atomic;
+use crate::io::lammps::kink_windows::{KinkWindows, kink_rows};
 use crate::io::lammps::read::{ReadError, Snapshot, read_dump};
 use crate::io::outdir::{Existing, OutputDir};
 use crate::io::simdir::{SPOOL, finish_strobe};
@@ -343,14 +343,7 @@ pub fn import(a: &DumpImport) -> anyhow::Result<()> {
         Existing::RefuseUnlessForced,
         a.force,
     )?;
-    od.files([
-        "scene.toml",
-        "series.csv",
-        "kinks.csv",
-        "strobe.parquet",
-        SPOOL,
-        "run.toml",
-    ])?;
+    od.files(super::import::SIM_FILES)?;
     let out = a.out;
     let header = format!(
         "# imported by kinkseg {} from the LAMMPS dump {} (--units {}): the run's source is that run, not kinkseg's engine; series.csv has one row per snapshot\n",
@@ -358,10 +351,7 @@ pub fn import(a: &DumpImport) -> anyhow::Result<()> {
         a.dump.display(),
         a.units
     );
-    let text = format!("{header}{}", super::simulate::resolved_text(&scene));
-    write_atomic(&out.join("scene.toml"), |w| {
-        Ok(w.write_all(text.as_bytes())?)
-    })?;
+    super::import::write_scene(out, &scene, &header)?;
     let s = scene.scales;
     let (mut spool, mut series) = (
         Vec::new(),
@@ -440,41 +430,20 @@ fn kinks(out: &Path, scene: &Scene, frames: &[Frame], every: u32) -> anyhow::Res
     let mut text = String::from("frame,t_s,kink,y_m,x_m\n");
     let mut found = 0;
     if every == 1 {
+        // Snapshot j is strobe m0 + j (the scene's strobe phase is the snapshots'); they lie
+        // within 0.01 T of their instants, so a sample counts from 0.02 T before one.
         let period = scene.period();
-        let new = || F2Accumulator::new(scene.lx, scene.ly, 1.0, 2.0, 1.0 / period);
-        let mut windows = [(0u64, new()), (1u64, new())];
-        let (mut previous, mut next_id): (Vec<KinkLine>, u32) = (Vec::new(), 0);
-        let s = scene.scales;
+        let phase = scene.file.output.strobe_phase_rad / std::f64::consts::TAU;
+        let m0 = (frames[0].t / period - phase).round().max(0.0) as u64;
+        let mut windows = KinkWindows::new(scene, m0, 1, 0.02 * period);
         for (j, f) in frames.iter().enumerate() {
-            let m = j as u64;
-            let (x, y, z): (Vec<f64>, Vec<f64>, Vec<f64>) = (
-                f.pos.iter().map(|p| p[0]).collect(),
-                f.pos.iter().map(|p| p[1]).collect(),
-                f.pos.iter().map(|p| p[2]).collect(),
-            );
-            for (start, acc) in windows.iter_mut() {
-                if *start <= m {
-                    acc.add(f.t, &x, &y, &z);
-                }
-            }
-            if let Some(w) = windows.iter().position(|(start, _)| m >= start + 2) {
-                let acc = std::mem::replace(&mut windows[w], (m, new())).1;
-                let lines = join_kinks(&acc, &acc.crossings(0.2), &previous, 8.0, &mut next_id);
-                for k in &lines {
-                    for (yk, xk) in &k.points {
-                        text.push_str(&format!(
-                            "{j},{},{},{},{}\n",
-                            s.time_to_si(f.t),
-                            k.id,
-                            s.length_to_si(*yk),
-                            s.length_to_si(*xk)
-                        ));
-                    }
-                }
-                if !lines.is_empty() {
-                    found += 1;
-                }
-                previous = lines;
+            let x: Vec<f64> = f.pos.iter().map(|p| p[0]).collect();
+            let y: Vec<f64> = f.pos.iter().map(|p| p[1]).collect();
+            let z: Vec<f64> = f.pos.iter().map(|p| p[2]).collect();
+            windows.sample(f.t, &x, &y, &z);
+            if let Some(lines) = windows.strobe(m0 + j as u64) {
+                kink_rows(&mut text, scene, j, f.t, lines);
+                found += usize::from(!lines.is_empty());
             }
         }
     } else {

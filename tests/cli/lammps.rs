@@ -13,7 +13,7 @@ use crate::common::{kinkseg, scratch, text};
 const TINY_KINK: &str = include_str!("../../data/fixtures/tiny-kink-scene.toml");
 
 /// Runs the deck in `deck` with `mpirun -np ranks` (as root: the flags Open MPI needs).
-fn run_lammps(deck: &Path, ranks: usize) {
+pub fn run_lammps(deck: &Path, ranks: usize) {
     let status = Command::new("mpirun")
         .args(["--allow-run-as-root", "--oversubscribe", "-np"])
         .arg(ranks.to_string())

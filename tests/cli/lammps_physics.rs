@@ -10,21 +10,9 @@
 //!   survives in LAMMPS, and the zone width, the kink's drift and the down-flow at the kink
 //!   agree within 2 combined standard errors.
 
-use std::path::Path;
-use std::process::Command;
-
 use crate::common::{kinkseg, scratch, text};
-
-fn lammps(deck: &Path, ranks: usize) {
-    let status = Command::new("mpirun")
-        .args(["--allow-run-as-root", "--oversubscribe", "-np"])
-        .arg(ranks.to_string())
-        .args(["lmp", "-in", "in.kinkseg", "-screen", "none", "-nocite"])
-        .current_dir(deck)
-        .status()
-        .expect("mpirun and lmp on PATH (Debian's lammps and openmpi-bin)");
-    assert!(status.success(), "LAMMPS failed in {}", deck.display());
-}
+use crate::lammps::run_lammps;
+use std::path::Path;
 
 /// series.csv's (t_s, com_z_m) rows.
 fn com_series(dir: &Path) -> Vec<(f64, f64)> {
@@ -79,7 +67,7 @@ fn lammps_physics_bench_layer_centre_of_mass() {
         let out = kinkseg(&dir, args);
         assert!(out.status.success(), "{}", text(&out));
     }
-    lammps(&dir.join("deck"), 2);
+    run_lammps(&dir.join("deck"), 2);
     let out = kinkseg(&dir, &["import", "lammps", "deck", "--out", "imported"]);
     assert!(out.status.success(), "{}", text(&out));
     let sigma = 165e-6;
@@ -137,7 +125,7 @@ fn lammps_physics_kinked_layer_zone() {
         let out = kinkseg(&dir, args);
         assert!(out.status.success(), "{}", text(&out));
     }
-    lammps(&dir.join("deck"), 2);
+    run_lammps(&dir.join("deck"), 2);
     let out = kinkseg(&dir, &["import", "lammps", "deck", "--out", "imported"]);
     assert!(out.status.success(), "{}", text(&out));
     let mut s = Vec::new();

@@ -92,8 +92,8 @@ pub enum Ending {
     Interrupted,
 }
 
-/// Strobe instant m (τ).
-fn strobe_time(scene: &Scene, m: u64) -> f64 {
+/// Strobe instant m (τ): (m + φ/2π) T, φ the scene's strobe phase.
+pub fn strobe_time(scene: &Scene, m: u64) -> f64 {
     (m as f64
         + scene
             .file
@@ -108,17 +108,24 @@ fn new_window(scene: &Scene) -> F2Accumulator {
     F2Accumulator::new(scene.lx, scene.ly, 1.0, 2.0, 1.0 / scene.period())
 }
 
+/// The index m of the first strobe of a run from `t_start` (τ): the first instant at or after
+/// it, on a multiple of the strobe's period count.
+pub fn first_strobe(scene: &Scene, t_start: f64) -> u64 {
+    let every = u64::from(scene.file.output.strobe_every_periods.max(1));
+    let mut m = (t_start / scene.period()).ceil().max(0.0) as u64;
+    while strobe_time(scene, m) < t_start - 1e-12 {
+        m += 1;
+    }
+    m.div_ceil(every) * every
+}
+
 impl RunState {
     /// Production from a prepared world: `cycles` periods T from now.
     pub fn start(scene: &Scene, world: World, cycles: f64) -> Self {
         let t_start = world.time;
         let period = scene.period();
         let every = u64::from(scene.file.output.strobe_every_periods);
-        let mut m = (t_start / period).ceil() as u64;
-        while strobe_time(scene, m) < t_start - 1e-12 {
-            m += 1;
-        }
-        m = m.div_ceil(every) * every;
+        let m = first_strobe(scene, t_start);
         let progress = Progress {
             t_start,
             t_end: t_start + cycles * period,

@@ -13,6 +13,7 @@
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
+use kinkseg_sim::run::{first_strobe, strobe_time};
 use kinkseg_sim::scene::Scene;
 
 use super::coeffs::{deck_restitution, table};
@@ -80,20 +81,9 @@ pub fn clock(scene: &Scene, t0: f64, cycles: f64) -> DeckClock {
     let steps_per_period = per_sample * spp;
     let dt = period / steps_per_period as f64;
     let every = u64::from(scene.file.output.strobe_every_periods.max(1));
-    let phase = scene
-        .file
-        .output
-        .strobe_phase_rad
-        .rem_euclid(std::f64::consts::TAU)
-        / std::f64::consts::TAU;
-    let strobe_time = |m: u64| (m as f64 + phase) * period;
-    // As kinkseg's runner: the first strobe at or after t0, on a multiple of `every`.
-    let mut m = (t0 / period).ceil().max(0.0) as u64;
-    while strobe_time(m) < t0 - 1e-12 {
-        m += 1;
-    }
-    m = m.div_ceil(every) * every;
-    let first = ((strobe_time(m) - t0) / dt - 1e-9).ceil().max(0.0) as u64;
+    // kinkseg's runner's strobe clock, so that both engines strobe at the same instants.
+    let m = first_strobe(scene, t0);
+    let first = ((strobe_time(scene, m) - t0) / dt - 1e-9).ceil().max(0.0) as u64;
     DeckClock {
         dt,
         steps_per_period,

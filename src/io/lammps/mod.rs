@@ -7,6 +7,7 @@
 //! | [`coeffs`] | the scene's contact law as `pair_style granular` / `wall/gran granular` coefficients, and which e a constant-e deck uses |
 //! | [`data_file`] | a `read_data` file of grains (atom_style sphere), shared with `bench dem --write-lammps` |
 //! | [`deck`] | the deck's numbers (`deck.toml`: time origin, step, strobe and sample steps) and its input script, README and batch script |
+//! | [`kink_windows`] | kinkseg's runner's kink windows for an import's samples and strobes |
 //! | [`lattice`] | the deck's own preparation (settling, f/2 state, kink) for scenes too large to prepare here |
 //! | [`script`] | the script's shared pieces: Δφ(t) and z(t) as LAMMPS variables, the coefficients, the walls |
 //! | [`read`] | the run's outputs: `dump custom` snapshots, `fix ave/time` and `fix ave/chunk` files |
@@ -18,6 +19,7 @@
 pub mod coeffs;
 pub mod data_file;
 pub mod deck;
+pub mod kink_windows;
 pub mod lattice;
 pub mod read;
 pub mod script;
