@@ -17,6 +17,7 @@ use anyhow::{Context, bail};
 use clap::{Args, Subcommand};
 use kinkseg_sim::scene::Scene;
 
+use super::import_dump::{SIM_FILES, write_scene};
 use crate::io::atomic::write_atomic;
 use crate::io::lammps::deck::{DECK_FORMAT, DeckToml};
 use crate::io::lammps::kink_windows::{KinkWindows, kink_rows};
@@ -76,16 +77,6 @@ pub struct ImportLammpsArgs {
 
 /// The command's name in a folder's manifest.
 const COMMAND: &str = "import lammps";
-
-/// The files an imported simulation folder holds.
-pub(crate) const SIM_FILES: [&str; 6] = [
-    "scene.toml",
-    "series.csv",
-    "kinks.csv",
-    "strobe.parquet",
-    SPOOL,
-    "run.toml",
-];
 
 /// Runs `kinkseg import`.
 pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
@@ -245,15 +236,6 @@ fn lammps(args: &ImportLammpsArgs) -> anyhow::Result<()> {
         out.display()
     );
     Ok(())
-}
-
-/// SIMDIR/scene.toml of an import: the resolved scene after a `header` comment naming the
-/// run's source.
-pub(crate) fn write_scene(out: &Path, scene: &Scene, header: &str) -> anyhow::Result<()> {
-    let text = format!("{header}{}", super::simulate::resolved_text(scene));
-    write_atomic(&out.join("scene.toml"), |w| {
-        Ok(w.write_all(text.as_bytes())?)
-    })
 }
 
 fn same_folder(a: &Path, b: &Path) -> bool {

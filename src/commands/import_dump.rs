@@ -22,6 +22,25 @@ use crate::io::lammps::read::{ReadError, Snapshot, read_dump};
 use crate::io::outdir::{Existing, OutputDir};
 use crate::io::simdir::{SPOOL, finish_strobe};
 
+/// The files an imported simulation folder holds.
+pub(crate) const SIM_FILES: [&str; 6] = [
+    "scene.toml",
+    "series.csv",
+    "kinks.csv",
+    "strobe.parquet",
+    SPOOL,
+    "run.toml",
+];
+
+/// SIMDIR/scene.toml of an import: the resolved scene after a `header` comment naming the
+/// run's source.
+pub(crate) fn write_scene(out: &Path, scene: &Scene, header: &str) -> anyhow::Result<()> {
+    let text = format!("{header}{}", super::simulate::resolved_text(scene));
+    write_atomic(&out.join("scene.toml"), |w| {
+        Ok(w.write_all(text.as_bytes())?)
+    })
+}
+
 /// What the import of a plain dump needs besides the file.
 pub struct DumpImport<'a> {
     /// The dump.
@@ -343,7 +362,7 @@ pub fn import(a: &DumpImport) -> anyhow::Result<()> {
         Existing::RefuseUnlessForced,
         a.force,
     )?;
-    od.files(super::import::SIM_FILES)?;
+    od.files(SIM_FILES)?;
     let out = a.out;
     let header = format!(
         "# imported by kinkseg {} from the LAMMPS dump {} (--units {}): the run's source is that run, not kinkseg's engine; series.csv has one row per snapshot\n",
@@ -351,7 +370,7 @@ pub fn import(a: &DumpImport) -> anyhow::Result<()> {
         a.dump.display(),
         a.units
     );
-    super::import::write_scene(out, &scene, &header)?;
+    write_scene(out, &scene, &header)?;
     let s = scene.scales;
     let (mut spool, mut series) = (
         Vec::new(),
