@@ -296,3 +296,70 @@ count = 3
     let settled = prepare::settle(&s, &|| false);
     assert!(settled.is_ok(), "{}", settled.unwrap_err());
 }
+
+/// `bands_m`: one species dealt out over disjoint bands starts on one floor (no band stacked
+/// above another, so no grain falls further than in the single-band placement), each grain
+/// inside its band; overlapping bands, a band narrower than a diameter, and bands beside
+/// `x_min_m` are refused naming `large.bands_m` and the offending band.
+#[test]
+fn bands_share_one_floor_and_overlaps_are_refused() {
+    let with = |bands: &str, extra: &str| {
+        scene(40.0, "2", "20", false)
+            .replace("ly_m = 0.66e-3", "ly_m = 1.65e-3")
+            .replace(
+                "[drive]",
+                &format!(
+                    "[[large]]\nname = \"a\"\ndiameter_m = 495e-6\ndensity_kg_m3 = 2500\ncount = 6\n{extra}bands_m = {bands}\n[drive]"
+                ),
+            )
+    };
+    // Three bands of 4 σ (one diameter of 3 σ fits), 6 grains: two in each.
+    let (b0, b1, b2) = ([2.0, 6.0], [17.0, 21.0], [33.0, 37.0]);
+    let bands = format!(
+        "[[{}, {}], [{}, {}], [{}, {}]]",
+        b0[0] * 165e-6,
+        b0[1] * 165e-6,
+        b1[0] * 165e-6,
+        b1[1] * 165e-6,
+        b2[0] * 165e-6,
+        b2[1] * 165e-6
+    );
+    let s = SceneFile::from_toml(&with(&bands, ""))
+        .unwrap()
+        .resolve()
+        .unwrap();
+    let p = prepare::pack(&s, 0.0);
+    let large: Vec<_> = (0..p.len()).filter(|&i| p.species[i] == 1).collect();
+    assert_eq!(large.len(), 6);
+    let z0 = p.pos[large[0]].z;
+    for (n, &i) in large.iter().enumerate() {
+        let b = [b0, b1, b2][n % 3];
+        let x = p.pos[i].x;
+        assert!(
+            x > b[0] + 1.4 && x < b[1] - 1.4,
+            "grain {n} at x = {x} outside {b:?}"
+        );
+        assert!(
+            (p.pos[i].z - z0).abs() < 1e-12,
+            "grain {n} not on the floor: {}",
+            p.pos[i].z
+        );
+    }
+    assert!(prepare::settle(&s, &|| false).is_ok());
+
+    let refused = |text: &str| refusal(text);
+    let e = refused(&with("[[0.3e-3, 1.2e-3], [1.0e-3, 2.0e-3]]", ""));
+    assert!(e.contains("large.bands_m") && e.contains("overlap"), "{e}");
+    let e = refused(&with("[[0.3e-3, 0.6e-3]]", ""));
+    assert!(
+        e.contains("large.bands_m") && e.contains("one diameter"),
+        "{e}"
+    );
+    let e = refused(&with("[[0.3e-3, 1.2e-3]]", "x_min_m = 0.0\n"));
+    assert!(e.contains("large.bands_m") && e.contains("not both"), "{e}");
+    let e = refused(&with("[]", ""));
+    assert!(
+        e.contains("large.bands_m") && e.contains("at least one band"),
+        "{e}"
+    );
+}

@@ -136,6 +136,22 @@ pub struct LargeFile {
     /// Right end of the band they start in (m); default the right wall.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x_max_m: Option<f64>,
+    /// Several disjoint bands `[[x_min, x_max], …]` (m) instead of one, all on the species'
+    /// own floor: grain n starts in band n mod (number of bands), so the count is dealt out in
+    /// turn. Excludes `x_min_m` and `x_max_m`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bands_m: Option<Vec<[f64; 2]>>,
+}
+
+impl LargeFile {
+    /// The bands the species starts in (m): `bands_m`, else the one band of `x_min_m` and
+    /// `x_max_m` (default the whole box, `lx_m` wide).
+    pub fn start_bands(&self, lx_m: f64) -> Vec<[f64; 2]> {
+        match &self.bands_m {
+            Some(b) => b.clone(),
+            None => vec![[self.x_min_m.unwrap_or(0.0), self.x_max_m.unwrap_or(lx_m)]],
+        }
+    }
 }
 
 fn default_start() -> String {
@@ -547,16 +563,46 @@ impl SceneFile {
             if g.start != "surface" && g.start != "bottom" {
                 return Err(bad("large.start", &g.start, "`surface` or `bottom`"));
             }
-            let (a, b) = (g.x_min_m.unwrap_or(0.0), g.x_max_m.unwrap_or(l.lx_m));
-            if !(a >= 0.0 && b <= l.lx_m && b - a >= g.diameter_m) {
+            if g.bands_m.is_some() && (g.x_min_m.is_some() || g.x_max_m.is_some()) {
                 return Err(bad(
-                    "large.x_min_m",
-                    a,
-                    format!(
-                        "a band [x_min_m, x_max_m] = [{a}, {b}] m inside [0, {}] m at least one diameter wide",
-                        l.lx_m
-                    ),
+                    "large.bands_m",
+                    format!("{:?}", g.bands_m.as_deref().unwrap_or_default()),
+                    format!("either bands_m or x_min_m/x_max_m, not both (species {k})"),
                 ));
+            }
+            let bands = g.start_bands(l.lx_m);
+            if bands.is_empty() {
+                return Err(bad(
+                    "large.bands_m",
+                    "[]",
+                    "at least one band [x_min, x_max]",
+                ));
+            }
+            for (i, &[a, b]) in bands.iter().enumerate() {
+                let key = if g.bands_m.is_some() {
+                    "large.bands_m"
+                } else {
+                    "large.x_min_m"
+                };
+                if !(a >= 0.0 && b <= l.lx_m && b - a >= g.diameter_m) {
+                    return Err(bad(
+                        key,
+                        a,
+                        format!(
+                            "a band [x_min_m, x_max_m] = [{a}, {b}] m inside [0, {}] m at least one diameter wide (species {k}, band {i})",
+                            l.lx_m
+                        ),
+                    ));
+                }
+                if let Some(&[a0, b0]) = bands[..i].iter().find(|&&[a0, b0]| a < b0 && a0 < b) {
+                    return Err(bad(
+                        key,
+                        format!("[{a}, {b}]"),
+                        format!(
+                            "bands that do not overlap: band {i} meets [{a0}, {b0}] (species {k}); they share one floor"
+                        ),
+                    ));
+                }
             }
             let d = scales.length_to_red(g.diameter_m);
             let rho = g.density_kg_m3 / l.density_kg_m3 * Species::UNIT.density;

@@ -73,16 +73,17 @@ pub fn pack(scene: &Scene, z0: f64) -> Particles {
             let band = top;
             let g = &scene.file.large[k - 1];
             let to_red = |m: f64| scene.scales.length_to_red(m);
-            let (x0, x1) = (
-                g.x_min_m.map_or(0.0, to_red),
-                g.x_max_m.map_or(scene.lx, to_red),
-            );
+            let bands = g.start_bands(scene.file.layer.lx_m);
             let d = s.diameter * 1.1;
-            let nx = (((x1 - x0) - d) / d).floor().max(0.0) as usize + 1;
             let ny = ((scene.ly / d).floor() as usize).max(1);
             let dy = scene.ly / ny as f64;
             for n in 0..scene.counts[k] {
-                let (ix, iy, iz) = (n % nx, (n / nx) % ny, n / (nx * ny));
+                // Grain n goes to band n mod B, as the m-th grain there; one band (the usual
+                // case) gives m = n, the lattice of the single-band placement.
+                let (b, m) = (n % bands.len(), n / bands.len());
+                let (x0, x1) = (to_red(bands[b][0]), to_red(bands[b][1]));
+                let nx = (((x1 - x0) - d) / d).floor().max(0.0) as usize + 1;
+                let (ix, iy, iz) = (m % nx, (m / nx) % ny, m / (nx * ny));
                 let x = x0
                     + 0.5 * d
                     + ix as f64 * ((x1 - x0) - d) / (nx.max(2) - 1) as f64

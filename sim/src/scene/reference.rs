@@ -145,6 +145,13 @@ pub const KEYS: &[KeyDoc] = &[
         allowed: "checked with large.x_min_m (and reported under that name): x_min_m ≥ 0, x_max_m ≤ layer.lx_m and x_max_m − x_min_m ≥ diameter_m",
         meaning: "Right end of the band along x that the species starts in.",
     },
+    KeyDoc {
+        key: "large.bands_m",
+        unit: "m",
+        default: "none (one band, x_min_m to x_max_m)",
+        allowed: "a non-empty list of [x_min, x_max] pairs, each inside [0, layer.lx_m] and at least one diameter wide, no two overlapping; not with x_min_m or x_max_m",
+        meaning: "Several bands along x that the species starts in, all on the species' own floor; grain n starts in band n mod (number of bands), so the count is dealt out in turn.",
+    },
     // [drive]
     KeyDoc {
         key: "drive.frequency_hz",
