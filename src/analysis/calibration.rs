@@ -46,6 +46,7 @@ impl Calibration {
             half_window: half_window(period_s, self.frame_interval_s),
             period_y_m: self.periodic_y.then_some(self.kink_length_m),
             kink_length_m: self.kink_length_m,
+            field_x_m: None,
         }
     }
 }

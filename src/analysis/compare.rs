@@ -499,6 +499,7 @@ mod tests {
             half_window: 2,
             period_y_m: None,
             kink_length_m: 1e-2,
+            field_x_m: None,
         }
     }
 

@@ -104,6 +104,11 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// Draws `c` into a part of a larger picture.
+pub fn draw_into(area: &DrawingArea<BitMapBackend<'_>, Shift>, c: &Chart) -> anyhow::Result<()> {
+    draw_chart(area, c)
+}
+
 fn draw_chart(area: &DrawingArea<BitMapBackend<'_>, Shift>, c: &Chart) -> anyhow::Result<()> {
     let e = |e: DrawingAreaErrorKind<_>| anyhow!("{e}");
     let xs = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));

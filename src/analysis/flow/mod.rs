@@ -36,6 +36,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+pub mod avalanche;
 mod zone;
 pub use zone::*;
 

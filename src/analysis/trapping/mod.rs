@@ -35,6 +35,7 @@ use thiserror::Error;
 
 use crate::stats::{Estimate, fit_line, mean_se};
 
+pub mod kinetics;
 mod summary;
 pub use summary::{FinalStates, RULES, TrappingSummary};
 
@@ -164,6 +165,9 @@ pub struct TrappingParams {
     pub period_y_m: Option<f64>,
     /// Length of the kink line (m): the field of view's height.
     pub kink_length_m: f64,
+    /// The x range (m) the segregation index is taken over: the box of a simulation, the field
+    /// of view of frames; None: the grains' own extent ([`kinetics`]).
+    pub field_x_m: Option<(f64, f64)>,
 }
 
 impl TrappingParams {

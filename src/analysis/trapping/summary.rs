@@ -92,6 +92,13 @@ pub struct TrappingSummary {
     pub period_s: f64,
     /// The rules, in one line.
     pub rules: String,
+    /// Mean segregation index S(t) over the last fifth of the frames with a kink line
+    /// ([`super::kinetics`]).
+    #[serde(default = "crate::nan::missing", deserialize_with = "crate::nan::de")]
+    pub segregation_index_end: f64,
+    /// Segregation index in the first frame with a kink line.
+    #[serde(default = "crate::nan::missing", deserialize_with = "crate::nan::de")]
+    pub segregation_index_start: f64,
     /// Where the tracks came from.
     pub source: String,
     /// Median time from a grain's first point to its trapping, in periods T.
@@ -115,6 +122,13 @@ pub struct TrappingSummary {
     /// Trapped grains per unit kink length (1/m), last fifth of the frames.
     #[serde(deserialize_with = "crate::nan::de")]
     pub trapped_per_length_per_m: f64,
+    /// Standard error of [`Self::trapped_slope_end_per_s`] (1/s).
+    #[serde(default = "crate::nan::missing", deserialize_with = "crate::nan::de")]
+    pub trapped_slope_end_err_per_s: f64,
+    /// Slope of the trapped count over the last fifth of the frames (grains/s): saturated
+    /// when within two standard errors of zero.
+    #[serde(default = "crate::nan::missing", deserialize_with = "crate::nan::de")]
+    pub trapped_slope_end_per_s: f64,
     /// The units.
     pub units: String,
     /// Standard error of the zone width (m).
@@ -154,6 +168,15 @@ impl TrappingSummary {
                 .count()
         };
         let time_to_trap = median(&times);
+        let seg = super::kinetics::segregation(r, p);
+        // The last fifth of the frames with a kink line (a kink swept into a wall has none).
+        let finite: Vec<f64> = seg
+            .index
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
+        let (slope, slope_err) = super::kinetics::trapped_slope_end(r);
         Self {
             approach_profile: r.approach_profile.clone(),
             approach_speed_err_m_s: approach.err,
@@ -191,6 +214,15 @@ impl TrappingSummary {
             msd: r.msd.clone(),
             period_s: p.period_s,
             rules: RULES.into(),
+            segregation_index_end: super::kinetics::mean_finite(
+                &finite[finite.len() - finite.len().div_ceil(5)..],
+            ),
+            segregation_index_start: seg
+                .index
+                .iter()
+                .copied()
+                .find(|v| v.is_finite())
+                .unwrap_or(f64::NAN),
             source: source.into(),
             time_to_trap_median_periods: time_to_trap / p.period_s,
             time_to_trap_median_s: time_to_trap,
@@ -204,6 +236,8 @@ impl TrappingSummary {
             trapped_fraction_of_bound: r.trapped_per_length_per_m.value / bound,
             trapped_per_length_err_per_m: r.trapped_per_length_per_m.err,
             trapped_per_length_per_m: r.trapped_per_length_per_m.value,
+            trapped_slope_end_err_per_s: slope_err,
+            trapped_slope_end_per_s: slope,
             units: "SI: m, s; speeds m/s; *_depths_per_2t in layer depths per 2T".into(),
             zone_width_err_m: zone.err,
             zone_width_m: zone.value,
@@ -292,6 +326,7 @@ mod tests {
             half_window: 2,
             period_y_m: None,
             kink_length_m: 1e-2,
+            field_x_m: None,
         };
         let s = TrappingSummary::new("t", &r, &p);
         let as_struct = serde_json::to_string(&s).unwrap();

@@ -13,6 +13,7 @@ fn params() -> TrappingParams {
         half_window: 3,
         period_y_m: None,
         kink_length_m: 2e-3,
+        field_x_m: None,
     }
 }
 

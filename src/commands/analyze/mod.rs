@@ -2,6 +2,7 @@
 //! and the large grains' trapping) or a track folder ([`track`]: trapping of the large grains
 //! by the kink). The science is [`crate::analysis`]'s; these read, call and write.
 
+pub mod avalanche;
 pub mod sim;
 pub mod track;
 

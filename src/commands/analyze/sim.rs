@@ -55,6 +55,7 @@ pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
         "u_field.png",
         "u2_profile.png",
     ])?;
+    od.files(super::avalanche::AVALANCHE_FILES)?;
     if large {
         od.subdir("trapping")?;
     }
@@ -123,8 +124,26 @@ pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
             a.large_mean_distance_start_m, a.large_mean_distance_end_m
         );
     }
+    let av = super::avalanche::write(dir, &scene, f.kink_x_m, skip)?;
+    for q in &av.panels {
+        println!(
+            "avalanches (periods ⌊ft⌋ mod 2 = {}, {} strobes): mean v_z left {:.2e}, right {:.2e} m/s in the container frame (plate {:.2e} m/s){}",
+            q.parity,
+            q.strobes,
+            q.side_vz_container_m_s[0],
+            q.side_vz_container_m_s[1],
+            q.plate_vz_m_s,
+            match q.pushed {
+                Some(crate::analysis::flow::avalanche::Side::Left) =>
+                    ": the left side moves with the plate",
+                Some(crate::analysis::flow::avalanche::Side::Right) =>
+                    ": the right side moves with the plate",
+                None => "",
+            }
+        );
+    }
     println!(
-        "wrote {}/analysis: analysis.json, u_field.png, u2_profile.png, u2_profile.csv",
+        "wrote {}/analysis: analysis.json, u_field.png, u2_profile.png, u2_profile.csv, avalanche.png, avalanche.csv, avalanche.json",
         dir.display()
     );
     drop(od);
@@ -168,7 +187,10 @@ pub fn trapping(dir: &Path) -> anyhow::Result<(Trapping, TrappingParams)> {
         kink_length_m: file.layer.ly_m,
         periodic_y: true,
     };
-    let params = cal.trapping_params(None);
+    let params = TrappingParams {
+        field_x_m: Some((0.0, file.layer.lx_m)),
+        ..cal.trapping_params(None)
+    };
     let r = analyse(
         &tracks,
         &KinkLines::from_rows(&rows, frames),

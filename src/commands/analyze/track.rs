@@ -61,16 +61,33 @@ pub fn print_summary(s: &TrappingSummary, out: &Path) {
         s.leak_events,
         out.display()
     );
+    let saturated = if s.trapped_slope_end_per_s.abs() <= 2.0 * s.trapped_slope_end_err_per_s {
+        "saturated (within 2 SE of zero)"
+    } else {
+        "still changing"
+    };
+    println!(
+        "trapped count over the last fifth: slope {:.2e} ± {:.1e} grains/s, {saturated}; monolayer bound {:.1} grains over the kink; segregation index {:.2} → {:.2} (1: spread evenly)",
+        s.trapped_slope_end_per_s,
+        s.trapped_slope_end_err_per_s,
+        s.monolayer_bound_per_m * s.kink_length_m,
+        s.segregation_index_start,
+        s.segregation_index_end
+    );
 }
 
 /// The files of a trapping analysis folder.
-pub const TRAPPING_FILES: [&str; 6] = [
+pub const TRAPPING_FILES: [&str; 10] = [
     "analysis.json",
     "grains.csv",
     "trajectories.png",
     "distance.png",
     "kink_position.png",
     "msd.png",
+    "trap_times.csv",
+    "frames.csv",
+    "time_to_trap.png",
+    "segregation.png",
 ];
 
 /// Writes analysis.json, grains.csv and the plots of `r` into `out` (claimed as `analyze`
@@ -106,5 +123,54 @@ pub fn write_outputs(
         Ok(())
     })?;
     plots(out, r, p)?;
+    kinetics_outputs(out, r, p)?;
     Ok(summary)
+}
+
+/// trap_times.csv, frames.csv, time_to_trap.png and segregation.png
+/// ([`crate::analysis::trapping::kinetics`]).
+fn kinetics_outputs(out: &Path, r: &Trapping, p: &TrappingParams) -> anyhow::Result<()> {
+    use crate::analysis::trapping::kinetics::{segregation, trap_times};
+    let times = trap_times(r);
+    write_atomic(&out.join("trap_times.csv"), |w| {
+        writeln!(
+            w,
+            "particle,start_distance_m,time_to_trap_s,time_to_trap_periods,final_state"
+        )?;
+        for g in &times {
+            let (s, n) = g
+                .time_to_trap_s
+                .map_or((String::new(), String::new()), |s| {
+                    (s.to_string(), (s / p.period_s).to_string())
+                });
+            writeln!(
+                w,
+                "{},{},{s},{n},{}",
+                g.id,
+                g.start_distance_m,
+                g.final_state.as_str()
+            )?;
+        }
+        Ok(())
+    })?;
+    let seg = segregation(r, p);
+    write_atomic(&out.join("frames.csv"), |w| {
+        writeln!(w, "t_s,trapped,kink_x_m,kink_speed_m_s,segregation_index")?;
+        for (f, row) in r.per_frame.iter().enumerate() {
+            writeln!(
+                w,
+                "{},{},{},{},{}",
+                row.t_s,
+                row.trapped,
+                row.kink_x_m,
+                row.kink_speed_m_s,
+                seg.index.get(f).copied().unwrap_or(f64::NAN)
+            )?;
+        }
+        Ok(())
+    })?;
+    let run_s = r.per_frame.last().map_or(0.0, |f| f.t_s);
+    crate::report::segregation::time_to_trap_plot(&out.join("time_to_trap.png"), &times, p, run_s)?;
+    crate::report::segregation::segregation_plot(&out.join("segregation.png"), &seg, r, p)?;
+    Ok(())
 }
