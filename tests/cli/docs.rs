@@ -49,6 +49,7 @@ fn the_scene_reference_covers_every_key_the_parser_accepts() {
     for l in &mut f.large {
         l.x_min_m = Some(0.0);
         l.x_max_m = Some(f.layer.lx_m);
+        l.bands_m = Some(vec![[0.0, f.layer.lx_m]]);
     }
     f.drive.amplitude_m = Some(1e-4);
     f.drive.a_max_g = Some(5.0);

@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""The trapping tables (data/paper/trapping/README.md) from finished, analysed runs.
+
+usage: trapping_table.py runs SIMDIR...      > trapping.csv      (one row a run)
+       trapping_table.py bands SIMDIR...     > by_distance.csv   (one row a run and band)
+
+Each SIMDIR is a `kinkseg simulate` folder of a scene of this folder on which
+`kinkseg analyze SIMDIR --skip 2` has run (SIMDIR/analysis/trapping/: analysis.json,
+trap_times.csv, frames.csv). Everything is read from those files; nothing is computed here that
+`analyze` does not write, except:
+
+- the diameter ratio (the large grains' diameter over sigma, from SIMDIR/scene.toml);
+- the monolayer bound as a count (analysis.json's bound per metre x the kink length);
+- the trapped fraction: trapped at the end over the large grains;
+- `bands`: grains grouped by starting distance in zone half-widths of paper-fig2 (9.5 sigma: the
+  bands of the scene are centred at 0, 1, 2, 3, 4 of them), the fraction trapped by the end and
+  the median time to trap in each.
+"""
+import csv, json, math, statistics, sys, tomllib
+
+HALF_WIDTH_SIGMA = 9.5
+
+
+def load(d):
+    scene = tomllib.load(open(f"{d}/scene.toml", "rb"))
+    a = json.load(open(f"{d}/analysis/trapping/analysis.json"))
+    times = list(csv.DictReader(open(f"{d}/analysis/trapping/trap_times.csv")))
+    frames = list(csv.DictReader(open(f"{d}/analysis/trapping/frames.csv")))
+    return scene, a, times, frames
+
+
+def num(v):
+    return float("nan") if v is None else float(v)
+
+
+def runs(dirs):
+    w = csv.writer(sys.stdout)
+    w.writerow([
+        "run", "diameter_ratio", "large_grains", "periods", "trapped_at_start", "trapped_at_end",
+        "trapped_fraction", "monolayer_bound_count", "trapped_slope_end_per_T",
+        "trapped_slope_end_err_per_T", "saturated", "segregation_index_start",
+        "segregation_index_end", "zone_width_mm", "zone_width_err_mm", "approach_speed_mm_s",
+        "approach_speed_err_mm_s", "diffusion_m2_s", "diffusion_err_m2_s",
+        "time_to_trap_median_T", "leak_events",
+    ])
+    for d in dirs:
+        scene, a, times, frames = load(d)
+        sigma = scene["layer"]["sigma_m"]
+        ratio = scene["large"][0]["diameter_m"] / sigma
+        T = a["period_s"]
+        n = a["grains"]
+        slope, err = num(a["trapped_slope_end_per_s"]) * T, num(a["trapped_slope_end_err_per_s"]) * T
+        w.writerow([
+            d.rstrip("/").split("/")[-1], f"{ratio:.3g}", n,
+            f"{float(frames[-1]['t_s']) / T:.0f}", a["trapped_at_start"], a["trapped_at_end"],
+            f"{a['trapped_at_end'] / n:.3f}",
+            f"{num(a['monolayer_bound_per_m']) * a['kink_length_m']:.1f}",
+            f"{slope:.3g}", f"{err:.2g}", str(abs(slope) <= 2 * err).lower(),
+            f"{num(a['segregation_index_start']):.3g}", f"{num(a['segregation_index_end']):.3g}",
+            f"{num(a['zone_width_m']) * 1e3:.3g}", f"{num(a['zone_width_err_m']) * 1e3:.2g}",
+            f"{num(a['approach_speed_m_s']) * 1e3:.3g}",
+            f"{num(a['approach_speed_err_m_s']) * 1e3:.2g}",
+            f"{num(a['diffusion_m2_s']):.3g}", f"{num(a['diffusion_err_m2_s']):.2g}",
+            f"{num(a['time_to_trap_median_periods']):.3g}", a["leak_events"],
+        ])
+
+
+def bands(dirs):
+    w = csv.writer(sys.stdout)
+    w.writerow([
+        "run", "diameter_ratio", "band_half_widths", "grains", "trapped_at_end",
+        "trapped_fraction", "time_to_trap_median_T", "time_to_trap_min_T", "time_to_trap_max_T",
+        "never_trapped",
+    ])
+    for d in dirs:
+        scene, a, times, frames = load(d)
+        sigma = scene["layer"]["sigma_m"]
+        ratio = scene["large"][0]["diameter_m"] / sigma
+        by = {}
+        for t in times:
+            k = round(float(t["start_distance_m"]) / (HALF_WIDTH_SIGMA * sigma))
+            by.setdefault(k, []).append(t)
+        for k in sorted(by):
+            g = by[k]
+            tt = [float(t["time_to_trap_periods"]) for t in g if t["time_to_trap_periods"]]
+            trapped = sum(1 for t in g if t["final_state"] == "trapped")
+            never = sum(1 for t in g if not t["time_to_trap_periods"] and t["final_state"] != "trapped")
+            med = statistics.median(tt) if tt else math.nan
+            w.writerow([
+                d.rstrip("/").split("/")[-1], f"{ratio:.3g}", k, len(g), trapped,
+                f"{trapped / len(g):.2f}", f"{med:.3g}",
+                f"{min(tt):.3g}" if tt else "nan", f"{max(tt):.3g}" if tt else "nan", never,
+            ])
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 3 or sys.argv[1] not in ("runs", "bands"):
+        sys.exit(__doc__)
+    {"runs": runs, "bands": bands}[sys.argv[1]](sys.argv[2:])
