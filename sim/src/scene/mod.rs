@@ -10,6 +10,7 @@
 //! | module | job |
 //! |---|---|
 //! | [`builtin`] | the built-in scene files (DEM and kinematic), embedded from `data/scenes/` |
+//! | `large` | a large species' start bands and their checks |
 //! | [`layer`] | the engine's flat layer scenes (bench, validation), packing, settling, start files |
 //! | [`prepare`] | the kinked layer: deposit, settle, f/2 periods, the kink seeded |
 //! | [`reference`] | every scene key with its unit, default and allowed range (docs/scenes.md) |
@@ -17,6 +18,7 @@
 
 pub mod builtin;
 pub mod deposit;
+mod large;
 pub mod layer;
 pub mod prepare;
 pub mod reference;
@@ -141,17 +143,6 @@ pub struct LargeFile {
     /// turn. Excludes `x_min_m` and `x_max_m`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bands_m: Option<Vec<[f64; 2]>>,
-}
-
-impl LargeFile {
-    /// The bands the species starts in (m): `bands_m`, else the one band of `x_min_m` and
-    /// `x_max_m` (default the whole box, `lx_m` wide).
-    pub fn start_bands(&self, lx_m: f64) -> Vec<[f64; 2]> {
-        match &self.bands_m {
-            Some(b) => b.clone(),
-            None => vec![[self.x_min_m.unwrap_or(0.0), self.x_max_m.unwrap_or(lx_m)]],
-        }
-    }
 }
 
 fn default_start() -> String {
@@ -546,64 +537,7 @@ impl SceneFile {
         let mut species = vec![Species::UNIT];
         let mut counts = vec![(l.depth * lx * ly).round() as usize];
         for (k, g) in file.large.iter().enumerate() {
-            if !(g.diameter_m.is_finite() && g.diameter_m > 0.0) {
-                return Err(bad(
-                    "large.diameter_m",
-                    g.diameter_m,
-                    format!("a finite number > 0 (species {k})"),
-                ));
-            }
-            if !(g.density_kg_m3.is_finite() && g.density_kg_m3 > 0.0) {
-                return Err(bad(
-                    "large.density_kg_m3",
-                    g.density_kg_m3,
-                    format!("a finite number > 0 (species {k})"),
-                ));
-            }
-            if g.start != "surface" && g.start != "bottom" {
-                return Err(bad("large.start", &g.start, "`surface` or `bottom`"));
-            }
-            if g.bands_m.is_some() && (g.x_min_m.is_some() || g.x_max_m.is_some()) {
-                return Err(bad(
-                    "large.bands_m",
-                    format!("{:?}", g.bands_m.as_deref().unwrap_or_default()),
-                    format!("either bands_m or x_min_m/x_max_m, not both (species {k})"),
-                ));
-            }
-            let bands = g.start_bands(l.lx_m);
-            if bands.is_empty() {
-                return Err(bad(
-                    "large.bands_m",
-                    "[]",
-                    "at least one band [x_min, x_max]",
-                ));
-            }
-            for (i, &[a, b]) in bands.iter().enumerate() {
-                let key = if g.bands_m.is_some() {
-                    "large.bands_m"
-                } else {
-                    "large.x_min_m"
-                };
-                if !(a >= 0.0 && b <= l.lx_m && b - a >= g.diameter_m) {
-                    return Err(bad(
-                        key,
-                        a,
-                        format!(
-                            "a band [x_min_m, x_max_m] = [{a}, {b}] m inside [0, {}] m at least one diameter wide (species {k}, band {i})",
-                            l.lx_m
-                        ),
-                    ));
-                }
-                if let Some(&[a0, b0]) = bands[..i].iter().find(|&&[a0, b0]| a < b0 && a0 < b) {
-                    return Err(bad(
-                        key,
-                        format!("[{a}, {b}]"),
-                        format!(
-                            "bands that do not overlap: band {i} meets [{a0}, {b0}] (species {k}); they share one floor"
-                        ),
-                    ));
-                }
-            }
+            large::check(k, g, l.lx_m)?;
             let d = scales.length_to_red(g.diameter_m);
             let rho = g.density_kg_m3 / l.density_kg_m3 * Species::UNIT.density;
             species.push(Species {
