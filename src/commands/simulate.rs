@@ -30,7 +30,9 @@ pub struct SimulateArgs {
     /// Continue the run in this folder from its last checkpoint.
     #[arg(long, conflicts_with_all = ["scene", "out", "force"])]
     pub resume: Option<PathBuf>,
-    /// Override the scene's production cycles (periods T; fractions allowed).
+    /// Override the scene's production cycles (periods T; fractions allowed). With --resume:
+    /// end the unfinished run at this many cycles instead (shorter, at least what it has run,
+    /// or longer); the folder's scene.toml records the change.
     #[arg(long)]
     pub cycles: Option<f64>,
     /// Replace an existing output folder.
@@ -119,7 +121,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         .num_threads(args.threads.unwrap_or(0))
         .build()?;
     pool.install(|| match &args.resume {
-        Some(dir) => resume(dir),
+        Some(dir) => resume(dir, args.cycles),
         None => start(args),
     })
 }
@@ -440,12 +442,17 @@ fn check_lengths(dir: &Path, lengths: [u64; 3], state: &RunState) -> anyhow::Res
     }
 }
 
-fn resume(dir: &Path) -> anyhow::Result<()> {
+fn resume(dir: &Path, cycles: Option<f64>) -> anyhow::Result<()> {
     let scene_path = dir.join("scene.toml");
     let text = crate::io::scenes::read_scene_toml(&scene_path)?;
-    let scene = SceneFile::from_toml(&text)
+    let mut scene = SceneFile::from_toml(&text)
         .with_context(|| format!("in {}", scene_path.display()))?
         .resolve()?;
+    if let Some(c) = cycles
+        && !(c.is_finite() && c > 0.0)
+    {
+        bail!("--cycles {c}: production cycles must be a positive number of periods T");
+    }
     // A folder written before manifests existed is taken as is (force: nothing is removed);
     // its files are adopted only once the checkpoint's checksum has held.
     let legacy = outdir::Manifest::read(dir)?.is_none();
@@ -458,9 +465,22 @@ fn resume(dir: &Path) -> anyhow::Result<()> {
         return Ok(());
     }
     let (lengths, bytes) = read_checkpoint(dir)?;
-    let state = RunState::from_bytes(&scene, |p, t| prepare::driven(&scene, p, t), &bytes)
+    let mut state = RunState::from_bytes(&scene, |p, t| prepare::driven(&scene, p, t), &bytes)
         .with_context(|| format!("{}/checkpoint.bin", dir.display()))?;
+    let new_text = match cycles {
+        Some(c) if c != scene.file.cycles => Some(end_at(dir, &text, &mut scene, &state, c)?),
+        _ => None,
+    };
+    // The end of production as the folder's scene.toml says (the same sum as at the start, so
+    // an unchanged run resumes bit for bit; a --cycles given before a kill holds after it).
+    state.progress.t_end = state.progress.t_start + scene.file.cycles * scene.period();
     let what = if check_lengths(dir, lengths, &state)? {
+        if new_text.is_some() {
+            bail!(
+                "{}: the run has written its strobe file already; --cycles cannot change it (resume without --cycles to finish it)",
+                dir.display()
+            );
+        }
         Resumable::Finishing(state)
     } else {
         Resumable::Continue(state, lengths)
@@ -469,6 +489,14 @@ fn resume(dir: &Path) -> anyhow::Result<()> {
         od.adopt(&SIM_FILES)?;
     }
     od.files(SIM_FILES)?;
+    if let Some(t) = &new_text {
+        write_atomic(&scene_path, |w| Ok(w.write_all(t.as_bytes())?))?;
+        println!(
+            "{}: production now ends at {} T (scene.toml updated)",
+            dir.display(),
+            scene.file.cycles
+        );
+    }
     match what {
         Resumable::Finishing(state) => {
             eprintln!(
@@ -609,4 +637,45 @@ fn finish(scene: &Scene, state: &RunState, od: &OutputDir, ran: Ran) -> anyhow::
     write_atomic(&dir.join("run.toml"), |w| {
         Ok(w.write_all(run_toml.as_bytes())?)
     })
+}
+
+/// `--resume DIR --cycles C`: checks that the run can end at C cycles (not before the
+/// checkpoint it resumes from) and returns the folder's scene.toml with its `cycles` line set to
+/// C and a comment saying so; `scene` takes the new count.
+fn end_at(
+    dir: &Path,
+    text: &str,
+    scene: &mut Scene,
+    state: &RunState,
+    c: f64,
+) -> anyhow::Result<String> {
+    let done = (state.world.time - state.progress.t_start) / scene.period();
+    if c < done - 1e-9 {
+        bail!(
+            "--cycles {c}: {} has run {done:.3} T of production already (its last checkpoint); give at least that many",
+            dir.display()
+        );
+    }
+    let old = scene.file.cycles;
+    let mut out = String::new();
+    let mut replaced = false;
+    for line in text.lines() {
+        if !replaced && line.trim_start().starts_with("cycles = ") {
+            out.push_str(&format!(
+                "# production cycles set to {c} by `kinkseg simulate --resume --cycles {c}` (the run began with {old})\ncycles = {c}\n"
+            ));
+            replaced = true;
+        } else {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    if !replaced {
+        bail!(
+            "{}: no top-level `cycles = ` line to change",
+            dir.join("scene.toml").display()
+        );
+    }
+    scene.file.cycles = c;
+    Ok(out)
 }

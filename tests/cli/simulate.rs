@@ -131,6 +131,73 @@ fn sigkill_then_resume_matches_a_straight_run() {
     }
 }
 
+/// `--resume DIR --cycles C` ends an unfinished run at C cycles: a 4-cycle run killed after its
+/// first checkpoint and resumed with `--cycles 2` writes the same series, kinks and strobes as a
+/// straight 2-cycle run, byte for byte; its scene.toml says so. Fewer cycles than the
+/// checkpoint has run are refused, naming the count.
+#[test]
+fn resume_with_cycles_ends_the_run_there() {
+    let dir = scratch("resume-cycles");
+    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
+    let straight = kinkseg(
+        &dir,
+        &[
+            "simulate",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            "two",
+            "--cycles",
+            "2",
+        ],
+    );
+    assert!(straight.status.success(), "{}", text(&straight));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kinkseg"))
+        .args([
+            "simulate",
+            "--scene",
+            "tiny.toml",
+            "--out",
+            "cut",
+            "--threads",
+            "1",
+        ])
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let ckpt = dir.join("cut/checkpoint.bin");
+    let t0 = std::time::Instant::now();
+    while !ckpt.exists() && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    assert!(
+        !child.wait().unwrap().success(),
+        "the run finished before it could be killed"
+    );
+    let short = kinkseg(&dir, &["simulate", "--resume", "cut", "--cycles", "0.25"]);
+    assert!(!short.status.success(), "{}", text(&short));
+    assert!(
+        text(&short).contains("--cycles 0.25") && text(&short).contains("already"),
+        "{}",
+        text(&short)
+    );
+    let resumed = kinkseg(&dir, &["simulate", "--resume", "cut", "--cycles", "2"]);
+    assert!(resumed.status.success(), "{}", text(&resumed));
+    for f in ["series.csv", "kinks.csv", "strobe.parquet"] {
+        assert!(
+            read(&dir.join("two").join(f)) == read(&dir.join("cut").join(f)),
+            "{f} differs from the straight 2-cycle run"
+        );
+    }
+    let scene = String::from_utf8(read(&dir.join("cut/scene.toml"))).unwrap();
+    assert!(
+        scene.contains("\ncycles = 2\n") && scene.contains("began with 4"),
+        "{scene}"
+    );
+}
+
 /// The steering scene (48 σ × 6 σ, depth 5: 1,440 grains) without its subharmonic (r = 0:
 /// the kink has no preferred side), with the strobe at `phase` rad: the slow checks below.
 fn still_kink_scene(phase: f64, cycles: u32) -> String {
