@@ -70,7 +70,9 @@ pub fn draw_quiver(
         .y_label_area_size(45)
         .build_cartesian_2d(x0..x0 + x1, 0.0..z1)
         .map_err(|e| anyhow!("{e}"))?;
+    // No minor grid: under a field of arrows it only adds noise (and bytes).
     c.configure_mesh()
+        .light_line_style(WHITE)
         .x_desc(labels.x_label)
         .y_desc(labels.y_label)
         .draw()

@@ -13,9 +13,10 @@
 //!   panel pair;
 //! - once in the lab frame (v) and once in the container frame (v − v_plate ẑ, v_plate the
 //!   plate's velocity at the strobe's instant);
-//! - per parity, the mean vertical velocity of each side (beyond 2 σ of the kink line): the side
-//!   whose mean lab v_z is nearer v_plate is the one the plate pushes (it moves with the plate);
-//!   the other is the fluidised side.
+//! - per parity, for each side (beyond 2 σ of the kink) its mean vertical velocity and the
+//!   fraction of its grains on the plate (bottom within 0.5 σ of it): the side with more grains
+//!   on the plate is the one the plate pushes (its bottom moves with the plate while a
+//!   compaction front runs up through it); the other, still in flight, is the fluidised side.
 
 use serde::Serialize;
 
@@ -80,7 +81,9 @@ pub struct AvalanchePanel {
     pub side_vz_lab_m_s: [f64; 2],
     /// Mean container-frame v_z of the left and right sides (m/s).
     pub side_vz_container_m_s: [f64; 2],
-    /// The side the plate pushes (its lab v_z nearer the plate's), if the panel has strobes.
+    /// Fraction of each side's grains whose bottom is within 0.5 σ of the plate.
+    pub side_on_plate: [f64; 2],
+    /// The side the plate pushes (more of its grains on the plate), if either has any.
     pub pushed: Option<Side>,
 }
 
@@ -156,6 +159,7 @@ pub fn avalanche(
             plate_vz_m_s: 0.0,
             side_vz_lab_m_s: [0.0; 2],
             side_vz_container_m_s: [0.0; 2],
+            side_on_plate: [0.0; 2],
             pushed: None,
         })
     };
@@ -181,6 +185,9 @@ pub fn avalanche(
                 let side = usize::from(d > 0.0);
                 q.side_vz_lab_m_s[side] += vz;
                 q.side_vz_container_m_s[side] += vz - vp;
+                if s.z_m[i] - s.radius_m[i] - zp < 0.5 * sigma {
+                    q.side_on_plate[side] += 1.0;
+                }
                 side_n[parity][side] += 1.0;
             }
         }
@@ -190,20 +197,18 @@ pub fn avalanche(
             q.plate_vz_m_s = f64::NAN;
             q.side_vz_lab_m_s = [f64::NAN; 2];
             q.side_vz_container_m_s = [f64::NAN; 2];
+            q.side_on_plate = [f64::NAN; 2];
             continue;
         }
         q.plate_vz_m_s /= q.strobes as f64;
         for (side, n) in side_n[k].iter().enumerate() {
             q.side_vz_lab_m_s[side] /= n;
             q.side_vz_container_m_s[side] /= n;
+            q.side_on_plate[side] /= n;
         }
-        let [l, r] = q.side_vz_container_m_s;
-        if l.is_finite() && r.is_finite() {
-            q.pushed = Some(if l.abs() <= r.abs() {
-                Side::Left
-            } else {
-                Side::Right
-            });
+        let [l, r] = q.side_on_plate;
+        if l.is_finite() && r.is_finite() && l.max(r) > 0.0 {
+            q.pushed = Some(if l >= r { Side::Left } else { Side::Right });
         }
     }
     Ok(Avalanche {
@@ -217,8 +222,9 @@ pub fn avalanche(
 mod tests {
     use super::*;
 
-    /// A constructed kink: left grains ride the plate (v_z = v_plate), right grains fall at
-    /// −0.2 m/s and slide towards the kink at −0.05 m/s, in even periods; mirrored in odd ones.
+    /// A constructed kink: left grains sit on the plate and ride it (v_z = v_plate), right grains
+    /// fly 2.5 σ above it, falling at −0.2 m/s and sliding towards the kink at −0.05 m/s, in even
+    /// periods; mirrored in odd ones.
     /// The panels find the pushed side, the container frame removes the plate's velocity, and
     /// the cells hold the grains' own mean velocity.
     #[test]
@@ -242,7 +248,7 @@ mod tests {
                 let left = x < 0.1;
                 let pushed = left == even;
                 s.x_m.push(x);
-                s.z_m.push(0.002 + 0.5 * sigma);
+                s.z_m.push(0.002 + if pushed { 0.5 } else { 3.0 } * sigma);
                 s.radius_m.push(0.5 * sigma);
                 s.vx_m_s.push(if pushed {
                     0.0
@@ -271,10 +277,11 @@ mod tests {
         assert!((even.side_vz_container_m_s[0]).abs() < 1e-12);
         assert!((even.side_vz_container_m_s[1] + 0.5).abs() < 1e-12);
         assert!((even.side_vz_lab_m_s[1] + 0.2).abs() < 1e-12);
-        // A cell on the falling right side, h = 0.5 σ: lab v = (−0.05, −0.2), container (−0.05, −0.5).
+        assert_eq!(even.side_on_plate, [1.0, 0.0]);
+        // A cell on the falling right side, h = 3 σ: lab v = (−0.05, −0.2), container (−0.05, −0.5).
         let g = &even.lab;
         let ix = ((0.1 + 5.0 * sigma - (0.1 - 15.0 * sigma)) / g.dx) as usize;
-        let b = ix; // row 0
+        let b = 3 * g.nx + ix; // row 3
         assert!(g.count[b] > 0.0);
         assert!((g.ux[b] / g.count[b] + 0.05).abs() < 1e-12);
         assert!((g.uz[b] / g.count[b] + 0.2).abs() < 1e-12);

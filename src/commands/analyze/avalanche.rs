@@ -43,6 +43,8 @@ struct PanelJson {
     right_vz_lab_m_s: f64,
     left_vz_container_m_s: f64,
     right_vz_container_m_s: f64,
+    left_on_plate_fraction: f64,
+    right_on_plate_fraction: f64,
     pushed_side: Option<Side>,
 }
 
@@ -149,7 +151,7 @@ pub fn write(
     })?;
     let json = AvalancheJson {
         source: dir.display().to_string(),
-        rule: "instantaneous velocity of every grain within the window, averaged over y and over the strobes of one parity (⌊f t⌋ mod 2) on 1 σ cells of (x − x_kink, z − z_plate); container frame v − v_plate ẑ; the pushed side is the one whose mean container-frame v_z (beyond 2 σ of the kink) is nearer zero",
+        rule: "instantaneous velocity of every grain within the window, averaged over y and over the strobes of one parity (⌊f t⌋ mod 2) on 1 σ cells of (x − x_kink, z − z_plate); container frame v − v_plate ẑ; the pushed side is the one with the larger fraction of its grains (beyond 2 σ of the kink) on the plate (bottom within 0.5 σ of it)",
         strobe_phase_rad: file.output.strobe_phase_rad,
         kink_x_m: a.kink_x_m,
         half_window_m: a.half_window_m,
@@ -164,6 +166,8 @@ pub fn write(
                 right_vz_lab_m_s: q.side_vz_lab_m_s[1],
                 left_vz_container_m_s: q.side_vz_container_m_s[0],
                 right_vz_container_m_s: q.side_vz_container_m_s[1],
+                left_on_plate_fraction: q.side_on_plate[0],
+                right_on_plate_fraction: q.side_on_plate[1],
                 pushed_side: q.pushed,
             })
             .collect(),

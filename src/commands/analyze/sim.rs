@@ -127,17 +127,21 @@ pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
     let av = super::avalanche::write(dir, &scene, f.kink_x_m, skip)?;
     for q in &av.panels {
         println!(
-            "avalanches (periods ⌊ft⌋ mod 2 = {}, {} strobes): mean v_z left {:.2e}, right {:.2e} m/s in the container frame (plate {:.2e} m/s){}",
+            "avalanches (periods ⌊ft⌋ mod 2 = {}, {} strobes): on the plate {:.0} % of the left side, {:.0} % of the right; mean v_z {:.2e} and {:.2e} m/s in the lab (plate {:.2e} m/s){}",
             q.parity,
             q.strobes,
-            q.side_vz_container_m_s[0],
-            q.side_vz_container_m_s[1],
+            100.0 * q.side_on_plate[0],
+            100.0 * q.side_on_plate[1],
+            q.side_vz_lab_m_s[0],
+            q.side_vz_lab_m_s[1],
             q.plate_vz_m_s,
             match q.pushed {
-                Some(crate::analysis::flow::avalanche::Side::Left) =>
-                    ": the left side moves with the plate",
-                Some(crate::analysis::flow::avalanche::Side::Right) =>
-                    ": the right side moves with the plate",
+                Some(crate::analysis::flow::avalanche::Side::Left) => {
+                    ": the plate pushes the left side"
+                }
+                Some(crate::analysis::flow::avalanche::Side::Right) => {
+                    ": the plate pushes the right side"
+                }
                 None => "",
             }
         );
