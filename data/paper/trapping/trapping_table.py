@@ -3,6 +3,7 @@
 
 usage: trapping_table.py runs SIMDIR...      > trapping.csv      (one row a run)
        trapping_table.py bands SIMDIR...     > by_distance.csv   (one row a run and band)
+       trapping_table.py at T SIMDIR...      > at_T.csv          (one row a run: its state at T periods)
 
 Each SIMDIR is a `kinkseg simulate` folder of a scene of this folder on which
 `kinkseg analyze SIMDIR --skip 2` has run (SIMDIR/analysis/trapping/: analysis.json,
@@ -12,6 +13,9 @@ trap_times.csv, frames.csv). Everything is read from those files; nothing is com
 - the diameter ratio (the large grains' diameter over sigma, from SIMDIR/scene.toml);
 - the monolayer bound as a count (analysis.json's bound per metre x the kink length);
 - the trapped fraction: trapped at the end over the large grains;
+- `at T`: the trapped count and segregation index in the frame nearest T periods after the
+  first (frames.csv), and the fraction trapped then, so that runs of different lengths are
+  compared at one time;
 - `bands`: grains grouped by starting distance in zone half-widths of paper-fig2 (9.5 sigma: the
   bands of the scene are centred at 0, 1, 2, 3, 4 of them), the fraction trapped by the end and
   the median time to trap in each.
@@ -93,7 +97,25 @@ def bands(dirs):
             ])
 
 
+def at(args):
+    T_at = float(args[0])
+    w = csv.writer(sys.stdout)
+    w.writerow(["run", "diameter_ratio", "large_grains", "at_T", "trapped", "trapped_fraction",
+                "segregation_index", "trapped_by_then_ever"])
+    for d in args[1:]:
+        scene, a, times, frames = load(d)
+        ratio = scene["large"][0]["diameter_m"] / scene["layer"]["sigma_m"]
+        T = a["period_s"]
+        t0 = float(frames[0]["t_s"])
+        row = min(frames, key=lambda r: abs((float(r["t_s"]) - t0) / T - T_at))
+        t_row = (float(row["t_s"]) - t0) / T
+        n = a["grains"]
+        ever = sum(1 for t in times if t["time_to_trap_periods"] and float(t["time_to_trap_periods"]) <= t_row)
+        w.writerow([d.rstrip("/").split("/")[-1], f"{ratio:.3g}", n, f"{t_row:.1f}", row["trapped"],
+                    f"{int(row['trapped']) / n:.3f}", f"{num(row['segregation_index']):.3g}", ever])
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 3 or sys.argv[1] not in ("runs", "bands"):
+    if len(sys.argv) < 3 or sys.argv[1] not in ("runs", "bands", "at"):
         sys.exit(__doc__)
-    {"runs": runs, "bands": bands}[sys.argv[1]](sys.argv[2:])
+    {"runs": runs, "bands": bands, "at": at}[sys.argv[1]](sys.argv[2:])
