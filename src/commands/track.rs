@@ -636,11 +636,11 @@ fn write_tables(out: &TrackOutput, dir: &Path, format: FormatArg) -> anyhow::Res
     match format {
         FormatArg::Csv => {
             crate::io::atomic::write_atomic(&dir.join("features.csv"), |w| {
-                writeln!(w, "frame,x,y,mass,size,ecc,signal,raw_mass")?;
+                writeln!(w, "frame,x,y,mass,size,ecc,signal,raw_mass,ep")?;
                 for i in 0..n {
                     writeln!(
                         w,
-                        "{},{},{},{},{},{},{},{}",
+                        "{},{},{},{},{},{},{},{},{}",
                         ft.frame[i],
                         f.x[i],
                         f.y[i],
@@ -648,17 +648,18 @@ fn write_tables(out: &TrackOutput, dir: &Path, format: FormatArg) -> anyhow::Res
                         f.size[i],
                         f.ecc[i],
                         f.signal[i],
-                        f.raw_mass[i]
+                        f.raw_mass[i],
+                        f.ep[i]
                     )?;
                 }
                 Ok(())
             })?;
             crate::io::atomic::write_atomic(&dir.join("tracks.csv"), |w| {
-                writeln!(w, "frame,particle,x,y,mass,size,ecc,signal,raw_mass")?;
+                writeln!(w, "frame,particle,x,y,mass,size,ecc,signal,raw_mass,ep")?;
                 for &i in &kept {
                     writeln!(
                         w,
-                        "{},{},{},{},{},{},{},{},{}",
+                        "{},{},{},{},{},{},{},{},{},{}",
                         ft.frame[i],
                         ft.particle[i],
                         f.x[i],
@@ -667,7 +668,8 @@ fn write_tables(out: &TrackOutput, dir: &Path, format: FormatArg) -> anyhow::Res
                         f.size[i],
                         f.ecc[i],
                         f.signal[i],
-                        f.raw_mass[i]
+                        f.raw_mass[i],
+                        f.ep[i]
                     )?;
                 }
                 Ok(())
@@ -682,18 +684,19 @@ fn write_tables(out: &TrackOutput, dir: &Path, format: FormatArg) -> anyhow::Res
         }
         FormatArg::Parquet => {
             use polars::prelude::*;
-            let u = |v: Vec<u64>, name: &str| Column::new(name.into(), v);
+            // Integers as int64, as pandas and trackpy keep `frame` and `particle`.
+            let u = |v: Vec<i64>, name: &str| Column::new(name.into(), v);
             let fl = |v: Vec<f64>, name: &str| Column::new(name.into(), v);
             let pick = |v: &[f64], idx: &[usize]| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
             let all: Vec<usize> = (0..n).collect();
             let table = |idx: &[usize], with_particle: bool| -> PolarsResult<DataFrame> {
                 let mut cols = vec![u(
-                    idx.iter().map(|&i| ft.frame[i] as u64).collect(),
+                    idx.iter().map(|&i| ft.frame[i] as i64).collect(),
                     "frame",
                 )];
                 if with_particle {
                     cols.push(u(
-                        idx.iter().map(|&i| ft.particle[i] as u64).collect(),
+                        idx.iter().map(|&i| ft.particle[i] as i64).collect(),
                         "particle",
                     ));
                 }
@@ -705,6 +708,7 @@ fn write_tables(out: &TrackOutput, dir: &Path, format: FormatArg) -> anyhow::Res
                     ("ecc", &f.ecc),
                     ("signal", &f.signal),
                     ("raw_mass", &f.raw_mass),
+                    ("ep", &f.ep),
                 ] {
                     cols.push(fl(pick(v, idx), name));
                 }
@@ -715,8 +719,8 @@ fn write_tables(out: &TrackOutput, dir: &Path, format: FormatArg) -> anyhow::Res
             let mut kinks = DataFrame::new(
                 k.frame.len(),
                 vec![
-                    u(k.frame.iter().map(|&v| v as u64).collect(), "frame"),
-                    u(k.kink.iter().map(|&v| v as u64).collect(), "kink"),
+                    u(k.frame.iter().map(|&v| v as i64).collect(), "frame"),
+                    u(k.kink.iter().map(|&v| v as i64).collect(), "kink"),
                     fl(k.y.clone(), "y"),
                     fl(k.x.clone(), "x"),
                 ],

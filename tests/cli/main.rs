@@ -27,5 +27,6 @@ mod simulate;
 mod sweep;
 mod track;
 mod track_preview;
+mod trackpy_interop;
 mod tradeoff_dem;
 mod tradeoff_track;

@@ -74,7 +74,7 @@ fn real_frames_with_trackpys_parameters() {
         "{toml}"
     );
     let head = std::fs::read_to_string(out.join("tracks.csv")).unwrap();
-    assert!(head.starts_with("frame,particle,x,y,mass,size,ecc,signal,raw_mass\n"));
+    assert!(head.starts_with("frame,particle,x,y,mass,size,ecc,signal,raw_mass,ep\n"));
 }
 
 fn synthetic_folder(dir: &Path, frames: usize) -> PathBuf {

@@ -125,7 +125,7 @@ pub struct FeatureTable {
     pub particle: Vec<usize>,
     /// In a trajectory of at least `min_length` points.
     pub keep: Vec<bool>,
-    /// Features (x, y, mass, size, ecc, signal, raw_mass).
+    /// Features (x, y, mass, size, ecc, signal, raw_mass, ep).
     pub f: Features,
 }
 
@@ -511,4 +511,5 @@ fn append(dst: &mut Features, src: Features) {
     dst.ecc.extend(src.ecc);
     dst.signal.extend(src.signal);
     dst.raw_mass.extend(src.raw_mass);
+    dst.ep.extend(src.ep);
 }

@@ -43,6 +43,7 @@ struct Found {
     mass: Vec<f64>,
     size: Vec<f64>,
     raw_mass: Vec<f64>,
+    ep: Vec<f64>,
 }
 
 fn run_locate() -> Found {
@@ -55,6 +56,7 @@ fn run_locate() -> Found {
         mass: vec![],
         size: vec![],
         raw_mass: vec![],
+        ep: vec![],
     };
     loop {
         let batch = reader.next_batch(8);
@@ -71,6 +73,7 @@ fn run_locate() -> Found {
             out.mass.extend(feats.mass);
             out.size.extend(feats.size);
             out.raw_mass.extend(feats.raw_mass);
+            out.ep.extend(feats.ep);
         }
     }
     out
@@ -82,6 +85,7 @@ fn centroid_matches_trackpy_locate() {
     let ours = run_locate();
     let mut worst = 0.0f64;
     let mut worst_mass = 0.0f64;
+    let mut worst_ep = 0.0f64;
     for frame in 0..5 {
         let t: Vec<&BTreeMap<String, f64>> = truth
             .iter()
@@ -116,6 +120,10 @@ fn centroid_matches_trackpy_locate() {
                     (ours.raw_mass[i] - r["raw_mass"]).abs() < 1e-6 * r["raw_mass"].max(1.0),
                     "raw_mass"
                 );
+                // trackpy's static error: the same background, noise and corrected mass
+                // (uncertainty.rs); 1e-3 relative leaves room for the masks moved by the
+                // positions' 3e-4 px differences (measured 4.6e-4).
+                worst_ep = worst_ep.max((ours.ep[i] - r["ep"]).abs() / r["ep"]);
                 assert!(
                     (ours.size[i] - r["size"]).abs() < 0.05,
                     "size {} vs {}",
@@ -130,7 +138,11 @@ fn centroid_matches_trackpy_locate() {
         );
     }
     eprintln!(
-        "worst matched position difference {worst:.2e} px, worst relative mass difference {worst_mass:.2e}"
+        "worst matched position difference {worst:.2e} px, worst relative mass difference {worst_mass:.2e}, worst relative ep difference {worst_ep:.2e}"
+    );
+    assert!(
+        worst_ep <= 1e-3,
+        "ep differs from trackpy's by up to {worst_ep:.2e} (relative)"
     );
     assert!(worst <= 0.05, "positions differ by up to {worst} px");
 }

@@ -8,7 +8,9 @@
 //! 4. drop the dimmer of features closer than `separation` ([`find::where_close`]), then those
 //!    with `mass ≤ minmass`;
 //! 5. for `radial` and `fit`, refine again from the centroid on the raw (inverted) counts, drop
-//!    duplicates that converged together and characterize at the new centres.
+//!    duplicates that converged together and characterize at the new centres;
+//! 6. the static error `ep` of every feature from the frame's background noise
+//!    ([`uncertainty`], trackpy's estimate).
 //!
 //! Positions in px (x = column, y = row down, origin at the centre of pixel (0, 0)); masses in
 //! input counts (trackpy's).
@@ -20,6 +22,7 @@ pub mod find;
 pub mod minmass;
 pub mod preprocess;
 pub mod refine;
+pub mod uncertainty;
 
 use crate::error::{Result, TrackError};
 use crate::frame::Frame;
@@ -174,6 +177,9 @@ pub struct Features {
     pub signal: Vec<f64>,
     /// Integrated raw (inverted) counts.
     pub raw_mass: Vec<f64>,
+    /// trackpy's static error, px ([`uncertainty`]; NaN where the frame has no background or
+    /// before [`locate`] has finished).
+    pub ep: Vec<f64>,
 }
 
 impl Features {
@@ -193,6 +199,7 @@ impl Features {
         self.ecc.push(c.ecc);
         self.signal.push(c.signal / scale);
         self.raw_mass.push(c.raw_mass);
+        self.ep.push(f64::NAN);
     }
 }
 
@@ -331,12 +338,25 @@ pub fn locate(frame: &Frame, p: &LocateParams) -> Features {
             f.ecc.push(all.ecc[i]);
             f.signal.push(all.signal[i]);
             f.raw_mass.push(all.raw_mass[i]);
+            f.ep.push(f64::NAN);
         }
     }
-    if p.refine == RefineMethod::Centroid || f.is_empty() {
+    if f.is_empty() {
         return f;
     }
-    refine_again(frame, &prep, &f, p)
+    let mut f = if p.refine == RefineMethod::Centroid {
+        f
+    } else {
+        refine_again(frame, &prep, &f, p)
+    };
+    let mask = Mask::new((p.diameter / 2.0).floor() as i64);
+    let noise = uncertainty::measure_noise(&prep, mask.radius);
+    f.ep = f
+        .raw_mass
+        .iter()
+        .map(|&m| uncertainty::static_error(m, noise, &mask, p.noise_size))
+        .collect();
+    f
 }
 
 /// Whether each position has another within `reach` px (only those need a second fit pass:
