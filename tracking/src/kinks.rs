@@ -33,6 +33,7 @@ use crate::frame::Frame;
 use crate::link::assign::hungarian;
 
 pub mod ramp;
+pub mod shape;
 mod step;
 
 /// How a (demodulated) profile becomes kink lines.
@@ -42,7 +43,7 @@ pub enum KinkMethod {
     /// Threshold crossings chained along y (curved kinks, sharp transitions); the profile of
     /// the last `periods` periods; located grains masked out.
     Crossing,
-    /// Least-squares domain model across x (wide transitions; straight lines); the profile of
+    /// Least-squares domain model across x (wide transitions; smooth x(y) lines); the profile of
     /// `periods` periods centred on the frame; grains not masked (a raft that does not
     /// alternate is part of the transition).
     Ramp,

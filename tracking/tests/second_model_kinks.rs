@@ -4,10 +4,12 @@
 //! library's default kink detection (single frames, brightness only) after locating the grains
 //! with the diameter only. Target: a kink in ≥ 95 % of the frames, ≤ 2 px RMS over the rows
 //! where no grain covers the true line. `--nocapture` prints the table docs/tracking.md quotes.
+//! The f/2 ramp method (`--kink-method ramp`) is held to the same model drawn as an f/2 layer
+//! strobed once a period (`Model::f2`).
 
 mod support;
 
-use kinkseg_tracking::kinks::{KinkParams, detect, profile};
+use kinkseg_tracking::kinks::{KinkMethod, KinkParams, Profile, detect, profile};
 use kinkseg_tracking::locate::estimate::choose_minmass;
 use kinkseg_tracking::locate::{LocateParams, RefineMethod, locate};
 use support::model::Model;
@@ -29,7 +31,7 @@ fn kink_score(m: &Model, frames: usize) -> (usize, usize, f64, usize) {
             let off = |l: &kinkseg_tracking::kinks::KinkLine| {
                 l.y.iter()
                     .zip(&l.x)
-                    .map(|(y, x)| (x - m.kink_x(t, *y)).abs())
+                    .map(|(y, x)| (x - m.kink_x(t as f64, *y)).abs())
                     .sum::<f64>()
                     / l.y.len().max(1) as f64
             };
@@ -45,7 +47,7 @@ fn kink_score(m: &Model, frames: usize) -> (usize, usize, f64, usize) {
         );
         found += 1;
         for (&y, &x) in line.y.iter().zip(&line.x) {
-            let xt = m.kink_x(t, y);
+            let xt = m.kink_x(t as f64, y);
             let covered = tr
                 .grains
                 .iter()
@@ -96,5 +98,92 @@ fn no_kink_drawn_finds_none() {
         let (found, frames, _, _) = kink_score(&m, 10);
         println!("second model, {name}, no kink: a kink in {found}/{frames} frames");
         assert_eq!(found, 0, "{name}: false kinks");
+    }
+}
+
+/// The ramp method's lines on the model's f/2 layer, as `kinkseg track --kink-period 1
+/// --kink-method ramp --kink-periods 8` computes them (profiles with the grains left in,
+/// demodulated over the 8 periods centred on each frame): (frames with a kink, frames with a
+/// full window, RMS against the true line at the window's mean time over all rows and over the
+/// rows where no grain covers the line in the frame itself, px).
+fn ramp_score(m: &Model, frames: usize) -> (usize, usize, f64, f64) {
+    let truth = m.render(frames);
+    let kp = KinkParams {
+        method: KinkMethod::Ramp,
+        period_frames: 1,
+        periods: 8,
+        ..KinkParams::default()
+    };
+    let (back, ahead) = kp.window();
+    let profiles: Vec<Profile> = truth
+        .iter()
+        .map(|tr| profile(&tr.frame, &kp, &[], 0.5 * m.diameter))
+        .collect();
+    let r = 0.5 * m.diameter;
+    let (mut found, mut full, mut sq, mut n, mut sq_free, mut n_free) = (0, 0, 0.0, 0, 0.0, 0);
+    for t in back..frames - ahead {
+        full += 1;
+        let set: Vec<(i64, &Profile)> = (-(back as i64)..=ahead as i64)
+            .map(|j| (j, &profiles[(t as i64 + j) as usize]))
+            .collect();
+        let lines = detect(&Profile::demodulate_at(&set).unwrap(), &kp);
+        assert!(
+            lines.len() <= 1,
+            "frame {t}: {} lines, one true",
+            lines.len()
+        );
+        let Some(line) = lines.first() else { continue };
+        found += 1;
+        let tm = t as f64 + 0.5 * (ahead as f64 - back as f64);
+        for (&y, &x) in line.y.iter().zip(&line.x) {
+            let xt = m.kink_x(tm, y);
+            sq += (x - xt).powi(2);
+            n += 1;
+            if !truth[t]
+                .grains
+                .iter()
+                .any(|g| (g.0 - xt).hypot(g.1 - y) < r + 2.0)
+            {
+                sq_free += (x - xt).powi(2);
+                n_free += 1;
+            }
+        }
+    }
+    let rms = |s: f64, n: usize| (s / n.max(1) as f64).sqrt();
+    (found, full, rms(sq, n), rms(sq_free, n_free))
+}
+
+/// Measured (2026-12-24, 24 frames, 17 with a full window, a kink in all 17): RMS over all
+/// rows / where no grain covers the line: sparse 1.32 / 1.33, noisy 1.27 / 1.26, rafts 2.18 /
+/// 1.85 px (a raft on the line, which does not alternate, pulls the ramp). The bound, 2 px where
+/// no grain covers the line, is the default method's on single frames above. With the straight
+/// lines the method gave before its lines could curve: 5.43 px on the sparse case.
+#[test]
+fn ramp_kinks_on_the_second_model_f2_layer() {
+    for (name, m) in [
+        ("sparse", Model::f2(21)),
+        (
+            "noisy",
+            Model {
+                noise: 9.0,
+                contrast: 45.0,
+                ..Model::f2(22)
+            },
+        ),
+        (
+            "rafts",
+            Model {
+                grains: 35,
+                rafts: true,
+                ..Model::f2(23)
+            },
+        ),
+    ] {
+        let (found, full, rms, rms_free) = ramp_score(&m, 24);
+        println!(
+            "second model, f/2 layer, {name}: ramp kink in {found}/{full} frames, RMS {rms:.2} px over all rows, {rms_free:.2} px where no grain covers the line"
+        );
+        assert!(found as f64 >= 0.95 * full as f64, "{name}: {found}/{full}");
+        assert!(rms_free <= 2.0, "{name}: RMS {rms_free:.2} px");
     }
 }

@@ -22,11 +22,15 @@
 //!    fitted as in 2 between the midpoints to its neighbours, and kept when the contrast passes
 //!    and the jump has its sign. One kink: the fit covers the whole profile.
 //! 4. Tilt: strips of `strip_px` rows are fitted with the ramp's width fixed and its centre
-//!    free within ± that width; a least-squares line through the strips' centres gives the
-//!    slope, the whole-profile fit gives the position. The line is straight: this method is
-//!    for short, nearly straight kinks (the crossing method follows curved ones).
+//!    free within ± that width, giving one centre per strip.
+//! 5. Shape ([`super::shape`]): a polynomial x(y) through the strips' centres, its degree
+//!    chosen by leave-one-out cross-validation. A curved shape (degree ≥ 2) is refined once:
+//!    each strip's ramp is fitted again starting from the curve, so that the search window
+//!    follows the kink, and the shape chosen again; the line is x(y) at every block row. A
+//!    straight choice gives the line of step 4's least-squares slope through the
+//!    whole-profile fit's position, as this method always did (the same numbers).
 
-use super::{KinkLine, KinkParams, Profile};
+use super::{KinkLine, KinkParams, Profile, shape};
 
 /// Least plateau length, columns.
 pub const MIN_PLATEAU: usize = 3;
@@ -335,8 +339,8 @@ fn shifted_centre(
     best.map(|(_, c)| c)
 }
 
-/// The kinks of a (demodulated) profile by the ramp fit, as straight lines with a point per
-/// block row, ordered by x.
+/// The kinks of a (demodulated) profile by the ramp fit, as lines with a point per block row
+/// (straight, or curved where the strips show it: step 5), ordered by x.
 pub fn detect_ramp(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
     if prof.rows == 0 {
         return Vec::new();
@@ -358,15 +362,37 @@ pub fn detect_ramp(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
     fits.iter()
         .map(|f| {
             let reach = (f.e2 - f.e1).max(2.0 * prof.block_x as f64);
-            let pts: Vec<(f64, f64)> = strips
-                .iter()
-                .zip(&strip_means)
-                .filter_map(|(&(a, b), (sx, sy, sw))| {
-                    let yc = 0.5 * (prof.y_of(a) + prof.y_of(b - 1));
-                    shifted_centre(sx, sy, sw, f, reach, 0.25 * prof.block_x as f64)
-                        .map(|c| (yc, c))
-                })
-                .collect();
+            let step = 0.25 * prof.block_x as f64;
+            // Strip centres, each strip's ramp started `at(y)` − centre px off the fit.
+            let centres = |offset: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
+                strips
+                    .iter()
+                    .zip(&strip_means)
+                    .filter_map(|(&(a, b), (sx, sy, sw))| {
+                        let yc = 0.5 * (prof.y_of(a) + prof.y_of(b - 1));
+                        let d = offset(yc);
+                        let g = RampFit {
+                            centre: f.centre + d,
+                            e1: f.e1 + d,
+                            e2: f.e2 + d,
+                            ..*f
+                        };
+                        shifted_centre(sx, sy, sw, &g, reach, step).map(|c| (yc, c))
+                    })
+                    .collect()
+            };
+            let pts = centres(&|_| 0.0);
+            let tol = prof.block_x as f64;
+            let curved = shape::kink_shape(&pts, tol)
+                .filter(|s| s.degree >= 2)
+                .and_then(|s| shape::kink_shape(&centres(&|y| s.at(y) - f.centre), tol))
+                .filter(|s| s.degree >= 2);
+            if let Some(s) = curved {
+                return KinkLine {
+                    y: ys.clone(),
+                    x: ys.iter().map(|&yy| s.at(yy)).collect(),
+                };
+            }
             let slope = if pts.len() >= 2 {
                 let my = pts.iter().map(|q| q.0).sum::<f64>() / pts.len() as f64;
                 let mx = pts.iter().map(|q| q.1).sum::<f64>() / pts.len() as f64;
@@ -519,6 +545,59 @@ mod tests {
             assert!((mx - want).abs() < 2.0, "mean {mx}, want {want}");
             let s = (l.x[l.x.len() - 1] - l.x[0]) / (l.y[l.y.len() - 1] - l.y[0]);
             assert!((s - slope).abs() < 0.05, "slope {s}, want {slope}");
+        }
+    }
+    /// A profile of 64 block rows (256 px) with one kink, ramp ±10 px, noise of half the
+    /// plateau height: `kink(y)` drawn, the detected line returned with its RMS error.
+    fn tall_kink(kink: &dyn Fn(f64) -> f64, seed: u64) -> (Vec<KinkLine>, f64) {
+        let p = KinkParams {
+            method: super::super::KinkMethod::Ramp,
+            ..KinkParams::default()
+        };
+        let (rows, cols) = (64, 144);
+        let raw = noise(rows * cols, seed);
+        let mut v = vec![0.0; rows * cols];
+        for r in 0..rows {
+            let y = r as f64 * 4.0 + 1.5;
+            for c in 0..cols {
+                let x = c as f64 * 2.0 + 0.5;
+                v[r * cols + c] =
+                    8.0 * ((x - kink(y)) / 10.0).clamp(-1.0, 1.0) + 4.0 * raw[r * cols + c];
+            }
+        }
+        let lines = detect_ramp(&profile_of(&v, rows), &p);
+        let rms = lines.first().map_or(f64::INFINITY, |l| {
+            let ss: f64 =
+                l.y.iter()
+                    .zip(&l.x)
+                    .map(|(&y, &x)| (x - kink(y)).powi(2))
+                    .sum();
+            (ss / l.x.len() as f64).sqrt()
+        });
+        (lines, rms)
+    }
+
+    /// A wavy kink, one period of ±12 px over the 256 px frame (the straight line misses it by
+    /// 8.5 px RMS, the amplitude over √2): followed within 2 px RMS over five noise seeds. A
+    /// tilted straight kink on the same frames stays an exact straight line within 1 px RMS.
+    #[test]
+    fn a_curved_kink_is_followed_and_a_straight_one_stays_straight() {
+        let wavy = |y: f64| 144.0 + 12.0 * (2.0 * std::f64::consts::PI * y / 256.0).sin();
+        let tilted = |y: f64| 130.0 + 0.1 * y;
+        for seed in 1..=5 {
+            let (lines, rms) = tall_kink(&wavy, seed);
+            eprintln!("seed {seed}: wavy kink RMS {rms:.2} px");
+            assert_eq!(lines.len(), 1, "seed {seed}: {lines:?}");
+            assert!(rms < 2.0, "seed {seed}: wavy RMS {rms:.2} px");
+            let (lines, rms) = tall_kink(&tilted, seed);
+            assert_eq!(lines.len(), 1, "seed {seed}");
+            assert!(rms < 1.0, "seed {seed}: tilted RMS {rms:.2} px");
+            let x = &lines[0].x;
+            let d: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+            assert!(
+                d.iter().all(|&s| (s - d[0]).abs() < 1e-9),
+                "seed {seed}: a straight kink came back curved"
+            );
         }
     }
 }

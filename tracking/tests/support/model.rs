@@ -49,6 +49,12 @@ pub struct Model {
     /// Kink: step in counts across it, and the band's brightness (+ bright, − dark).
     pub kink_step: f64,
     pub kink_band: f64,
+    /// How fast the kink moves, px a frame.
+    pub kink_speed: f64,
+    /// An f/2 layer strobed once a period: the step's sign alternates from frame to frame (the
+    /// two domains land in alternate periods) and the layer's small grains are drawn anew in
+    /// every frame (the texture changes from period to period); the band does not alternate.
+    pub f2_domains: bool,
     pub seed: u64,
 }
 
@@ -81,6 +87,8 @@ impl Model {
             sixteen_bit: false,
             kink_step: 20.0,
             kink_band: 25.0,
+            kink_speed: 3.0,
+            f2_domains: false,
             seed,
         }
     }
@@ -119,6 +127,16 @@ impl Model {
     pub fn empty(seed: u64) -> Model {
         Model {
             grains: 0,
+            ..Model::sparse(seed)
+        }
+    }
+
+    /// The sparse case as an f/2 layer strobed once a period (`f2_domains`), the kink moving
+    /// 0.25 px a frame.
+    pub fn f2(seed: u64) -> Model {
+        Model {
+            f2_domains: true,
+            kink_speed: 0.25,
             ..Model::sparse(seed)
         }
     }
@@ -171,11 +189,11 @@ impl Model {
         out
     }
 
-    /// The true kink line at frame `t`: x (px) at row `y`, a curved line (±12 px) moving 3 px a
-    /// frame.
-    pub fn kink_x(&self, t: usize, y: f64) -> f64 {
+    /// The true kink line at frame `t` (fractional: the mean position over a window): x (px) at
+    /// row `y`, a curved line (±12 px) moving `kink_speed` px a frame.
+    pub fn kink_x(&self, t: f64, y: f64) -> f64 {
         let (wf, hf) = (self.width as f64, self.height as f64);
-        0.45 * wf + 3.0 * t as f64 + 12.0 * (2.0 * std::f64::consts::PI * y / hf).sin()
+        0.45 * wf + self.kink_speed * t + 12.0 * (2.0 * std::f64::consts::PI * y / hf).sin()
     }
 
     /// Renders `frames` frames with their truth.
@@ -183,8 +201,23 @@ impl Model {
         let mut rng = ChaCha12Rng::seed_from_u64(self.seed);
         let placed = self.place(&mut rng);
         // The layer's small bright grains: a fixed random field (they barely move in a few frames).
+        let texture = self.texture_field(&self.small_grains(&mut rng));
+        (0..frames)
+            .map(|t| {
+                let texture = if self.f2_domains && t > 0 {
+                    &self.texture_field(&self.small_grains(&mut rng))
+                } else {
+                    &texture
+                };
+                self.frame(t, &placed, texture, &mut rng)
+            })
+            .collect()
+    }
+
+    /// The layer's small bright grains: (x, y, radius, peak), px and counts.
+    fn small_grains(&self, rng: &mut ChaCha12Rng) -> Vec<(f64, f64, f64, f64)> {
         let n_small = (self.texture_density * (self.width * self.height) as f64) as usize;
-        let small: Vec<(f64, f64, f64, f64)> = (0..n_small)
+        (0..n_small)
             .map(|_| {
                 (
                     rng.random_range(-2.0..self.width as f64 + 2.0),
@@ -193,10 +226,6 @@ impl Model {
                     rng.random_range(0.3..1.0) * self.texture,
                 )
             })
-            .collect();
-        let texture = self.texture_field(&small);
-        (0..frames)
-            .map(|t| self.frame(t, &placed, &texture, &mut rng))
             .collect()
     }
 
@@ -228,12 +257,17 @@ impl Model {
         let (w, h) = (self.width, self.height);
         let (wf, hf) = (w as f64, h as f64);
         let r = 0.5 * self.diameter;
-        let kink_x = |y: f64| self.kink_x(t, y);
+        let kink_x = |y: f64| self.kink_x(t as f64, y);
+        let parity = if self.f2_domains && t % 2 == 1 {
+            -1.0
+        } else {
+            1.0
+        };
         let mut img = vec![0.0f64; w * h];
         for y in 0..h {
             for x in 0..w {
                 let dx = x as f64 - kink_x(y as f64);
-                let step = if dx < 0.0 { 0.5 } else { -0.5 } * self.kink_step;
+                let step = parity * if dx < 0.0 { 0.5 } else { -0.5 } * self.kink_step;
                 let band = self.kink_band * (-(dx / 4.0).powi(2)).exp();
                 img[y * w + x] = self.layer + step + band + texture[y * w + x];
             }
