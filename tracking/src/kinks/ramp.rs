@@ -363,7 +363,7 @@ pub fn detect_ramp(prof: &Profile, p: &KinkParams) -> Vec<KinkLine> {
         .map(|f| {
             let reach = (f.e2 - f.e1).max(2.0 * prof.block_x as f64);
             let step = 0.25 * prof.block_x as f64;
-            // Strip centres, each strip's ramp started `at(y)` − centre px off the fit.
+            // Strip centres, each strip's ramp started `offset(y)` px off the whole-profile fit.
             let centres = |offset: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
                 strips
                     .iter()
@@ -547,6 +547,7 @@ mod tests {
             assert!((s - slope).abs() < 0.05, "slope {s}, want {slope}");
         }
     }
+
     /// A profile of 64 block rows (256 px) with one kink, ramp ±10 px, noise of half the
     /// plateau height: `kink(y)` drawn, the detected line returned with its RMS error.
     fn tall_kink(kink: &dyn Fn(f64) -> f64, seed: u64) -> (Vec<KinkLine>, f64) {

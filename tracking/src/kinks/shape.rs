@@ -144,20 +144,16 @@ pub fn kink_shape(pts: &[(f64, f64)], tol_px: f64) -> Option<Shape> {
         return None;
     }
     let first = choose_degree(pts)?;
-    let mut dev: Vec<f64> = pts.iter().map(|p| (p.1 - first.at(p.0)).abs()).collect();
-    let kept: Vec<(f64, f64)> = {
-        let mut sorted = dev.clone();
-        sorted.sort_by(f64::total_cmp);
-        let sigma = 1.4826 * sorted[sorted.len() / 2];
-        let cut = (4.0 * sigma).max(tol_px);
-        let kept: Vec<(f64, f64)> = pts
-            .iter()
-            .zip(dev.iter_mut())
-            .filter(|(_, d)| **d <= cut)
-            .map(|(p, _)| *p)
-            .collect();
-        kept
-    };
+    let dev: Vec<f64> = pts.iter().map(|p| (p.1 - first.at(p.0)).abs()).collect();
+    let mut sorted = dev.clone();
+    sorted.sort_by(f64::total_cmp);
+    let cut = (4.0 * 1.4826 * sorted[sorted.len() / 2]).max(tol_px);
+    let kept: Vec<(f64, f64)> = pts
+        .iter()
+        .zip(&dev)
+        .filter(|(_, d)| **d <= cut)
+        .map(|(p, _)| *p)
+        .collect();
     if kept.len() == pts.len() || kept.len() < 3 {
         return Some(first);
     }
