@@ -47,7 +47,8 @@ fn solve(mut a: Vec<f64>, mut b: Vec<f64>, n: usize) -> Option<Vec<f64>> {
     let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for k in 0..n {
         let p = (k..n).max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs()))?;
-        if !(a[p * n + k].abs() > 1e-12 * scale) {
+        let pivot = a[p * n + k].abs();
+        if pivot.is_nan() || pivot <= 1e-12 * scale {
             return None;
         }
         if p != k {
@@ -108,7 +109,7 @@ fn fit(pts: &[(f64, f64)], degree: usize, y0: f64, scale: f64) -> Option<(Shape,
         let phi = basis(y);
         let z = solve(ata.clone(), phi.clone(), m)?;
         let h: f64 = phi.iter().zip(&z).map(|(a, b)| a * b).sum();
-        if !(h < 1.0 - 1e-9) {
+        if h.is_nan() || h >= 1.0 - 1e-9 {
             return None;
         }
         press += ((x - shape.at(y)) / (1.0 - h)).powi(2);
