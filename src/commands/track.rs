@@ -51,10 +51,14 @@ pub enum FormatArg {
 /// `--kink-method`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum KinkMethodArg {
+    /// Crossing on single frames; with --kink-period, per frame crossing where the transition
+    /// is sharp and ramp where it is wide (over 6 × the profile smoothing, 24 px); the choice
+    /// is counted in track.toml (kink_frames_found_by).
+    Auto,
     /// Threshold crossings chained along y: curved kinks, sharp transitions.
     Crossing,
     /// Least-squares domain model (two plateaus and a linear transition) over a window of
-    /// periods centred on the frame: wide transitions with grains on them; straight lines.
+    /// periods centred on the frame: wide transitions with grains on them; smooth curved lines.
     Ramp,
 }
 
@@ -141,7 +145,7 @@ pub struct TrackArgs {
     #[arg(long, default_value_t = 5.0, value_name = "C")]
     pub kink_min_contrast: f64,
     /// How kink lines are found in the (demodulated) profile.
-    #[arg(long, value_enum, default_value_t = KinkMethodArg::Crossing)]
+    #[arg(long, value_enum, default_value_t = KinkMethodArg::Auto)]
     pub kink_method: KinkMethodArg,
     /// With --kink-method ramp: the widest domain transition fitted, px.
     #[arg(long, default_value_t = 160.0, value_name = "PX")]
@@ -199,6 +203,7 @@ impl TrackArgs {
                 min_contrast: self.kink_min_contrast,
                 enabled: !self.no_kinks,
                 method: match self.kink_method {
+                    KinkMethodArg::Auto => KinkMethod::Auto,
                     KinkMethodArg::Crossing => KinkMethod::Crossing,
                     KinkMethodArg::Ramp => KinkMethod::Ramp,
                 },
@@ -502,12 +507,14 @@ struct TrackToml<'a> {
     timings_s: Timings,
 }
 
-/// Frames whose kink lines the crossing method's one threshold found, and those its
-/// local-step fallback found (uneven lighting; docs/tracking.md).
+/// Frames whose kink lines the crossing method's one threshold found, those its local-step
+/// fallback found (uneven lighting), and those the ramp method found (docs/tracking.md): with
+/// `--kink-method auto` the method chosen frame by frame.
 #[derive(serde::Serialize)]
 struct KinkFoundBy {
     level: usize,
     local_step: usize,
+    ramp: usize,
 }
 
 #[derive(serde::Serialize)]
@@ -577,6 +584,7 @@ fn track_toml(
         kink_frames_found_by: KinkFoundBy {
             level: out.kinks.found_by_level,
             local_step: out.kinks.found_by_local_step,
+            ramp: out.kinks.found_by_ramp,
         },
         link_stats: &out.link_stats,
         camera_toml_copied: camera_copied,

@@ -226,8 +226,8 @@ fn broken_frame_is_named_or_skipped() {
 /// wide with a raft of glass grains on it): the ramp fit finds one kink, with one id, in every
 /// frame (the first and last included: the demodulation window is centred and uses what the
 /// ends give), and the mean line is within 1 σ = 6 px RMS of the truth (the sim's own detector,
-/// itself a few px noisy). Measured 4.8 px; the crossing method (`--kink-periods 8`, no
-/// `--kink-method`) finds a kink in 1 of these 20 frames, 35 px off.
+/// itself a few px noisy). Measured 4.8 px; the crossing method (`--kink-periods 8
+/// --kink-method crossing`) finds a kink in 1 of these 20 frames, 35 px off.
 #[test]
 fn dem_frames_kink_lines_within_a_sigma_of_the_truth() {
     let dir = scratch("track-dem-kinks");
@@ -286,4 +286,37 @@ fn dem_frames_kink_lines_within_a_sigma_of_the_truth() {
         found.len()
     );
     assert!(rms <= 6.0, "kink RMS {rms:.2} px > 1 σ (6 px)");
+    // The default, `--kink-method auto`, sees the wide transition and takes the ramp method in
+    // every frame: the same lines, and the choice counted in track.toml.
+    let auto = dir.join("auto");
+    let o = kinkseg(
+        &dir,
+        &[
+            "track",
+            frames.to_str().unwrap(),
+            "--out",
+            auto.to_str().unwrap(),
+            "--diameter",
+            "18",
+            "--search-range",
+            "12",
+            "--kink-period",
+            "1",
+            "--kink-periods",
+            "16",
+            "--kink-min-contrast",
+            "3",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(
+        std::fs::read(auto.join("kinks.csv")).unwrap(),
+        std::fs::read(out.join("kinks.csv")).unwrap(),
+        "auto gives the ramp method's lines"
+    );
+    let doc: toml::Table =
+        toml::from_str(&std::fs::read_to_string(auto.join("track.toml")).unwrap()).unwrap();
+    let by = &doc["kink_frames_found_by"];
+    assert_eq!(by["ramp"].as_integer(), Some(20), "{by:?}");
+    assert_eq!(by["level"].as_integer(), Some(0), "{by:?}");
 }

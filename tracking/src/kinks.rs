@@ -25,9 +25,10 @@
 //! Points are written every `block_y` px of y (4 by default), at row centres; where grains
 //! hide the kink, the points are interpolated along y between the rows on either side.
 //!
-//! Steps 3–4 are the default [`KinkMethod::Crossing`]; [`KinkMethod::Ramp`] ([`ramp`]) fits a
-//! domain model (two plateaus and a linear transition) to the demodulated profile instead,
-//! for wide transitions such as a DEM layer's kink with a raft of large grains on it.
+//! Steps 3–4 are [`KinkMethod::Crossing`]; [`KinkMethod::Ramp`] ([`ramp`]) fits a domain model
+//! (two plateaus and a linear transition) to the demodulated profile instead, for wide
+//! transitions such as a DEM layer's kink with a raft of large grains on it. The default,
+//! [`KinkMethod::Auto`], chooses between them frame by frame by the transition's width.
 
 use crate::frame::Frame;
 use crate::link::assign::hungarian;
@@ -47,7 +48,19 @@ pub enum KinkMethod {
     /// `periods` periods centred on the frame; grains not masked (a raft that does not
     /// alternate is part of the transition).
     Ramp,
+    /// Single frames (`period_frames` = 0): the crossing method. With f/2 demodulation: the
+    /// ramp's profile (centred window, grains not masked), and per frame the crossing method
+    /// where the transition is sharp, the ramp method where it is wide: wider than
+    /// [`AUTO_WIDE_SMOOTHINGS`] × `smooth_px`, measured by ramp fits on strips of the profile
+    /// ([`ramp::transition_width`]). Sharp steps are located better by the crossings (on the
+    /// second frame model's f/2 layer, 0.93 against 1.33 px); on a wide one the crossing wanders
+    /// over the transition with the texture (the demo's DEM frames: 29.7 against 5.0 px).
+    Auto,
 }
+
+/// [`KinkMethod::Auto`]: a transition wider than this many `smooth_px` goes to the ramp method.
+/// Measured widths (`smooth_px` = 4): see docs/tracking.md.
+pub const AUTO_WIDE_SMOOTHINGS: f64 = 6.0;
 
 /// Kink detection parameters (px, frames).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -95,7 +108,7 @@ impl KinkParams {
         let m = self.periods.max(2);
         match self.method {
             KinkMethod::Crossing => (m - 1, 0),
-            KinkMethod::Ramp => (m - 1 - m / 2, m / 2),
+            KinkMethod::Ramp | KinkMethod::Auto => (m - 1 - m / 2, m / 2),
         }
     }
 }
@@ -114,7 +127,7 @@ impl Default for KinkParams {
             period_frames: 0,
             periods: 2,
             enabled: true,
-            method: KinkMethod::Crossing,
+            method: KinkMethod::Auto,
             ramp_max_px: 160.0,
             strip_px: 20.0,
             min_domain_px: 48.0,
@@ -445,7 +458,7 @@ pub enum FoundBy {
     Level,
     /// The crossing method's fallback: local steps ([`step`]).
     LocalStep,
-    /// The ramp method.
+    /// The ramp method (asked for, or chosen by [`KinkMethod::Auto`]).
     Ramp,
     /// No line.
     NoLine,
@@ -456,6 +469,12 @@ pub fn detect_found(prof: &Profile, p: &KinkParams) -> (Vec<KinkLine>, FoundBy) 
     let lines = match p.method {
         KinkMethod::Crossing => return detect_crossings(prof, p),
         KinkMethod::Ramp => ramp::detect_ramp(prof, p),
+        KinkMethod::Auto => {
+            if !auto_is_wide(prof, p) {
+                return detect_crossings(prof, p);
+            }
+            ramp::detect_ramp(prof, p)
+        }
     };
     let by = if lines.is_empty() {
         FoundBy::NoLine
@@ -463,6 +482,22 @@ pub fn detect_found(prof: &Profile, p: &KinkParams) -> (Vec<KinkLine>, FoundBy) 
         FoundBy::Ramp
     };
     (lines, by)
+}
+
+/// [`KinkMethod::Auto`]'s choice: a demodulated profile whose transition is wide.
+fn auto_is_wide(prof: &Profile, p: &KinkParams) -> bool {
+    p.period_frames > 0
+        && ramp::transition_width(prof, p).is_some_and(|w| w > AUTO_WIDE_SMOOTHINGS * p.smooth_px)
+}
+
+/// Whether grains are masked out of a frame's profile: by the crossing method, and by the
+/// automatic choice on single frames (where it is the crossing method).
+pub fn masks_grains(p: &KinkParams) -> bool {
+    match p.method {
+        KinkMethod::Crossing => true,
+        KinkMethod::Ramp => false,
+        KinkMethod::Auto => p.period_frames == 0,
+    }
 }
 
 fn detect_crossings(prof: &Profile, p: &KinkParams) -> (Vec<KinkLine>, FoundBy) {

@@ -26,7 +26,9 @@ use rayon::prelude::*;
 use crate::error::{Result, TrackError};
 use crate::frame::Frame;
 use crate::frame_input::FrameReader;
-use crate::kinks::{FoundBy, KinkMethod, KinkParams, KinkTracker, Profile, detect_found, profile};
+use crate::kinks::{
+    FoundBy, KinkMethod, KinkParams, KinkTracker, Profile, detect_found, masks_grains, profile,
+};
 use crate::link::{LinkParams, LinkStats, Linker, filter_stubs};
 use crate::locate::estimate::{MinmassEvidence, choose_minmass, dark_features, estimate_diameter};
 use crate::locate::{Features, LocateParams, RefineMethod, locate};
@@ -145,6 +147,9 @@ pub struct KinkTable {
     pub found_by_level: usize,
     /// See `found_by_level`.
     pub found_by_local_step: usize,
+    /// Frames whose lines the ramp method found (asked for, or chosen by the automatic
+    /// method).
+    pub found_by_ramp: usize,
 }
 
 /// Seconds spent per stage (wall clock).
@@ -347,10 +352,7 @@ pub fn track(
                     feat.y.iter().copied().zip(feat.x.iter().copied()).collect();
                 // The ramp method keeps the grains: a raft on the kink, which does not
                 // alternate, is part of the transition it fits.
-                let masked: &[(f64, f64)] = match kp.method {
-                    KinkMethod::Crossing => &grains,
-                    KinkMethod::Ramp => &[],
-                };
+                let masked: &[(f64, f64)] = if masks_grains(kp) { &grains } else { &[] };
                 let prof = kp
                     .enabled
                     .then(|| profile(f, kp, masked, 0.5 * params.diameter));
@@ -477,7 +479,8 @@ impl KinkWindow {
                 match by {
                     FoundBy::Level => kinks.found_by_level += 1,
                     FoundBy::LocalStep => kinks.found_by_local_step += 1,
-                    FoundBy::Ramp | FoundBy::NoLine => {}
+                    FoundBy::Ramp => kinks.found_by_ramp += 1,
+                    FoundBy::NoLine => {}
                 }
                 let ids = ktrack.push(&lines, kp.search_px);
                 for (l, id) in lines.iter().zip(ids) {

@@ -9,7 +9,9 @@
 
 mod support;
 
-use kinkseg_tracking::kinks::{KinkMethod, KinkParams, Profile, detect, profile};
+use kinkseg_tracking::kinks::{
+    FoundBy, KinkMethod, KinkParams, Profile, detect, detect_found, profile, ramp,
+};
 use kinkseg_tracking::locate::estimate::choose_minmass;
 use kinkseg_tracking::locate::{LocateParams, RefineMethod, locate};
 use support::model::Model;
@@ -107,9 +109,15 @@ fn no_kink_drawn_finds_none() {
 /// full window, RMS against the true line at the window's mean time over all rows and over the
 /// rows where no grain covers the line in the frame itself, px).
 fn ramp_score(m: &Model, frames: usize) -> (usize, usize, f64, f64) {
+    f2_score(m, frames, KinkMethod::Ramp)
+}
+
+/// [`ramp_score`] by `method` (the crossing method here on the ramp's centred window and
+/// unmasked profiles, as `--kink-method auto` runs it).
+fn f2_score(m: &Model, frames: usize, method: KinkMethod) -> (usize, usize, f64, f64) {
     let truth = m.render(frames);
     let kp = KinkParams {
-        method: KinkMethod::Ramp,
+        method,
         period_frames: 1,
         periods: 8,
         ..KinkParams::default()
@@ -186,4 +194,57 @@ fn ramp_kinks_on_the_second_model_f2_layer() {
         assert!(found as f64 >= 0.95 * full as f64, "{name}: {found}/{full}");
         assert!(rms_free <= 2.0, "{name}: RMS {rms_free:.2} px");
     }
+}
+
+/// `--kink-method auto` on the model's f/2 layer (a sharp step blurred by the optics): the
+/// crossing method is chosen in every frame, by the whole-profile ramp width (printed) under
+/// the 24 px limit, and its lines are those of the crossing method on the same window.
+/// Measured 2026-12-24 (sparse / noisy / rafts): crossing RMS where no grain covers the line
+/// 0.93 / 0.78 / 1.97 px, against the ramp's 1.33 / 1.26 / 1.85.
+#[test]
+fn auto_chooses_crossings_on_the_second_models_sharp_f2_step() {
+    for (name, m) in [
+        ("sparse", Model::f2(21)),
+        (
+            "noisy",
+            Model {
+                noise: 9.0,
+                contrast: 45.0,
+                ..Model::f2(22)
+            },
+        ),
+    ] {
+        let truth = m.render(12);
+        let kp = KinkParams {
+            period_frames: 1,
+            periods: 8,
+            ..KinkParams::default()
+        };
+        assert_eq!(kp.method, KinkMethod::Auto, "auto is the default");
+        let profiles: Vec<Profile> = truth
+            .iter()
+            .map(|tr| profile(&tr.frame, &kp, &[], 0.5 * m.diameter))
+            .collect();
+        let (back, ahead) = kp.window();
+        for t in back..12 - ahead {
+            let set: Vec<(i64, &Profile)> = (-(back as i64)..=ahead as i64)
+                .map(|j| (j, &profiles[(t as i64 + j) as usize]))
+                .collect();
+            let prof = Profile::demodulate_at(&set).unwrap();
+            let width = ramp::transition_width(&prof, &kp).unwrap();
+            let (lines, by) = detect_found(&prof, &kp);
+            println!(
+                "second model, f/2 layer, {name}, frame {t}: transition {width:.1} px, {by:?}"
+            );
+            assert_eq!(by, FoundBy::Level, "{name}, frame {t}: width {width:.1} px");
+            let crossing = KinkParams {
+                method: KinkMethod::Crossing,
+                ..kp.clone()
+            };
+            assert_eq!(lines, detect(&prof, &crossing), "{name}, frame {t}");
+        }
+    }
+    let (found, full, _, free) = f2_score(&Model::f2(21), 24, KinkMethod::Crossing);
+    println!("second model, f/2 layer, sparse, crossing: {found}/{full} frames, {free:.2} px");
+    assert!(free <= 2.0);
 }

@@ -188,6 +188,26 @@ fn column_means(prof: &Profile, r0: usize, r1: usize) -> (Vec<f64>, Vec<f64>, Ve
     (xs, ys, ws)
 }
 
+/// The local width (px) of the profile's strongest transition: the median over strips of
+/// `strip_px` rows of the width e2 − e1 of the ramp fitted to each strip (step 2), so that a
+/// curved sharp kink is not taken for a wide one; `None` when no strip has room for two
+/// plateaus. [`super::KinkMethod::Auto`] reads it.
+pub fn transition_width(prof: &Profile, p: &KinkParams) -> Option<f64> {
+    let strip_rows = ((p.strip_px / prof.block_y as f64).round() as usize).max(1);
+    let mut widths: Vec<f64> = (0..prof.rows)
+        .step_by(strip_rows)
+        .filter_map(|r0| {
+            let (x, y, w) = column_means(prof, r0, (r0 + strip_rows).min(prof.rows));
+            fit_ramp(&x, &y, &w, p.ramp_max_px, p.min_domain_px).map(|f| f.e2 - f.e1)
+        })
+        .collect();
+    if widths.is_empty() {
+        return None;
+    }
+    widths.sort_by(f64::total_cmp);
+    Some(widths[widths.len() / 2])
+}
+
 /// Step 3: where the kinks may be. The difference of the mean values in the `half` px either
 /// side of each boundary between points (a step filter) has an extremum at every domain
 /// boundary; extrema of at least half the largest (every domain of a layer has the same f/2
