@@ -52,21 +52,18 @@ pub enum FormatArg {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum KinkMethodArg {
     /// Crossing on single frames; with --kink-period, per frame crossing where the transition
-    /// is sharp and ramp where it is wide (over 6 × the profile smoothing, 24 px); the choice
-    /// is counted in track.toml (kink_frames_found_by).
+    /// is sharp, ramp where it is wide (> 24 px); the choice counted in track.toml.
     Auto,
     /// Threshold crossings chained along y: curved kinks, sharp transitions.
     Crossing,
-    /// Least-squares domain model (two plateaus and a linear transition) over a window of
-    /// periods centred on the frame: wide transitions with grains on them; smooth curved lines.
+    /// Domain model (two plateaus, a linear ramp) over periods centred on the frame: wide ones.
     Ramp,
 }
 
 /// Arguments of `kinkseg track`.
 #[derive(Debug, Clone, Args)]
 pub struct TrackArgs {
-    /// Frames: a folder of PNG/TIFF, a glob ('frames/*.png'), a multi-page TIFF, a .cine, or a
-    /// video (read through the ffmpeg command line).
+    /// Frames: a PNG/TIFF folder, a glob ('frames/*.png'), a multi-page TIFF, a .cine, a video.
     pub input: String,
     /// Output folder (created; a folder of an earlier track run is replaced only with --force).
     #[arg(long, value_name = "TRACKDIR", required_unless_present = "preview")]
@@ -507,9 +504,8 @@ struct TrackToml<'a> {
     timings_s: Timings,
 }
 
-/// Frames whose kink lines the crossing method's one threshold found, those its local-step
-/// fallback found (uneven lighting), and those the ramp method found (docs/tracking.md): with
-/// `--kink-method auto` the method chosen frame by frame.
+/// Frames whose kink lines the crossing's one threshold, its local-step fallback and the ramp
+/// method found (docs/tracking.md): with `--kink-method auto`, its choice frame by frame.
 #[derive(serde::Serialize)]
 struct KinkFoundBy {
     level: usize,

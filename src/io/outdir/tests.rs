@@ -145,3 +145,22 @@ fn replacing_a_tree_keeps_a_users_file_in_a_renamed_folder_and_stops_at_a_live_w
     drop(top);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A folder that holds only the manifest's temporary of a live process (another process is
+/// claiming it this instant) is not foreign: the second claimant looks, finds nothing of
+/// another's, and meets the lock instead (the race that `kink-speed --only` runs hit).
+#[test]
+fn a_manifest_being_written_is_not_a_foreign_file() {
+    let d = scratch("manifest-tmp");
+    std::fs::create_dir_all(&d).unwrap();
+    let tmp = d.join(format!(".{MANIFEST}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, "partial").unwrap();
+    assert!(is_manifest_temporary(
+        &tmp.file_name().unwrap().to_string_lossy()
+    ));
+    assert!(!is_manifest_temporary(".notes.txt.tmp-12"));
+    assert!(!is_manifest_temporary("..kinkseg-output.tmp-"));
+    assert_eq!(foreign_entries(&d).unwrap(), Vec::<String>::new());
+    OutputDir::preflight(&d, "kink-speed", Existing::Continue, false).unwrap();
+    let _ = std::fs::remove_dir_all(&d);
+}
