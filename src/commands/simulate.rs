@@ -602,7 +602,8 @@ fn drive(
             finish(scene, &state, &od, ran)?;
             println!(
                 "simulate: {} cycles of {} grains in {:.1} s ({:.3e} particle-steps/s, {} threads); {} strobes; largest overlap {:.2} % σ",
-                cycles,
+                // The count summed from periods of dt: 150, not 149.99999999999997.
+                (cycles * 1e9).round() / 1e9,
                 state.world.particles().len(),
                 wall,
                 psteps / wall.max(1e-9),
