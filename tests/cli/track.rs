@@ -233,28 +233,29 @@ fn dem_frames_kink_lines_within_a_sigma_of_the_truth() {
     let dir = scratch("track-dem-kinks");
     let frames = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/samples/dem-demo-frames");
     let out = dir.join("t");
-    let o = kinkseg(
-        &dir,
-        &[
+    // The demo's kink flags, with `--kink-method METHOD` appended when given.
+    let track = |to: &Path, method: Option<&str>| {
+        let mut words = vec![
             "track",
             frames.to_str().unwrap(),
             "--out",
-            out.to_str().unwrap(),
+            to.to_str().unwrap(),
             "--diameter",
             "18",
             "--search-range",
             "12",
             "--kink-period",
             "1",
-            "--kink-method",
-            "ramp",
             "--kink-periods",
             "16",
             "--kink-min-contrast",
             "3",
-        ],
-    );
-    assert!(o.status.success(), "{}", text(&o));
+        ];
+        words.extend(method.map(|m| ["--kink-method", m]).into_iter().flatten());
+        let o = kinkseg(&dir, &words);
+        assert!(o.status.success(), "{}", text(&o));
+    };
+    track(&out, Some("ramp"));
     let mean_x = |rows: Vec<Vec<String>>, offset: usize| {
         let mut m: std::collections::BTreeMap<
             usize,
@@ -289,26 +290,7 @@ fn dem_frames_kink_lines_within_a_sigma_of_the_truth() {
     // The default, `--kink-method auto`, sees the wide transition and takes the ramp method in
     // every frame: the same lines, and the choice counted in track.toml.
     let auto = dir.join("auto");
-    let o = kinkseg(
-        &dir,
-        &[
-            "track",
-            frames.to_str().unwrap(),
-            "--out",
-            auto.to_str().unwrap(),
-            "--diameter",
-            "18",
-            "--search-range",
-            "12",
-            "--kink-period",
-            "1",
-            "--kink-periods",
-            "16",
-            "--kink-min-contrast",
-            "3",
-        ],
-    );
-    assert!(o.status.success(), "{}", text(&o));
+    track(&auto, None);
     assert_eq!(
         std::fs::read(auto.join("kinks.csv")).unwrap(),
         std::fs::read(out.join("kinks.csv")).unwrap(),

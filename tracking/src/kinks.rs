@@ -53,7 +53,7 @@ pub enum KinkMethod {
     /// where the transition is sharp, the ramp method where it is wide: wider than
     /// [`AUTO_WIDE_SMOOTHINGS`] × `smooth_px`, measured by ramp fits on strips of the profile
     /// ([`ramp::transition_width`]). Sharp steps are located better by the crossings (on the
-    /// second frame model's f/2 layer, 0.93 against 1.33 px); on a wide one the crossing wanders
+    /// second frame model's f/2 layer, 0.94 against 1.33 px); on a wide one the crossing wanders
     /// over the transition with the texture (the demo's DEM frames: 29.7 against 5.0 px).
     Auto,
 }

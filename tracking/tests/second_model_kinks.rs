@@ -103,6 +103,58 @@ fn no_kink_drawn_finds_none() {
     }
 }
 
+/// The f/2 layer's cases: sparse, noisy (noise × 3, half the grain contrast) and rafts.
+fn f2_cases() -> [(&'static str, Model); 3] {
+    [
+        ("sparse", Model::f2(21)),
+        (
+            "noisy",
+            Model {
+                noise: 9.0,
+                contrast: 45.0,
+                ..Model::f2(22)
+            },
+        ),
+        (
+            "rafts",
+            Model {
+                grains: 35,
+                rafts: true,
+                ..Model::f2(23)
+            },
+        ),
+    ]
+}
+
+/// The profiles (grains left in) of `truth`'s frames demodulated over `kp.periods` periods
+/// centred on each frame that has a full window, as `kinkseg track --kink-period 1` forms them
+/// for the ramp and the automatic method (whatever `kp.method`): (frame, the window's mean
+/// time in frames, profile).
+fn demodulated(
+    m: &Model,
+    truth: &[support::model::Truth],
+    kp: &KinkParams,
+) -> Vec<(usize, f64, Profile)> {
+    let centred = KinkParams {
+        method: KinkMethod::Ramp,
+        ..kp.clone()
+    };
+    let (back, ahead) = centred.window();
+    let profiles: Vec<Profile> = truth
+        .iter()
+        .map(|tr| profile(&tr.frame, kp, &[], 0.5 * m.diameter))
+        .collect();
+    (back..truth.len() - ahead)
+        .map(|t| {
+            let set: Vec<(i64, &Profile)> = (-(back as i64)..=ahead as i64)
+                .map(|j| (j, &profiles[(t as i64 + j) as usize]))
+                .collect();
+            let mid = t as f64 + 0.5 * (ahead as f64 - back as f64);
+            (t, mid, Profile::demodulate_at(&set).unwrap())
+        })
+        .collect()
+}
+
 /// The ramp method's lines on the model's f/2 layer, as `kinkseg track --kink-period 1
 /// --kink-method ramp --kink-periods 8` computes them (profiles with the grains left in,
 /// demodulated over the 8 periods centred on each frame): (frames with a kink, frames with a
@@ -112,8 +164,8 @@ fn ramp_score(m: &Model, frames: usize) -> (usize, usize, f64, f64) {
     f2_score(m, frames, KinkMethod::Ramp)
 }
 
-/// [`ramp_score`] by `method` (the crossing method here on the ramp's centred window and
-/// unmasked profiles, as `--kink-method auto` runs it).
+/// [`ramp_score`] by `method` (the crossing method too on the centred window and unmasked
+/// profiles, as `--kink-method auto` runs it).
 fn f2_score(m: &Model, frames: usize, method: KinkMethod) -> (usize, usize, f64, f64) {
     let truth = m.render(frames);
     let kp = KinkParams {
@@ -122,19 +174,11 @@ fn f2_score(m: &Model, frames: usize, method: KinkMethod) -> (usize, usize, f64,
         periods: 8,
         ..KinkParams::default()
     };
-    let (back, ahead) = kp.window();
-    let profiles: Vec<Profile> = truth
-        .iter()
-        .map(|tr| profile(&tr.frame, &kp, &[], 0.5 * m.diameter))
-        .collect();
     let r = 0.5 * m.diameter;
     let (mut found, mut full, mut sq, mut n, mut sq_free, mut n_free) = (0, 0, 0.0, 0, 0.0, 0);
-    for t in back..frames - ahead {
+    for (t, tm, prof) in demodulated(m, &truth, &kp) {
         full += 1;
-        let set: Vec<(i64, &Profile)> = (-(back as i64)..=ahead as i64)
-            .map(|j| (j, &profiles[(t as i64 + j) as usize]))
-            .collect();
-        let lines = detect(&Profile::demodulate_at(&set).unwrap(), &kp);
+        let lines = detect(&prof, &kp);
         assert!(
             lines.len() <= 1,
             "frame {t}: {} lines, one true",
@@ -142,7 +186,6 @@ fn f2_score(m: &Model, frames: usize, method: KinkMethod) -> (usize, usize, f64,
         );
         let Some(line) = lines.first() else { continue };
         found += 1;
-        let tm = t as f64 + 0.5 * (ahead as f64 - back as f64);
         for (&y, &x) in line.y.iter().zip(&line.x) {
             let xt = m.kink_x(tm, y);
             sq += (x - xt).powi(2);
@@ -168,25 +211,7 @@ fn f2_score(m: &Model, frames: usize, method: KinkMethod) -> (usize, usize, f64,
 /// lines the method gave before its lines could curve: 5.43 px on the sparse case.
 #[test]
 fn ramp_kinks_on_the_second_model_f2_layer() {
-    for (name, m) in [
-        ("sparse", Model::f2(21)),
-        (
-            "noisy",
-            Model {
-                noise: 9.0,
-                contrast: 45.0,
-                ..Model::f2(22)
-            },
-        ),
-        (
-            "rafts",
-            Model {
-                grains: 35,
-                rafts: true,
-                ..Model::f2(23)
-            },
-        ),
-    ] {
+    for (name, m) in f2_cases() {
         let (found, full, rms, rms_free) = ramp_score(&m, 24);
         println!(
             "second model, f/2 layer, {name}: ramp kink in {found}/{full} frames, RMS {rms:.2} px over all rows, {rms_free:.2} px where no grain covers the line"
@@ -197,23 +222,13 @@ fn ramp_kinks_on_the_second_model_f2_layer() {
 }
 
 /// `--kink-method auto` on the model's f/2 layer (a sharp step blurred by the optics): the
-/// crossing method is chosen in every frame, by the whole-profile ramp width (printed) under
+/// crossing method is chosen in every frame, by the median strip ramp width (printed) under
 /// the 24 px limit, and its lines are those of the crossing method on the same window.
-/// Measured 2026-12-24 (sparse / noisy / rafts): crossing RMS where no grain covers the line
-/// 0.93 / 0.78 / 1.97 px, against the ramp's 1.33 / 1.26 / 1.85.
+/// Measured 2026-12-24 on the sparse case, the same centred window and unmasked profiles:
+/// crossing RMS where no grain covers the line 0.94 px, the ramp's 1.33 px.
 #[test]
 fn auto_chooses_crossings_on_the_second_models_sharp_f2_step() {
-    for (name, m) in [
-        ("sparse", Model::f2(21)),
-        (
-            "noisy",
-            Model {
-                noise: 9.0,
-                contrast: 45.0,
-                ..Model::f2(22)
-            },
-        ),
-    ] {
+    for (name, m) in f2_cases().into_iter().take(2) {
         let truth = m.render(12);
         let kp = KinkParams {
             period_frames: 1,
@@ -221,16 +236,7 @@ fn auto_chooses_crossings_on_the_second_models_sharp_f2_step() {
             ..KinkParams::default()
         };
         assert_eq!(kp.method, KinkMethod::Auto, "auto is the default");
-        let profiles: Vec<Profile> = truth
-            .iter()
-            .map(|tr| profile(&tr.frame, &kp, &[], 0.5 * m.diameter))
-            .collect();
-        let (back, ahead) = kp.window();
-        for t in back..12 - ahead {
-            let set: Vec<(i64, &Profile)> = (-(back as i64)..=ahead as i64)
-                .map(|j| (j, &profiles[(t as i64 + j) as usize]))
-                .collect();
-            let prof = Profile::demodulate_at(&set).unwrap();
+        for (t, _, prof) in demodulated(&m, &truth, &kp) {
             let width = ramp::transition_width(&prof, &kp).unwrap();
             let (lines, by) = detect_found(&prof, &kp);
             println!(
