@@ -214,6 +214,7 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
         memory: 3,
         no_predict: false,
         max_subnet: 300,
+        gap_close: 0,
         min_length: 1,
         frames: None,
         channel: None,

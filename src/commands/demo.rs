@@ -52,15 +52,18 @@ pub struct DemoArgs {
 /// Pixels per σ of the demo's frames.
 pub const PX_PER_SIGMA: f64 = 6.0;
 
-/// Bandpass σ (px) and least mass for the demo's grains, chosen on the first half of a demo
-/// run's 90 frames against the render's truth and checked on the second half (recall 0.60 →
-/// 0.69 there at the same precision, 0.83–0.84; the automatic choices, σ = d/4 and an Otsu
-/// minmass, lost the partly buried grains; the histogram-valley minmass of 2026-12-24 chose
-/// 6,992 on the carried-in demo's frames and kept 523 features against 664 at 5,500). The
-/// mass is in the 8-bit render's counts.
+/// Bandpass σ (px) and least mass for the demo's grains. σ = 2 px was chosen on the first half
+/// of a demo run's 90 frames against the render's truth and checked on the second half (the
+/// automatic σ = d/4 lost the partly buried grains). The least mass, 7,000 counts of the 8-bit
+/// render, was chosen again once frames of the periodic box were located wrapped and linked
+/// with gap closing (2026-12-24): the highest recall on frames 0–44 with at most 1.5
+/// trajectories a grain (5,500 / 6,000 / 6,500 / 7,000 / 7,500 gave recall 0.862 / 0.859 /
+/// 0.845 / 0.839 / 0.831 with 23 / 19 / 13 / 12 / 10 trajectories for 8 grains); on frames
+/// 45–89 7,000 gave recall 0.807, precision 0.870, 13 trajectories (5,500: 0.819, 0.700, 19).
+/// The automatic minmass chose 8,800 there with a warning (no clear valley) and recall 0.67.
 pub const GRAIN_NOISE_SIZE_PX: f64 = 2.0;
 /// See [`GRAIN_NOISE_SIZE_PX`].
-pub const GRAIN_MINMASS: f64 = 5500.0;
+pub const GRAIN_MINMASS: f64 = 7000.0;
 
 /// Linking of the demo's grains: search range in grain diameters, memory in frames, no velocity
 /// predictor, trajectories shorter than [`LINK_MIN_LENGTH`] frames dropped. At the strobe (one
@@ -75,6 +78,11 @@ pub const LINK_SEARCH_DIAMETERS: f64 = 4.0 / 3.0;
 pub const LINK_MEMORY: usize = 5;
 /// See [`LINK_SEARCH_DIAMETERS`].
 pub const LINK_MIN_LENGTH: usize = 4;
+/// Gap closing over up to 20 frames (periods): a grain buried for a while keeps its id. On a
+/// demo run's 90 frames (8 grains, 2026-12-24) it took the trajectories from 36 to 27; 45 and 90
+/// frames gave 24, with the same 21 of them matching a grain (the rest are swaps in the raft at
+/// the kink, which no gap closing mends), docs/tracking.md.
+pub const LINK_GAP_CLOSE: usize = 20;
 
 /// Trajectories in `tracks` (distinct `particle`) and grains in `truth` (distinct `id`).
 pub fn trajectory_count(truth: &Path, tracks: &Path) -> anyhow::Result<(usize, usize)> {
@@ -180,6 +188,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let diameter = (3.0 * PX_PER_SIGMA).to_string();
     let search = (LINK_SEARCH_DIAMETERS * 3.0 * PX_PER_SIGMA).to_string();
     let (memory, min_length) = (LINK_MEMORY.to_string(), LINK_MIN_LENGTH.to_string());
+    let gap_close = LINK_GAP_CLOSE.to_string();
     let plan: Vec<(&'static str, Vec<&str>)> = vec![
         (
             "plate drive file",
@@ -225,6 +234,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 "--memory",
                 &memory,
                 "--no-predict",
+                "--gap-close",
+                &gap_close,
                 "--min-length",
                 &min_length,
                 "--noise-size",

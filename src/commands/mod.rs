@@ -17,6 +17,7 @@
 //! | [`render`] | `kinkseg render`: frames + truth + camera.toml from a scene |
 //! | [`calibrate`] | `kinkseg calibrate`: a lab's camera.toml, each value with its provenance |
 //! | [`track`] | `kinkseg track`: features, tracks, kinks, track.toml, overlay |
+//! | [`track_toml`] | `track.toml`: the parameters, choices and timings of a track run |
 //! | [`track_preview`] | `kinkseg track --preview`: locate on 3 frames drawn, the mass histogram; no linking |
 //! | [`kink_speed`] | `kinkseg kink-speed`: kink speed against a constant Δφ (DEM) |
 //! | [`demo`] | `kinkseg demo`: simulate → analyze → render → track → report.html |
@@ -44,6 +45,7 @@ pub mod simulate;
 pub mod sweep;
 pub mod track;
 pub mod track_preview;
+pub mod track_toml;
 pub mod tradeoff;
 pub mod validate;
 pub mod words;

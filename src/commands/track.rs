@@ -8,6 +8,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use crate::commands::track_preview::{dot, grey, line};
+use crate::commands::track_toml::{RunInputs, track_toml};
 use crate::io::outdir::{Existing, OutputDir};
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
@@ -105,6 +106,10 @@ pub struct TrackArgs {
     /// Switch off the velocity predictor (trackpy's default linking).
     #[arg(long)]
     pub no_predict: bool,
+    /// After the last frame, join trajectories across gaps of up to N frames, within the
+    /// search range times √gap (a grain buried for a while keeps its id); 0: off.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub gap_close: usize,
     /// Largest linking subnetwork solved at full range (larger ones are split and counted).
     #[arg(long, default_value_t = 300, value_name = "N")]
     pub max_subnet: usize,
@@ -192,6 +197,7 @@ impl TrackArgs {
                 predict: !self.no_predict,
                 max_subnet: self.max_subnet,
                 period_y: self.period_y.filter(|&p| p > 0.0),
+                gap_close: self.gap_close,
             },
             min_length: self.min_length,
             kinks: KinkParams {
@@ -394,7 +400,16 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     let write_s = t_write.elapsed().as_secs_f64();
     let p = out.params.as_ref().expect("params resolved");
     let toml_text = track_toml(
-        args,
+        &RunInputs {
+            input: &args.input,
+            frames: args.frames.as_deref(),
+            channel: args.channel,
+            format: match args.format {
+                FormatArg::Csv => "csv",
+                FormatArg::Parquet => "parquet",
+            },
+            threads: args.threads.unwrap_or_else(rayon::current_num_threads),
+        },
         &cfg,
         &out,
         &description,
@@ -472,137 +487,6 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
         if camera_copied { ", camera.toml" } else { "" }
     );
     Ok(())
-}
-
-#[derive(serde::Serialize)]
-struct TrackToml<'a> {
-    kinkseg_version: &'static str,
-    input: &'a str,
-    input_description: &'a str,
-    input_kind: kinkseg_tracking::frame_input::InputKind,
-    frames_selected: Option<&'a str>,
-    frames_tracked: usize,
-    width_px: usize,
-    height_px: usize,
-    channel: Option<usize>,
-    skipped_frames: Vec<usize>,
-    format: &'a str,
-    threads: usize,
-    diameter_estimated: bool,
-    invert_auto: bool,
-    minmass_auto: bool,
-    minmass_rule: &'static str,
-    locate: &'a kinkseg_tracking::locate::LocateParams,
-    minmass_evidence: Option<&'a kinkseg_tracking::locate::estimate::MinmassEvidence>,
-    link: LinkParams,
-    min_length: usize,
-    kinks: &'a KinkParams,
-    kink_frames_found_by: KinkFoundBy,
-    link_stats: &'a kinkseg_tracking::link::LinkStats,
-    camera_toml_copied: bool,
-    cine: Option<CineToml>,
-    timings_s: Timings,
-}
-
-/// Frames whose kink lines the crossing's one threshold, its local-step fallback and the ramp
-/// method found (docs/tracking.md): with `--kink-method auto`, its choice frame by frame.
-#[derive(serde::Serialize)]
-struct KinkFoundBy {
-    level: usize,
-    local_step: usize,
-    ramp: usize,
-}
-
-#[derive(serde::Serialize)]
-struct CineToml {
-    real_bpp: u32,
-    bit_count: u16,
-    frame_rate_hz: u32,
-    first_image_no: i32,
-    first_timestamp_s: Option<f64>,
-}
-
-#[derive(serde::Serialize)]
-struct Timings {
-    read: f64,
-    resolve: f64,
-    locate: f64,
-    kink_profiles: f64,
-    link: f64,
-    kinks: f64,
-    write: f64,
-    total: f64,
-}
-
-#[allow(clippy::too_many_arguments)]
-fn track_toml(
-    args: &TrackArgs,
-    cfg: &TrackConfig,
-    out: &TrackOutput,
-    description: &str,
-    kind: kinkseg_tracking::frame_input::InputKind,
-    cine: Option<&kinkseg_tracking::frame_cine::CineInfo>,
-    camera_copied: bool,
-    write_s: f64,
-    total_s: f64,
-) -> anyhow::Result<String> {
-    let p = out.params.as_ref().expect("params");
-    let mut link = cfg.link.clone();
-    if link.search_range <= 0.0 {
-        link.search_range = 0.5 * p.diameter;
-    }
-    let t = &out.timings;
-    let doc = TrackToml {
-        kinkseg_version: env!("CARGO_PKG_VERSION"),
-        input: &args.input,
-        input_description: description,
-        input_kind: kind,
-        frames_selected: args.frames.as_deref(),
-        frames_tracked: out.frames.len(),
-        width_px: out.size.0,
-        height_px: out.size.1,
-        channel: args.channel,
-        skipped_frames: out.bad_frames.iter().map(|b| b.0).collect(),
-        format: match args.format {
-            FormatArg::Csv => "csv",
-            FormatArg::Parquet => "parquet",
-        },
-        threads: args.threads.unwrap_or_else(rayon::current_num_threads),
-        diameter_estimated: out.diameter_estimated,
-        invert_auto: out.invert_auto,
-        minmass_auto: out.minmass_auto,
-        minmass_rule: "the deepest valley of the first frame's smoothed log-mass histogram of candidates below a grain-like class (interquartile range under a factor 2, mode 3x the lower one); without one, the foot of the single mode if its median mass is at least 1.25x the reference (the mask filled at the bandpassed RMS), else above every candidate (texture only); see [minmass_evidence]",
-        locate: p,
-        minmass_evidence: out.minmass_evidence.as_ref(),
-        link,
-        min_length: cfg.min_length,
-        kinks: &cfg.kinks,
-        kink_frames_found_by: KinkFoundBy {
-            level: out.kinks.found_by_level,
-            local_step: out.kinks.found_by_local_step,
-            ramp: out.kinks.found_by_ramp,
-        },
-        link_stats: &out.link_stats,
-        camera_toml_copied: camera_copied,
-        cine: cine.map(|c| CineToml {
-            real_bpp: c.real_bpp,
-            bit_count: c.bit_count,
-            frame_rate_hz: c.frame_rate_hz,
-            first_image_no: c.first_image_no,
-            first_timestamp_s: c.timestamps_s.first().copied(),
-        }),
-        timings_s: Timings {
-            read: t.read_s,
-            resolve: t.resolve_s,
-            locate: t.locate_s,
-            kink_profiles: t.profiles_s,
-            link: t.link_s,
-            kinks: t.kinks_s,
-            write: write_s,
-            total: total_s,
-        },
-    };
-    Ok(toml::to_string(&doc)?)
 }
 
 /// The overlay's name inside `out` (named in its manifest), or `None` for a path elsewhere,

@@ -114,10 +114,15 @@ impl DemFrames {
         self.ranges.len()
     }
 
-    /// The small and large spheres of frame `k` (y wrapped into the periodic box).
+    /// The small and large spheres of frame `k` (y wrapped into the periodic box), with the
+    /// periodic images in y of every grain within [`image_margin_m`](Self::image_margin_m) of
+    /// the top or bottom edge (same id: the renderer merges a grain's images), so that a grain
+    /// crossing y = 0 shows at both edges, as it lies in the periodic box, and the frame (one
+    /// period high) tiles in y.
     pub fn spheres(&self, k: usize) -> (Spheres, Spheres) {
         let (a, b) = self.ranges[k];
         let (mut small, mut large) = (Spheres::default(), Spheres::default());
+        let margin = self.image_margin_m(k);
         for i in a..b {
             let y = self.cols[2][i].rem_euclid(self.ly_m);
             let target = if self.species[i] == 0 {
@@ -125,14 +130,32 @@ impl DemFrames {
             } else {
                 &mut large
             };
-            target.push(
-                u64::from(self.id[i]),
-                self.species[i].min(1) as usize,
-                [self.cols[1][i], y, self.cols[3][i]],
-                self.cols[0][i],
-            );
+            let mut images = vec![y];
+            if y < margin {
+                images.push(y + self.ly_m);
+            }
+            if y > self.ly_m - margin {
+                images.push(y - self.ly_m);
+            }
+            for y in images {
+                target.push(
+                    u64::from(self.id[i]),
+                    self.species[i].min(1) as usize,
+                    [self.cols[1][i], y, self.cols[3][i]],
+                    self.cols[0][i],
+                );
+            }
         }
         (small, large)
+    }
+
+    /// How far from the top and bottom edges grains get a periodic image (m): a diameter of
+    /// the largest grain of frame `k` (so every grain overlapping the frame is drawn) plus two
+    /// σ (the shadows and the occlusion look that far).
+    pub fn image_margin_m(&self, k: usize) -> f64 {
+        let (a, b) = self.ranges[k];
+        let largest = self.cols[0][a..b].iter().copied().fold(0.0, f64::max);
+        2.0 * largest + 2.0 * self.sigma_m
     }
 
     /// The sim's kink points (id, y, x) of frame `k` (m).

@@ -13,7 +13,8 @@
 //!    a window centred on the frame for the ramp method, whose frames wait for the profiles
 //!    half a window later, and at the ends of the run use the periods there are)
 //!    and give ids ([`KinkTracker`]);
-//! 6. after the last batch, mark trajectories shorter than `min_length` ([`filter_stubs`]).
+//! 6. after the last batch, with `gap_close`, join trajectories across gaps
+//!    ([`close_gaps`]); mark trajectories shorter than `min_length` ([`filter_stubs`]).
 //!
 //! Memory holds one batch of frames, the kink profiles of a demodulation window (`periods` ×
 //! `period_frames` frames), and the feature table.
@@ -29,9 +30,11 @@ use crate::frame_input::FrameReader;
 use crate::kinks::{
     FoundBy, KinkMethod, KinkParams, KinkTracker, Profile, detect_found, masks_grains, profile,
 };
+use crate::link::gaps::{GapParams, close_gaps};
 use crate::link::{LinkParams, LinkStats, Linker, filter_stubs};
 use crate::locate::estimate::{MinmassEvidence, choose_minmass, dark_features, estimate_diameter};
-use crate::locate::{Features, LocateParams, RefineMethod, locate};
+use crate::locate::periodic::{locate_tiled, pad_rows, tiles, wrapped};
+use crate::locate::{Features, LocateParams, RefineMethod};
 
 /// `--invert`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -109,6 +112,7 @@ impl Default for TrackConfig {
                 predict: true,
                 max_subnet: 300,
                 period_y: None,
+                gap_close: 0,
             },
             min_length: 1,
             kinks: KinkParams::default(),
@@ -279,6 +283,8 @@ pub fn track(
     let mut ktrack = KinkTracker::default();
     let mut window = KinkWindow::default();
     let mut slot = 0usize;
+    // The slot of every feature, for gap closing.
+    let mut slots: Vec<usize> = Vec::new();
     let total = reader.total();
     loop {
         let t0 = Instant::now();
@@ -305,7 +311,18 @@ pub fn track(
             && let Some(first) = frames.iter().flatten().next()
         {
             let t = Instant::now();
+            // On frames that tile in y, the choice sees the grains across the edges whole, as
+            // locate will.
             let (p, de, ma, ia, ev) = resolve(first, &cfg.locate)?;
+            let (p, ev) = if tiles(first.height, cfg.link.period_y) {
+                let mut o = cfg.locate.clone();
+                o.diameter = Some(p.diameter);
+                o.invert = if p.invert { Invert::Yes } else { Invert::No };
+                let (p, _, _, _, ev) = resolve(&wrapped(first, pad_rows(&p)), &o)?;
+                (p, ev)
+            } else {
+                (p, ev)
+            };
             if let Some(w) = ev.as_ref().and_then(|e| e.warning.as_deref()) {
                 warn(w);
             }
@@ -339,7 +356,7 @@ pub fn track(
         // the batch and timed apart (trackpy's locate has no kink profiles to compare with).
         let feats: Vec<Option<Features>> = frames
             .par_iter()
-            .map(|f| f.as_ref().map(|f| locate(f, &params)))
+            .map(|f| f.as_ref().map(|f| locate_tiled(f, &params, cfg.link.period_y)))
             .collect();
         out.timings.locate_s += t.elapsed().as_secs_f64();
         let t = Instant::now();
@@ -383,6 +400,7 @@ pub fn track(
             out.timings.kinks_s += t.elapsed().as_secs_f64();
             let ft = &mut out.features;
             ft.frame.extend(std::iter::repeat_n(*number, feat.len()));
+            slots.extend(std::iter::repeat_n(this_slot, feat.len()));
             ft.particle.extend(ids);
             append(&mut ft.f, feat);
             out.frames.push(*number);
@@ -400,8 +418,22 @@ pub fn track(
             input: format!("{reader:?}: no readable frame"),
         });
     }
+    out.link_stats = link.as_ref().map(|l| l.stats.clone()).unwrap_or_default();
+    if let Some(l) = link.as_ref().filter(|l| l.params.gap_close > 0) {
+        let t = Instant::now();
+        let ft = &mut out.features;
+        let gp = GapParams {
+            max_gap: l.params.gap_close,
+            search_range: l.params.search_range,
+            period_y: l.params.period_y,
+        };
+        let (ids, st) = close_gaps(&slots, &ft.f.y, &ft.f.x, &ft.particle, &gp);
+        ft.particle = ids;
+        out.link_stats.trajectories_before_gap_closing = st.trajectories_before;
+        out.link_stats.gap_joins = st.joins;
+        out.timings.link_s += t.elapsed().as_secs_f64();
+    }
     out.features.keep = filter_stubs(&out.features.particle, cfg.min_length);
-    out.link_stats = link.map(|l| l.stats).unwrap_or_default();
     Ok(out)
 }
 

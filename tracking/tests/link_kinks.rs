@@ -14,6 +14,7 @@ fn linker(sr: f64, memory: usize, max_subnet: usize) -> Linker {
         predict: false,
         max_subnet,
         period_y: None,
+        gap_close: 0,
     })
 }
 
@@ -29,6 +30,7 @@ fn a_grain_crossing_the_periodic_edge_keeps_its_id() {
             predict: true,
             max_subnet: 100,
             period_y,
+            gap_close: 0,
         });
         let ys = [48.0, 53.0, 58.0, 3.0, 8.0];
         ys.iter()

@@ -85,6 +85,7 @@ fn config() -> TrackConfig {
             predict: true,
             max_subnet: 300,
             period_y: None,
+            gap_close: 0,
         },
         ..Default::default()
     }

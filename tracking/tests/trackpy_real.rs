@@ -157,6 +157,7 @@ fn linking_matches_trackpy_trajectories() {
         predict: false,
         max_subnet: 300,
         period_y: None,
+        gap_close: 0,
     });
     let mut ours: Vec<(usize, u64, u64, usize)> = Vec::new(); // frame, y bits, x bits, particle
     for frame in 0..5 {

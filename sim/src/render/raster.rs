@@ -440,7 +440,36 @@ fn composite_large(
             visible: (count[k] / area).min(1.0),
         });
     }
-    drawn
+    merge_images(drawn, large, (w, h))
+}
+
+/// Spheres that share an id are periodic images of one grain (a frame one period of a periodic
+/// box high, see `kinkseg render SIMDIR`): one entry each, its visible fractions summed, at the
+/// image whose centre lies inside the frame (else the most visible one).
+fn merge_images(drawn: Vec<Drawn>, large: &Spheres, (w, h): (usize, usize)) -> Vec<Drawn> {
+    let inside = |d: &Drawn| {
+        d.x_px >= -0.5 && d.y_px >= -0.5 && d.x_px < w as f64 - 0.5 && d.y_px < h as f64 - 0.5
+    };
+    let mut out: Vec<Drawn> = Vec::with_capacity(drawn.len());
+    let mut seen: std::collections::BTreeMap<u64, usize> = std::collections::BTreeMap::new();
+    for d in drawn {
+        match seen.get(&large.id[d.index]) {
+            None => {
+                seen.insert(large.id[d.index], out.len());
+                out.push(d);
+            }
+            Some(&slot) => {
+                let e = &mut out[slot];
+                let visible = (e.visible + d.visible).min(1.0);
+                if (inside(&d) && !inside(e)) || (inside(&d) == inside(e) && d.visible > e.visible)
+                {
+                    *e = d;
+                }
+                e.visible = visible;
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -507,5 +536,22 @@ mod tests {
         large.push(1, 1, [20e-5, 15e-5, 0.0], 6e-5);
         let (_, drawn) = draw(&cam, &look, &layer, &large, 2);
         assert!(drawn[0].visible < 0.01, "{}", drawn[0].visible);
+    }
+
+    /// A grain on the top edge and its periodic image one frame height below (same id): one
+    /// entry, wholly visible, at the centre inside the frame.
+    #[test]
+    fn periodic_images_of_one_grain_merge() {
+        let cam = Camera::new(40, 30, 1e-5, [0.0, 0.0]).unwrap();
+        let look = Look::lab(1.65e-4);
+        let mut large = Spheres::default();
+        large.push(7, 1, [20e-5, 0.2e-5, 0.0], 6e-5);
+        large.push(7, 1, [20e-5, 30.2e-5, 0.0], 6e-5);
+        large.push(8, 1, [5e-5, 15e-5, 0.0], 3e-5);
+        let (_, drawn) = draw(&cam, &look, &Spheres::default(), &large, 1);
+        assert_eq!(drawn.len(), 2, "{drawn:?}");
+        let d = drawn.iter().find(|d| large.id[d.index] == 7).unwrap();
+        assert!((d.visible - 1.0).abs() < 0.03, "{}", d.visible);
+        assert!(d.index == 0 && (d.y_px - 0.2).abs() < 1e-9, "{d:?}");
     }
 }

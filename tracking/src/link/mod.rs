@@ -19,9 +19,12 @@
 //! distance, prediction and velocity takes the nearest image in y, so that a grain that leaves
 //! through the top edge and comes back through the bottom keeps its id.
 //!
-//! [`filter_stubs`] then keeps trajectories with at least `min_length` points.
+//! With `gap_close` > 0, [`gaps::close_gaps`] then joins trajectories end to start across
+//! longer gaps, in one optimal assignment over the run; [`filter_stubs`] keeps trajectories
+//! with at least `min_length` points.
 
 pub mod assign;
+pub mod gaps;
 
 use std::collections::BTreeMap;
 
@@ -39,6 +42,9 @@ pub struct LinkParams {
     /// The period of y in px, when the field of view is one period of a periodic box.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub period_y: Option<f64>,
+    /// After the last frame, join trajectories across gaps of up to this many frames
+    /// ([`gaps::close_gaps`]); 0: off (trackpy's linking).
+    pub gap_close: usize,
 }
 
 impl LinkParams {
@@ -69,6 +75,10 @@ pub struct LinkStats {
     pub largest_subnet: usize,
     /// Subnetworks that had to be split with a shrunk search range.
     pub oversize_subnets: usize,
+    /// Trajectories before gap closing, and the joins it made (0, 0 when off).
+    pub trajectories_before_gap_closing: usize,
+    /// See `trajectories_before_gap_closing`.
+    pub gap_joins: usize,
 }
 
 #[derive(Debug, Clone)]

@@ -20,6 +20,7 @@ pub mod disk_fit;
 pub mod estimate;
 pub mod find;
 pub mod minmass;
+pub mod periodic;
 pub mod preprocess;
 pub mod refine;
 pub mod uncertainty;

@@ -281,6 +281,7 @@ pub fn study(grid: &Grid, log: &mut dyn FnMut(&str)) -> anyhow::Result<Table> {
                         predict: true,
                         max_subnet: 300,
                         period_y: None,
+                        gap_close: 0,
                     });
                     let t = Instant::now();
                     for (slot, f) in raft_feats.iter().enumerate() {
