@@ -302,3 +302,54 @@ fn dem_frames_kink_lines_within_a_sigma_of_the_truth() {
     assert_eq!(by["ramp"].as_integer(), Some(20), "{by:?}");
     assert_eq!(by["level"].as_integer(), Some(0), "{by:?}");
 }
+
+/// `--gap-close N` on the DEM sample frames (partly buried glass grains, one frame a period):
+/// with memory 1 the streaming linker loses grains that gap closing joins again; `track.toml`
+/// records the setting and the joins, and the trajectories after are those before less the
+/// joins, before being exactly the run without gap closing.
+#[test]
+fn gap_closing_joins_what_the_linker_lost_and_says_so() {
+    let dir = scratch("track-gap-close");
+    let frames = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/samples/dem-demo-frames");
+    let run = |name: &str, gap: &str| {
+        let out = dir.join(name);
+        let o = kinkseg(
+            &dir,
+            &[
+                "track",
+                frames.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--diameter",
+                "18",
+                "--search-range",
+                "24",
+                "--memory",
+                "1",
+                "--no-predict",
+                "--no-kinks",
+                "--gap-close",
+                gap,
+            ],
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        let ids: std::collections::BTreeSet<String> = csv_rows(&out.join("tracks.csv"))
+            .into_iter()
+            .map(|r| r[1].clone())
+            .collect();
+        let doc: toml::Table =
+            toml::from_str(&std::fs::read_to_string(out.join("track.toml")).unwrap()).unwrap();
+        (ids.len(), doc)
+    };
+    let (plain, plain_doc) = run("plain", "0");
+    let (joined, doc) = run("joined", "10");
+    assert_eq!(plain_doc["link_stats"]["gap_joins"].as_integer(), Some(0));
+    assert_eq!(doc["link"]["gap_close"].as_integer(), Some(10));
+    let st = &doc["link_stats"];
+    let before = st["trajectories_before_gap_closing"].as_integer().unwrap() as usize;
+    let joins = st["gap_joins"].as_integer().unwrap() as usize;
+    eprintln!("gap closing on the DEM sample: {plain} trajectories, {joined} after {joins} joins");
+    assert_eq!(before, plain, "before gap closing = the plain run");
+    assert!(joins > 0, "no join on frames with partly buried grains");
+    assert_eq!(joined, before - joins);
+}
