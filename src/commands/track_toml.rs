@@ -147,4 +147,3 @@ pub(crate) fn track_toml(
     };
     Ok(toml::to_string(&doc)?)
 }
-

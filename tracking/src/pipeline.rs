@@ -356,7 +356,10 @@ pub fn track(
         // the batch and timed apart (trackpy's locate has no kink profiles to compare with).
         let feats: Vec<Option<Features>> = frames
             .par_iter()
-            .map(|f| f.as_ref().map(|f| locate_tiled(f, &params, cfg.link.period_y)))
+            .map(|f| {
+                f.as_ref()
+                    .map(|f| locate_tiled(f, &params, cfg.link.period_y))
+            })
             .collect();
         out.timings.locate_s += t.elapsed().as_secs_f64();
         let t = Instant::now();

@@ -25,6 +25,8 @@ use support::model::Model;
 /// may swap two ids); the counts of grains in each: for the linker's ids, then for those ids
 /// joined across gaps of up to `gap_close` frames ([`close_gaps`]).
 type PerGrain = ((f64, usize), (f64, usize));
+/// A located feature: slot, y, x, the linker's id, and the true grain it lies on.
+type Row = (usize, f64, f64, usize, Option<usize>);
 fn trajectories(m: &Model, frames: usize, gap_close: usize) -> (PerGrain, PerGrain) {
     let truth = m.render(frames);
     let n = truth
@@ -51,7 +53,7 @@ fn trajectories(m: &Model, frames: usize, gap_close: usize) -> (PerGrain, PerGra
     lp.search_range = 0.5 * m.diameter;
     let mut linker = Linker::new(lp.clone());
     // Per feature: slot, y, x, the linker's id, and the true grain it lies on.
-    let mut rows: Vec<(usize, f64, f64, usize, Option<usize>)> = Vec::new();
+    let mut rows: Vec<Row> = Vec::new();
     for (t, tr) in truth.iter().enumerate() {
         let f = locate(&tr.frame, &p);
         let id = linker.push(t, &f.y, &f.x);
@@ -66,9 +68,7 @@ fn trajectories(m: &Model, frames: usize, gap_close: usize) -> (PerGrain, PerGra
         }
     }
     let linked: Vec<usize> = rows.iter().map(|r| r.3).collect();
-    let col = |k: fn(&(usize, f64, f64, usize, Option<usize>)) -> f64| -> Vec<f64> {
-        rows.iter().map(k).collect()
-    };
+    let col = |k: fn(&Row) -> f64| -> Vec<f64> { rows.iter().map(k).collect() };
     let slot: Vec<usize> = rows.iter().map(|r| r.0).collect();
     let gp = GapParams {
         max_gap: gap_close,
@@ -110,6 +110,9 @@ fn about_one_trajectory_a_grain_on_the_second_model() {
         assert!(n >= 15, "{name}: {n} grains to score");
         assert!(per <= 1.1, "{name}: {per:.3} trajectories a grain");
         // Gap closing only joins: never more trajectories a grain.
-        assert!(per_gc <= per + 1e-12 && all_gc <= all + 1e-12, "{name}: gap closing split");
+        assert!(
+            per_gc <= per + 1e-12 && all_gc <= all + 1e-12,
+            "{name}: gap closing split"
+        );
     }
 }

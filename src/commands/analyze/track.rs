@@ -44,20 +44,59 @@ pub fn analyse_dir(args: &AnalyzeArgs) -> anyhow::Result<(Trapping, TrappingPara
     Ok((result, params))
 }
 
+use crate::report::numbers::{sig3, with_err};
+
+/// A value with its unit, or why there is none (a NaN is never printed).
+fn or_why(v: f64, shown: String, why: &str) -> String {
+    if v.is_finite() {
+        shown
+    } else {
+        format!("none ({why})")
+    }
+}
+
 /// Prints the headline numbers of a trapping summary.
 pub fn print_summary(s: &TrappingSummary, out: &Path) {
+    let zone = or_why(
+        s.zone_width_m,
+        format!(
+            "{} mm",
+            with_err(s.zone_width_m * 1e3, s.zone_width_err_m * 1e3)
+        ),
+        "no grain approached from outside the trap distance",
+    );
+    let approach = or_why(
+        s.approach_speed_m_s,
+        format!("{} mm/s", sig3(s.approach_speed_m_s * 1e3)),
+        "no grain moved towards the kink inside the zone",
+    );
+    let d = s.diffusion_m2_s;
+    let diffusion = if d.is_finite() && d < 0.0 {
+        format!("{d:.2e} m²/s (the MSD does not grow: no diffusion resolved)")
+    } else {
+        or_why(d, format!("{d:.2e} m²/s"), "no grain diffusing")
+    };
+    let leak = or_why(
+        s.leak_kink_speed_depths_per_2t,
+        format!(
+            "{} layer depths/2T",
+            with_err(
+                s.leak_kink_speed_depths_per_2t,
+                s.leak_kink_speed_err_depths_per_2t
+            )
+        ),
+        "no leak event",
+    );
+    let bound = or_why(
+        s.monolayer_bound_per_m,
+        format!("{:.0} per m", s.monolayer_bound_per_m),
+        "no zone width",
+    );
     println!(
-        "trapping: {} grains, {} trapped at the end ({:.0} per m of kink; monolayer bound {:.0} per m); zone width {:.3} ± {:.3} mm; approach {:.3} mm/s; D = {:.2e} m²/s; kink speed at leak-out {:.2} ± {:.2} layer depths/2T ({} leaks); {}",
+        "trapping: {} grains, {} trapped at the end ({:.0} per m of kink; monolayer bound {bound}); zone width {zone}; approach {approach}; D = {diffusion}; kink speed at leak-out {leak} ({} leaks); {}",
         s.grains,
         s.trapped_at_end,
         s.trapped_per_length_per_m,
-        s.monolayer_bound_per_m,
-        s.zone_width_m * 1e3,
-        s.zone_width_err_m * 1e3,
-        s.approach_speed_m_s * 1e3,
-        s.diffusion_m2_s,
-        s.leak_kink_speed_depths_per_2t,
-        s.leak_kink_speed_err_depths_per_2t,
         s.leak_events,
         out.display()
     );
@@ -66,11 +105,16 @@ pub fn print_summary(s: &TrappingSummary, out: &Path) {
     } else {
         "still changing"
     };
+    let grains_bound = s.monolayer_bound_per_m * s.kink_length_m;
+    let grains_bound = or_why(
+        grains_bound,
+        format!("{grains_bound:.1} grains over the kink"),
+        "no zone width",
+    );
     println!(
-        "trapped count over the last fifth: slope {:.2e} ± {:.1e} grains/s, {saturated}; monolayer bound {:.1} grains over the kink; segregation index {:.2} → {:.2} (1: spread evenly)",
+        "trapped count over the last fifth: slope {:.2e} ± {:.1e} grains/s, {saturated}; monolayer bound {grains_bound}; segregation index {:.2} → {:.2} (1: spread evenly)",
         s.trapped_slope_end_per_s,
         s.trapped_slope_end_err_per_s,
-        s.monolayer_bound_per_m * s.kink_length_m,
         s.segregation_index_start,
         s.segregation_index_end
     );

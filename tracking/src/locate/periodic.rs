@@ -109,7 +109,10 @@ mod tests {
                 && (f.y[0] - (inside.y[0] - (h / 2) as f64)).abs() < 0.02,
             "{f:?} against {inside:?}"
         );
-        assert!((f.x[0] - 40.3).abs() < 0.2 && (f.y[0] - 1.7).abs() < 0.2, "{f:?}");
+        assert!(
+            (f.x[0] - 40.3).abs() < 0.2 && (f.y[0] - 1.7).abs() < 0.2,
+            "{f:?}"
+        );
         // Bare, the grain is a partial disk at the edge (less of its mass is seen).
         let bare = locate_tiled(&frame, &p, None);
         assert!(
