@@ -170,6 +170,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         source: format!("kinematic:{spec}"),
         sigma_m: scene.layer.sigma_m,
         large_diameter_m: scene.large.diameter_m,
+        tiles_y: false,
     };
     let job = Job {
         camera,
@@ -339,6 +340,7 @@ where
         sigma_m: Some(m.sigma_m),
         large_diameter_m: Some(m.large_diameter_m),
         bits: Some(sensor.bits),
+        tiles_y: m.tiles_y.then_some(true),
         provenance: None,
     };
     let text = toml::to_string(&cam)?;

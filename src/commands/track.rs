@@ -216,6 +216,7 @@ impl TrackArgs {
             },
             skip_bad: self.skip_bad,
             batch: d.batch,
+            tile_y: false,
         }
     }
 }
@@ -242,6 +243,15 @@ fn periodic_view_height(camera: &Path) -> Option<f64> {
         .is_some_and(|s| s.starts_with("dem:"));
     let h = t.get("height_px").and_then(toml::Value::as_integer)?;
     (dem && h > 0).then_some(h as f64)
+}
+
+/// Whether `camera` (the input's camera.toml, if any) sets the boolean `key` true.
+fn camera_says(camera: &Path, key: &str) -> bool {
+    std::fs::read_to_string(camera)
+        .ok()
+        .and_then(|text| toml::from_str::<toml::Table>(&text).ok())
+        .and_then(|t| t.get(key).and_then(toml::Value::as_bool))
+        .unwrap_or(false)
 }
 
 /// The largest grain diameter `--diameter` may give (px): the locate's kernels and margins
@@ -354,9 +364,11 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     names.extend(overlay_inside);
     od.files(&names)?;
     let mut cfg = args.config();
+    let camera = reader.folder().join("camera.toml");
     if args.period_y.is_none() {
-        cfg.link.period_y = periodic_view_height(&reader.folder().join("camera.toml"));
+        cfg.link.period_y = periodic_view_height(&camera);
     }
+    cfg.tile_y = camera_says(&camera, "tiles_y");
     let tty = std::io::stderr().is_terminal();
     let bar = if tty {
         let b = match reader.total() {

@@ -45,6 +45,9 @@ struct TrackToml<'a> {
     kinks: &'a KinkParams,
     kink_frames_found_by: KinkFoundBy,
     link_stats: &'a kinkseg_tracking::link::LinkStats,
+    /// The frames were located wrapped in y (their camera.toml says `tiles_y = true` and the
+    /// period is their height).
+    located_wrapped_y: bool,
     camera_toml_copied: bool,
     cine: Option<CineToml>,
     timings_s: Timings,
@@ -126,6 +129,8 @@ pub(crate) fn track_toml(
             ramp: out.kinks.found_by_ramp,
         },
         link_stats: &out.link_stats,
+        located_wrapped_y: cfg.tile_y
+            && kinkseg_tracking::locate::periodic::tiles(out.size.1, cfg.link.period_y),
         camera_toml_copied: camera_copied,
         cine: cine.map(|c| CineToml {
             real_bpp: c.real_bpp,

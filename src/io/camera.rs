@@ -29,6 +29,8 @@ pub struct CameraMeta {
     pub sigma_m: f64,
     /// Large-grain diameter (m).
     pub large_diameter_m: f64,
+    /// The frames are one period of a box periodic in y, drawn with its periodic images.
+    pub tiles_y: bool,
 }
 
 /// `camera.toml` as written (docs/file-formats.md, in this order); a key that is `None` is
@@ -77,6 +79,11 @@ pub struct CameraToml {
     /// Bits per pixel of the frames' container (8 or 16).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bits: Option<u32>,
+    /// `true`: the frames are one period of a box periodic in y drawn with its periodic images
+    /// (a grain across the top edge shows at the bottom too), so they tile in y and `track`
+    /// locates them wrapped; written by `render SIMDIR` since 2026-12-24.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tiles_y: Option<bool>,
     /// Where each value came from (`kinkseg calibrate`): key → a sentence, plus
     /// `written_by`, `kinkseg_version`, `created`, `command`.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -94,6 +94,7 @@ impl DemFrames {
             source: format!("dem:{}", dir.display()),
             sigma_m: sigma,
             large_diameter_m: f.large.first().map_or(0.0, |g| g.diameter_m),
+            tiles_y: true,
         };
         Ok(Self {
             camera,

@@ -67,7 +67,8 @@ pub fn calibration(
     let mut missing: Vec<String> = Vec::new();
     let cam_path = dir.join("camera.toml");
     for (key, v) in &cam {
-        if num(&cam, key).is_none() && !(v.is_str() || v.is_array() || v.is_table()) {
+        let flag = key == "tiles_y" && v.is_bool();
+        if num(&cam, key).is_none() && !(flag || v.is_str() || v.is_array() || v.is_table()) {
             bail!("{}: `{key}` = {v}: not a number", cam_path.display());
         }
     }

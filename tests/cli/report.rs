@@ -24,6 +24,14 @@ fn a_short_demo_ends_in_a_self_contained_report() {
     ] {
         assert!(d.join(f).exists(), "missing {f}\n{}", text(&out));
     }
+    // The render of the periodic box tiles in y, and the tracker located it wrapped and
+    // closed gaps as the demo asks.
+    let camera = std::fs::read_to_string(d.join("frames/camera.toml")).unwrap();
+    assert!(camera.contains("tiles_y = true"), "{camera}");
+    let track: toml::Table =
+        toml::from_str(&std::fs::read_to_string(d.join("tracks/track.toml")).unwrap()).unwrap();
+    assert_eq!(track["located_wrapped_y"].as_bool(), Some(true));
+    assert_eq!(track["link"]["gap_close"].as_integer(), Some(20));
     let html = std::fs::read_to_string(d.join("report.html")).unwrap();
     assert!(html.contains("data:image/png;base64,"));
     // The page opens with the verdict box: the question and the answer before the first

@@ -100,6 +100,10 @@ pub struct TrackConfig {
     pub skip_bad: bool,
     /// Frames decoded and located per parallel batch.
     pub batch: usize,
+    /// The frames tile in y (one period of a periodic box drawn with its periodic images, as
+    /// a render's camera.toml says with `tiles_y = true`): with `link.period_y` equal to the
+    /// height they are located wrapped ([`locate_tiled`]).
+    pub tile_y: bool,
 }
 
 impl Default for TrackConfig {
@@ -118,6 +122,7 @@ impl Default for TrackConfig {
             kinks: KinkParams::default(),
             skip_bad: false,
             batch: 16,
+            tile_y: false,
         }
     }
 }
@@ -285,6 +290,8 @@ pub fn track(
     let mut slot = 0usize;
     // The slot of every feature, for gap closing.
     let mut slots: Vec<usize> = Vec::new();
+    // The period the frames tile with, if they do.
+    let tile_period = cfg.link.period_y.filter(|_| cfg.tile_y);
     let total = reader.total();
     loop {
         let t0 = Instant::now();
@@ -314,7 +321,7 @@ pub fn track(
             // On frames that tile in y, the choice sees the grains across the edges whole, as
             // locate will.
             let (p, de, ma, ia, ev) = resolve(first, &cfg.locate)?;
-            let (p, ev) = if tiles(first.height, cfg.link.period_y) {
+            let (p, ev) = if tiles(first.height, tile_period) {
                 let mut o = cfg.locate.clone();
                 o.diameter = Some(p.diameter);
                 o.invert = if p.invert { Invert::Yes } else { Invert::No };
@@ -356,10 +363,7 @@ pub fn track(
         // the batch and timed apart (trackpy's locate has no kink profiles to compare with).
         let feats: Vec<Option<Features>> = frames
             .par_iter()
-            .map(|f| {
-                f.as_ref()
-                    .map(|f| locate_tiled(f, &params, cfg.link.period_y))
-            })
+            .map(|f| f.as_ref().map(|f| locate_tiled(f, &params, tile_period)))
             .collect();
         out.timings.locate_s += t.elapsed().as_secs_f64();
         let t = Instant::now();

@@ -320,6 +320,7 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
         sigma_m: plan.sigma_m,
         large_diameter_m: plan.large_diameter_m,
         bits: Some(info.bits),
+        tiles_y: None,
         provenance: Some(why),
     };
     let text = format!(
