@@ -1,6 +1,84 @@
 //! Optimal assignment within one subnetwork: the Hungarian method (shortest augmenting paths
 //! with potentials, O(n²m)) on a dense rows × columns cost matrix, rows ≤ columns. Costs are
 //! finite; forbidden pairs carry a large cost and are rejected by the caller.
+//!
+//! Shared by the frame-to-frame linker and gap closing: candidate edges (row, column, cost)
+//! split into connected [`subnetworks`], each matched by [`match_subnetwork`] with trackpy's
+//! cost of leaving a row unmatched.
+
+use std::collections::BTreeMap;
+
+/// An edge: (row, column, cost).
+pub type Edge = (usize, usize, f64);
+
+/// `edges` split into connected subnetworks (rows and columns joined by an edge), in order of
+/// their smallest row.
+pub fn subnetworks(edges: &[Edge]) -> Vec<Vec<Edge>> {
+    let Some(nr) = edges.iter().map(|e| e.0 + 1).max() else {
+        return Vec::new();
+    };
+    let nc = edges.iter().map(|e| e.1 + 1).max().unwrap_or(0);
+    // Union–find over rows 0..nr and columns nr..nr + nc; a root is its set's smallest node.
+    let mut parent: Vec<usize> = (0..nr + nc).collect();
+    fn find(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for &(r, c, _) in edges {
+        let (a, b) = (find(&mut parent, r), find(&mut parent, nr + c));
+        if a != b {
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    let mut comps: BTreeMap<usize, Vec<Edge>> = BTreeMap::new();
+    for &e in edges {
+        let root = find(&mut parent, e.0);
+        comps.entry(root).or_default().push(e);
+    }
+    comps.into_values().collect()
+}
+
+/// The minimum-cost matching of one subnetwork, a row left unmatched costing `unmatched`
+/// (every edge's cost should be below it): the matched (row, column) pairs.
+pub fn match_subnetwork(comp: &[Edge], unmatched: f64) -> Vec<(usize, usize)> {
+    let mut rows: Vec<usize> = comp.iter().map(|e| e.0).collect();
+    rows.sort_unstable();
+    rows.dedup();
+    let mut cols: Vec<usize> = comp.iter().map(|e| e.1).collect();
+    cols.sort_unstable();
+    cols.dedup();
+    let (r, c) = (rows.len(), cols.len());
+    if r == 1 && c == 1 {
+        return if comp[0].2 < unmatched {
+            vec![(rows[0], cols[0])]
+        } else {
+            Vec::new()
+        };
+    }
+    // Columns: the subnetwork's, then one "unmatched" column per row.
+    let width = c + r;
+    let forbidden = 1e6 * unmatched + 1.0;
+    let mut cost = vec![forbidden; r * width];
+    for i in 0..r {
+        for k in 0..r {
+            cost[i * width + c + k] = unmatched;
+        }
+    }
+    for &(a, b, w) in comp {
+        let i = rows.binary_search(&a).unwrap();
+        let j = cols.binary_search(&b).unwrap();
+        cost[i * width + j] = w;
+    }
+    hungarian(&cost, r, width)
+        .iter()
+        .enumerate()
+        .filter(|&(i, &j)| j < c && cost[i * width + j] < forbidden)
+        .map(|(i, &j)| (rows[i], cols[j]))
+        .collect()
+}
 
 /// Minimises Σ cost[i][col[i]] over injective `col`; returns the column of every row.
 pub fn hungarian(cost: &[f64], rows: usize, cols: usize) -> Vec<usize> {

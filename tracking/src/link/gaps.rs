@@ -21,7 +21,7 @@
 
 use std::collections::BTreeMap;
 
-use super::assign::hungarian;
+use super::assign::{Edge, match_subnetwork, subnetworks};
 
 /// Gap-closing parameters (px, slots).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -89,7 +89,7 @@ pub fn close_gaps(
         _ => dy,
     };
     // Candidate (end row, start column, cost), rows and columns indexing `ids`.
-    let mut edges: Vec<(usize, usize, f64)> = Vec::new();
+    let mut edges: Vec<Edge> = Vec::new();
     if p.max_gap > 0 && sr > 0.0 {
         // Starts by slot, so each end looks only at the next `max_gap` slots.
         let mut starts: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
@@ -146,54 +146,11 @@ pub fn close_gaps(
 /// The optimal joins of `edges` (end row, start column, cost), each connected subnetwork
 /// solved by the Hungarian method with `unjoined` the cost of leaving a row unjoined; returns
 /// the joined column of every row (`n` rows and columns).
-fn assign_components(edges: &[(usize, usize, f64)], n: usize, unjoined: f64) -> Vec<Option<usize>> {
+fn assign_components(edges: &[Edge], n: usize, unjoined: f64) -> Vec<Option<usize>> {
     let mut next = vec![None; n];
-    // Union–find over rows 0..n and columns n..2n.
-    let mut parent: Vec<usize> = (0..2 * n).collect();
-    fn find(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
-    for &(a, b, _) in edges {
-        let (ra, rb) = (find(&mut parent, a), find(&mut parent, n + b));
-        if ra != rb {
-            parent[ra.max(rb)] = ra.min(rb);
-        }
-    }
-    let mut comps: BTreeMap<usize, Vec<(usize, usize, f64)>> = BTreeMap::new();
-    for &e in edges {
-        let r = find(&mut parent, e.0);
-        comps.entry(r).or_default().push(e);
-    }
-    for comp in comps.values() {
-        let mut rows: Vec<usize> = comp.iter().map(|e| e.0).collect();
-        rows.sort_unstable();
-        rows.dedup();
-        let mut cols: Vec<usize> = comp.iter().map(|e| e.1).collect();
-        cols.sort_unstable();
-        cols.dedup();
-        let (r, c) = (rows.len(), cols.len());
-        // Columns: the starts, then one "unjoined" column per row.
-        let width = c + r;
-        let forbidden = 1e6 * unjoined + 1.0;
-        let mut cost = vec![forbidden; r * width];
-        for i in 0..r {
-            for k in 0..r {
-                cost[i * width + c + k] = unjoined;
-            }
-        }
-        for &(a, b, w) in comp {
-            let i = rows.binary_search(&a).unwrap();
-            let j = cols.binary_search(&b).unwrap();
-            cost[i * width + j] = w;
-        }
-        for (i, &j) in hungarian(&cost, r, width).iter().enumerate() {
-            if j < c && cost[i * width + j] < forbidden {
-                next[rows[i]] = Some(cols[j]);
-            }
+    for comp in subnetworks(edges) {
+        for (a, b) in match_subnetwork(&comp, unjoined) {
+            next[a] = Some(b);
         }
     }
     next

@@ -28,6 +28,8 @@ pub mod gaps;
 
 use std::collections::BTreeMap;
 
+use assign::Edge;
+
 /// Linking parameters (px, frames).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LinkParams {
@@ -101,25 +103,6 @@ pub struct Linker {
     next_id: usize,
 }
 
-struct Union {
-    parent: Vec<usize>,
-}
-impl Union {
-    fn find(&mut self, mut i: usize) -> usize {
-        while self.parent[i] != i {
-            self.parent[i] = self.parent[self.parent[i]];
-            i = self.parent[i];
-        }
-        i
-    }
-    fn join(&mut self, a: usize, b: usize) {
-        let (a, b) = (self.find(a), self.find(b));
-        if a != b {
-            self.parent[a.max(b)] = a.min(b);
-        }
-    }
-}
-
 impl Linker {
     /// A linker with no tracks.
     pub fn new(params: LinkParams) -> Linker {
@@ -163,7 +146,7 @@ impl Linker {
         }
         let ns = self.tracks.len();
         let period = self.params.period_y.unwrap_or(0.0);
-        let mut edges: Vec<(usize, usize, f64)> = Vec::new();
+        let mut edges: Vec<Edge> = Vec::new();
         for (s, &(py, px)) in preds.iter().enumerate() {
             for &image in self.params.images() {
                 let py = py + image * period;
@@ -186,7 +169,7 @@ impl Linker {
         edges.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
         edges.dedup_by_key(|e| (e.0, e.1));
         let mut dest_of: Vec<Option<usize>> = vec![None; ns];
-        self.solve(&edges, ns, sr, &mut dest_of);
+        self.solve(&edges, sr, &mut dest_of);
         // 4. Update tracks and ids.
         let mut ids = vec![usize::MAX; n];
         for (s, d) in dest_of.iter().enumerate() {
@@ -234,101 +217,46 @@ impl Linker {
     }
 
     /// Step 3: split `edges` into subnetworks and assign each optimally.
-    fn solve(
-        &mut self,
-        edges: &[(usize, usize, f64)],
-        ns: usize,
-        sr: f64,
-        dest_of: &mut [Option<usize>],
-    ) {
-        if edges.is_empty() {
-            return;
-        }
-        // Nodes: sources 0..ns, features ns.. (only those touched by an edge).
-        let max_d = edges.iter().map(|e| e.1).max().unwrap_or(0) + 1;
-        let mut uf = Union {
-            parent: (0..ns + max_d).collect(),
-        };
-        for &(s, d, _) in edges {
-            uf.join(s, ns + d);
-        }
-        let mut comps: BTreeMap<usize, Vec<(usize, usize, f64)>> = BTreeMap::new();
-        for &e in edges {
-            let r = uf.find(e.0);
-            comps.entry(r).or_default().push(e);
-        }
-        for (_, comp) in comps {
+    fn solve(&mut self, edges: &[Edge], sr: f64, dest_of: &mut [Option<usize>]) {
+        for comp in assign::subnetworks(edges) {
             self.solve_component(&comp, sr, sr, dest_of);
         }
     }
 
     fn solve_component(
         &mut self,
-        comp: &[(usize, usize, f64)],
+        comp: &[Edge],
         sr: f64,
         range: f64,
         dest_of: &mut [Option<usize>],
     ) {
-        let mut srcs: Vec<usize> = comp.iter().map(|e| e.0).collect();
-        srcs.sort_unstable();
-        srcs.dedup();
-        let mut dsts: Vec<usize> = comp.iter().map(|e| e.1).collect();
-        dsts.sort_unstable();
-        dsts.dedup();
-        if srcs.len() > 1 || dsts.len() > 1 {
+        let count = |k: fn(&Edge) -> usize| {
+            let mut v: Vec<usize> = comp.iter().map(k).collect();
+            v.sort_unstable();
+            v.dedup();
+            v.len()
+        };
+        let (srcs, dsts) = (count(|e| e.0), count(|e| e.1));
+        if srcs > 1 || dsts > 1 {
             self.stats.subnets += 1;
         }
-        self.stats.largest_subnet = self.stats.largest_subnet.max(srcs.len());
-        if srcs.len() > self.params.max_subnet && range > 0.05 * sr {
+        self.stats.largest_subnet = self.stats.largest_subnet.max(srcs);
+        if srcs > self.params.max_subnet && range > 0.05 * sr {
             // Degrade gracefully: shrink the range inside this subnetwork and split it again.
             self.stats.oversize_subnets += 1;
             let shrunk = 0.9 * range;
-            let kept: Vec<(usize, usize, f64)> = comp
+            let kept: Vec<Edge> = comp
                 .iter()
                 .copied()
                 .filter(|e| e.2 < shrunk * shrunk)
                 .collect();
-            let ns = srcs.iter().max().unwrap() + 1;
-            let nd = dsts.iter().max().unwrap() + 1;
-            let mut uf = Union {
-                parent: (0..ns + nd).collect(),
-            };
-            for &(s, d, _) in &kept {
-                uf.join(s, ns + d);
-            }
-            let mut comps: BTreeMap<usize, Vec<(usize, usize, f64)>> = BTreeMap::new();
-            for &e in &kept {
-                let r = uf.find(e.0);
-                comps.entry(r).or_default().push(e);
-            }
-            for (_, c) in comps {
+            for c in assign::subnetworks(&kept) {
                 self.solve_component(&c, sr, shrunk, dest_of);
             }
             return;
         }
-        let (r, c) = (srcs.len(), dsts.len());
-        if r == 1 && c == 1 {
-            dest_of[srcs[0]] = Some(dsts[0]);
-            return;
-        }
-        let cols = c + r;
-        let big = 1e6 * sr * sr + 1.0;
-        let mut cost = vec![big; r * cols];
-        for i in 0..r {
-            for k in 0..r {
-                cost[i * cols + c + k] = sr * sr;
-            }
-        }
-        for &(s, d, d2) in comp {
-            let i = srcs.binary_search(&s).unwrap();
-            let j = dsts.binary_search(&d).unwrap();
-            cost[i * cols + j] = d2;
-        }
-        let col = assign::hungarian(&cost, r, cols);
-        for (i, &j) in col.iter().enumerate() {
-            if j < c && cost[i * cols + j] < big {
-                dest_of[srcs[i]] = Some(dsts[j]);
-            }
+        for (s, d) in assign::match_subnetwork(comp, sr * sr) {
+            dest_of[s] = Some(d);
         }
     }
 }

@@ -192,6 +192,21 @@ impl Features {
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
+    /// The rows `i` for which `keep(i)` holds, in order.
+    pub fn select(&self, keep: impl Fn(usize) -> bool) -> Features {
+        let mut f = Features::default();
+        for i in (0..self.len()).filter(|&i| keep(i)) {
+            f.y.push(self.y[i]);
+            f.x.push(self.x[i]);
+            f.mass.push(self.mass[i]);
+            f.size.push(self.size[i]);
+            f.ecc.push(self.ecc[i]);
+            f.signal.push(self.signal[i]);
+            f.raw_mass.push(self.raw_mass[i]);
+            f.ep.push(self.ep[i]);
+        }
+        f
+    }
     fn push(&mut self, y: f64, x: f64, c: &Character, scale: f64) {
         self.y.push(y);
         self.x.push(x);
@@ -329,19 +344,8 @@ pub fn candidates(frame: &Frame, p: &LocateParams) -> (Features, preprocess::Pre
 /// Locates the grains of one frame.
 pub fn locate(frame: &Frame, p: &LocateParams) -> Features {
     let (all, prep) = candidates(frame, p);
-    let mut f = Features::default();
-    for i in 0..all.len() {
-        if all.mass[i] > p.minmass {
-            f.y.push(all.y[i]);
-            f.x.push(all.x[i]);
-            f.mass.push(all.mass[i]);
-            f.size.push(all.size[i]);
-            f.ecc.push(all.ecc[i]);
-            f.signal.push(all.signal[i]);
-            f.raw_mass.push(all.raw_mass[i]);
-            f.ep.push(f64::NAN);
-        }
-    }
+    // Candidates carry no static error yet (NaN): step 6 fills it.
+    let f = all.select(|i| all.mass[i] > p.minmass);
     if f.is_empty() {
         return f;
     }

@@ -50,20 +50,8 @@ pub fn locate_tiled(frame: &Frame, p: &LocateParams, period_y: Option<f64>) -> F
     let pad = pad_rows(p);
     let all = locate(&wrapped(frame, pad), p);
     let (lo, hi) = (-0.5, frame.height as f64 - 0.5);
-    let mut f = Features::default();
-    for i in 0..all.len() {
-        let y = all.y[i] - pad as f64;
-        if y >= lo && y < hi {
-            f.y.push(y);
-            f.x.push(all.x[i]);
-            f.mass.push(all.mass[i]);
-            f.size.push(all.size[i]);
-            f.ecc.push(all.ecc[i]);
-            f.signal.push(all.signal[i]);
-            f.raw_mass.push(all.raw_mass[i]);
-            f.ep.push(all.ep[i]);
-        }
-    }
+    let mut f = all.select(|i| (lo..hi).contains(&(all.y[i] - pad as f64)));
+    f.y.iter_mut().for_each(|y| *y -= pad as f64);
     f
 }
 
