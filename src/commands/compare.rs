@@ -100,7 +100,7 @@ pub fn compare(
     }
     let aj = simulated.join("analysis/analysis.json");
     if !aj.exists() {
-        super::analyze::sim::run(simulated, 2)?;
+        super::analyze::sim::run(simulated, 2, None)?;
     }
     let flow: FlowSummary = summary::read(&aj)?;
     let (r, p, _) = super::analyze::sim::trapping_written(simulated)?;

@@ -159,3 +159,24 @@ fn drive_warns_of_an_unplaced_jump() {
     assert!(out.status.success(), "{}", text(&out));
     assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
 }
+
+/// `analyze --flow-until` takes a time in s > 0, for a simulation folder only: a negative or
+/// non-finite end is refused with the allowed range before any folder is read; on a track
+/// folder the flag is refused by name (it has no flow to window).
+#[test]
+fn a_flow_window_that_cannot_be_is_refused() {
+    let dir = scratch("bad-range-flow-until");
+    for bad in ["-1", "0", "NaN", "inf"] {
+        let flag = format!("--flow-until={bad}");
+        let out = kinkseg(&dir, &["analyze", "nowhere", &flag]);
+        refused(&out, &["--flow-until", "allowed: a time in s > 0"]);
+    }
+    std::fs::create_dir_all(dir.join("tracks")).unwrap();
+    std::fs::write(dir.join("tracks/tracks.csv"), "frame,particle,x,y\n").unwrap();
+    let out = kinkseg(&dir, &["analyze", "tracks", "--flow-until", "1"]);
+    refused(
+        &out,
+        &["--flow-until is for a simulation folder", "track folder"],
+    );
+    assert!(!dir.join("tracks/analysis").exists());
+}

@@ -329,7 +329,13 @@ impl PlateDrive {
         };
         let off = self.sub_phase_offset_rad;
         let t_new = continuous_jump_time(self.frequency_hz, t0, before + off, after + off);
-        let DphiProgram::Step { to_rad, ramp_s, .. } = self.dphi else {
+        let DphiProgram::Step {
+            to_rad,
+            ramp_s,
+            from_rad,
+            ..
+        } = self.dphi
+        else {
             unreachable!("jump() only answers for steps")
         };
         let mut moved = self.clone();
@@ -337,6 +343,7 @@ impl PlateDrive {
             t0_s: t_new,
             to_rad,
             ramp_s,
+            from_rad,
         };
         Ok((moved, t_new))
     }

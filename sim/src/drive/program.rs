@@ -7,7 +7,7 @@
 //! | program | Δφ(t) |
 //! |---|---|
 //! | `const:PHI` | PHI |
-//! | `step:T0,TO[,RAMP]` | 0 until T0, then TO, reached over RAMP s along a raised cosine (RAMP = 0: a jump) |
+//! | `step:T0,TO[,RAMP[,FROM]]` | FROM (default 0) until T0, then TO, reached over RAMP s along a raised cosine (RAMP = 0: a jump) |
 //! | `sine:FMS,FMR` | FMS/FMR · sin(2π·FMR·t) (the paper's Fig. 1b: FMS = 0.17 Hz, FMR = 0.1 Hz) |
 //! | `table:FILE.csv` | piecewise-linear through rows `t_s,dphi_rad` (strictly increasing t), constant outside |
 //!
@@ -26,7 +26,7 @@ pub enum DphiProgram {
         /// The constant phase (rad).
         phi_rad: f64,
     },
-    /// Δφ = 0 until `t0_s`, then `to_rad`, reached over `ramp_s` along a raised cosine.
+    /// Δφ = `from_rad` until `t0_s`, then `to_rad`, reached over `ramp_s` along a raised cosine.
     Step {
         /// Start of the step (s).
         t0_s: f64,
@@ -34,6 +34,8 @@ pub enum DphiProgram {
         to_rad: f64,
         /// Duration of the raised-cosine ramp (s); 0 is a jump.
         ramp_s: f64,
+        /// Phase before the step (rad): a held phase, e.g. one where the kink stands still.
+        from_rad: f64,
     },
     /// Δφ = `fms_hz` / `fmr_hz` · sin(2π `fmr_hz` t): the subharmonic's frequency swings by
     /// ±`fms_hz` about f/2 at the rate `fmr_hz`.
@@ -116,8 +118,10 @@ impl DphiProgram {
                 })
             }
             "step" => {
-                if !(2..=3).contains(&fields.len()) {
-                    return Err(bad("step takes step:T0,TO[,RAMP] (s, rad, s)".into()));
+                if !(2..=4).contains(&fields.len()) {
+                    return Err(bad(
+                        "step takes step:T0,TO[,RAMP[,FROM]] (s, rad, s, rad)".into()
+                    ));
                 }
                 let t0_s = parse_number(fields[0], "step time T0").map_err(bad)?;
                 let to_rad = parse_phase(fields[1]).map_err(bad)?;
@@ -128,10 +132,15 @@ impl DphiProgram {
                 if ramp_s < 0.0 {
                     return Err(bad(format!("ramp RAMP = {ramp_s} s is negative")));
                 }
+                let from_rad = match fields.get(3) {
+                    Some(f) => parse_phase(f).map_err(bad)?,
+                    None => 0.0,
+                };
                 Ok(Self::Step {
                     t0_s,
                     to_rad,
                     ramp_s,
+                    from_rad,
                 })
             }
             "sine" => {
@@ -172,8 +181,11 @@ impl DphiProgram {
                 t0_s,
                 to_rad,
                 ramp_s,
+                from_rad,
             } => {
-                if *ramp_s > 0.0 {
+                if *from_rad != 0.0 {
+                    format!("step:{t0_s},{to_rad},{ramp_s},{from_rad}")
+                } else if *ramp_s > 0.0 {
                     format!("step:{t0_s},{to_rad},{ramp_s}")
                 } else {
                     format!("step:{t0_s},{to_rad}")
@@ -197,7 +209,8 @@ impl DphiProgram {
                 t0_s,
                 to_rad,
                 ramp_s,
-            } => step_state(t_s - t0_s, *to_rad, *ramp_s),
+                from_rad,
+            } => step_state(t_s - t0_s, *from_rad, *to_rad, *ramp_s),
             Self::Sine { fms_hz, fmr_hz } => {
                 let w = 2.0 * PI * fmr_hz;
                 let (s, c) = (w * t_s).sin_cos();
@@ -251,17 +264,18 @@ impl DphiProgram {
                 t0_s,
                 to_rad,
                 ramp_s,
-            } if *ramp_s == 0.0 && *to_rad != 0.0 => Some((*t0_s, 0.0, *to_rad)),
+                from_rad,
+            } if *ramp_s == 0.0 && *to_rad != *from_rad => Some((*t0_s, *from_rad, *to_rad)),
             _ => None,
         }
     }
 }
 
-/// The raised-cosine step, `s` s after its start.
-fn step_state(s: f64, to: f64, ramp: f64) -> PhaseState {
+/// The raised-cosine step from `from` to `to`, `s` s after its start.
+fn step_state(s: f64, from: f64, to: f64, ramp: f64) -> PhaseState {
     if s < 0.0 {
         return PhaseState {
-            phi: 0.0,
+            phi: from,
             rate: 0.0,
             accel: 0.0,
         };
@@ -273,12 +287,12 @@ fn step_state(s: f64, to: f64, ramp: f64) -> PhaseState {
             accel: 0.0,
         };
     }
-    let w = PI / ramp;
+    let (w, jump) = (PI / ramp, to - from);
     let (sn, cs) = (w * s).sin_cos();
     PhaseState {
-        phi: to * 0.5 * (1.0 - cs),
-        rate: to * 0.5 * w * sn,
-        accel: to * 0.5 * w * w * cs,
+        phi: from + jump * 0.5 * (1.0 - cs),
+        rate: jump * 0.5 * w * sn,
+        accel: jump * 0.5 * w * w * cs,
     }
 }
 
@@ -387,7 +401,13 @@ mod tests {
 
     #[test]
     fn grammar_round_trips() {
-        for text in ["const:0.5", "step:2,2.5", "step:2,2.5,0.1", "sine:0.17,0.1"] {
+        for text in [
+            "const:0.5",
+            "step:2,2.5",
+            "step:2,2.5,0.1",
+            "step:2,2.5,0,1.79",
+            "sine:0.17,0.1",
+        ] {
             let p = DphiProgram::parse(text, None).unwrap();
             assert_eq!(p.to_program_string(), text);
         }
@@ -409,6 +429,26 @@ mod tests {
         }
         assert_eq!(p.phi(0.99), 0.0);
         assert_eq!(p.phi(1.6), 2.0);
+    }
+
+    #[test]
+    fn a_step_from_a_held_phase_holds_it_then_ramps_to_the_new_one() {
+        let p = DphiProgram::parse("step:1,0.5,0.2,1.5", None).unwrap();
+        assert_eq!(p.phi(0.0), 1.5);
+        assert_eq!(p.phi(0.99), 1.5);
+        assert_relative_eq!(p.phi(1.1), 1.0, epsilon = 1e-12); // half-way down the ramp
+        assert_eq!(p.phi(1.3), 0.5);
+        let h = 1e-6;
+        let d1 = (p.phi(1.05 + h) - p.phi(1.05 - h)) / (2.0 * h);
+        assert_relative_eq!(p.state(1.05).rate, d1, max_relative = 1e-6);
+        // A jump from the held phase: before and after as given; none when both are equal.
+        let j = DphiProgram::parse("step:1,0.5,0,1.5", None).unwrap();
+        assert_eq!(j.jump(), Some((1.0, 1.5, 0.5)));
+        assert_eq!(
+            DphiProgram::parse("step:1,0.5,0,0.5", None).unwrap().jump(),
+            None
+        );
+        assert!(DphiProgram::parse("step:1,0.5,0,x", None).is_err());
     }
 
     #[test]

@@ -142,6 +142,7 @@ fn continuous_step_keeps_z_continuous() {
                 t0_s: 0.5013,
                 to_rad: to,
                 ramp_s: 0.0,
+                from_rad: 0.0,
             },
         )
         .unwrap();

@@ -94,11 +94,24 @@ pub struct FlowParams {
     pub kink_x_fallback_m: f64,
     /// V_max of the drive (m/s), carried into the summary.
     pub v_max_m_s: f64,
+    /// The last instant (s) a pair may reach: the flow of a held kink before a Δφ program
+    /// moves it (`analyze --flow-until`); `None`: the whole run.
+    pub until_s: Option<f64>,
 }
 
 /// Why the flow cannot be analysed.
 #[derive(Debug, Error, PartialEq)]
 pub enum FlowError {
+    /// `--flow-until` ends before the first pair after the skip.
+    #[error(
+        "--flow-until {until_s} s ends before the first 2T pair after the skip (it ends at {first_end_s} s); allowed: a time after that"
+    )]
+    EmptyWindow {
+        /// The window's end (s).
+        until_s: f64,
+        /// When the first pair ends (s).
+        first_end_s: f64,
+    },
     /// Too few strobes for one pair 2T apart after the skip.
     #[error("{strobes} strobes, need more than --skip {skip} + {lag} for one 2T pair")]
     TooFewStrobes {
@@ -305,6 +318,10 @@ pub struct FlowSummary {
     pub strobes: usize,
     /// Pairs 2T apart averaged.
     pub pairs_used: usize,
+    /// The flow window's end (s, `analyze --flow-until`): the field, the zone and the kink's
+    /// drift read only pairs that end by then; NaN: the whole run (and in older summaries).
+    #[serde(default = "crate::nan::missing", deserialize_with = "crate::nan::de")]
+    pub flow_until_s: f64,
     /// Drive period T (s).
     pub period_s: f64,
     /// Mean kink x at the first strobe used that saw it (m).
@@ -426,7 +443,17 @@ pub fn analyse(
     }
     let kx = |k: usize| kink_x_m.get(k).copied().unwrap_or(f64::NAN);
     let sigma = p.sigma_m;
-    let used: Vec<usize> = (skip..strobes.len() - lag).collect();
+    let used: Vec<usize> = (skip..strobes.len() - lag)
+        .filter(|&k| p.until_s.is_none_or(|u| strobes[k + lag].t_s <= u))
+        .collect();
+    if used.is_empty() {
+        return Err(FlowError::EmptyWindow {
+            until_s: p.until_s.unwrap_or(f64::NAN),
+            first_end_s: strobes[skip + lag].t_s,
+        });
+    }
+    // The last strobe the flow reads: the end of its last pair.
+    let last_used = used[used.len() - 1] + lag;
     let (lx, ly) = (p.lx_m, p.ly_m);
     for (name, v) in [("lx_m", lx), ("ly_m", ly), ("sigma_m", sigma)] {
         if !(v.is_finite() && v > 0.0) {
@@ -598,7 +625,7 @@ pub fn analyse(
         .map(|&k| kx(k))
         .find(|v| v.is_finite())
         .unwrap_or(f64::NAN);
-    let last_kink = (0..strobes.len())
+    let last_kink = (0..=last_used)
         .rev()
         .map(kx)
         .find(|v| v.is_finite())
@@ -618,6 +645,7 @@ pub fn analyse(
         simdir: source.to_string(),
         strobes: strobes.len(),
         pairs_used: used.len(),
+        flow_until_s: p.until_s.unwrap_or(f64::NAN),
         period_s: p.period_s,
         kink_x_start_m: first_kink,
         kink_x_end_m: last_kink,

@@ -129,6 +129,7 @@ fn roll_strobes(kink_speed: f64) -> (Vec<Strobe>, Vec<f64>, FlowParams) {
         skip: 0,
         kink_x_fallback_m: 0.5 * lx,
         v_max_m_s: 0.1,
+        until_s: None,
     };
     (strobes, kinks, params)
 }
@@ -188,6 +189,42 @@ fn a_moving_kink_keeps_its_zone_width_and_is_marked_for_its_drift() {
     );
 }
 
+/// The flow's window (`analyze --flow-until`): the moving kink of the test above read over
+/// its first 8 strobes only (7 pairs, t ≤ 7 × 2T) drifts 3.5 σ, 0.16 zone widths, so the
+/// same field is resolved there, with the same width within one bin, and the summary says
+/// which pairs it read; a window that ends before the first pair is refused with its times.
+#[test]
+fn the_flow_window_reads_only_the_pairs_that_end_in_it() {
+    let (strobes, kinks, mut params) = roll_strobes(0.5);
+    let until = strobes[7].t_s + 1e-9;
+    params.until_s = Some(until);
+    let f = analyse(&strobes, &kinks, &params, "t").unwrap();
+    let s = &f.summary;
+    assert_eq!(s.pairs_used, 7);
+    assert_eq!(s.flow_until_s, until);
+    assert!(
+        (s.kink_x_end_m - kinks[7]).abs() < 1e-12,
+        "{}",
+        s.kink_x_end_m
+    );
+    assert!(
+        (s.kink_drift_zone_widths - 0.16).abs() < 0.02,
+        "{}",
+        s.kink_drift_zone_widths
+    );
+    let exact = 2.0 * 5.0 * (2.0 * 10f64.ln()).sqrt();
+    assert!(
+        (s.zone_width_sigma - exact).abs() < 1.0,
+        "{} σ",
+        s.zone_width_sigma
+    );
+    assert!(s.zone_resolved, "{}", s.zone_unresolved_reason);
+    params.until_s = Some(0.5 * strobes[1].t_s);
+    let e = analyse(&strobes, &kinks, &params, "t").unwrap_err();
+    assert!(matches!(e, FlowError::EmptyWindow { .. }), "{e}");
+    assert!(e.to_string().contains("--flow-until"), "{e}");
+}
+
 /// The resolution rule: each failure named, several joined.
 #[test]
 fn resolution_names_each_reason() {
@@ -234,6 +271,7 @@ fn refuses_a_grid_too_tall_to_allocate() {
         skip: 0,
         kink_x_fallback_m: 2e-3,
         v_max_m_s: 0.1,
+        until_s: None,
     };
     let e = analyse(&[s.clone(), s.clone(), s], &[f64::NAN; 3], &p, "t").unwrap_err();
     assert!(
@@ -270,6 +308,7 @@ fn refuses_a_velocity_that_is_not_finite() {
         skip: 0,
         kink_x_fallback_m: 2e-3,
         v_max_m_s: 0.1,
+        until_s: None,
     };
     let e = analyse(
         &[s(0.0, 0.0), s(1e160, 0.02), s(0.0, 0.04)],

@@ -22,6 +22,11 @@ pub struct AnalyzeArgs {
     /// SIMDIR: skip this many strobes at the start (transient after the kink is formed).
     #[arg(long, default_value_t = 0)]
     pub skip: usize,
+    /// SIMDIR: measure the flow (u field, |u|² zone, kink drift) only on strobe pairs that end
+    /// by this time, s: a held kink before a Δφ program moves it (the trapping of the large
+    /// grains still reads the whole run).
+    #[arg(long, value_name = "SECONDS")]
+    pub flow_until: Option<f64>,
     /// TRACKDIR: metres per pixel (default: camera.toml's m_per_px).
     #[arg(long)]
     pub m_per_px: Option<f64>,
@@ -57,6 +62,7 @@ impl AnalyzeArgs {
         Self {
             dir: dir.to_path_buf(),
             skip,
+            flow_until: None,
             m_per_px: None,
             frame_interval_s: None,
             drive_freq_hz: None,
@@ -84,7 +90,18 @@ impl AnalyzeArgs {
 /// Runs `kinkseg analyze DIR`: a track folder (tracks.csv) or a simulation folder.
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let dir = &args.dir;
+    if let Some(u) = args.flow_until
+        && !(u.is_finite() && u > 0.0)
+    {
+        bail!("--flow-until {u}: allowed: a time in s > 0 (the end of the flow's window)");
+    }
     if dir.join("tracks.csv").exists() {
+        if args.flow_until.is_some() {
+            bail!(
+                "--flow-until is for a simulation folder; {} is a track folder",
+                dir.display()
+            );
+        }
         return track::run(args);
     }
     if !dir.join("scene.toml").exists() {
@@ -93,5 +110,5 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
             dir.display()
         );
     }
-    sim::run(dir, args.skip)
+    sim::run(dir, args.skip, args.flow_until)
 }

@@ -19,8 +19,8 @@ use crate::io::scenes::read_simdir_scene;
 use crate::io::simdir::{kink_x_per_strobe, read_kinks, read_strobes};
 use crate::report::flow::{profile_plot, quiver_plot};
 
-/// Runs `kinkseg analyze SIMDIR --skip SKIP`.
-pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
+/// Runs `kinkseg analyze SIMDIR --skip SKIP [--flow-until SECONDS]`.
+pub fn run(dir: &Path, skip: usize, flow_until_s: Option<f64>) -> anyhow::Result<()> {
     let out_dir = dir.join("analysis");
     OutputDir::preflight(&out_dir, "analyze", Existing::Replace, false)?;
     let file = read_simdir_scene(dir)?;
@@ -43,6 +43,7 @@ pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
         skip,
         kink_x_fallback_m: scene.kink_x.map_or(0.5 * file.layer.lx_m, |x| x * sigma),
         v_max_m_s: scene.drive.v_max_m_s(),
+        until_s: flow_until_s,
     };
     let kx = kink_x_per_strobe(dir, strobes.len())?;
     let f = flow::analyse(&strobes, &kx, &params, &dir.display().to_string())
@@ -84,9 +85,12 @@ pub fn run(dir: &Path, skip: usize) -> anyhow::Result<()> {
         (f.kink_x_m, a.zone_width_m, f.zone.threshold()),
     )?;
     println!(
-        "analyze: {} strobes ({} pairs 2T apart) of {}",
+        "analyze: {} strobes ({} pairs 2T apart{}) of {}",
         a.strobes,
         a.pairs_used,
+        flow_until_s.map_or(String::new(), |u| format!(
+            " ending by t = {u} s: the flow's window"
+        )),
         dir.display()
     );
     println!(

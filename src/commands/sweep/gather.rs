@@ -620,6 +620,7 @@ mod tests {
             simdir: "s".into(),
             strobes: 1,
             pairs_used: 1,
+            flow_until_s: f64::NAN,
             period_s: 1.0,
             kink_x_start_m: 1.0,
             kink_x_end_m: 1.0,

@@ -42,14 +42,18 @@ pub fn dphi_variables(scene: &Scene) -> Result<String, DeckError> {
             t0_s,
             to_rad,
             ramp_s,
+            from_rad,
         } => {
-            let (t0, ramp) = (t0_s / tau, ramp_s / tau);
+            let (t0, ramp, jump) = (t0_s / tau, ramp_s / tau, to_rad - from_rad);
             if *ramp_s == 0.0 {
-                let _ = writeln!(out, "variable        dphi equal {to_rad:e}*(v_t>={t0:e})");
+                let _ = writeln!(
+                    out,
+                    "variable        dphi equal {from_rad:e}+{jump:e}*(v_t>={t0:e})"
+                );
             } else {
                 let _ = writeln!(
                     out,
-                    "variable        dphi equal {to_rad:e}*((v_t>={t1:e})+(v_t>={t0:e})*(v_t<{t1:e})*0.5*(1-cos({pi:e}*(v_t-{t0:e})/{ramp:e})))",
+                    "variable        dphi equal {from_rad:e}+{jump:e}*((v_t>={t1:e})+(v_t>={t0:e})*(v_t<{t1:e})*0.5*(1-cos({pi:e}*(v_t-{t0:e})/{ramp:e})))",
                     t1 = t0 + ramp,
                     pi = std::f64::consts::PI
                 );
