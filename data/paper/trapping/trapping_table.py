@@ -16,6 +16,11 @@ trap_times.csv, frames.csv). Everything is read from those files; nothing is com
 - `at T`: the trapped count and segregation index in the frame nearest T periods after the
   first (frames.csv), and the fraction trapped then, so that runs of different lengths are
   compared at one time;
+- `at T`'s chance baseline: a grain is trapped within `trap_distance_m` (two of its own
+  diameters) of the kink, so the window narrows with the diameter ratio. The fraction that
+  window would hold by chance, were the grains spread evenly along x over the box, is
+  p = 2 trap_distance / (Lx - d), and the chance-corrected fraction is (f - p) / (1 - p):
+  0 for grains that ignore the kink, 1 for all trapped, negative for grains that avoid it;
 - `bands`: grains grouped by starting distance in zone half-widths of paper-fig2 (9.5 sigma: the
   bands of the scene are centred at 0, 1, 2, 3, 4 of them), the fraction trapped by the end and
   the median time to trap in each.
@@ -101,7 +106,8 @@ def at(args):
     T_at = float(args[0])
     w = csv.writer(sys.stdout)
     w.writerow(["run", "diameter_ratio", "large_grains", "at_T", "trapped", "trapped_fraction",
-                "segregation_index", "trapped_by_then_ever"])
+                "segregation_index", "trapped_by_then_ever", "chance_fraction",
+                "chance_corrected_fraction"])
     for d in args[1:]:
         scene, a, times, frames = load(d)
         ratio = scene["large"][0]["diameter_m"] / scene["layer"]["sigma_m"]
@@ -111,8 +117,12 @@ def at(args):
         t_row = (float(row["t_s"]) - t0) / T
         n = a["grains"]
         ever = sum(1 for t in times if t["time_to_trap_periods"] and float(t["time_to_trap_periods"]) <= t_row)
+        f = int(row["trapped"]) / n
+        span = scene["layer"]["lx_m"] - scene["large"][0]["diameter_m"]
+        p = min(1.0, 2 * a["trap_distance_m"] / span)
         w.writerow([d.rstrip("/").split("/")[-1], f"{ratio:.3g}", n, f"{t_row:.1f}", row["trapped"],
-                    f"{int(row['trapped']) / n:.3f}", f"{num(row['segregation_index']):.3g}", ever])
+                    f"{f:.3f}", f"{num(row['segregation_index']):.3g}", ever, f"{p:.3f}",
+                    f"{(f - p) / (1 - p):.3f}"])
 
 
 if __name__ == "__main__":
