@@ -4,6 +4,7 @@
 usage: trapping_table.py runs SIMDIR...      > trapping.csv      (one row a run)
        trapping_table.py bands SIMDIR...     > by_distance.csv   (one row a run and band)
        trapping_table.py at T SIMDIR...      > at_T.csv          (one row a run: its state at T periods)
+       trapping_table.py tracers SIMDIR...   > tracers.csv       (large grains against small-grain tracers)
 
 Each SIMDIR is a `kinkseg simulate` folder of a scene of this folder on which
 `kinkseg analyze SIMDIR --skip 2` has run (SIMDIR/analysis/trapping/: analysis.json,
@@ -21,6 +22,11 @@ trap_times.csv, frames.csv). Everything is read from those files; nothing is com
   window would hold by chance, were the grains spread evenly along x over the box, is
   p = 2 trap_distance / (Lx - d), and the chance-corrected fraction is (f - p) / (1 - p):
   0 for grains that ignore the kink, 1 for all trapped, negative for grains that avoid it;
+- `tracers`: the large grains' summary (analysis/trapping/) beside that of the small-grain
+  tracers `analyze` writes (analysis/tracers/: the small grains at the surface at the first
+  strobe where the large grains started, by the same rules with two small diameters as the trap
+  distance): D, the trapped fraction at the end and its chance correction, the leak events a
+  grain, the approach speed;
 - `bands`: grains grouped by starting distance in zone half-widths of paper-fig2 (9.5 sigma: the
   bands of the scene are centred at 0, 1, 2, 3, 4 of them), the fraction trapped by the end and
   the median time to trap in each.
@@ -125,7 +131,29 @@ def at(args):
                     f"{(f - p) / (1 - p):.3f}"])
 
 
+def tracers(dirs):
+    w = csv.writer(sys.stdout)
+    w.writerow(["run", "diameter_ratio", "who", "grains", "diffusion_m2_s", "diffusion_err_m2_s",
+                "trapped_fraction_end", "chance_fraction", "chance_corrected_fraction",
+                "leak_events_per_grain", "approach_speed_mm_s"])
+    for d in dirs:
+        scene = tomllib.load(open(f"{d}/scene.toml", "rb"))
+        ratio = scene["large"][0]["diameter_m"] / scene["layer"]["sigma_m"]
+        for who, sub, diam in (("large", "trapping", scene["large"][0]["diameter_m"]),
+                               ("tracers", "tracers", scene["layer"]["sigma_m"])):
+            a = json.load(open(f"{d}/analysis/{sub}/analysis.json"))
+            n = a["grains"]
+            f = a["trapped_at_end"] / n
+            p = min(1.0, 2 * a["trap_distance_m"] / (scene["layer"]["lx_m"] - diam))
+            w.writerow([d.rstrip("/").split("/")[-1], f"{ratio:.3g}", who, n,
+                        f"{num(a['diffusion_m2_s']):.3g}", f"{num(a['diffusion_err_m2_s']):.2g}",
+                        f"{f:.3f}", f"{p:.3f}", f"{(f - p) / (1 - p):.3f}",
+                        f"{a['leak_events'] / n:.2f}",
+                        f"{num(a['approach_speed_m_s']) * 1e3:.3g}"])
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 3 or sys.argv[1] not in ("runs", "bands", "at"):
+    modes = {"runs": runs, "bands": bands, "at": at, "tracers": tracers}
+    if len(sys.argv) < 3 or sys.argv[1] not in modes:
         sys.exit(__doc__)
-    {"runs": runs, "bands": bands, "at": at}[sys.argv[1]](sys.argv[2:])
+    modes[sys.argv[1]](sys.argv[2:])

@@ -59,6 +59,7 @@ pub fn run(dir: &Path, skip: usize, flow_until_s: Option<f64>) -> anyhow::Result
     od.files(super::avalanche::AVALANCHE_FILES)?;
     if large {
         od.subdir("trapping")?;
+        od.subdir("tracers")?;
     }
     let a = &f.summary;
     crate::io::summary::write(&out_dir.join("analysis.json"), a)?;
@@ -160,8 +161,64 @@ pub fn run(dir: &Path, skip: usize, flow_until_s: Option<f64>) -> anyhow::Result
         let out = dir.join("analysis/trapping");
         let s = trapping_summary(dir)?;
         super::track::print_summary(&s, &out);
+        let out = dir.join("analysis/tracers");
+        let (n, t) = tracers_written(dir)?;
+        println!(
+            "tracers: {n} small grains at the surface where the large grains started, by the same rules (trap distance {:.2e} m, two small diameters):",
+            t.trap_distance_m
+        );
+        super::track::print_summary(&t, &out);
     }
     Ok(())
+}
+
+/// Small grains as tracers of the layer (`StrobeTable::surface_tracer_tracks`): those at the
+/// surface at the first strobe, where the large grains started (their x range), analysed by
+/// the large grains' rules with the small diameter in place of the large one (trap distance
+/// two small diameters), so that "the large grains move like the layer's own" is a comparison
+/// of two summaries. Writes `SIMDIR/analysis/tracers/`; returns the tracer count and summary.
+pub fn tracers_written(dir: &Path) -> anyhow::Result<(usize, TrappingSummary)> {
+    let file = read_simdir_scene(dir)?;
+    let table = read_strobes(dir)?;
+    let sigma = file.layer.sigma_m;
+    let large = table.large_grain_tracks();
+    let starts = large.iter().filter_map(|t| t.x.first().copied());
+    let (lo, hi) = starts.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    if !(lo <= hi) {
+        bail!("{}: no large grain to place tracers beside", dir.display());
+    }
+    let tracks = table.surface_tracer_tracks((lo, hi), sigma, 0.5 * sigma);
+    let frames = table.frames();
+    let rows: Vec<(u64, u32, f64, f64)> = read_kinks(dir)?
+        .into_iter()
+        .map(|k| (k.frame, k.kink, k.y_m, k.x_m))
+        .collect();
+    let period_s = 1.0 / file.drive.frequency_hz;
+    let cal = Calibration {
+        frame_interval_s: f64::from(file.output.strobe_every_periods.max(1)) * period_s,
+        drive_frequency_hz: file.drive.frequency_hz,
+        layer_depth_m: file.layer.depth * sigma,
+        large_diameter_m: sigma,
+        kink_length_m: file.layer.ly_m,
+        periodic_y: true,
+    };
+    let params = TrappingParams {
+        field_x_m: Some((0.0, file.layer.lx_m)),
+        ..cal.trapping_params(None)
+    };
+    let r = analyse(
+        &tracks,
+        &KinkLines::from_rows(&rows, frames),
+        frames,
+        &params,
+    )
+    .with_context(|| format!("trapping of the small-grain tracers in {}", dir.display()))?;
+    let out = dir.join("analysis/tracers");
+    let source = format!("simulation: {} (small-grain tracers)", dir.display());
+    let s = super::track::write_outputs(&out, &source, &r, &params)?;
+    Ok((tracks.len(), s))
 }
 
 /// The trapping analysis of a simulation's own large grains (species ≥ 1) against its own
