@@ -10,6 +10,7 @@
 //! | [`summary`] | the typed JSON summaries (analysis.json, compare.json, fit.json): read and written |
 //! | [`simdir`] | a simulation folder: series, kinks, the strobe spool and parquet, the checkpoint; the one strobe reader |
 //! | [`trackdir`] | a track folder: tracks and kink lines in SI by the calibration of camera.toml / track.toml |
+//! | [`tracers`] | the layer's surface grains as tracks, the reference for the large grains' trapping |
 //! | [`camera`] | `camera.toml`, the description of frames that render and calibrate write, and who wrote one |
 //! | [`dem_frames`] | a simulation folder's strobes as spheres to render |
 //! | [`frames`] | frame files: PNG/TIFF 8/16-bit, multi-page TIFF |
@@ -32,4 +33,5 @@ pub mod scenes;
 pub mod simdir;
 pub mod summary;
 pub mod sync_recording;
+pub mod tracers;
 pub mod trackdir;
