@@ -104,6 +104,28 @@ def sine(simdir, f_mr):
     print(f"{simdir}: kink followed over {t[0]:.2f}–{t[-1]:.2f} s ({len(t)} strobes), f_mr = {f_mr} Hz")
     print(f"  kink x = a + b t + swing · sin(2π f_mr t + lag): swing {amp:.2f} ± {amp_se:.2f} σ, "
           f"lag {lag:+.2f} rad against Δφ, drift b = {beta[1]:+.2f} ± {se[1]:.2f} σ/s, residual {sd:.1f} σ")
+    # The kink's speed in windows of 1/(10 f_mr) against Δφ at the window's middle, fitted by
+    # the law of docs/kink-steering.md, v = v0 + v1 sin(Δφ − φ0) = v0 + B sin Δφ + C cos Δφ.
+    win = 0.1 / f_mr
+    vs, ph = [], []
+    k0 = t[0]
+    while k0 + win <= t[-1] + 1e-9:
+        idx = [i for i in range(len(t)) if k0 <= t[i] < k0 + win]
+        if len(idx) >= 8:
+            tt_ = [t[i] for i in idx]
+            b_, _, _ = lstsq([[1.0] * len(tt_), tt_], [x[i] for i in idx])
+            vs.append(b_[1])
+            ph.append(phi[idx[len(idx) // 2]])
+        k0 += win
+    if len(vs) >= 4:
+        bl, sl, sdl = lstsq([[1.0] * len(vs), [math.sin(p) for p in ph], [math.cos(p) for p in ph]], vs)
+        v1 = math.hypot(bl[1], bl[2])
+        phi0 = math.atan2(-bl[2], bl[1]) % (2 * math.pi)
+        print(f"  speed in {len(vs)} windows of {win:.2f} s against Δφ: v = v0 + v1 sin(Δφ − φ0) with "
+              f"v0 = {bl[0]:+.2f} ± {sl[0]:.2f} σ/s, v1 = {v1:.2f} σ/s, φ0 = {phi0:.2f} rad "
+              f"(window residual {sdl:.2f} σ/s)")
+        for v, p in zip(vs, ph):
+            print(f"    Δφ {p:+.2f} rad: {v:+.2f} σ/s")
     g = grains(simdir)
     by_t = defaultdict(list)
     for rows in g.values():
