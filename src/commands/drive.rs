@@ -38,7 +38,7 @@ pub struct DriveArgs {
     /// Ratio r of the subharmonic's amplitude to A.
     #[arg(long, default_value_t = DEFAULT_SUB_RATIO)]
     pub sub_ratio: f64,
-    /// Δφ(t) program: const:PHI | step:T0,TO[,RAMP[,FROM]] | sine:FMS,FMR | table:FILE.csv
+    /// Δφ(t) program: const:PHI | step:T0,TO[,RAMP[,FROM]] | sine:FMS,FMR[,PHI0] | table:FILE.csv
     /// (phases in rad, or with a `deg` suffix).
     #[arg(long, default_value = "const:0", value_name = "PROGRAM")]
     pub dphi: String,

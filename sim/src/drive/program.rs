@@ -8,7 +8,7 @@
 //! |---|---|
 //! | `const:PHI` | PHI |
 //! | `step:T0,TO[,RAMP[,FROM]]` | FROM (default 0) until T0, then TO, reached over RAMP s along a raised cosine (RAMP = 0: a jump) |
-//! | `sine:FMS,FMR` | FMS/FMR · sin(2π·FMR·t) (the paper's Fig. 1b: FMS = 0.17 Hz, FMR = 0.1 Hz) |
+//! | `sine:FMS,FMR[,PHI0]` | PHI0 + FMS/FMR · sin(2π·FMR·t) (the paper's Fig. 1b: FMS = 0.17 Hz, FMR = 0.1 Hz, PHI0 = 0; PHI0 centres the swing, e.g. at the phase where the kink stands still) |
 //! | `table:FILE.csv` | piecewise-linear through rows `t_s,dphi_rad` (strictly increasing t), constant outside |
 //!
 //! Times in s, frequencies in Hz, phases in rad; a phase may carry a `deg` suffix (`120deg`).
@@ -44,6 +44,8 @@ pub enum DphiProgram {
         fms_hz: f64,
         /// Modulation rate (Hz).
         fmr_hz: f64,
+        /// The phase the swing is centred on (rad; 0 in the paper's Fig. 1b).
+        center_rad: f64,
     },
     /// Piecewise-linear Δφ through `(t_s, dphi_rad)` knots; constant before the first and after
     /// the last.
@@ -144,15 +146,23 @@ impl DphiProgram {
                 })
             }
             "sine" => {
-                if fields.len() != 2 {
-                    return Err(bad("sine takes sine:FMS,FMR (Hz, Hz)".into()));
+                if !(2..=3).contains(&fields.len()) {
+                    return Err(bad("sine takes sine:FMS,FMR[,PHI0] (Hz, Hz, rad)".into()));
                 }
                 let fms_hz = parse_number(fields[0], "swing FMS").map_err(bad)?;
                 let fmr_hz = parse_number(fields[1], "rate FMR").map_err(bad)?;
                 if fmr_hz <= 0.0 {
                     return Err(bad(format!("rate FMR = {fmr_hz} Hz must be > 0")));
                 }
-                Ok(Self::Sine { fms_hz, fmr_hz })
+                let center_rad = match fields.get(2) {
+                    Some(c) => parse_phase(c).map_err(bad)?,
+                    None => 0.0,
+                };
+                Ok(Self::Sine {
+                    fms_hz,
+                    fmr_hz,
+                    center_rad,
+                })
             }
             "table" => {
                 let raw = PathBuf::from(args.trim());
@@ -191,7 +201,17 @@ impl DphiProgram {
                     format!("step:{t0_s},{to_rad}")
                 }
             }
-            Self::Sine { fms_hz, fmr_hz } => format!("sine:{fms_hz},{fmr_hz}"),
+            Self::Sine {
+                fms_hz,
+                fmr_hz,
+                center_rad,
+            } => {
+                if *center_rad != 0.0 {
+                    format!("sine:{fms_hz},{fmr_hz},{center_rad}")
+                } else {
+                    format!("sine:{fms_hz},{fmr_hz}")
+                }
+            }
             Self::Table { path, .. } => format!("table:{}", path.display()),
         }
     }
@@ -211,11 +231,15 @@ impl DphiProgram {
                 ramp_s,
                 from_rad,
             } => step_state(t_s - t0_s, *from_rad, *to_rad, *ramp_s),
-            Self::Sine { fms_hz, fmr_hz } => {
+            Self::Sine {
+                fms_hz,
+                fmr_hz,
+                center_rad,
+            } => {
                 let w = 2.0 * PI * fmr_hz;
                 let (s, c) = (w * t_s).sin_cos();
                 PhaseState {
-                    phi: fms_hz / fmr_hz * s,
+                    phi: center_rad + fms_hz / fmr_hz * s,
                     rate: 2.0 * PI * fms_hz * c,
                     accel: -2.0 * PI * fms_hz * w * s,
                 }
@@ -407,6 +431,7 @@ mod tests {
             "step:2,2.5,0.1",
             "step:2,2.5,0,1.79",
             "sine:0.17,0.1",
+            "sine:0.17,0.1,4.7",
         ] {
             let p = DphiProgram::parse(text, None).unwrap();
             assert_eq!(p.to_program_string(), text);
@@ -449,6 +474,18 @@ mod tests {
             None
         );
         assert!(DphiProgram::parse("step:1,0.5,0,x", None).is_err());
+    }
+
+    #[test]
+    fn a_centred_sine_swings_about_its_centre() {
+        let p = DphiProgram::parse("sine:0.17,0.1,4.7", None).unwrap();
+        assert_relative_eq!(p.phi(0.0), 4.7, epsilon = 1e-12);
+        assert_relative_eq!(p.phi(2.5), 4.7 + 1.7, epsilon = 1e-12);
+        assert_relative_eq!(p.phi(7.5), 4.7 - 1.7, epsilon = 1e-12);
+        let plain = DphiProgram::parse("sine:0.17,0.1", None).unwrap();
+        assert_eq!(p.state(3.3).rate, plain.state(3.3).rate);
+        assert_eq!(p.period_s(), Ok(Some(10.0)));
+        assert!(DphiProgram::parse("sine:0.17,0.1,4.7,1", None).is_err());
     }
 
     #[test]

@@ -192,7 +192,7 @@ pub const KEYS: &[KeyDoc] = &[
         key: "drive.dphi",
         unit: "rad (in a program string)",
         default: "\"const:0\"",
-        allowed: "a program const:PHI, step:T0,TO[,RAMP[,FROM]], sine:FMS,FMR or table:FILE.csv (docs/drive.md) with finite numbers, RAMP ≥ 0, FMR > 0 and table times strictly increasing (a table path is read relative to the current directory); a jump (a step with RAMP = 0) must sit where z stays continuous (kinkseg drive --continuous-step prints the instant) or be given a ramp",
+        allowed: "a program const:PHI, step:T0,TO[,RAMP[,FROM]], sine:FMS,FMR[,PHI0] or table:FILE.csv (docs/drive.md) with finite numbers, RAMP ≥ 0, FMR > 0 and table times strictly increasing (a table path is read relative to the current directory); a jump (a step with RAMP = 0) must sit where z stays continuous (kinkseg drive --continuous-step prints the instant) or be given a ramp",
         meaning: "Program of the subharmonic's phase Δφ(t), in the grammar of kinkseg drive --dphi (phases in rad, or with a deg suffix).",
     },
     // [contact]

@@ -59,10 +59,14 @@ pub fn dphi_variables(scene: &Scene) -> Result<String, DeckError> {
                 );
             }
         }
-        DphiProgram::Sine { fms_hz, fmr_hz } => {
+        DphiProgram::Sine {
+            fms_hz,
+            fmr_hz,
+            center_rad,
+        } => {
             let _ = writeln!(
                 out,
-                "variable        dphi equal {:e}*sin({:e}*v_t)",
+                "variable        dphi equal {center_rad:e}+{:e}*sin({:e}*v_t)",
                 fms_hz / fmr_hz,
                 std::f64::consts::TAU * fmr_hz * tau
             );
