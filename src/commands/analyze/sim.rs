@@ -2,8 +2,9 @@
 //! [`crate::analysis::flow`] (its module docs give every rule): the u-field and rolls, the
 //! |u|² profile, the trapping-zone width and its error, the roll circulation time; and, where
 //! the scene has large grains, their trapping by the rules used on tracked video
-//! ([`crate::analysis::trapping`]). Everything in SI; written to `SIMDIR/analysis/`
-//! (analysis.json, u_field.png, u2_profile.png, u2_profile.csv, and `trapping/`).
+//! ([`crate::analysis::trapping`]), with the layer's own surface grains as tracers by the same
+//! rules beside them. Everything in SI; written to `SIMDIR/analysis/` (analysis.json,
+//! u_field.png, u2_profile.png, u2_profile.csv, and `trapping/` and `tracers/`).
 
 use std::io::Write;
 use std::path::Path;
