@@ -191,31 +191,14 @@ pub fn tracers_written(dir: &Path) -> anyhow::Result<(usize, TrappingSummary)> {
         bail!("{}: no large grain to place tracers beside", dir.display());
     }
     let tracks = table.surface_tracer_tracks((lo, hi), sigma, 0.5 * sigma);
-    let frames = table.frames();
-    let rows: Vec<(u64, u32, f64, f64)> = read_kinks(dir)?
-        .into_iter()
-        .map(|k| (k.frame, k.kink, k.y_m, k.x_m))
-        .collect();
-    let period_s = 1.0 / file.drive.frequency_hz;
-    let cal = Calibration {
-        frame_interval_s: f64::from(file.output.strobe_every_periods.max(1)) * period_s,
-        drive_frequency_hz: file.drive.frequency_hz,
-        layer_depth_m: file.layer.depth * sigma,
-        large_diameter_m: sigma,
-        kink_length_m: file.layer.ly_m,
-        periodic_y: true,
-    };
-    let params = TrappingParams {
-        field_x_m: Some((0.0, file.layer.lx_m)),
-        ..cal.trapping_params(None)
-    };
-    let r = analyse(
+    let (r, params) = trapping_by_rules(
+        dir,
+        &file,
         &tracks,
-        &KinkLines::from_rows(&rows, frames),
-        frames,
-        &params,
-    )
-    .with_context(|| format!("trapping of the small-grain tracers in {}", dir.display()))?;
+        table.frames(),
+        sigma,
+        "the small-grain tracers",
+    )?;
     let out = dir.join("analysis/tracers");
     let source = format!("simulation: {} (small-grain tracers)", dir.display());
     let s = super::track::write_outputs(&out, &source, &r, &params)?;
@@ -239,7 +222,27 @@ pub fn trapping(dir: &Path) -> anyhow::Result<(Trapping, TrappingParams)> {
         file.layer.ly_m,
     )?;
     let tracks = table.large_grain_tracks();
-    let frames = table.frames();
+    trapping_by_rules(
+        dir,
+        &file,
+        &tracks,
+        table.frames(),
+        large.diameter_m,
+        "the large grains",
+    )
+}
+
+/// The trapping rules of `analyze TRACKDIR` on `tracks` of a simulation against its own kink
+/// lines, calibrated from its scene with `diameter_m` as the grains' diameter (the large
+/// grains', or the small one for tracers). `what` names the grains in an error.
+fn trapping_by_rules(
+    dir: &Path,
+    file: &kinkseg_sim::scene::SceneFile,
+    tracks: &[crate::analysis::trapping::Track],
+    frames: usize,
+    diameter_m: f64,
+    what: &str,
+) -> anyhow::Result<(Trapping, TrappingParams)> {
     let rows: Vec<(u64, u32, f64, f64)> = read_kinks(dir)?
         .into_iter()
         .map(|k| (k.frame, k.kink, k.y_m, k.x_m))
@@ -249,7 +252,7 @@ pub fn trapping(dir: &Path) -> anyhow::Result<(Trapping, TrappingParams)> {
         frame_interval_s: f64::from(file.output.strobe_every_periods.max(1)) * period_s,
         drive_frequency_hz: file.drive.frequency_hz,
         layer_depth_m: file.layer.depth * file.layer.sigma_m,
-        large_diameter_m: large.diameter_m,
+        large_diameter_m: diameter_m,
         kink_length_m: file.layer.ly_m,
         periodic_y: true,
     };
@@ -258,12 +261,12 @@ pub fn trapping(dir: &Path) -> anyhow::Result<(Trapping, TrappingParams)> {
         ..cal.trapping_params(None)
     };
     let r = analyse(
-        &tracks,
+        tracks,
         &KinkLines::from_rows(&rows, frames),
         frames,
         &params,
     )
-    .with_context(|| format!("trapping of the large grains in {}", dir.display()))?;
+    .with_context(|| format!("trapping of {what} in {}", dir.display()))?;
     Ok((r, params))
 }
 
