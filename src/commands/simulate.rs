@@ -32,7 +32,8 @@ pub struct SimulateArgs {
     pub resume: Option<PathBuf>,
     /// Override the scene's production cycles (periods T; fractions allowed). With --resume:
     /// end the unfinished run at this many cycles instead (shorter, at least what it has run,
-    /// or longer); the folder's scene.toml records the change.
+    /// or longer), or extend a finished run to this many; the folder's scene.toml records the
+    /// change.
     #[arg(long)]
     pub cycles: Option<f64>,
     /// Replace an existing output folder.
@@ -457,16 +458,54 @@ fn resume(dir: &Path, cycles: Option<f64>) -> anyhow::Result<()> {
     // its files are adopted only once the checkpoint's checksum has held.
     let legacy = outdir::Manifest::read(dir)?.is_none();
     let mut od = OutputDir::claim(dir, COMMAND, Existing::Continue, legacy)?;
-    if dir.join("run.toml").exists() {
+    let finished = dir.join("run.toml").exists();
+    let extend = cycles.filter(|&c| c > scene.file.cycles);
+    if finished && extend.is_none() {
         println!(
-            "{}: this run has finished (run.toml is there); nothing to resume",
-            dir.display()
+            "{}: this run has finished (run.toml is there); nothing to resume (give --cycles above its {} to extend it)",
+            dir.display(),
+            scene.file.cycles
         );
         return Ok(());
     }
     let (lengths, bytes) = read_checkpoint(dir)?;
     let mut state = RunState::from_bytes(&scene, |p, t| prepare::driven(&scene, p, t), &bytes)
         .with_context(|| format!("{}/checkpoint.bin", dir.display()))?;
+    if finished {
+        // Extending a finished run: its last checkpoint is its end; the strobes go back into
+        // the spool (the runner appends to it), run.toml goes (the run is unfinished again),
+        // and the resume below goes on as for a run cut short. A kill in between leaves a
+        // folder that this same command (or a plain --resume, which finishes it again) takes.
+        if !state.finished() {
+            bail!(
+                "{}: run.toml says the run finished, but its checkpoint is at t = {:.6} of {:.6}: corrupt folder; nothing was touched",
+                dir.display(),
+                state.world.time,
+                state.progress.t_end
+            );
+        }
+        let rows = state.progress.frames * state.world.particles().len() as u64;
+        if lengths[2] != rows * crate::io::simdir::STROBE_ROW_BYTES {
+            bail!(
+                "{}/checkpoint.bin: records {} spool bytes, not {rows} strobe rows: corrupt checkpoint; nothing was touched",
+                dir.display(),
+                lengths[2]
+            );
+        }
+        if legacy {
+            od.adopt(&SIM_FILES)?;
+        }
+        od.files(SIM_FILES)?;
+        crate::io::spool_back::spool_from_strobe(dir, rows)?;
+        std::fs::remove_file(dir.join("run.toml"))
+            .with_context(|| format!("removing {}/run.toml", dir.display()))?;
+        eprintln!(
+            "{}: extending the finished run from {} T to {} T",
+            dir.display(),
+            scene.file.cycles,
+            extend.unwrap_or_default()
+        );
+    }
     let new_text = match cycles {
         Some(c) if c != scene.file.cycles => Some(end_at(dir, &text, &mut scene, &state, c)?),
         _ => None,

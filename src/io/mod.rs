@@ -9,6 +9,7 @@
 //! | [`columns`] | a CSV with a header as named columns of finite numbers (the one CSV reader) |
 //! | [`summary`] | the typed JSON summaries (analysis.json, compare.json, fit.json): read and written |
 //! | [`simdir`] | a simulation folder: series, kinks, the strobe spool and parquet, the checkpoint; the one strobe reader |
+//! | [`spool_back`] | a finished run's strobe.parquet back into its spool, to extend the run |
 //! | [`trackdir`] | a track folder: tracks and kink lines in SI by the calibration of camera.toml / track.toml |
 //! | [`tracers`] | the layer's surface grains as tracks, the reference for the large grains' trapping |
 //! | [`camera`] | `camera.toml`, the description of frames that render and calibrate write, and who wrote one |
@@ -31,6 +32,7 @@ pub mod outdir;
 pub mod recording;
 pub mod scenes;
 pub mod simdir;
+pub mod spool_back;
 pub mod summary;
 pub mod sync_recording;
 pub mod tracers;

@@ -198,6 +198,53 @@ fn resume_with_cycles_ends_the_run_there() {
     );
 }
 
+/// `--resume DIR --cycles C` above a finished run's count extends it: a 1-cycle run extended to
+/// 2 writes the same series, kinks and strobes as a straight 2-cycle run, byte for byte, and
+/// finishes again (run.toml back, the spool gone); a plain `--resume` of a finished run says
+/// how to extend it.
+#[test]
+fn resume_with_more_cycles_extends_a_finished_run() {
+    let dir = scratch("extend-finished");
+    std::fs::write(dir.join("tiny.toml"), TINY).unwrap();
+    for (out, cycles) in [("two", "2"), ("one", "1")] {
+        let run = kinkseg(
+            &dir,
+            &[
+                "simulate",
+                "--scene",
+                "tiny.toml",
+                "--out",
+                out,
+                "--cycles",
+                cycles,
+            ],
+        );
+        assert!(run.status.success(), "{}", text(&run));
+    }
+    let plain = kinkseg(&dir, &["simulate", "--resume", "one"]);
+    assert!(
+        plain.status.success() && text(&plain).contains("--cycles above its 1"),
+        "{}",
+        text(&plain)
+    );
+    let extended = kinkseg(&dir, &["simulate", "--resume", "one", "--cycles", "2"]);
+    assert!(extended.status.success(), "{}", text(&extended));
+    assert!(text(&extended).contains("extending"), "{}", text(&extended));
+    for f in ["series.csv", "kinks.csv", "strobe.parquet"] {
+        assert!(
+            read(&dir.join("two").join(f)) == read(&dir.join("one").join(f)),
+            "{f} differs from the straight 2-cycle run"
+        );
+    }
+    assert!(dir.join("one/run.toml").is_file());
+    assert!(!dir.join("one/strobe.spool").exists());
+    let scene = String::from_utf8(read(&dir.join("one/scene.toml"))).unwrap();
+    assert!(
+        scene.contains("\ncycles = 2\n") && scene.contains("began with 1"),
+        "{scene}"
+    );
+}
+
 /// The steering scene (48 σ × 6 σ, depth 5: 1,440 grains) without its subharmonic (r = 0:
 /// the kink has no preferred side), with the strobe at `phase` rad: the slow checks below.
 fn still_kink_scene(phase: f64, cycles: u32) -> String {
