@@ -30,8 +30,24 @@ pub struct GrainScore {
 }
 
 /// Matches each truth grain to the nearest feature (frame, x, y px) of its frame within half
-/// its radius.
-pub fn score_grains(truth: &[TruthGrain], features: &[(u64, f64, f64)]) -> GrainScore {
+/// its radius. `period_y` (px): the frames tile in y (a periodic box's, camera.toml
+/// `tiles_y`), so y distances are taken the short way round: a grain at y = 0.5 px located at
+/// y = 59.8 px of a 60 px frame is 0.7 px off, not 59.3.
+pub fn score_grains(
+    truth: &[TruthGrain],
+    features: &[(u64, f64, f64)],
+    period_y: Option<f64>,
+) -> GrainScore {
+    let dy = |a: f64, b: f64| {
+        let d = (a - b).abs();
+        match period_y {
+            Some(p) if p > 0.0 => {
+                let d = d.rem_euclid(p);
+                d.min(p - d)
+            }
+            _ => d,
+        }
+    };
     let mut by_frame: BTreeMap<u64, Vec<(f64, f64)>> = BTreeMap::new();
     for &(frame, x, y) in features {
         by_frame.entry(frame).or_default().push((x, y));
@@ -42,7 +58,7 @@ pub fn score_grains(truth: &[TruthGrain], features: &[(u64, f64, f64)]) -> Grain
             .get(&g.frame)
             .into_iter()
             .flatten()
-            .map(|&(x, y)| (x - g.x).powi(2) + (y - g.y).powi(2))
+            .map(|&(x, y)| (x - g.x).powi(2) + dy(y, g.y).powi(2))
             .fold(f64::INFINITY, f64::min);
         if best.sqrt() < 0.5 * g.radius {
             hit += 1;
@@ -124,11 +140,26 @@ mod tests {
             (1, 13.0, 10.0),
             (1, 50.0, 50.0),
         ];
-        let s = score_grains(&truth, &features);
+        let s = score_grains(&truth, &features, None);
         assert!((s.recall - 2.0 / 3.0).abs() < 1e-12);
         assert!((s.precision - 0.5).abs() < 1e-12);
         assert!((s.rms_px - 0.5f64.sqrt()).abs() < 1e-12);
         assert_eq!(s.truth, 3);
+    }
+
+    #[test]
+    fn a_periodic_frame_scores_across_its_edge() {
+        let truth = [TruthGrain {
+            frame: 0,
+            x: 10.0,
+            y: 0.5,
+            radius: 4.0,
+        }];
+        let features = [(0, 10.0, 59.8)];
+        assert_eq!(score_grains(&truth, &features, None).recall, 0.0);
+        let s = score_grains(&truth, &features, Some(60.0));
+        assert_eq!(s.recall, 1.0);
+        assert!((s.rms_px - 0.7).abs() < 1e-9, "{}", s.rms_px);
     }
 
     #[test]

@@ -208,6 +208,7 @@ pub fn run(args: &TrackBenchArgs) -> anyhow::Result<()> {
         separation: None,
         minmass: None,
         refine: args.refine,
+        fixed_radius: false,
         noise_size: None,
         smoothing_size: None,
         search_range: Some(6.0),

@@ -61,9 +61,21 @@ pub const PX_PER_SIGMA: f64 = 6.0;
 /// 0.845 / 0.839 / 0.831 with 23 / 19 / 13 / 12 / 10 trajectories for 8 grains); on frames
 /// 45–89 7,000 gave recall 0.807, precision 0.870, 13 trajectories (5,500: 0.819, 0.700, 19).
 /// The automatic minmass chose 8,800 there with a warning (no clear valley) and recall 0.67.
+/// Chosen again (2026-12-25) with the disk fit's radius held at d/2 (below) and
+/// the truth scored across the periodic edge: on frames 0–44 the recall of 5,500 / 6,000 / 6,500
+/// / 6,800 / 7,000 / 7,500 was 0.893 / 0.881 / 0.870 / 0.864 / 0.856 / 0.842 at precision 0.72 /
+/// 0.78 / 0.85 / 0.89 / 0.89 / 0.94, with 25 / 22 / 17 / 13 / 13 / 12 trajectories for 8 grains
+/// over the 90 frames (stubs under 4 frames dropped); 6,800 is the least mass with at most 13,
+/// and on frames 45–89 it gave recall 0.851, precision 0.89 (docs/tracking.md).
+///
+/// The demo's grains are of known size (the render's 3 σ), so the disk fit holds its radius at
+/// d/2 (`track --fixed-radius`): a grain in the raft at the kink or partly buried shows part of
+/// its disk, and a free radius shrank onto that part. On the demo's frames at minmass 7,000 it
+/// took the recall from 0.828 to 0.845, the precision from 0.874 to 0.893, the RMS error from
+/// 1.50 to 1.27 px and the trajectories from 14 to 13.
 pub const GRAIN_NOISE_SIZE_PX: f64 = 2.0;
 /// See [`GRAIN_NOISE_SIZE_PX`].
-pub const GRAIN_MINMASS: f64 = 7000.0;
+pub const GRAIN_MINMASS: f64 = 6800.0;
 
 /// Linking of the demo's grains: search range in grain diameters, memory in frames, no velocity
 /// predictor, trajectories shorter than [`LINK_MIN_LENGTH`] frames dropped. At the strobe (one
@@ -77,7 +89,10 @@ pub const LINK_SEARCH_DIAMETERS: f64 = 4.0 / 3.0;
 /// See [`LINK_SEARCH_DIAMETERS`].
 pub const LINK_MEMORY: usize = 5;
 /// See [`LINK_SEARCH_DIAMETERS`].
-pub const LINK_MIN_LENGTH: usize = 4;
+/// Raised to 6 (2026-12-25): with the radius held, the one trajectory that matched no grain was
+/// a 4–5 frame stub (12 trajectories, all matching a grain; the recall, from the located
+/// features, is unchanged).
+pub const LINK_MIN_LENGTH: usize = 6;
 /// Gap closing over up to 20 frames (periods): a grain buried for a while keeps its id. On a
 /// demo run's 90 frames (8 grains, 2026-12-24) it took the trajectories from 36 to 27; 45 and 90
 /// frames gave 24, with the same 21 of them matching a grain (the rest are swaps in the raft at
@@ -101,8 +116,9 @@ pub fn trajectory_count(truth: &Path, tracks: &Path) -> anyhow::Result<(usize, u
 /// frames: 8, 12, 16, 24, 32 periods gave 6.1, 5.1, 5.0, 5.5, 5.3 px RMS; see docs/tracking.md).
 pub const KINK_PERIODS: usize = 16;
 
-/// Tracker against truth (CSV files of `frame, x, y, radius` and `frame, x, y` px).
-pub fn score(truth: &Path, features: &Path) -> anyhow::Result<GrainScore> {
+/// Tracker against truth (CSV files of `frame, x, y, radius` and `frame, x, y` px); `period_y`
+/// (px) for frames that tile in y ([`score_grains`]).
+pub fn score(truth: &Path, features: &Path, period_y: Option<f64>) -> anyhow::Result<GrainScore> {
     let t = read_columns(truth, &["frame", "x", "y", "radius"])?;
     let f = read_columns(features, &["frame", "x", "y"])?;
     let truth: Vec<TruthGrain> = (0..t[0].len())
@@ -116,7 +132,7 @@ pub fn score(truth: &Path, features: &Path) -> anyhow::Result<GrainScore> {
     let found: Vec<(u64, f64, f64)> = (0..f[0].len())
         .map(|i| (f[0][i] as u64, f[1][i], f[2][i]))
         .collect();
-    Ok(score_grains(&truth, &found))
+    Ok(score_grains(&truth, &found, period_y))
 }
 
 /// The tracker's kink lines are used for the trapping analysis when their mean line is within
@@ -242,6 +258,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 &noise,
                 "--minmass",
                 &minmass,
+                "--fixed-radius",
                 "--kink-period",
                 "1",
                 "--kink-method",
@@ -275,6 +292,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let grains = score(
         &out.join("frames/truth_particles.csv"),
         &out.join("tracks/features.csv"),
+        super::track::tile_period(&out.join("frames/camera.toml")),
     )?;
     let (trajectories, truth_grains) = trajectory_count(
         &out.join("frames/truth_particles.csv"),

@@ -91,6 +91,11 @@ pub struct TrackArgs {
     /// Sub-pixel method.
     #[arg(long, value_enum, default_value_t = RefineArg::Fit)]
     pub refine: RefineArg,
+    /// With `--refine fit`: hold the fitted disk's radius at diameter/2, for grains of known
+    /// size (rendered frames, a lab's large grains with --diameter their size in px): a grain
+    /// in a raft or partly buried keeps its centre instead of the centre of its visible part.
+    #[arg(long)]
+    pub fixed_radius: bool,
     /// Bandpass Gaussian σ, px (default 1 for centroid, d/4 otherwise).
     #[arg(long, value_name = "PX")]
     pub noise_size: Option<f64>,
@@ -190,6 +195,7 @@ impl TrackArgs {
                 noise_size: self.noise_size,
                 smoothing_size: self.smoothing_size,
                 edges: None,
+                fixed_radius: self.fixed_radius,
             },
             link: LinkParams {
                 search_range: self.search_range.unwrap_or(0.0),
@@ -254,6 +260,20 @@ fn camera_says(camera: &Path, key: &str) -> bool {
         .unwrap_or(false)
 }
 
+/// The period in y (px) of frames that tile in y (camera.toml `tiles_y = true`, its
+/// `height_px`), for scoring them against their truth; `None` otherwise.
+pub(crate) fn tile_period(camera: &Path) -> Option<f64> {
+    if !camera_says(camera, "tiles_y") {
+        return None;
+    }
+    std::fs::read_to_string(camera)
+        .ok()
+        .and_then(|text| toml::from_str::<toml::Table>(&text).ok())
+        .and_then(|t| t.get("height_px").and_then(toml::Value::as_integer))
+        .filter(|&h| h > 0)
+        .map(|h| h as f64)
+}
+
 /// The largest grain diameter `--diameter` may give (px): the locate's kernels and margins
 /// grow with it (10,000 px asked 6.2 GB; 1e9 never finished). Larger grains than this on a
 /// camera frame are not grains to locate; bin the frames instead.
@@ -297,6 +317,15 @@ fn check_numbers(args: &TrackArgs) -> anyhow::Result<()> {
         bail!(
             "--kink-min-contrast {}: must be a finite number ≥ 0",
             args.kink_min_contrast
+        );
+    }
+    if args.fixed_radius && !matches!(args.refine, RefineArg::Fit) {
+        bail!(
+            "--fixed-radius with --refine {}: only with --refine fit (the radius held is the disk fit's)",
+            match args.refine {
+                RefineArg::Radial => "radial",
+                _ => "centroid",
+            }
         );
     }
     Ok(())
@@ -446,7 +475,7 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     let kinks: std::collections::BTreeSet<usize> = out.kinks.kink.iter().copied().collect();
     println!("input: {description}");
     println!(
-        "diameter {:.2} px{}, invert {}{}, minmass {:.1}{}, refine {:?}",
+        "diameter {:.2} px{}, invert {}{}, minmass {:.1}{}, refine {:?}{}",
         p.diameter,
         if out.diameter_estimated {
             " (estimated)"
@@ -457,7 +486,12 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
         if out.invert_auto { " (auto)" } else { "" },
         p.minmass,
         if out.minmass_auto { " (auto)" } else { "" },
-        p.refine
+        p.refine,
+        if p.fixed_radius {
+            " (radius held at d/2)"
+        } else {
+            ""
+        }
     );
     println!(
         "{} frames, {} features, {} in {} trajectories of ≥ {} points, {} kink(s); {} frame(s) skipped",

@@ -90,12 +90,18 @@ fn track_refuses_numbers_it_cannot_use_before_reading_a_frame() {
         ("--noise-size", "0"),
         ("--period-y", "-60"),
         ("--period-y", "nan"),
+        ("--fixed-radius --refine", "radial"),
     ] {
+        // "--fixed-radius --refine=radial": a switch before the valued flag; the switch is
+        // the one the refusal must name.
         let arg = format!("{flag}={value}");
-        let out = kinkseg(&dir, &["track", "fr", "--out", "t", &arg]);
+        let mut words = vec!["track", "fr", "--out", "t"];
+        words.extend(arg.split_whitespace());
+        let out = kinkseg(&dir, &words);
         let all = text(&out);
+        let named = flag.split_whitespace().next().unwrap();
         assert!(!out.status.success(), "{flag} {value}: accepted\n{all}");
-        assert!(all.contains(flag), "{flag} {value}: not named\n{all}");
+        assert!(all.contains(named), "{flag} {value}: not named\n{all}");
         assert!(
             !dir.join("t").exists(),
             "{flag} {value}: a refusal wrote --out"

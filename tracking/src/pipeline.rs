@@ -68,6 +68,9 @@ pub struct LocateOptions {
     pub smoothing_size: Option<usize>,
     /// Keep grains at the edge; default false (centroid, as trackpy) or true.
     pub edges: Option<bool>,
+    /// `fit`: hold the disk radius at diameter/2 (the grains' size is known, as in rendered
+    /// frames or a lab's calibrated large grains).
+    pub fixed_radius: bool,
 }
 
 impl Default for LocateOptions {
@@ -81,6 +84,7 @@ impl Default for LocateOptions {
             noise_size: None,
             smoothing_size: None,
             edges: None,
+            fixed_radius: false,
         }
     }
 }
@@ -259,6 +263,7 @@ pub fn resolve(frame: &Frame, o: &LocateOptions) -> Result<Resolved> {
     if let Some(e) = o.edges {
         p.edges = e;
     }
+    p.fixed_radius = o.fixed_radius;
     p.validate()?;
     let minmass_auto = o.minmass.is_none();
     let evidence = match o.minmass {

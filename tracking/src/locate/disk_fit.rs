@@ -30,6 +30,9 @@ pub struct FitSettings {
     pub radius: f64,
     /// Levenberg-Marquardt iterations (plain, then reweighted).
     pub iterations: usize,
+    /// Hold R at `radius` (grains of known size): a grain in a raft or partly buried shows
+    /// only part of its disk, and a free R shrinks onto that part, pulling the centre with it.
+    pub fixed_radius: bool,
 }
 
 /// What the disk fit gives.
@@ -400,8 +403,17 @@ pub fn fit(
         } else {
             6
         };
-        let (a, g) = normal_equations(s, &cur, &mut wj, free);
+        let (mut a, mut g) = normal_equations(s, &cur, &mut wj, free);
         s.wj = wj;
+        if settings.fixed_radius && free > 4 {
+            // R's row and column become the identity's, its gradient zero: its step is 0.
+            for c in 0..6 {
+                a[4][c] = 0.0;
+                a[c][4] = 0.0;
+            }
+            a[4][4] = 1.0;
+            g[4] = 0.0;
+        }
         let mut improved = false;
         for _ in 0..6 {
             let mut d = a;
@@ -469,5 +481,52 @@ mod tests {
             worst = worst.max(((e - t) / t).abs());
         }
         assert!(worst < 3e-7, "relative error {worst}");
+    }
+
+    /// A disk of radius 7 px at (x, y) = (20.3, 19.6) with a soft edge (k = 0.5 px) on a
+    /// background of 10, contrast 100, whose part right of x = 24.3 is covered (background):
+    /// 16 % of the disk hidden, as by small grains heaped on it or a neighbour's rim. The fit
+    /// starts at the visible part's centroid. Error of the centre (px).
+    fn covered_error(fixed_radius: bool) -> f64 {
+        let (w, h) = (40usize, 40usize);
+        let (cx, cy, r) = (20.3f64, 19.6f64, 7.0f64);
+        let mut raw = vec![10.0f32; w * h];
+        let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+        for y in 0..h {
+            for x in 0..w {
+                let (fx, fy) = (x as f64, y as f64);
+                if fx > cx + 4.0 {
+                    continue;
+                }
+                let rho = ((fx - cx).powi(2) + (fy - cy).powi(2)).sqrt();
+                let v = 100.0 / (1.0 + (-(r - rho) / 0.5).exp());
+                raw[y * w + x] += v as f32;
+                sx += v * fx;
+                sy += v * fy;
+                n += v;
+            }
+        }
+        let settings = FitSettings {
+            radius: r,
+            iterations: 8,
+            fixed_radius,
+        };
+        let mut scratch = FitScratch::default();
+        let f = fit(&raw, (w, h), (sy / n, sx / n), &[], &settings, &mut scratch)
+            .expect("the fit converges");
+        ((f.x - cx).powi(2) + (f.y - cy).powi(2)).sqrt()
+    }
+
+    /// Holding the radius at the grain's size keeps a covered grain's centre nearer: the free
+    /// fit shrinks onto the visible part (R 6.35 px, centre 0.72 px off when measured), the
+    /// held one is 0.31 px off. The data are exact and the fit deterministic, so the bounds
+    /// are the measured errors with a margin: held under 0.4 px and under half the free error.
+    /// (With 24 % covered, the cut 3 px right of the centre, both are a pixel off: holding R
+    /// is no cure for a grain largely hidden.)
+    #[test]
+    fn a_held_radius_keeps_a_covered_grains_centre() {
+        let (free, held) = (covered_error(false), covered_error(true));
+        assert!(held < 0.4, "held radius: centre {held} px off");
+        assert!(held < 0.5 * free, "held {held} px against free {free} px");
     }
 }

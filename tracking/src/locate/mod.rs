@@ -85,6 +85,8 @@ pub struct LocateParams {
     pub refine: RefineMethod,
     /// Keep grains at and over the edge (partial masks); trackpy drops those within a margin.
     pub edges: bool,
+    /// `fit` only: hold the disk's radius at diameter/2 (grains of known size).
+    pub fixed_radius: bool,
 }
 
 impl LocateParams {
@@ -104,6 +106,7 @@ impl LocateParams {
             max_iterations: 10,
             refine: RefineMethod::Centroid,
             edges: false,
+            fixed_radius: false,
         }
     }
 
@@ -127,6 +130,7 @@ impl LocateParams {
             smoothing_size: ((8.0 * diameter).round() as usize) | 1,
             percentile: 0.0,
             edges: true,
+            fixed_radius: false,
             refine,
             ..LocateParams::trackpy(diameter, minmass, invert)
         }
@@ -156,6 +160,13 @@ impl LocateParams {
         }
         if !(0.0..100.0).contains(&self.percentile) {
             return bad("percentile", self.percentile.to_string(), "0 ≤ p < 100");
+        }
+        if self.fixed_radius && self.refine != RefineMethod::Fit {
+            return bad(
+                "--fixed-radius",
+                format!("with --refine {:?}", self.refine).to_lowercase(),
+                "only with --refine fit (the radius is the disk fit's)",
+            );
         }
         Ok(())
     }
@@ -452,6 +463,7 @@ fn refine_again(
     let settings = FitSettings {
         radius,
         iterations: 8,
+        fixed_radius: p.fixed_radius,
     };
     let start: Vec<(f64, f64)> = (0..f.len()).map(|i| (f.y[i], f.x[i])).collect();
     let pos: Vec<(f64, f64)> = match p.refine {

@@ -237,7 +237,11 @@ fn measure(src: &Source, d_px: f64, render_s: f64) -> anyhow::Result<Measured> {
         render_s,
         track_s,
         visibility: measures::visibility(&src.drawn, src.size.0, src.size.1),
-        grains: crate::commands::demo::score(&truth, &src.dir.join("tracks/features.csv"))?,
+        grains: crate::commands::demo::score(
+            &truth,
+            &src.dir.join("tracks/features.csv"),
+            crate::commands::track::tile_period(&frames_dir.join("camera.toml")),
+        )?,
         kinks_bright: crate::commands::demo::kink_score(&tk, &src.dir.join("tracks/kinks.csv"))?,
         kinks_demod: crate::commands::demo::kink_score(
             &tk,
