@@ -285,6 +285,9 @@ pub fn against_sweep(
 }
 
 /// The two-rule zone row's name.
+/// What would give an unresolved |u|² zone a value (the reasons are `flow::zone::resolution`'s).
+const UNRESOLVED_REMEDY: &str = "what would give it: more strobes with the kink held still (the contrast grows with the pairs read), a box long enough for a quiet far field, or `analyze SIMDIR --flow-until` ending before the kink moves";
+
 const ZONE_TWO_RULES: &str =
     "trapping zone width: grain approach (measured) vs |u|² (simulated), two rules";
 
@@ -309,7 +312,7 @@ pub fn against_simulation(
         "no |u|² zone in analysis.json (rerun `kinkseg analyze SIMDIR`)".to_string()
     } else {
         format!(
-            "the simulation's |u|² zone ({:.3} mm) is unresolved: {}",
+            "the simulation's |u|² zone ({:.3} mm) is unresolved: {}; {UNRESOLVED_REMEDY}",
             flow.zone_width_m * 1e3,
             flow.zone_unresolved_reason
         )
@@ -606,7 +609,8 @@ mod tests {
         let q = against_simulation(&s, &unresolved, &s);
         assert!(q[0].simulated.value.is_nan());
         assert!(
-            q[0].missing.contains("simulated: the simulation's |u|² zone (2.000 mm) is unresolved: the kink drifted 0.66 zone widths"),
+            q[0].missing.contains("simulated: the simulation's |u|² zone (2.000 mm) is unresolved: the kink drifted 0.66 zone widths")
+                && q[0].missing.contains("what would give it: more strobes with the kink held still"),
             "{}",
             q[0].missing
         );
