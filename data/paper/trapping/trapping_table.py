@@ -5,6 +5,7 @@ usage: trapping_table.py runs SIMDIR...      > trapping.csv      (one row a run)
        trapping_table.py bands SIMDIR...     > by_distance.csv   (one row a run and band)
        trapping_table.py at T SIMDIR...      > at_T.csv          (one row a run: its state at T periods)
        trapping_table.py tracers SIMDIR...   > tracers.csv       (large grains against small-grain tracers)
+       trapping_table.py mean T0 T1 SIMDIR...  > mean.csv        (the trapped count averaged over T0..T1 periods)
 
 Each SIMDIR is a `kinkseg simulate` folder of a scene of this folder on which
 `kinkseg analyze SIMDIR --skip 2` has run (SIMDIR/analysis/trapping/: analysis.json,
@@ -27,6 +28,11 @@ trap_times.csv, frames.csv). Everything is read from those files; nothing is com
   strobe where the large grains started, by the same rules with two small diameters as the trap
   distance): D, the trapped fraction at the end and its chance correction, the leak events a
   grain, the approach speed;
+- `mean T0 T1`: the trapped count averaged over the frames T0 to T1 periods after the first
+  (the count at one frame fluctuates: grains leave and return), as a fraction and
+  chance-corrected as in `at`; its standard error from 5 equal time blocks (the block means'
+  standard deviation over sqrt(5)), which understates the error when a block is shorter than the
+  count's correlation time;
 - `bands`: grains grouped by starting distance in zone half-widths of paper-fig2 (9.5 sigma: the
   bands of the scene are centred at 0, 1, 2, 3, 4 of them), the fraction trapped by the end and
   the median time to trap in each.
@@ -131,6 +137,31 @@ def at(args):
                     f"{(f - p) / (1 - p):.3f}"])
 
 
+def mean(args):
+    T0, T1 = float(args[0]), float(args[1])
+    w = csv.writer(sys.stdout)
+    w.writerow(["run", "diameter_ratio", "large_grains", "from_T", "to_T", "frames",
+                "trapped_mean", "trapped_mean_err", "trapped_fraction_mean", "chance_fraction",
+                "chance_corrected_fraction_mean"])
+    for d in args[2:]:
+        scene, a, times, frames = load(d)
+        ratio = scene["large"][0]["diameter_m"] / scene["layer"]["sigma_m"]
+        T = a["period_s"]
+        t0 = float(frames[0]["t_s"])
+        c = [int(r["trapped"]) for r in frames if T0 <= (float(r["t_s"]) - t0) / T <= T1]
+        if len(c) < 5:
+            sys.exit(f"{d}: {len(c)} frames between {T0} and {T1} T; at least 5 are needed")
+        k = len(c) // 5
+        blocks = [statistics.mean(c[i * k:(i + 1) * k]) for i in range(5)]
+        m, n = statistics.mean(c), a["grains"]
+        err = statistics.stdev(blocks) / math.sqrt(5)
+        span = scene["layer"]["lx_m"] - scene["large"][0]["diameter_m"]
+        p = min(1.0, 2 * a["trap_distance_m"] / span)
+        f = m / n
+        w.writerow([d.rstrip("/").split("/")[-1], f"{ratio:.3g}", n, f"{T0:g}", f"{T1:g}", len(c),
+                    f"{m:.2f}", f"{err:.2f}", f"{f:.3f}", f"{p:.3f}", f"{(f - p) / (1 - p):.3f}"])
+
+
 def tracers(dirs):
     w = csv.writer(sys.stdout)
     w.writerow(["run", "diameter_ratio", "who", "grains", "diffusion_m2_s", "diffusion_err_m2_s",
@@ -153,7 +184,7 @@ def tracers(dirs):
 
 
 if __name__ == "__main__":
-    modes = {"runs": runs, "bands": bands, "at": at, "tracers": tracers}
+    modes = {"runs": runs, "bands": bands, "at": at, "tracers": tracers, "mean": mean}
     if len(sys.argv) < 3 or sys.argv[1] not in modes:
         sys.exit(__doc__)
     modes[sys.argv[1]](sys.argv[2:])
