@@ -284,10 +284,10 @@ pub fn against_sweep(
     vec![q]
 }
 
-/// The two-rule zone row's name.
 /// What would give an unresolved |u|² zone a value (the reasons are `flow::zone::resolution`'s).
 const UNRESOLVED_REMEDY: &str = "what would give it: more strobes with the kink held still (the contrast grows with the pairs read), a box long enough for a quiet far field, or `analyze SIMDIR --flow-until` ending before the kink moves";
 
+/// The two-rule zone row's name.
 const ZONE_TWO_RULES: &str =
     "trapping zone width: grain approach (measured) vs |u|² (simulated), two rules";
 
