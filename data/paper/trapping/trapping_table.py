@@ -54,6 +54,23 @@ def num(v):
     return float("nan") if v is None else float(v)
 
 
+def chance(trap_distance_m, scene, diameter_m):
+    """The fraction a window of +-trap_distance_m about the kink holds for grains of diameter_m
+    spread evenly along the box: p = 2 trap distance / (Lx - d), at most 1."""
+    return min(1.0, 2 * trap_distance_m / (scene["layer"]["lx_m"] - diameter_m))
+
+
+def corrected(f, p):
+    """The chance-corrected fraction (f - p) / (1 - p)."""
+    return (f - p) / (1 - p)
+
+
+def periods(frames, a):
+    """Each frame's time in periods after the first frame."""
+    t0 = float(frames[0]["t_s"])
+    return [(float(r["t_s"]) - t0) / a["period_s"] for r in frames]
+
+
 def runs(dirs):
     w = csv.writer(sys.stdout)
     w.writerow([
@@ -123,18 +140,14 @@ def at(args):
     for d in args[1:]:
         scene, a, times, frames = load(d)
         ratio = scene["large"][0]["diameter_m"] / scene["layer"]["sigma_m"]
-        T = a["period_s"]
-        t0 = float(frames[0]["t_s"])
-        row = min(frames, key=lambda r: abs((float(r["t_s"]) - t0) / T - T_at))
-        t_row = (float(row["t_s"]) - t0) / T
+        t_row, row = min(zip(periods(frames, a), frames), key=lambda tr: abs(tr[0] - T_at))
         n = a["grains"]
         ever = sum(1 for t in times if t["time_to_trap_periods"] and float(t["time_to_trap_periods"]) <= t_row)
         f = int(row["trapped"]) / n
-        span = scene["layer"]["lx_m"] - scene["large"][0]["diameter_m"]
-        p = min(1.0, 2 * a["trap_distance_m"] / span)
+        p = chance(a["trap_distance_m"], scene, scene["large"][0]["diameter_m"])
         w.writerow([d.rstrip("/").split("/")[-1], f"{ratio:.3g}", n, f"{t_row:.1f}", row["trapped"],
                     f"{f:.3f}", f"{num(row['segregation_index']):.3g}", ever, f"{p:.3f}",
-                    f"{(f - p) / (1 - p):.3f}"])
+                    f"{corrected(f, p):.3f}"])
 
 
 def mean(args):
@@ -146,20 +159,17 @@ def mean(args):
     for d in args[2:]:
         scene, a, times, frames = load(d)
         ratio = scene["large"][0]["diameter_m"] / scene["layer"]["sigma_m"]
-        T = a["period_s"]
-        t0 = float(frames[0]["t_s"])
-        c = [int(r["trapped"]) for r in frames if T0 <= (float(r["t_s"]) - t0) / T <= T1]
+        c = [int(r["trapped"]) for t, r in zip(periods(frames, a), frames) if T0 <= t <= T1]
         if len(c) < 5:
             sys.exit(f"{d}: {len(c)} frames between {T0} and {T1} T; at least 5 are needed")
         k = len(c) // 5
         blocks = [statistics.mean(c[i * k:(i + 1) * k]) for i in range(5)]
         m, n = statistics.mean(c), a["grains"]
         err = statistics.stdev(blocks) / math.sqrt(5)
-        span = scene["layer"]["lx_m"] - scene["large"][0]["diameter_m"]
-        p = min(1.0, 2 * a["trap_distance_m"] / span)
+        p = chance(a["trap_distance_m"], scene, scene["large"][0]["diameter_m"])
         f = m / n
         w.writerow([d.rstrip("/").split("/")[-1], f"{ratio:.3g}", n, f"{T0:g}", f"{T1:g}", len(c),
-                    f"{m:.2f}", f"{err:.2f}", f"{f:.3f}", f"{p:.3f}", f"{(f - p) / (1 - p):.3f}"])
+                    f"{m:.2f}", f"{err:.2f}", f"{f:.3f}", f"{p:.3f}", f"{corrected(f, p):.3f}"])
 
 
 def tracers(dirs):
@@ -175,10 +185,10 @@ def tracers(dirs):
             a = json.load(open(f"{d}/analysis/{sub}/analysis.json"))
             n = a["grains"]
             f = a["trapped_at_end"] / n
-            p = min(1.0, 2 * a["trap_distance_m"] / (scene["layer"]["lx_m"] - diam))
+            p = chance(a["trap_distance_m"], scene, diam)
             w.writerow([d.rstrip("/").split("/")[-1], f"{ratio:.3g}", who, n,
                         f"{num(a['diffusion_m2_s']):.3g}", f"{num(a['diffusion_err_m2_s']):.2g}",
-                        f"{f:.3f}", f"{p:.3f}", f"{(f - p) / (1 - p):.3f}",
+                        f"{f:.3f}", f"{p:.3f}", f"{corrected(f, p):.3f}",
                         f"{a['leak_events'] / n:.2f}",
                         f"{num(a['approach_speed_m_s']) * 1e3:.3g}"])
 
