@@ -107,21 +107,15 @@ impl Lock {
         };
         let text = toml::to_string(&me).expect("a lock serialises");
         for _ in 0..2 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    f.write_all(text.as_bytes())
-                        .and_then(|()| f.sync_all())
-                        .map_err(io(&path))?;
-                    return Ok(Self { path, pid: me.pid });
-                }
+            match create_whole(&path, &text) {
+                Ok(()) => return Ok(Self { path, pid: me.pid }),
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let held = std::fs::read_to_string(&path).map_err(io(&path))?;
-                    let other: Option<LockFile> = toml::from_str(&held).ok();
-                    match other {
+                    let read = match read_settled(&path) {
+                        // Released between our create and our read: try again.
+                        Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                        r => r.map_err(io(&path))?,
+                    };
+                    match read {
                         Some(o) if o.host == me.host && !pid_alive(o.pid) => {
                             eprintln!(
                                 "note: {}: taking over a stale lock (pid {} of `kinkseg {}` is gone)",
@@ -132,7 +126,6 @@ impl Lock {
                             std::fs::remove_file(&path).map_err(io(&path))?;
                         }
                         Some(o) => return Err(o.held(dir, path)),
-                        // A lock being written this instant reads empty: not stale.
                         None => {
                             return Err(OutDirError::Corrupt {
                                 path,
@@ -149,6 +142,60 @@ impl Lock {
             what: "the lock was retaken by another process while taking over a stale one".into(),
         })
     }
+}
+
+/// The lock's temporary beside it, `..kinkseg-lock.tmp-PID` (a dead writer's is stale).
+pub(super) fn lock_temporary(path: &Path) -> PathBuf {
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Creates `path` holding `text` whole or not at all: the text goes to a temporary first,
+/// which is then hard-linked to `path` (`link(2)` fails atomically on an existing name, on
+/// NFS too), so no second process ever reads a lock half written. Where the file system has
+/// no hard links, `O_CREAT|O_EXCL` then a write ([`read_settled`] covers that window).
+fn create_whole(path: &Path, text: &str) -> std::io::Result<()> {
+    let tmp = lock_temporary(path);
+    let written = std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::File::open(&tmp).and_then(|f| f.sync_all()));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    let linked = std::fs::hard_link(&tmp, path);
+    let _ = std::fs::remove_file(&tmp);
+    match linked {
+        Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists && path_has_no_links(&e) => {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(path)?;
+            f.write_all(text.as_bytes()).and_then(|()| f.sync_all())
+        }
+        r => r,
+    }
+}
+
+/// Whether a failed `link(2)` says the file system has no hard links (FAT, some FUSE and
+/// SMB mounts): `EPERM`, `ENOTSUP`/`EOPNOTSUPP` or `ENOSYS`.
+fn path_has_no_links(e: &std::io::Error) -> bool {
+    matches!(e.raw_os_error(), Some(1 | 38 | 95))
+        || e.kind() == std::io::ErrorKind::Unsupported
+        || e.kind() == std::io::ErrorKind::PermissionDenied
+}
+
+/// The lock at `path`, read again for up to a second while it does not parse (a writer on a
+/// file system without hard links between its create and its write); `None` if it never
+/// does (a lock cut short, or not kinkseg's).
+fn read_settled(path: &Path) -> std::io::Result<Option<LockFile>> {
+    for _ in 0..20 {
+        let held = std::fs::read_to_string(path)?;
+        if let Ok(o) = toml::from_str::<LockFile>(&held) {
+            return Ok(Some(o));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    Ok(None)
 }
 
 impl Drop for Lock {

@@ -287,7 +287,7 @@ fn foreign_entries(dir: &Path) -> Result<Vec<String>, OutDirError> {
     let stale = stale_temporaries(dir);
     Ok(entries(dir)?
         .into_iter()
-        .filter(|n| !is_manifest_temporary(n))
+        .filter(|n| !is_own_temporary(n))
         .filter(|n| {
             let p = dir.join(n);
             !(p.is_dir() && !p.is_symlink() && (p.join(MANIFEST).is_file() || only_outputs(&p)))
@@ -296,14 +296,17 @@ fn foreign_entries(dir: &Path) -> Result<Vec<String>, OutDirError> {
         .collect())
 }
 
-/// Whether `name` is the manifest's own temporary `..kinkseg-output.tmp-PID`: a process that
-/// holds the folder is writing its manifest (a second process looking then must not take the
-/// folder for a foreign one; it finds the lock next).
-fn is_manifest_temporary(name: &str) -> bool {
-    name.strip_prefix('.')
-        .and_then(|r| r.strip_prefix(MANIFEST))
-        .and_then(|r| r.strip_prefix(".tmp-"))
-        .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+/// Whether `name` is the manifest's or the lock's own temporary (`..kinkseg-output.tmp-PID`,
+/// `..kinkseg-lock.tmp-PID`): a process that holds the folder is writing its manifest, or one
+/// is taking the lock (a second process looking then must not take the folder for a foreign
+/// one; it finds the lock next).
+fn is_own_temporary(name: &str) -> bool {
+    [MANIFEST, LOCK].iter().any(|own| {
+        name.strip_prefix('.')
+            .and_then(|r| r.strip_prefix(own))
+            .and_then(|r| r.strip_prefix(".tmp-"))
+            .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+    })
 }
 
 /// Whether `dir` holds nothing but kinkseg output folders (a study's `dem/` that only groups

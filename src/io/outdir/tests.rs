@@ -155,12 +155,51 @@ fn a_manifest_being_written_is_not_a_foreign_file() {
     std::fs::create_dir_all(&d).unwrap();
     let tmp = d.join(format!(".{MANIFEST}.tmp-{}", std::process::id()));
     std::fs::write(&tmp, "partial").unwrap();
-    assert!(is_manifest_temporary(
+    assert!(is_own_temporary(
         &tmp.file_name().unwrap().to_string_lossy()
     ));
-    assert!(!is_manifest_temporary(".notes.txt.tmp-12"));
-    assert!(!is_manifest_temporary("..kinkseg-output.tmp-"));
+    assert!(!is_own_temporary(".notes.txt.tmp-12"));
+    assert!(!is_own_temporary("..kinkseg-output.tmp-"));
     assert_eq!(foreign_entries(&d).unwrap(), Vec::<String>::new());
     OutputDir::preflight(&d, "kink-speed", Existing::Continue, false).unwrap();
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A lock is never seen half written: `acquire` links a whole temporary into place and leaves
+/// no temporary behind; a lock that another writer fills a moment after creating it (a file
+/// system without hard links) is read as held, not as a corrupt lock; the lock's temporary
+/// of a live process is not a foreign file.
+#[test]
+fn a_lock_is_never_read_half_written() {
+    let d = scratch("lock-whole");
+    std::fs::create_dir_all(&d).unwrap();
+    let lock = Lock::acquire(&d, "simulate").unwrap();
+    let names: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec![LOCK.to_string()], "no temporary is left");
+    drop(lock);
+
+    // PID 1 is alive on this host: a held lock, once it reads whole.
+    let other = super::lock::LockFile {
+        host: host_name(),
+        pid: 1,
+        command: "simulate".into(),
+        started: "2026-12-25T00:00:00Z".into(),
+    };
+    let (path, body) = (d.join(LOCK), toml::to_string(&other).unwrap());
+    std::fs::write(&path, "").unwrap();
+    let filler = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        std::fs::write(path, body).unwrap();
+    });
+    let err = Lock::acquire(&d, "simulate").unwrap_err();
+    filler.join().unwrap();
+    assert!(matches!(err, OutDirError::Locked { pid: 1, .. }), "{err}");
+
+    let tmp = format!(".{LOCK}.tmp-{}", std::process::id());
+    assert!(is_own_temporary(&tmp));
+    assert!(!is_own_temporary(&format!(".{LOCK}.tmp-")));
     let _ = std::fs::remove_dir_all(&d);
 }
