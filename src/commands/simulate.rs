@@ -609,7 +609,7 @@ fn drive(
         bar2.set_message(msg);
     });
     let started = Instant::now();
-    let steps0 = state.world.steps;
+    let (steps0, builds0) = (state.world.steps, state.world.neighbors.builds);
     let ending = state.run(scene, &mut files, &stop.any).map_err(|e| e.0)?;
     bar.finish_and_clear();
     files.flush()?;
@@ -650,7 +650,15 @@ fn drive(
                 state.progress.frames,
                 100.0 * state.world.overlap_max
             );
-            println!("stages: {}", stages.join(", "));
+            let (steps, builds) = (
+                state.world.steps - steps0,
+                state.world.neighbors.builds - builds0,
+            );
+            println!(
+                "stages: {}; neighbour rebuilds {builds} (every {:.1} steps)",
+                stages.join(", "),
+                steps as f64 / builds.max(1) as f64
+            );
             println!(
                 "wrote {}: scene.toml, series.csv, kinks.csv, strobe.parquet, checkpoint.bin, run.toml",
                 dir.display()
