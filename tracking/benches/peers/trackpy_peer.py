@@ -93,7 +93,11 @@ def main():
     print(f"| link | {t_link:.3f} | {n / t_link:.1f} |")
     print(f"| locate+link | {t_locate + t_link:.3f} | {n / (t_locate + t_link):.2f} |")
     print(f"accuracy: recall {r:.4f}, precision {p:.4f}, RMS {rms:.4f} px, raft recall {raft:.4f}")
-    print(f"trackpy_locate_link_frames_per_s={n / (t_locate + t_link):.3f} recall={r:.4f} precision={p:.4f} "
+    print(f"| decode+locate+link | {t_decode + t_locate + t_link:.3f} | "
+          f"{n / (t_decode + t_locate + t_link):.2f} |")
+    print(f"trackpy_locate_link_frames_per_s={n / (t_locate + t_link):.3f} "
+          f"trackpy_with_decode_frames_per_s={n / (t_decode + t_locate + t_link):.3f} "
+          f"recall={r:.4f} precision={p:.4f} "
           f"rms_px={rms:.4f} raft_recall={raft:.4f} processes={procs}")
 
 

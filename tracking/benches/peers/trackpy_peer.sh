@@ -6,8 +6,9 @@
 # 2. installs trackpy 0.7 with numba in a virtual environment (pip; once, under target/);
 # 3. REPEATS rounds (default 3), alternating: `kinkseg track` with the bench's arguments,
 #    trackpy (trackpy_peer.py) with 1 process, trackpy with processes=auto; then the medians
-#    of locate+link frames/s and their ratios (the machine's load changes between rounds:
-#    compare within this run only).
+#    of locate+link frames/s and their ratios, and the whole-process ratio: the whole
+#    `kinkseg track` run against trackpy's decoding (PIL) + locate + link (the machine's load
+#    changes between rounds: compare within this run only).
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 FRAMES=${1:-40}
@@ -24,7 +25,7 @@ fi
 : > "$DIR.rounds.txt"
 for r in $(seq 1 "$REPEATS"); do
   echo "round $r: load average $(cut -d' ' -f1-3 /proc/loadavg)" | tee -a "$DIR.rounds.txt"
-  "$BIN" track "$DIR/frames" --out "$DIR/kinkseg-out" --diameter 16 --invert yes \
+  "$BIN" track "$DIR/frames" --out "$DIR/kinkseg-out" --force --diameter 16 --invert yes \
     --search-range 6 --memory 3 > /dev/null
   python3 - "$DIR/kinkseg-out/track.toml" "$FRAMES" >> "$DIR.rounds.txt" <<'EOF'
 import sys, tomllib
@@ -47,11 +48,18 @@ ours, ov = med(r"kinkseg locate_link_frames_per_s=([0-9.]+)")
 whole, wv = med(r"whole_run_frames_per_s=([0-9.]+)")
 tp1, t1 = med(r"trackpy_locate_link_frames_per_s=([0-9.]+)[^\n]*processes=1\b")
 tpn, tn = med(r"trackpy_locate_link_frames_per_s=([0-9.]+)[^\n]*processes=auto")
+td1, d1 = med(r"trackpy_with_decode_frames_per_s=([0-9.]+)[^\n]*processes=1\b")
+tdn, dn = med(r"trackpy_with_decode_frames_per_s=([0-9.]+)[^\n]*processes=auto")
 print(f"medians of {len(ov)} rounds, locate+link frames/s: kinkseg {ours:.2f} {ov}, "
       f"trackpy 1 process {tp1:.2f} {t1}, trackpy processes=auto {tpn:.2f} {tn}")
 print(f"kinkseg whole run frames/s: {whole:.2f} {wv}")
 print(f"locate+link speed ratio kinkseg/trackpy: {ours / tp1:.1f}x (1 process), "
       f"{ours / tpn:.1f}x (processes=auto); per round: "
       + ", ".join(f"{a / b:.1f}x" for a, b in zip(ov, t1)))
+print(f"trackpy decode+locate+link frames/s: 1 process {td1:.2f} {d1}, processes=auto {tdn:.2f} {dn}")
+print(f"whole-process ratio, the whole kinkseg track run (decode, locate, kink profiles, link, "
+      f"kinks, write) / trackpy decode+locate+link: {whole / td1:.1f}x (1 process), "
+      f"{whole / tdn:.1f}x (processes=auto); per round: "
+      + ", ".join(f"{a / b:.1f}x" for a, b in zip(wv, d1)))
 EOF
 echo "machine: $(nproc) cores, $(uname -m); rustc $(rustc --version | cut -d' ' -f2); load average now $(cut -d' ' -f1-3 /proc/loadavg)"

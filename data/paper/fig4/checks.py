@@ -1,0 +1,154 @@
+#!/usr/bin/env python3
+"""The Fig. 4 grid's checks (issue 21): the check point p002 (5.1 g, 69 Hz) at other seeds and
+at the default contacts, and the 10-deep lab point, against the grid and its line.
+
+    python3 data/paper/fig4/checks.py [DIR]
+
+DIR (default: this file's folder) holds `sweep.csv` and `fit.json` of the grid (`sweep.toml`)
+and the `sweep.csv` of each check's sweep folder, copied as `seeds.csv` (`seeds.toml`),
+`fine.csv` (`fine.toml`) and `lab10.csv` (`lab10.toml`): `kinkseg sweep gather DIR` writes
+them. Plain Python 3 (no numpy). Prints the tables of `data/paper/fig4/README.md` and writes
+`checks.csv`.
+
+- Seeds: the widths of p002 at seeds 1-4 (seed 1 is the grid's), their mean, standard deviation
+  (n - 1) and standard error, against each run's own error from 4 time blocks. The ratio
+  k = SD / (median block error) says how far the block errors understate the scatter between
+  realisations at this point.
+- The grid's line refitted with every point's error multiplied by k (the one point's ratio
+  applied to all: an assumption, stated), with the weights of `sweep gather`
+  (1 / (err^2 + sigma^2 / 12)): chi^2/dof and the median relative error, the issue's two tests.
+- Fine: the default-contact run of p002 against the coarse seeds' mean, in units of the
+  combined error (the seeds' SD as the coarse realisation error, the fine run's block error
+  scaled by k as its own).
+- Lab point: the 10-deep point's width in sigma against the 16-24 sigma band, and the line's
+  width at the lab's V_max (0.087 m/s).
+"""
+import csv
+import json
+import math
+import os
+import statistics
+import sys
+
+SIGMA_M = 165e-6
+LAB_V = 0.087
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def num(r, key):
+    v = r.get(key, "")
+    return float(v) if v not in ("", None) else float("nan")
+
+
+def line_fit(x, y, s):
+    """Weighted least-squares y = a x + b, weights 1/s^2: (a, b, var_a, var_b, cov, chi2)."""
+    w = [1.0 / (si * si) for si in s]
+    sw = sum(w)
+    sx = sum(wi * xi for wi, xi in zip(w, x))
+    sy = sum(wi * yi for wi, yi in zip(w, y))
+    sxx = sum(wi * xi * xi for wi, xi in zip(w, x))
+    sxy = sum(wi * xi * yi for wi, xi, yi in zip(w, x, y))
+    det = sw * sxx - sx * sx
+    a = (sw * sxy - sx * sy) / det
+    b = (sxx * sy - sx * sxy) / det
+    chi2 = sum(wi * (yi - a * xi - b) ** 2 for wi, xi, yi in zip(w, x, y))
+    return a, b, sw / det, sxx / det, -sx / det, chi2
+
+
+def main():
+    here = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
+    grid = rows(os.path.join(here, "sweep.csv"))
+    fit = json.load(open(os.path.join(here, "fit.json")))
+    seeds = rows(os.path.join(here, "seeds.csv"))
+    fine = rows(os.path.join(here, "fine.csv"))
+    lab = rows(os.path.join(here, "lab10.csv"))
+    out = []
+
+    p002 = next(r for r in grid if r["name"].startswith("p002_"))
+    runs = [("1", p002)] + [(r.get("seed", "?"), r) for r in seeds]
+    print("## p002 (5.1 g, 69 Hz), coarse contacts, by seed")
+    print("| seed | status | width (mm) | block error (mm) | width (σ) | contrast | drift (zones) |")
+    print("|---|---|---|---|---|---|---|")
+    for seed, r in runs:
+        w, e = num(r, "zone_width_m"), num(r, "zone_width_err_m")
+        print(f"| {seed} | {r['status']} | {w * 1e3:.3f} | {e * 1e3:.3f} | {w / SIGMA_M:.1f} "
+              f"| {num(r, 'zone_contrast'):.1f} | {num(r, 'kink_drift_zone_widths'):.2f} |")
+        out.append({"check": "seed", "name": r["name"], "seed": seed, "status": r["status"],
+                    "zone_width_m": w, "zone_width_err_m": e,
+                    "zone_contrast": num(r, "zone_contrast"),
+                    "kink_drift_zone_widths": num(r, "kink_drift_zone_widths")})
+    ok = [(num(r, "zone_width_m"), num(r, "zone_width_err_m")) for _, r in runs
+          if r["status"] == "ok"]
+    widths = [w for w, _ in ok]
+    mean = statistics.fmean(widths)
+    sd = statistics.stdev(widths) if len(widths) > 1 else float("nan")
+    se = sd / math.sqrt(len(widths))
+    block = statistics.median(e for _, e in ok)
+    k = sd / block
+    print(f"\n{len(widths)} resolved seeds: mean {mean * 1e3:.3f} mm ({mean / SIGMA_M:.1f} σ), "
+          f"SD {sd * 1e3:.3f} mm ({100 * sd / mean:.1f} %), SE {se * 1e3:.3f} mm; "
+          f"median block error {block * 1e3:.3f} mm: k = SD / block error = {k:.1f}")
+    out.append({"check": "seeds", "name": "p002 seeds", "seed": f"{len(widths)} resolved",
+                "status": "", "zone_width_m": mean, "zone_width_err_m": se,
+                "note": f"mean and SE of the resolved seeds; SD {sd:.6g} m, median block "
+                        f"error {block:.6g} m, k = {k:.3g}"})
+
+    used = [r for r in grid if r["name"] in fit["points_used"]]
+    x = [num(r, "v_max_m_s") for r in used]
+    y = [num(r, "zone_width_m") for r in used]
+    err = [num(r, "zone_width_err_m") for r in used]
+    for label, scale in (("block errors (as gathered)", 1.0), (f"block errors × k = {k:.1f}", k)):
+        s = [math.sqrt((scale * e) ** 2 + SIGMA_M ** 2 / 12) for e in err]
+        a, b, va, vb, cab, chi2 = line_fit(x, y, s)
+        dof = len(x) - 2
+        rel = statistics.median(si / yi for si, yi in zip(s, y))
+        at = a * LAB_V + b
+        at_err = math.sqrt(va * LAB_V ** 2 + 2 * cab * LAB_V + vb)
+        print(f"\nline with {label}: width = ({a * 1e3:.1f} ± {math.sqrt(va) * 1e3:.1f}) "
+              f"mm/(m/s) · V_max + ({b * 1e3:.2f} ± {math.sqrt(vb) * 1e3:.2f}) mm, "
+              f"χ²/dof = {chi2 / dof:.2f} ({dof} dof), median relative error {100 * rel:.1f} %; "
+              f"at {LAB_V} m/s: {at / SIGMA_M:.1f} ± {at_err / SIGMA_M:.1f} σ")
+        out.append({"check": "line", "name": label, "seed": "", "status": "",
+                    "zone_width_m": at, "zone_width_err_m": at_err,
+                    "note": f"the line's width at {LAB_V} m/s; slope {a:.6g} s, intercept "
+                            f"{b:.6g} m, chi2/dof {chi2 / dof:.3g} ({dof} dof), median "
+                            f"relative error {rel:.3g}"})
+
+    for r in fine:
+        w, e = num(r, "zone_width_m"), num(r, "zone_width_err_m")
+        z = (w - mean) / math.sqrt(sd ** 2 + (k * e) ** 2)
+        print(f"\nfine contacts ({r['name']}, {r['status']}): {w * 1e3:.3f} ± {e * 1e3:.3f} mm "
+              f"({w / SIGMA_M:.1f} σ), contrast {num(r, 'zone_contrast'):.1f}, drift "
+              f"{num(r, 'kink_drift_zone_widths'):.2f} zones; against the coarse seeds' mean: "
+              f"{(w - mean) * 1e3:+.3f} mm = {z:+.1f} combined errors")
+        out.append({"check": "fine", "name": r["name"], "seed": "1", "status": r["status"],
+                    "zone_width_m": w, "zone_width_err_m": e,
+                    "zone_contrast": num(r, "zone_contrast"),
+                    "kink_drift_zone_widths": num(r, "kink_drift_zone_widths")})
+    for r in lab:
+        w, e = num(r, "zone_width_m"), num(r, "zone_width_err_m")
+        print(f"\n10-deep lab point ({r['name']}, {r['status']}, V_max "
+              f"{num(r, 'v_max_m_s'):.4f} m/s): {w * 1e3:.3f} ± {e * 1e3:.3f} mm = "
+              f"{w / SIGMA_M:.1f} ± {e / SIGMA_M:.1f} σ (× k: ± {k * e / SIGMA_M:.1f} σ), "
+              f"contrast {num(r, 'zone_contrast'):.1f}, drift "
+              f"{num(r, 'kink_drift_zone_widths'):.2f} zones; the band: 16-24 σ")
+        out.append({"check": "lab10", "name": r["name"], "seed": "1", "status": r["status"],
+                    "zone_width_m": w, "zone_width_err_m": e,
+                    "zone_contrast": num(r, "zone_contrast"),
+                    "kink_drift_zone_widths": num(r, "kink_drift_zone_widths")})
+
+    with open(os.path.join(here, "checks.csv"), "w", newline="") as f:
+        keys = ["check", "name", "seed", "status", "zone_width_m", "zone_width_err_m",
+                "zone_contrast", "kink_drift_zone_widths", "note"]
+        wr = csv.DictWriter(f, fieldnames=keys, restval="")
+        wr.writeheader()
+        wr.writerows(out)
+    print("\nwrote checks.csv")
+
+
+if __name__ == "__main__":
+    main()
