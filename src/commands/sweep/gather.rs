@@ -391,7 +391,7 @@ pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Optio
                 .into()
         } else {
             format!(
-                "no fit: {} usable point(s) with distinct V_max needed at least 2",
+                "no fit: {} usable point(s) with distinct V_max; a line needs at least 2",
                 used.len()
             )
         },
@@ -441,7 +441,7 @@ pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Optio
             f.intercept_err * 1e3,
             c.map_or("— (2 points)".into(), |c| format!("{c:.2}"))
         ),
-        (None, _) => println!("no fit: {}", fj.note),
+        (None, _) => println!("{}", fj.note),
     }
     println!(
         "wrote {}: sweep.csv, fit.json, {}",

@@ -144,8 +144,10 @@ impl Lock {
     }
 }
 
-/// The lock's temporary beside it, `..kinkseg-lock.tmp-PID` (a dead writer's is stale).
-pub(super) fn lock_temporary(path: &Path) -> PathBuf {
+/// The lock's temporary beside it, `..kinkseg-lock.tmp-PID` (a dead writer's is stale). Named
+/// by the process: one claim of a folder at a time within a process (kinkseg's commands claim
+/// each folder once; a sweep's points are processes of their own).
+fn lock_temporary(path: &Path) -> PathBuf {
     let name = path.file_name().unwrap_or_default().to_string_lossy();
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
