@@ -7,7 +7,7 @@ at the default contacts, and the 10-deep lab point, against the grid and its lin
 DIR (default: this file's folder) holds `sweep.csv` and `fit.json` of the grid (`sweep.toml`)
 and the `sweep.csv` of each check's sweep folder, copied as `seeds.csv` (`seeds.toml`),
 `fine.csv` (`fine.toml`) and `lab10.csv` (`lab10.toml`): `kinkseg sweep gather DIR` writes
-them. Plain Python 3 (no numpy). Prints the tables of `data/paper/fig4/README.md` and writes
+them. Plain Python 3 (no numpy). Prints the tables of docs/sweeps.md ("Checks") and writes
 `checks.csv`.
 
 - Seeds: the widths of p002 at seeds 1-4 (seed 1 is the grid's), their mean, standard deviation

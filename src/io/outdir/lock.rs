@@ -1,5 +1,7 @@
 //! One writer per output folder: `.kinkseg-lock` holds the writer's host and PID, created
-//! exclusively (`O_CREAT|O_EXCL`, which NFS honours, unlike `flock` on some servers). A lock of
+//! exclusively and whole (a temporary hard-linked to the lock's name: `link(2)` fails on an
+//! existing name, on NFS too, unlike `flock` on some servers; `O_CREAT|O_EXCL` where there are
+//! no hard links). A lock of
 //! this host whose PID is gone is stale (a killed run) and is taken over; any other refuses the
 //! second writer. Also the UTC time stamps of manifests, locks and stale names.
 
@@ -139,7 +141,7 @@ impl Lock {
         }
         Err(OutDirError::Corrupt {
             path,
-            what: "the lock was retaken by another process while taking over a stale one".into(),
+            what: "the lock kept changing hands while this process tried to take it (another kinkseg is claiming this folder): try again".into(),
         })
     }
 }
@@ -164,7 +166,19 @@ fn create_whole(path: &Path, text: &str) -> std::io::Result<()> {
         let _ = std::fs::remove_file(&tmp);
         return Err(e);
     }
-    let linked = std::fs::hard_link(&tmp, path);
+    let mut linked = std::fs::hard_link(&tmp, path);
+    // NFS: a link whose reply was lost and retransmitted reports EEXIST though it was made;
+    // the temporary's link count tells (2: the lock is this temporary).
+    #[cfg(unix)]
+    if linked
+        .as_ref()
+        .is_err_and(|e| e.kind() == std::io::ErrorKind::AlreadyExists)
+    {
+        use std::os::unix::fs::MetadataExt;
+        if std::fs::metadata(&tmp).is_ok_and(|m| m.nlink() == 2) {
+            linked = Ok(());
+        }
+    }
     let _ = std::fs::remove_file(&tmp);
     match linked {
         Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists && path_has_no_links(&e) => {
