@@ -1,9 +1,9 @@
 //! One writer per output folder: `.kinkseg-lock` holds the writer's host and PID, created
 //! exclusively and whole (a temporary hard-linked to the lock's name: `link(2)` fails on an
 //! existing name, on NFS too, unlike `flock` on some servers; `O_CREAT|O_EXCL` where there are
-//! no hard links). A lock of
-//! this host whose PID is gone is stale (a killed run) and is taken over; any other refuses the
-//! second writer. Also the UTC time stamps of manifests, locks and stale names.
+//! no hard links). A lock of this host whose PID is gone is stale (a killed run) and is taken
+//! over; any other refuses the second writer. Also the UTC time stamps of manifests, locks and
+//! stale names.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
