@@ -18,8 +18,8 @@
 //! 6. after the last batch, with `gap_close`, join trajectories across gaps
 //!    ([`close_gaps`]); mark trajectories shorter than `min_length` ([`filter_stubs`]).
 //!
-//! Memory holds two batches of frames (one located, one being linked), the kink profiles of a
-//! demodulation window (`periods` × `period_frames` frames), and the feature table.
+//! Memory holds two batches of frames (one located, one being linked), the kink profiles of a demodulation window (`periods` ×
+//! `period_frames` frames), and the feature table.
 
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -293,7 +293,7 @@ pub fn track(
 ) -> Result<TrackOutput> {
     let mut out = TrackOutput::default();
     let mut link: Option<Linker> = None;
-    // The kink tracker and window, as the serial stages hold them.
+    // The kink tracker and window, and the next slot, as the serial stages hold them.
     let mut kinks_state = (KinkTracker::default(), KinkWindow::default());
     let mut slot = 0usize;
     // A located batch waiting to be linked.
