@@ -7,9 +7,7 @@
 //!    (an ambiguous automatic minmass is passed to `warn`);
 //! 3. **locate**, then the kink **profiles**, each in parallel over the batch's frames (rayon;
 //!    results kept in frame order, so the output is identical for any thread count);
-//! 4. **link** the batch's features in frame order (streaming [`Linker`]), on the calling
-//!    thread while the pool locates the next batch (`rayon::join`; the order of linking and
-//!    so the output are unchanged);
+//! 4. **link** the batch's features in frame order (streaming [`Linker`]);
 //! 5. **kinks**: detect (optionally on the difference with the frame `period_frames` earlier,
 //!    or the f/2 demodulation over `periods` periods: the last ones for the crossing method,
 //!    a window centred on the frame for the ramp method, whose frames wait for the profiles
@@ -18,7 +16,7 @@
 //! 6. after the last batch, with `gap_close`, join trajectories across gaps
 //!    ([`close_gaps`]); mark trajectories shorter than `min_length` ([`filter_stubs`]).
 //!
-//! Memory holds two batches of frames (one located, one being linked), the kink profiles of a demodulation window (`periods` ×
+//! Memory holds one batch of frames, the kink profiles of a demodulation window (`periods` ×
 //! `period_frames` frames), and the feature table.
 
 use std::collections::VecDeque;
@@ -167,8 +165,7 @@ pub struct KinkTable {
     pub found_by_ramp: usize,
 }
 
-/// Seconds spent per stage (wall clock). Link and kinks of one batch run beside the next
-/// batch's locate and profiles, so the stages can sum to more than the run.
+/// Seconds spent per stage (wall clock).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Timings {
     /// Reading and decoding frames.
@@ -293,11 +290,9 @@ pub fn track(
 ) -> Result<TrackOutput> {
     let mut out = TrackOutput::default();
     let mut link: Option<Linker> = None;
-    // The kink tracker and window, and the next slot, as the serial stages hold them.
-    let mut kinks_state = (KinkTracker::default(), KinkWindow::default());
+    let mut ktrack = KinkTracker::default();
+    let mut window = KinkWindow::default();
     let mut slot = 0usize;
-    // A located batch waiting to be linked.
-    let mut pending: Option<Located> = None;
     // The slot of every feature, for gap closing.
     let mut slots: Vec<usize> = Vec::new();
     // The period the frames tile with, if they do.
@@ -361,37 +356,70 @@ pub fn track(
             // Only bad frames so far: they are gaps too.
             for &number in &numbers {
                 if cfg.kinks.enabled {
-                    kinks_state.1.push(slot, number, None);
+                    window.push(slot, number, None);
                 }
                 slot += 1;
             }
             continue;
         };
-        // The previous batch is linked (and its kinks detected) on this thread while the pool
-        // locates this one: the serial stages no longer leave a core idle.
-        let (linked, located) = rayon::join(
-            || {
-                pending.take().map_or(0, |prev| {
-                    let state = (&mut out, link.as_mut(), &mut kinks_state, &mut slots);
-                    link_batch(prev, slot, cfg, state)
-                })
-            },
-            || locate_batch(numbers, frames, &params, cfg, tile_period),
-        );
-        slot += linked;
-        if linked > 0 {
-            progress(Progress { done: slot, total });
+        let t = Instant::now();
+        let kp = &cfg.kinks;
+        // Locate, then the kink profiles (which mask the located grains), each parallel over
+        // the batch and timed apart (trackpy's locate has no kink profiles to compare with).
+        let feats: Vec<Option<Features>> = frames
+            .par_iter()
+            .map(|f| f.as_ref().map(|f| locate_tiled(f, &params, tile_period)))
+            .collect();
+        out.timings.locate_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let located: Vec<Option<(Features, Option<Profile>)>> = frames
+            .par_iter()
+            .zip(feats)
+            .map(|(f, feat)| {
+                let (f, feat) = (f.as_ref()?, feat?);
+                let grains: Vec<(f64, f64)> =
+                    feat.y.iter().copied().zip(feat.x.iter().copied()).collect();
+                // The ramp method keeps the grains: a raft on the kink, which does not
+                // alternate, is part of the transition it fits.
+                let masked: &[(f64, f64)] = if masks_grains(kp) { &grains } else { &[] };
+                let prof = kp
+                    .enabled
+                    .then(|| profile(f, kp, masked, 0.5 * params.diameter));
+                Some((feat, prof))
+            })
+            .collect();
+        out.timings.profiles_s += t.elapsed().as_secs_f64();
+        for ((number, frame), loc) in numbers.iter().zip(&frames).zip(located) {
+            let this_slot = slot;
+            slot += 1;
+            let Some((feat, prof)) = loc else {
+                if kp.enabled {
+                    window.push(this_slot, *number, None);
+                }
+                continue;
+            };
+            let t = Instant::now();
+            let ids = link
+                .as_mut()
+                .expect("linker set with params")
+                .push(this_slot, &feat.y, &feat.x);
+            out.timings.link_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            if kp.enabled {
+                window.push(this_slot, *number, prof);
+                window.detect_ready(kp, &mut ktrack, &mut out.kinks, false);
+            }
+            out.timings.kinks_s += t.elapsed().as_secs_f64();
+            let ft = &mut out.features;
+            ft.frame.extend(std::iter::repeat_n(*number, feat.len()));
+            slots.extend(std::iter::repeat_n(this_slot, feat.len()));
+            ft.particle.extend(ids);
+            append(&mut ft.f, feat);
+            out.frames.push(*number);
+            out.times_s.push(frame.as_ref().and_then(|f| f.time_s));
         }
-        out.timings.locate_s += located.locate_s;
-        out.timings.profiles_s += located.profiles_s;
-        pending = Some(located);
-    }
-    if let Some(prev) = pending.take() {
-        let state = (&mut out, link.as_mut(), &mut kinks_state, &mut slots);
-        slot += link_batch(prev, slot, cfg, state);
         progress(Progress { done: slot, total });
     }
-    let (mut ktrack, mut window) = kinks_state;
     if cfg.kinks.enabled {
         let t = Instant::now();
         window.detect_ready(&cfg.kinks, &mut ktrack, &mut out.kinks, true);
@@ -419,107 +447,6 @@ pub fn track(
     }
     out.features.keep = filter_stubs(&out.features.particle, cfg.min_length);
     Ok(out)
-}
-
-/// One batch, located and profiled, waiting to be linked in frame order.
-struct Located {
-    numbers: Vec<usize>,
-    times_s: Vec<Option<f64>>,
-    found: Vec<Option<(Features, Option<Profile>)>>,
-    locate_s: f64,
-    profiles_s: f64,
-}
-
-/// Locate, then the kink profiles (which mask the located grains), each parallel over the
-/// batch and timed apart (trackpy's locate has no kink profiles to compare with).
-fn locate_batch(
-    numbers: Vec<usize>,
-    frames: Vec<Option<Frame>>,
-    params: &LocateParams,
-    cfg: &TrackConfig,
-    tile_period: Option<f64>,
-) -> Located {
-    let kp = &cfg.kinks;
-    let t = Instant::now();
-    let feats: Vec<Option<Features>> = frames
-        .par_iter()
-        .map(|f| f.as_ref().map(|f| locate_tiled(f, params, tile_period)))
-        .collect();
-    let locate_s = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let found: Vec<Option<(Features, Option<Profile>)>> = frames
-        .par_iter()
-        .zip(feats)
-        .map(|(f, feat)| {
-            let (f, feat) = (f.as_ref()?, feat?);
-            let grains: Vec<(f64, f64)> =
-                feat.y.iter().copied().zip(feat.x.iter().copied()).collect();
-            // The ramp method keeps the grains: a raft on the kink, which does not
-            // alternate, is part of the transition it fits.
-            let masked: &[(f64, f64)] = if masks_grains(kp) { &grains } else { &[] };
-            let prof = kp
-                .enabled
-                .then(|| profile(f, kp, masked, 0.5 * params.diameter));
-            Some((feat, prof))
-        })
-        .collect();
-    Located {
-        numbers,
-        times_s: frames
-            .iter()
-            .map(|f| f.as_ref().and_then(|f| f.time_s))
-            .collect(),
-        found,
-        locate_s,
-        profiles_s: t.elapsed().as_secs_f64(),
-    }
-}
-
-/// What the serial stages hold: the output, the linker, the kink tracker and window, and each
-/// feature's slot.
-type LinkState<'a> = (
-    &'a mut TrackOutput,
-    Option<&'a mut Linker>,
-    &'a mut (KinkTracker, KinkWindow),
-    &'a mut Vec<usize>,
-);
-
-/// Links a located batch's features in frame order and detects the kinks that are ready;
-/// returns the slots used (one a frame, gaps included).
-fn link_batch(
-    b: Located,
-    first: usize,
-    cfg: &TrackConfig,
-    (out, link, (ktrack, window), slots): LinkState,
-) -> usize {
-    let kp = &cfg.kinks;
-    let link = link.expect("linker set with params");
-    for (k, ((number, time_s), loc)) in b.numbers.iter().zip(b.times_s).zip(b.found).enumerate() {
-        let this_slot = first + k;
-        let Some((feat, prof)) = loc else {
-            if kp.enabled {
-                window.push(this_slot, *number, None);
-            }
-            continue;
-        };
-        let t = Instant::now();
-        let ids = link.push(this_slot, &feat.y, &feat.x);
-        out.timings.link_s += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        if kp.enabled {
-            window.push(this_slot, *number, prof);
-            window.detect_ready(kp, ktrack, &mut out.kinks, false);
-        }
-        out.timings.kinks_s += t.elapsed().as_secs_f64();
-        let ft = &mut out.features;
-        ft.frame.extend(std::iter::repeat_n(*number, feat.len()));
-        slots.extend(std::iter::repeat_n(this_slot, feat.len()));
-        ft.particle.extend(ids);
-        append(&mut ft.f, feat);
-        out.frames.push(*number);
-        out.times_s.push(time_s);
-    }
-    b.numbers.len()
 }
 
 /// Kink profiles of consecutive slots (frames in reading order, gaps included) for the
