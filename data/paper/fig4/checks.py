@@ -20,8 +20,9 @@ them. Plain Python 3 (no numpy). Prints the tables of docs/sweeps.md ("Checks") 
 - Fine: the default-contact run of p002 against the coarse seeds' mean, in units of the
   combined error (the seeds' SD as the coarse realisation error, the fine run's block error
   scaled by k as its own).
-- Lab point: the 10-deep point's width in sigma against the 16-24 sigma band, and the line's
-  width at the lab's V_max (0.087 m/s).
+- Lab point: the 10-deep point's width in sigma against the 16-24 sigma band (its block error
+  with the seeds' relative SD added in quadrature), and the line's width at the lab's V_max
+  (0.087 m/s).
 """
 import csv
 import json
@@ -131,11 +132,15 @@ def main():
                     "kink_drift_zone_widths": num(r, "kink_drift_zone_widths")})
     for r in lab:
         w, e = num(r, "zone_width_m"), num(r, "zone_width_err_m")
+        # Its block error is already large (low contrast): the seeds' relative scatter is added
+        # in quadrature rather than scaling it by k.
+        tot = math.hypot(e, w * sd / mean)
         print(f"\n10-deep lab point ({r['name']}, {r['status']}, V_max "
               f"{num(r, 'v_max_m_s'):.4f} m/s): {w * 1e3:.3f} ± {e * 1e3:.3f} mm = "
-              f"{w / SIGMA_M:.1f} ± {e / SIGMA_M:.1f} σ (× k: ± {k * e / SIGMA_M:.1f} σ), "
-              f"contrast {num(r, 'zone_contrast'):.1f}, drift "
-              f"{num(r, 'kink_drift_zone_widths'):.2f} zones; the band: 16-24 σ")
+              f"{w / SIGMA_M:.1f} ± {e / SIGMA_M:.1f} σ (blocks; with the seeds' relative SD "
+              f"in quadrature ± {tot / SIGMA_M:.1f} σ), contrast {num(r, 'zone_contrast'):.1f}, "
+              f"drift {num(r, 'kink_drift_zone_widths'):.2f} zones; the band: 16-24 σ, "
+              f"{(w - 24 * SIGMA_M) / tot:+.1f} errors from its top")
         out.append({"check": "lab10", "name": r["name"], "seed": "1", "status": r["status"],
                     "zone_width_m": w, "zone_width_err_m": e,
                     "zone_contrast": num(r, "zone_contrast"),

@@ -390,9 +390,13 @@ pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Optio
             "width at V: slope*V + intercept, variance slope_err^2 V^2 + 2 cov V + intercept_err^2"
                 .into()
         } else {
+            let mut v: Vec<f64> = x.clone();
+            v.sort_by(f64::total_cmp);
+            v.dedup();
             format!(
-                "no fit: {} usable point(s) with distinct V_max; a line needs at least 2",
-                used.len()
+                "no fit: {} usable point(s) at {} distinct V_max; a line needs at least 2",
+                used.len(),
+                v.len()
             )
         },
     };

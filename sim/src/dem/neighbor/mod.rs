@@ -19,9 +19,9 @@
 //! A build ([`rebuild`]): the grid and its search (`grid.rs`), then the rows (`rows.rs`): a
 //! half list tests each pair of adjacent cells once and sorts the pairs into rows, a full list
 //! collects each grain's row from the 27 cells around it. In the paper's bidisperse trapping
-//! box, where the rebuilds took half the step, the half list's build went from 767 to 370 ns a
-//! grain on one thread (`cargo bench -p kinkseg-sim --bench neighbor`, docs/engine.md), with
-//! the same list, so the same bits.
+//! box, where the rebuilds took half the step, the half list's build went from about 950 to
+//! 460 ns a grain on one thread, idle (`cargo bench -p kinkseg-sim --bench neighbor`,
+//! docs/benchmarks.md), with the same list, so the same bits.
 //!
 //! Determinism: pairs are found in parallel in fixed chunks of cells, rows are sorted by j and
 //! built in fixed blocks, concatenated in block order; the transposed index is filled in entry
