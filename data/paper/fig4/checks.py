@@ -6,16 +6,18 @@ at the default contacts, and the 10-deep lab point, against the grid and its lin
 
 DIR (default: this file's folder) holds `sweep.csv` and `fit.json` of the grid (`sweep.toml`)
 and the `sweep.csv` of each check's sweep folder, copied as `seeds.csv` (`seeds.toml`),
-`fine.csv` (`fine.toml`) and `lab10.csv` (`lab10.toml`): `kinkseg sweep gather DIR` writes
-them. Plain Python 3 (no numpy). Prints the tables of docs/sweeps.md ("Checks") and writes
+`fine.csv` (`fine.toml`), `lab10.csv` (`lab10.toml`) and, if there, `seeds-b.csv`
+(`seeds-b.toml`): `kinkseg sweep gather DIR` writes them. Plain Python 3 (no numpy). Prints the tables of docs/sweeps.md ("Checks") and writes
 `checks.csv`.
 
 - Seeds: the widths of p002 at seeds 1-4 (seed 1 is the grid's), their mean, standard deviation
   (n - 1) and standard error, against each run's own error from 4 time blocks. The ratio
   k = SD / (median block error) says how far the block errors understate the scatter between
   realisations at this point.
-- The grid's line refitted with every point's error multiplied by k (the one point's ratio
-  applied to all: an assumption, stated), with the weights of `sweep gather`
+- More points at a second seed (`seeds-b.csv`): each one's k from its two seeds, and k pooled
+  with p002's by degrees of freedom.
+- The grid's line refitted with every point's error multiplied by k (p002's, and the pooled
+  one; a ratio measured at a few points applied to all: an assumption, stated), with the weights of `sweep gather`
   (1 / (err^2 + sigma^2 / 12)): chi^2/dof and the median relative error, the issue's two tests.
 - Fine: the default-contact run of p002 against the coarse seeds' mean, in units of the
   combined error (the seeds' SD as the coarse realisation error, the fine run's block error
@@ -98,11 +100,50 @@ def main():
                 "note": f"mean and SE of the resolved seeds; SD {sd:.6g} m, median block "
                         f"error {block:.6g} m, k = {k:.3g}"})
 
+    # More points at a second seed (`seeds-b.toml`, optional): each point's ratio of the two
+    # seeds' scatter to its block errors, pooled over the points with p002's (by degrees of
+    # freedom, n - 1 a point) into the k used for the line.
+    ratios = [(len(widths) - 1, k)]
+    extra = os.path.join(here, "seeds-b.csv")
+    if os.path.exists(extra):
+        print("\n## More points at seed 2 (seeds-b), against the grid's seed 1")
+        print("| point | seed 1 (σ) | seed 2 (σ) | block errors (σ) | SD (σ) | k |")
+        print("|---|---|---|---|---|---|")
+        for r in rows(extra):
+            key = r["name"].split("_seed")[0].split("_", 1)[1]
+            g = next(x for x in grid if x["name"].split("_", 1)[1] == key)
+            if r["status"] != "ok" or g["status"] != "ok":
+                print(f"| {key} | {g['status']} | {r['status']} | | | |")
+                continue
+            w1, w2 = num(g, "zone_width_m"), num(r, "zone_width_m")
+            e1, e2 = num(g, "zone_width_err_m"), num(r, "zone_width_err_m")
+            sd_i = abs(w1 - w2) / math.sqrt(2)
+            k_i = sd_i / statistics.fmean([e1, e2])
+            ratios.append((1, k_i))
+            print(f"| {key} | {w1 / SIGMA_M:.1f} | {w2 / SIGMA_M:.1f} | {e1 / SIGMA_M:.2f}, "
+                  f"{e2 / SIGMA_M:.2f} | {sd_i / SIGMA_M:.2f} | {k_i:.1f} |")
+            out.append({"check": "seed", "name": r["name"], "seed": "2", "status": r["status"],
+                        "zone_width_m": w2, "zone_width_err_m": e2,
+                        "zone_contrast": num(r, "zone_contrast"),
+                        "kink_drift_zone_widths": num(r, "kink_drift_zone_widths"),
+                        "note": f"with the grid's seed 1: SD {sd_i:.6g} m, k = {k_i:.3g}"})
+        dof = sum(n for n, _ in ratios)
+        k_pool = math.sqrt(sum(n * kk * kk for n, kk in ratios) / dof)
+        print(f"\nk per point: {', '.join(f'{kk:.1f}' for _, kk in ratios)}; pooled "
+              f"(by n - 1 = {dof}): k = {k_pool:.1f}")
+        out.append({"check": "k", "name": "pooled", "seed": f"{dof} dof", "status": "",
+                    "note": f"k per point {[round(kk, 3) for _, kk in ratios]}, pooled "
+                            f"{k_pool:.3g}"})
+        scales = [(f"block errors × k = {k:.1f} (p002)", k),
+                  (f"block errors × pooled k = {k_pool:.1f}", k_pool)]
+    else:
+        scales = [(f"block errors × k = {k:.1f}", k)]
+
     used = [r for r in grid if r["name"] in fit["points_used"]]
     x = [num(r, "v_max_m_s") for r in used]
     y = [num(r, "zone_width_m") for r in used]
     err = [num(r, "zone_width_err_m") for r in used]
-    for label, scale in (("block errors (as gathered)", 1.0), (f"block errors × k = {k:.1f}", k)):
+    for label, scale in [("block errors (as gathered)", 1.0)] + scales:
         s = [math.sqrt((scale * e) ** 2 + SIGMA_M ** 2 / 12) for e in err]
         a, b, va, vb, cab, chi2 = line_fit(x, y, s)
         dof = len(x) - 2
