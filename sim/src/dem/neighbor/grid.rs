@@ -35,6 +35,13 @@ impl Grid {
     }
 }
 
+/// Grain `i`'s position and radius, packed as the candidate tests read them.
+#[inline]
+pub(super) fn packed(p: &Particles, i: usize) -> [f64; 4] {
+    let (x, a) = (p.pos[i], p.radius[i]);
+    [x.x, x.y, x.z, a]
+}
+
 pub(super) fn build_grid(p: &Particles, ly: f64, cell: f64, large: &[u32]) -> Grid {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for x in &p.pos {
@@ -86,14 +93,7 @@ pub(super) fn build_grid(p: &Particles, ly: f64, cell: f64, large: &[u32]) -> Gr
             fill[c] += 1;
         }
     }
-    g.item_at = g
-        .items
-        .iter()
-        .map(|&i| {
-            let (x, a) = (p.pos[i as usize], p.radius[i as usize]);
-            [x.x, x.y, x.z, a]
-        })
-        .collect();
+    g.item_at = g.items.iter().map(|&i| packed(p, i as usize)).collect();
     g
 }
 

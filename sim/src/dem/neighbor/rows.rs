@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use super::grid::{Grid, LargeNear, Search, for_each_in_block, reach_of};
+use super::grid::{Grid, LargeNear, Search, for_each_in_block, packed, reach_of};
 use crate::dem::state::Particles;
 
 /// Row `i` of a full list (every j ≠ i) from the cells around it.
@@ -20,34 +20,18 @@ pub(super) fn collect_row(
     i: usize,
     row: &mut Vec<(u32, i8)>,
 ) {
-    let xi = p.pos[i];
-    let ai = p.radius[i];
+    let at_i = packed(p, i);
     // One branch a candidate, taken by the few listed (the self test and the distance test
     // combined without short-circuit).
-    let half_ly = 0.5 * ly;
     let mut consider = |j: usize, at: &[f64; 4]| {
-        let dx = xi.x - at[0];
-        let dy0 = xi.y - at[1];
-        let dz = xi.z - at[2];
-        // The nearest image: both y in [0, Ly), so |dy| < Ly. (At |dy| = Ly/2 exactly the
-        // choice may differ from round(dy/Ly), but such a pair is never listed: Ly > 3 cuts.)
-        let s: f64 = if dy0 > half_ly {
-            1.0
-        } else if dy0 < -half_ly {
-            -1.0
-        } else {
-            0.0
-        };
-        let dy = dy0 - s * ly;
-        let cut = ai + at[3] + skin;
-        let near = dx * dx + dy * dy + dz * dz < cut * cut;
+        let (near, s) = pair_test(&at_i, at, (ly, skin));
         if near & (j != i) {
-            row.push((j as u32, s as i8));
+            row.push((j as u32, s));
         }
     };
     // The small grains in the cells within reach: one cell each way for a small grain, more
     // for a large one (its cut with a small grain is a_i + a_small + skin).
-    let c = g.cell_of(&xi);
+    let c = g.cell_of(&p.pos[i]);
     let small = p.radius[i] <= search.small_radius;
     for_each_in_block(g, c, reach_of(p, (g, search), skin, i), &mut consider);
     // The large grains: those whose block holds a small grain; every one for a large grain.
@@ -57,8 +41,7 @@ pub(super) fn collect_row(
         &search.large
     };
     for &j in large {
-        let (x, a) = (p.pos[j as usize], p.radius[j as usize]);
-        consider(j as usize, &[x.x, x.y, x.z, a]);
+        consider(j as usize, &packed(p, j as usize));
     }
 }
 
@@ -91,24 +74,15 @@ const FORWARD: [(isize, isize, isize); 13] = [
     (1, 1, 1),
 ];
 
-/// Lists the pair (a, b) if closer than a_a + a_b + skin, with d taken from the smaller
-/// index's grain (the row's, as [`collect_row`] takes it), from their packed position and
-/// radius. One branch, taken by the few listed.
+/// Whether grains a and b (packed position and radius) are closer than a_a + a_b + skin, and
+/// the periodic shift of their nearest image, both seen from a (d = x_a − x_b). Both y lie in
+/// [0, Ly), so |dy| < Ly; at |dy| = Ly/2 exactly the choice may differ from round(dy/Ly), but
+/// such a pair is never listed (Ly > 3 cuts). Compares and selects, no division or libm round.
 #[inline(always)]
-fn test_pair(
-    (a, pa): (u32, &[f64; 4]),
-    (b, pb): (u32, &[f64; 4]),
-    (ly, skin): (f64, f64),
-    out: &mut Vec<Pair>,
-) {
-    let (r, k, pr, pk) = if a < b {
-        (a, b, pa, pb)
-    } else {
-        (b, a, pb, pa)
-    };
-    let dx = pr[0] - pk[0];
-    let dy0 = pr[1] - pk[1];
-    let dz = pr[2] - pk[2];
+fn pair_test(pa: &[f64; 4], pb: &[f64; 4], (ly, skin): (f64, f64)) -> (bool, i8) {
+    let dx = pa[0] - pb[0];
+    let dy0 = pa[1] - pb[1];
+    let dz = pa[2] - pb[2];
     let s: f64 = if dy0 > 0.5 * ly {
         1.0
     } else if dy0 < -0.5 * ly {
@@ -117,9 +91,27 @@ fn test_pair(
         0.0
     };
     let dy = dy0 - s * ly;
-    let cut = pr[3] + pk[3] + skin;
-    if dx * dx + dy * dy + dz * dz < cut * cut {
-        out.push((r, k, s as i8));
+    let cut = pa[3] + pb[3] + skin;
+    (dx * dx + dy * dy + dz * dz < cut * cut, s as i8)
+}
+
+/// Lists the pair (a, b) if closer than a_a + a_b + skin, seen from the smaller index's grain
+/// (the row's, as [`collect_row`] sees it).
+#[inline(always)]
+fn test_pair(
+    (a, pa): (u32, &[f64; 4]),
+    (b, pb): (u32, &[f64; 4]),
+    ly_skin: (f64, f64),
+    out: &mut Vec<Pair>,
+) {
+    let (r, k, pr, pk) = if a < b {
+        (a, b, pa, pb)
+    } else {
+        (b, a, pb, pa)
+    };
+    let (near, s) = pair_test(pr, pk, ly_skin);
+    if near {
+        out.push((r, k, s));
     }
 }
 
@@ -170,19 +162,15 @@ fn large_pairs(
     (ly, skin): (f64, f64),
     out: &mut Vec<Pair>,
 ) {
-    let packed = |i: u32| {
-        let (x, a) = (p.pos[i as usize], p.radius[i as usize]);
-        [x.x, x.y, x.z, a]
-    };
     for &l in large {
-        let at = packed(l);
+        let at = packed(p, l as usize);
         let li = l as usize;
         let reach = reach_of(p, (g, search), skin, li);
         for_each_in_block(g, g.cell_of(&p.pos[li]), reach, |k, kat| {
             test_pair((l, &at), (k as u32, kat), (ly, skin), out);
         });
         for &m in search.large.iter().filter(|&&m| m > l) {
-            test_pair((l, &at), (m, &packed(m)), (ly, skin), out);
+            test_pair((l, &at), (m, &packed(p, m as usize)), (ly, skin), out);
         }
     }
 }
