@@ -47,6 +47,14 @@ def num(r, key):
     return float(v) if v not in ("", None) else float("nan")
 
 
+def run_row(check, r, seed, note=""):
+    """A row of checks.csv for one run of a gathered sweep.csv."""
+    return {"check": check, "name": r["name"], "seed": seed, "status": r["status"],
+            "zone_width_m": num(r, "zone_width_m"), "zone_width_err_m": num(r, "zone_width_err_m"),
+            "zone_contrast": num(r, "zone_contrast"),
+            "kink_drift_zone_widths": num(r, "kink_drift_zone_widths"), "note": note}
+
+
 def line_fit(x, y, s):
     """Weighted least-squares y = a x + b, weights 1/s^2: (a, b, var_a, var_b, cov, chi2)."""
     w = [1.0 / (si * si) for si in s]
@@ -80,10 +88,7 @@ def main():
         w, e = num(r, "zone_width_m"), num(r, "zone_width_err_m")
         print(f"| {seed} | {r['status']} | {w * 1e3:.3f} | {e * 1e3:.3f} | {w / SIGMA_M:.1f} "
               f"| {num(r, 'zone_contrast'):.1f} | {num(r, 'kink_drift_zone_widths'):.2f} |")
-        out.append({"check": "seed", "name": r["name"], "seed": seed, "status": r["status"],
-                    "zone_width_m": w, "zone_width_err_m": e,
-                    "zone_contrast": num(r, "zone_contrast"),
-                    "kink_drift_zone_widths": num(r, "kink_drift_zone_widths")})
+        out.append(run_row("seed", r, seed))
     ok = [(num(r, "zone_width_m"), num(r, "zone_width_err_m")) for _, r in runs
           if r["status"] == "ok"]
     widths = [w for w, _ in ok]
@@ -122,11 +127,8 @@ def main():
             ratios.append((1, k_i))
             print(f"| {key} | {w1 / SIGMA_M:.1f} | {w2 / SIGMA_M:.1f} | {e1 / SIGMA_M:.2f}, "
                   f"{e2 / SIGMA_M:.2f} | {sd_i / SIGMA_M:.2f} | {k_i:.1f} |")
-            out.append({"check": "seed", "name": r["name"], "seed": "2", "status": r["status"],
-                        "zone_width_m": w2, "zone_width_err_m": e2,
-                        "zone_contrast": num(r, "zone_contrast"),
-                        "kink_drift_zone_widths": num(r, "kink_drift_zone_widths"),
-                        "note": f"with the grid's seed 1: SD {sd_i:.6g} m, k = {k_i:.3g}"})
+            out.append(run_row("seed", r, "2",
+                               f"with the grid's seed 1: SD {sd_i:.6g} m, k = {k_i:.3g}"))
         dof = sum(n for n, _ in ratios)
         k_pool = math.sqrt(sum(n * kk * kk for n, kk in ratios) / dof)
         print(f"\nk per point: {', '.join(f'{kk:.1f}' for _, kk in ratios)}; pooled "
@@ -167,10 +169,7 @@ def main():
               f"({w / SIGMA_M:.1f} σ), contrast {num(r, 'zone_contrast'):.1f}, drift "
               f"{num(r, 'kink_drift_zone_widths'):.2f} zones; against the coarse seeds' mean: "
               f"{(w - mean) * 1e3:+.3f} mm = {z:+.1f} combined errors")
-        out.append({"check": "fine", "name": r["name"], "seed": "1", "status": r["status"],
-                    "zone_width_m": w, "zone_width_err_m": e,
-                    "zone_contrast": num(r, "zone_contrast"),
-                    "kink_drift_zone_widths": num(r, "kink_drift_zone_widths")})
+        out.append(run_row("fine", r, "1"))
     for r in lab:
         w, e = num(r, "zone_width_m"), num(r, "zone_width_err_m")
         # Its block error is already large (low contrast): the seeds' relative scatter is added
@@ -182,10 +181,7 @@ def main():
               f"in quadrature ± {tot / SIGMA_M:.1f} σ), contrast {num(r, 'zone_contrast'):.1f}, "
               f"drift {num(r, 'kink_drift_zone_widths'):.2f} zones; the band: 16-24 σ, "
               f"{(w - 24 * SIGMA_M) / tot:+.1f} errors from its top")
-        out.append({"check": "lab10", "name": r["name"], "seed": "1", "status": r["status"],
-                    "zone_width_m": w, "zone_width_err_m": e,
-                    "zone_contrast": num(r, "zone_contrast"),
-                    "kink_drift_zone_widths": num(r, "kink_drift_zone_widths")})
+        out.append(run_row("lab10", r, "1"))
 
     with open(os.path.join(here, "checks.csv"), "w", newline="") as f:
         keys = ["check", "name", "seed", "status", "zone_width_m", "zone_width_err_m",
