@@ -202,6 +202,41 @@ fn sweep_runs_locally_resumes_and_gathers() {
             .collect::<Vec<_>>()
     };
     assert_eq!(nums(row0), nums(before));
+    // --error-scale: recorded in fit.json and under the plot; sweep.csv keeps the analysed
+    // errors; a scale that is not a positive number is refused before anything is written.
+    let g = kinkseg(
+        &dir,
+        &[
+            "sweep",
+            "gather",
+            "sw",
+            "--with",
+            "earlier.csv",
+            "--error-scale",
+            "3.1",
+        ],
+    );
+    assert!(g.status.success(), "{}", text(&g));
+    assert!(read(&sw.join("fit.json")).contains("\"error_scale\": 3.1"));
+    assert_eq!(
+        nums(
+            read(&sw.join("sweep.csv"))
+                .lines()
+                .find(|l| l.contains(names[0]))
+                .unwrap()
+        ),
+        nums(before)
+    );
+    let csv_before = read(&sw.join("sweep.csv"));
+    for bad in ["0", "-1", "nan"] {
+        let g = kinkseg(&dir, &["sweep", "gather", "sw", "--error-scale", bad]);
+        assert!(
+            !g.status.success() && text(&g).contains("must be a finite number above 0"),
+            "{}",
+            text(&g)
+        );
+    }
+    assert_eq!(read(&sw.join("sweep.csv")), csv_before);
     let wrong = earlier.replace(",5.1,69,5.1,69,", ",5.1,69,5.1,70,");
     std::fs::write(dir.join("wrong.csv"), wrong).unwrap();
     let g = kinkseg(&dir, &["sweep", "gather", "sw", "--with", "wrong.csv"]);

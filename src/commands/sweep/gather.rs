@@ -6,7 +6,12 @@
 //! `kinkseg analyze` and σ/√12 a floor of one 1 σ bin's rounding (the zone's ends are
 //! interpolated between bins, but four blocks of nearly equal width would otherwise give a
 //! point an error near 0 and all the weight). The standard errors come from the weighted
-//! normal equations, (XᵀWX)⁻¹; `*_err_scaled` multiply them by √max(1, χ²/dof) for when the
+//! normal equations, (XᵀWX)⁻¹; `--error-scale K` multiplies every err_i by K first (the
+//! measured ratio of the scatter between seeds to the block errors: four blocks of one run
+//! understate a realisation's error, docs/sweeps.md), recorded in `fit.json` as `error_scale`
+//! and drawn in the plot's error bars, while `sweep.csv` keeps the analysed errors. A point's
+//! relative error is s_i / width_i; `fit.json` gives their median (the second test
+//! beside χ²/dof). `*_err_scaled` multiply the standard errors by √max(1, χ²/dof) for when the
 //! scatter exceeds the error bars. Points that are missing, not finished or failed are listed
 //! in `sweep.csv` (with their status) and in `fit.json`, never silently dropped. A point whose
 //! zone the analysis marks unresolved (`zone_resolved = false`: contrast < 5, a kink drift over
@@ -76,6 +81,8 @@ struct FitJson {
     sweep: String,
     model: &'static str,
     weights: &'static str,
+    error_scale: f64,
+    median_relative_error: Option<f64>,
     slope_s: Option<f64>,
     slope_err_s: Option<f64>,
     intercept_m: Option<f64>,
@@ -168,7 +175,7 @@ fn read_row(dir: &Path, sweep: &Sweep, i: usize) -> Row {
 
 /// Runs `kinkseg sweep gather DIR`; returns the fit (None when fewer than two usable points).
 pub fn run(dir: &Path) -> anyhow::Result<Option<Line>> {
-    run_with(dir, &[])
+    run_with(dir, &[], 1.0)
 }
 
 /// An earlier sweep.csv's rows by point name: (status, note, the analysis columns).
@@ -237,8 +244,17 @@ fn read_earlier(path: &Path, sweep: &Sweep) -> anyhow::Result<Earlier> {
     Ok(out)
 }
 
-/// `kinkseg sweep gather DIR --with EARLIER.csv…`.
-pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Option<Line>> {
+/// `kinkseg sweep gather DIR --with EARLIER.csv… --error-scale K`.
+pub fn run_with(
+    dir: &Path,
+    with: &[std::path::PathBuf],
+    error_scale: f64,
+) -> anyhow::Result<Option<Line>> {
+    if !(error_scale.is_finite() && error_scale > 0.0) {
+        anyhow::bail!(
+            "--error-scale {error_scale}: must be a finite number above 0 (1 keeps the block errors)"
+        );
+    }
     let sweep = load_dir(dir)?;
     let mut earlier = Earlier::new();
     for w in with {
@@ -315,7 +331,7 @@ pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Optio
         .find(|v| v.is_finite())
         .unwrap_or(f64::NAN);
     for (p, r) in sweep.points.iter().zip(&rows) {
-        let (w, err) = (r.values[0], r.values[1]);
+        let (w, err) = (r.values[0], r.values[1] * error_scale);
         if r.status == "unresolved" && w.is_finite() {
             shown.push(Shown {
                 v_max_m_s: r.drive.v_max_m_s,
@@ -353,6 +369,18 @@ pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Optio
         }
     }
     let fit = weighted_line(&x, &y, &s);
+    let median_relative_error = {
+        let mut rel: Vec<f64> = s.iter().zip(&y).map(|(si, yi)| si / yi).collect();
+        rel.sort_by(f64::total_cmp);
+        let n = rel.len();
+        (n > 0).then(|| {
+            if n % 2 == 1 {
+                rel[n / 2]
+            } else {
+                0.5 * (rel[n / 2 - 1] + rel[n / 2])
+            }
+        })
+    };
     let scale = fit.map(|f| {
         if f.dof > 0 {
             (f.chi2 / f.dof as f64).max(1.0).sqrt()
@@ -365,7 +393,9 @@ pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Optio
     let fj = FitJson {
         sweep: sweep.file.name.clone(),
         model: "zone_width_m = slope_s * v_max_m_s + intercept_m",
-        weights: "1 / (zone_width_err_m^2 + sigma_m^2 / 12)",
+        weights: "1 / ((error_scale * zone_width_err_m)^2 + sigma_m^2 / 12)",
+        error_scale,
+        median_relative_error,
         slope_s: fit.map(|f| f.slope),
         slope_err_s: fit.map(|f| f.slope_err),
         intercept_m: fit.map(|f| f.intercept),
@@ -404,6 +434,9 @@ pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Optio
     write_atomic(&dir.join("fit.json"), |w| Ok(w.write_all(json.as_bytes())?))?;
     let plot = dir.join(&sweep.file.output.plot_png);
     let mut footer = format!("{} of {} points", used.len(), sweep.points.len());
+    if error_scale != 1.0 {
+        footer.push_str(&format!("; error bars: block errors × {error_scale}"));
+    }
     for status in [
         "unresolved",
         "failed",
@@ -438,12 +471,18 @@ pub fn run_with(dir: &Path, with: &[std::path::PathBuf]) -> anyhow::Result<Optio
     }
     match (fit, fj.chi2_per_dof) {
         (Some(f), c) => println!(
-            "zone width = ({:.4} ± {:.4}) s × V_max + ({:.3} ± {:.3}) mm; χ²/dof = {}",
+            "zone width = ({:.4} ± {:.4}) s × V_max + ({:.3} ± {:.3}) mm; χ²/dof = {}; median relative error {:.1} %{}",
             f.slope,
             f.slope_err,
             f.intercept * 1e3,
             f.intercept_err * 1e3,
-            c.map_or("— (2 points)".into(), |c| format!("{c:.2}"))
+            c.map_or("— (2 points)".into(), |c| format!("{c:.2}")),
+            100.0 * median_relative_error.unwrap_or(f64::NAN),
+            if error_scale != 1.0 {
+                format!(" (block errors × {error_scale})")
+            } else {
+                String::new()
+            }
         ),
         (None, _) => println!("{}", fj.note),
     }

@@ -79,6 +79,11 @@ pub enum SweepAction {
         /// row is marked in the note).
         #[arg(long = "with", value_name = "SWEEP.csv")]
         with: Vec<PathBuf>,
+        /// Multiply every point's block error by K in the fit and the plot (`sweep.csv` keeps
+        /// the analysed errors): the measured ratio of the scatter between seeds to the block
+        /// errors (docs/sweeps.md, "Checks"). Default 1.
+        #[arg(long, value_name = "K", default_value_t = 1.0, allow_negative_numbers = true)]
+        error_scale: f64,
     },
     /// Run one point (simulate + analyze): what each local worker and each Slurm task runs.
     RunPoint {
@@ -202,7 +207,11 @@ pub fn prepare_dir(sweep: &Sweep, out: &Path) -> anyhow::Result<()> {
 /// Runs `kinkseg sweep`.
 pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     match &args.action {
-        Some(SweepAction::Gather { dir, with }) => gather::run_with(dir, with).map(|_| ()),
+        Some(SweepAction::Gather {
+            dir,
+            with,
+            error_scale,
+        }) => gather::run_with(dir, with, *error_scale).map(|_| ()),
         Some(SweepAction::RunPoint {
             dir,
             index,
