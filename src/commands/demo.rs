@@ -6,7 +6,7 @@
 //! 3. `analyze sim` → `sim/analysis/` (rolls, |u|² profile, zone width);
 //! 4. `render sim` → `frames/` (synthetic top-view frames with truth);
 //! 5. `track frames` → `tracks/` (located and linked large grains, with the bandpass and least
-//!    mass of [`GRAIN_NOISE_SIZE_PX`], [`GRAIN_MINMASS`]; kink lines by the ramp fit,
+//!    of [`GRAIN_NOISE_SIZE_PX`] and the automatic least mass; kink lines by the ramp fit,
 //!    a two-domain model, to the f/2 demodulation over [`KINK_PERIODS`] periods centred on each
 //!    frame);
 //! 6. the tracker held against the truth (grains: recall, precision, RMS; kinks: frames found,
@@ -52,21 +52,12 @@ pub struct DemoArgs {
 /// Pixels per σ of the demo's frames.
 pub const PX_PER_SIGMA: f64 = 6.0;
 
-/// Bandpass σ (px) and least mass for the demo's grains. σ = 2 px was chosen on the first half
-/// of a demo run's 90 frames against the render's truth and checked on the second half (the
-/// automatic σ = d/4 lost the partly buried grains). The least mass, 7,000 counts of the 8-bit
-/// render, was chosen again once frames of the periodic box were located wrapped and linked
-/// with gap closing (2026-12-24): the highest recall on frames 0–44 with at most 1.5
-/// trajectories a grain (5,500 / 6,000 / 6,500 / 7,000 / 7,500 gave recall 0.862 / 0.859 /
-/// 0.845 / 0.839 / 0.831 with 23 / 19 / 13 / 12 / 10 trajectories for 8 grains); on frames
-/// 45–89 7,000 gave recall 0.807, precision 0.870, 13 trajectories (5,500: 0.819, 0.700, 19).
-/// The automatic minmass chose 8,800 there with a warning (no clear valley) and recall 0.67.
-/// Chosen again (2026-12-25) with the disk fit's radius held at d/2 (below) and
-/// the truth scored across the periodic edge: on frames 0–44 the recall of 5,500 / 6,000 / 6,500
-/// / 6,800 / 7,000 / 7,500 was 0.893 / 0.881 / 0.870 / 0.864 / 0.856 / 0.842 at precision 0.72 /
-/// 0.78 / 0.85 / 0.89 / 0.89 / 0.94, with 25 / 22 / 17 / 13 / 13 / 12 trajectories for 8 grains
-/// over the 90 frames (stubs under 4 frames dropped); 6,800 is the least mass with at most 13,
-/// and on frames 45–89 it gave recall 0.851, precision 0.89 (docs/tracking.md).
+/// Bandpass σ (px) for the demo's grains, chosen on the first half of a demo run's 90 frames
+/// against the render's truth and checked on the second half (the automatic σ = d/4 lost the
+/// partly buried grains). The least mass is the tracker's automatic one (since 2026-12-25, the
+/// candidates of the first 8 frames pooled: on one frame of 384 × 60 px it found no grain
+/// class and chose 8,800, recall 0.67); the hand-set values it replaced and their trials are
+/// in docs/demo.md.
 ///
 /// The demo's grains are of known size (the render's 3 σ), so the disk fit holds its radius at
 /// d/2 (`track --fixed-radius`): a grain in the raft at the kink or partly buried shows part of
@@ -74,8 +65,6 @@ pub const PX_PER_SIGMA: f64 = 6.0;
 /// took the recall from 0.828 to 0.845, the precision from 0.874 to 0.893, the RMS error from
 /// 1.50 to 1.27 px and the trajectories from 14 to 13.
 pub const GRAIN_NOISE_SIZE_PX: f64 = 2.0;
-/// See [`GRAIN_NOISE_SIZE_PX`].
-pub const GRAIN_MINMASS: f64 = 6800.0;
 
 /// Linking of the demo's grains: search range in grain diameters, memory in frames, no velocity
 /// predictor, trajectories shorter than [`LINK_MIN_LENGTH`] frames dropped. At the strobe (one
@@ -186,11 +175,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     }
     // The drive file of the scene: the same z(t) the simulated plate follows, for the shaker.
     let scene = crate::io::scenes::load_dem("demo")?;
-    let (noise, minmass, periods) = (
-        GRAIN_NOISE_SIZE_PX.to_string(),
-        GRAIN_MINMASS.to_string(),
-        KINK_PERIODS.to_string(),
-    );
+    let (noise, periods) = (GRAIN_NOISE_SIZE_PX.to_string(), KINK_PERIODS.to_string());
     let d = &scene.drive;
     let (f, r) = (d.frequency_hz.to_string(), d.sub_ratio.to_string());
     let a = d
@@ -256,8 +241,6 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 &min_length,
                 "--noise-size",
                 &noise,
-                "--minmass",
-                &minmass,
                 "--fixed-radius",
                 "--kink-period",
                 "1",

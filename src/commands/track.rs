@@ -238,6 +238,19 @@ pub fn run(args: &TrackArgs) -> anyhow::Result<()> {
     }
 }
 
+/// The run's configuration with what the input's camera.toml in `folder` says: the periodic
+/// view's height as the linking period (unless `--period-y` is given) and whether frames tile
+/// in y.
+fn camera_config(args: &TrackArgs, folder: &Path) -> TrackConfig {
+    let mut cfg = args.config();
+    let camera = folder.join("camera.toml");
+    if args.period_y.is_none() {
+        cfg.link.period_y = periodic_view_height(&camera);
+    }
+    cfg.tile_y = camera_says(&camera, "tiles_y");
+    cfg
+}
+
 /// The frames' height in px when `camera` (the input's camera.toml, if any) says they render a
 /// simulation box, which is periodic in y with the view one period high; else `None`.
 fn periodic_view_height(camera: &Path) -> Option<f64> {
@@ -363,10 +376,14 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     };
     let out_dir = match (&args.preview, &args.out) {
         (Some(dir), _) => {
+            // The preview resolves and locates as the run will: the camera's periodic view too.
+            let folder = FrameReader::open(&args.input, &opts)
+                .with_context(|| format!("opening {}", args.input))?
+                .folder();
             let pa = crate::commands::track_preview::PreviewArgs {
                 input: &args.input,
                 opts: &opts,
-                cfg: args.config(),
+                cfg: camera_config(args, &folder),
                 force: args.force,
             };
             return crate::commands::track_preview::run(&pa, dir);
@@ -392,12 +409,7 @@ fn run_inner(args: &TrackArgs) -> anyhow::Result<()> {
     names.extend(["track.toml".into(), "camera.toml".into()]);
     names.extend(overlay_inside);
     od.files(&names)?;
-    let mut cfg = args.config();
-    let camera = reader.folder().join("camera.toml");
-    if args.period_y.is_none() {
-        cfg.link.period_y = periodic_view_height(&camera);
-    }
-    cfg.tile_y = camera_says(&camera, "tiles_y");
+    let cfg = camera_config(args, &reader.folder());
     let tty = std::io::stderr().is_terminal();
     let bar = if tty {
         let b = match reader.total() {

@@ -2,8 +2,9 @@
 //! over the input, drawn, in seconds and without linking, so that a user sees the choice before
 //! a long run. Writes into DIR (an output folder of its own, by the rules of `io::outdir`):
 //! `preview_frame_N.png` per frame (kept grains circled in green, candidates the mass cut
-//! rejected as red crosses, brightness kink lines in magenta), `mass_histogram.png` (the first
-//! frame's candidate masses with the cut and the two modes) and `preview.toml` (the parameters a
+//! rejected as red crosses, brightness kink lines in magenta), `mass_histogram.png` (the
+//! candidate masses of the first frames, pooled as a run pools them, with the cut and the two
+//! modes) and `preview.toml` (the parameters a
 //! run would use and the minmass evidence). Also the overlay drawing `kinkseg track --overlay`
 //! uses. Units: px, input counts.
 
@@ -11,7 +12,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Context, bail};
-use kinkseg_tracking::locate::estimate::minmass_evidence;
+use kinkseg_tracking::locate::estimate::{POOLED_FRAMES, minmass_evidence};
 use kinkseg_tracking::preview::{Preview, preview};
 use kinkseg_tracking::{FrameReader, FrameSelection, InputOptions};
 
@@ -42,6 +43,7 @@ struct PreviewToml<'a> {
     kinkseg_version: &'static str,
     input: &'a str,
     frames_previewed: Vec<usize>,
+    minmass_frames_pooled: Vec<usize>,
     features_per_frame: Vec<usize>,
     rejected_per_frame: Vec<usize>,
     diameter_estimated: bool,
@@ -77,7 +79,24 @@ pub fn run(args: &PreviewArgs, dir: &Path) -> anyhow::Result<()> {
     };
     let mut reader = FrameReader::open(args.input, &narrowed)
         .with_context(|| format!("opening {}", args.input))?;
-    let pv = preview(&mut reader, &args.cfg)?;
+    // The automatic minmass pools the selection's first frames, as a run does.
+    let step = opts.selection.step.max(1);
+    let head = InputOptions {
+        selection: FrameSelection {
+            end: Some(
+                opts.selection
+                    .end
+                    .map_or(opts.selection.start + POOLED_FRAMES * step, |e| {
+                        e.min(opts.selection.start + POOLED_FRAMES * step)
+                    }),
+            ),
+            ..opts.selection
+        },
+        ..opts.clone()
+    };
+    let mut first =
+        FrameReader::open(args.input, &head).with_context(|| format!("opening {}", args.input))?;
+    let pv = preview(&mut reader, &mut first, &args.cfg)?;
     let mut names: Vec<String> = pv
         .frames
         .iter()
@@ -124,6 +143,7 @@ pub fn run(args: &PreviewArgs, dir: &Path) -> anyhow::Result<()> {
         kinkseg_version: env!("CARGO_PKG_VERSION"),
         input: args.input,
         frames_previewed: pv.frames.iter().map(|f| f.frame.number).collect(),
+        minmass_frames_pooled: pv.pooled_frames.clone(),
         features_per_frame: pv.frames.iter().map(|f| f.found.len()).collect(),
         rejected_per_frame: pv.frames.iter().map(|f| f.rejected.len()).collect(),
         diameter_estimated: pv.automatic.0,
@@ -172,10 +192,10 @@ pub fn run(args: &PreviewArgs, dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The first frame's candidate masses, log-binned, with the cut and the modes.
+/// The pooled frames' candidate masses, log-binned, with the cut and the modes.
 fn histogram(pv: &Preview, path: &Path) -> anyhow::Result<()> {
     if pv.masses.is_empty() {
-        bail!("no candidate maxima in the first frame: nothing to draw a mass histogram of");
+        bail!("no candidate maxima in the pooled frames: nothing to draw a mass histogram of");
     }
     let ev = minmass_evidence(&pv.masses, None);
     let mut bars = Vec::new();
@@ -216,8 +236,12 @@ fn histogram(pv: &Preview, path: &Path) -> anyhow::Result<()> {
         path,
         &Chart {
             title: format!(
-                "candidate masses, frame {} ({})",
-                pv.frames.first().map_or(0, |f| f.frame.number),
+                "candidate masses, {} ({})",
+                match pv.pooled_frames.as_slice() {
+                    [one] => format!("frame {one}"),
+                    [a, .., b] => format!("frames {a}–{b} pooled"),
+                    [] => "no frame".into(),
+                },
                 if pv.evidence.is_some() {
                     evidence.verdict
                 } else {

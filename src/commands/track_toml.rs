@@ -117,7 +117,7 @@ pub(crate) fn track_toml(
         diameter_estimated: out.diameter_estimated,
         invert_auto: out.invert_auto,
         minmass_auto: out.minmass_auto,
-        minmass_rule: "the deepest valley of the first frame's smoothed log-mass histogram of candidates below a grain-like class (interquartile range under a factor 2, mode 3x the lower one); without one, the foot of the single mode if its median mass is at least 1.25x the reference (the mask filled at the bandpassed RMS), else above every candidate (texture only); see [minmass_evidence]",
+        minmass_rule: "the deepest valley of the smoothed log-mass histogram of the candidates of the first 8 frames (pooled) below a grain-like class (interquartile range under a factor 2, mode 3x the lower one); without one, the foot of the single mode if its median mass is at least 1.25x the reference (the mask filled at the bandpassed RMS), else above every candidate (texture only); see [minmass_evidence]",
         locate: p,
         minmass_evidence: out.minmass_evidence.as_ref(),
         link,

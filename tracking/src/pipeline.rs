@@ -32,7 +32,9 @@ use crate::kinks::{
 };
 use crate::link::gaps::{GapParams, close_gaps};
 use crate::link::{LinkParams, LinkStats, Linker, filter_stubs};
-use crate::locate::estimate::{MinmassEvidence, choose_minmass, dark_features, estimate_diameter};
+use crate::locate::estimate::{
+    MinmassEvidence, POOLED_FRAMES, choose_minmass_pooled, dark_features, estimate_diameter,
+};
 use crate::locate::periodic::{locate_tiled, pad_rows, tiles, wrapped};
 use crate::locate::{Features, LocateParams, RefineMethod};
 
@@ -230,6 +232,14 @@ pub type Resolved = (LocateParams, bool, bool, bool, Option<MinmassEvidence>);
 
 /// Resolves automatic locate options on `frame`.
 pub fn resolve(frame: &Frame, o: &LocateOptions) -> Result<Resolved> {
+    resolve_pooled(&[frame], o)
+}
+
+/// Resolves automatic locate options: invert and the diameter on the first of `frames`, the
+/// minmass on the candidates of all of them pooled (a run passes its first
+/// [`POOLED_FRAMES`]; `frames` must not be empty).
+pub fn resolve_pooled(frames: &[&Frame], o: &LocateOptions) -> Result<Resolved> {
+    let frame = frames[0];
     let provisional = o.diameter.unwrap_or(11.0);
     let invert_auto = o.invert == Invert::Auto;
     let mut invert = match o.invert {
@@ -272,12 +282,31 @@ pub fn resolve(frame: &Frame, o: &LocateOptions) -> Result<Resolved> {
             None
         }
         None => {
-            let ev = choose_minmass(frame, &p);
+            let (ev, _) = choose_minmass_pooled(frames, &p);
             p.minmass = ev.cut;
             Some(ev)
         }
     };
     Ok((p, o.diameter.is_none(), minmass_auto, invert_auto, evidence))
+}
+
+/// Resolves a run's automatic options on its first frames `pool` (at most [`POOLED_FRAMES`],
+/// not empty), as [`track`] and the preview do: [`resolve_pooled`], and on frames that tile in
+/// y (`cfg.tile_y` with a period) the minmass again on the frames wrapped, so that the choice
+/// sees the grains across the edges whole, as locate will.
+pub fn resolve_run(pool: &[&Frame], cfg: &TrackConfig) -> Result<Resolved> {
+    let tile_period = cfg.link.period_y.filter(|_| cfg.tile_y);
+    let (p, de, ma, ia, ev) = resolve_pooled(pool, &cfg.locate)?;
+    if !tiles(pool[0].height, tile_period) {
+        return Ok((p, de, ma, ia, ev));
+    }
+    let mut o = cfg.locate.clone();
+    o.diameter = Some(p.diameter);
+    o.invert = if p.invert { Invert::Yes } else { Invert::No };
+    let pad = pad_rows(&p);
+    let w: Vec<Frame> = pool.iter().map(|f| wrapped(f, pad)).collect();
+    let (p, _, _, _, ev) = resolve_pooled(&w.iter().collect::<Vec<_>>(), &o)?;
+    Ok((p, de, ma, ia, ev))
 }
 
 /// Runs the tracker over every selected frame of `reader`, calling `progress` after each
@@ -323,18 +352,8 @@ pub fn track(
             && let Some(first) = frames.iter().flatten().next()
         {
             let t = Instant::now();
-            // On frames that tile in y, the choice sees the grains across the edges whole, as
-            // locate will.
-            let (p, de, ma, ia, ev) = resolve(first, &cfg.locate)?;
-            let (p, ev) = if tiles(first.height, tile_period) {
-                let mut o = cfg.locate.clone();
-                o.diameter = Some(p.diameter);
-                o.invert = if p.invert { Invert::Yes } else { Invert::No };
-                let (p, _, _, _, ev) = resolve(&wrapped(first, pad_rows(&p)), &o)?;
-                (p, ev)
-            } else {
-                (p, ev)
-            };
+            let pool: Vec<&Frame> = frames.iter().flatten().take(POOLED_FRAMES).collect();
+            let (p, de, ma, ia, ev) = resolve_run(&pool, cfg)?;
             if let Some(w) = ev.as_ref().and_then(|e| e.warning.as_deref()) {
                 warn(w);
             }

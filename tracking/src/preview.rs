@@ -1,5 +1,7 @@
 //! A quick look before a long run (`kinkseg track --preview`): the automatic parameters
-//! resolved on the first of a few frames, then locate on each of them, with the candidates the
+//! resolved as a run resolves them (invert and the diameter on the first frame, the minmass on
+//! the first [`POOLED_FRAMES`] frames' candidates pooled), then locate on a few frames spread
+//! over the selection, with the candidates the
 //! mass cut rejected and, for brightness-only kinks, the kink lines; no linking. Positions in px
 //! (x = column, y = row down, origin at the centre of pixel (0, 0)), masses in input counts.
 
@@ -7,9 +9,10 @@ use crate::error::{Result, TrackError};
 use crate::frame::Frame;
 use crate::frame_input::FrameReader;
 use crate::kinks::{KinkLine, detect, profile};
-use crate::locate::estimate::MinmassEvidence;
-use crate::locate::{Features, LocateParams, candidates, locate};
-use crate::pipeline::{TrackConfig, resolve};
+use crate::locate::estimate::{MinmassEvidence, POOLED_FRAMES, choose_minmass_pooled};
+use crate::locate::periodic::{locate_tiled, pad_rows, tiles, wrapped};
+use crate::locate::{Features, LocateParams, candidates};
+use crate::pipeline::{TrackConfig, resolve_run};
 
 /// One previewed frame.
 #[derive(Debug, Clone)]
@@ -33,14 +36,16 @@ pub struct Preview {
     pub automatic: (bool, bool, bool),
     /// The automatic minmass's evidence (`None` with `--minmass`).
     pub evidence: Option<MinmassEvidence>,
-    /// Candidate masses of the first frame (what the histogram shows).
+    /// Candidate masses of the pooled frames (what the histogram shows).
     pub masses: Vec<f64>,
+    /// The frames whose candidates were pooled.
+    pub pooled_frames: Vec<usize>,
     /// The previewed frames.
     pub frames: Vec<PreviewFrame>,
 }
 
-/// Previews every frame `reader` gives (open it on the few frames wanted).
-pub fn preview(reader: &mut FrameReader, cfg: &TrackConfig) -> Result<Preview> {
+/// Every frame `reader` gives, bad ones skipped (with a warning) under `--skip-bad`.
+fn read_all(reader: &mut FrameReader, cfg: &TrackConfig) -> Result<Vec<Frame>> {
     let mut frames = Vec::new();
     loop {
         let batch = reader.next_batch(cfg.batch);
@@ -55,13 +60,40 @@ pub fn preview(reader: &mut FrameReader, cfg: &TrackConfig) -> Result<Preview> {
             }
         }
     }
-    let Some(first) = frames.first() else {
+    Ok(frames)
+}
+
+/// Previews every frame `reader` gives (open it on the few frames wanted), with the automatic
+/// parameters resolved on the frames `first` gives (open it on the selection's first
+/// [`POOLED_FRAMES`], as a run reads them).
+pub fn preview(
+    reader: &mut FrameReader,
+    first: &mut FrameReader,
+    cfg: &TrackConfig,
+) -> Result<Preview> {
+    let frames = read_all(reader, cfg)?;
+    let mut pool = read_all(first, cfg)?;
+    pool.truncate(POOLED_FRAMES);
+    let pool: Vec<&Frame> = if pool.is_empty() {
+        frames.iter().take(1).collect()
+    } else {
+        pool.iter().collect()
+    };
+    if pool.is_empty() {
         return Err(TrackError::NoFrames {
             input: format!("{reader:?}: no readable frame"),
         });
+    }
+    let (params, de, ma, ia, evidence) = resolve_run(&pool, cfg)?;
+    // As a run sees them: frames that tile in y wrapped (the choice's masses and locate).
+    let tile_period = cfg.link.period_y.filter(|_| cfg.tile_y);
+    let masses = if tiles(pool[0].height, tile_period) {
+        let w: Vec<Frame> = pool.iter().map(|f| wrapped(f, pad_rows(&params))).collect();
+        choose_minmass_pooled(&w.iter().collect::<Vec<_>>(), &params).1
+    } else {
+        choose_minmass_pooled(&pool, &params).1
     };
-    let (params, de, ma, ia, evidence) = resolve(first, &cfg.locate)?;
-    let masses = candidates(first, &params).0.mass;
+    let pooled_frames = pool.iter().map(|f| f.number).collect();
     let kp = &cfg.kinks;
     let frames = frames
         .into_iter()
@@ -71,7 +103,7 @@ pub fn preview(reader: &mut FrameReader, cfg: &TrackConfig) -> Result<Preview> {
                 .filter(|&i| all.mass[i] <= params.minmass)
                 .map(|i| (all.x[i], all.y[i], all.mass[i]))
                 .collect();
-            let found = locate(&frame, &params);
+            let found = locate_tiled(&frame, &params, tile_period);
             let kinks = if kp.enabled && kp.period_frames == 0 {
                 let grains: Vec<(f64, f64)> = found
                     .y
@@ -96,6 +128,7 @@ pub fn preview(reader: &mut FrameReader, cfg: &TrackConfig) -> Result<Preview> {
         automatic: (de, ma, ia),
         evidence,
         masses,
+        pooled_frames,
         frames,
     })
 }

@@ -12,11 +12,14 @@
 //!   first.
 //! - **invert** ([`dark_features`]): dark grains on a bright layer give a negative skew of the
 //!   background-subtracted, lightly smoothed frame.
-//! - **minmass** ([`auto_minmass`]): the valley of the smoothed log-mass histogram of the first
-//!   frame's candidate maxima between the texture's peaks and the grains' narrow mode
-//!   ([`super::minmass`], which also reports the evidence and when the choice is ambiguous).
+//! - **minmass** ([`auto_minmass`]): the valley of the smoothed log-mass histogram of the
+//!   candidate maxima of the first frames (pooled, [`POOLED_FRAMES`]) between the texture's
+//!   peaks and the grains' narrow mode ([`super::minmass`], which also reports the evidence and
+//!   when the choice is ambiguous).
 
-pub use super::minmass::{MinmassEvidence, choose_minmass, minmass_evidence};
+pub use super::minmass::{
+    MinmassEvidence, POOLED_FRAMES, choose_minmass, choose_minmass_pooled, minmass_evidence,
+};
 use super::preprocess::{feature_skew, gaussian_blur};
 use crate::error::{Result, TrackError};
 use crate::frame::Frame;

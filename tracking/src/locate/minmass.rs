@@ -21,6 +21,12 @@
 //!    valley is higher than [`CLEAR_VALLEY`] of the smaller peak, or when no grain-like class was found
 //!    among several candidates.
 //!
+//! A run pools the candidates of its first [`POOLED_FRAMES`] frames
+//! ([`choose_minmass_pooled`]): a small frame holds too few grains for a histogram (the demo's
+//! 384 × 60 px frames, about 8 large grains and 35 candidates a frame, had no grain class on
+//! one frame and a valley at the grains' foot on eight). The reference of step 4 is then the
+//! median of the frames' references.
+//!
 //! Masses in input counts; the evidence reports them so, with the histogram.
 
 use super::characterize::Mask;
@@ -44,9 +50,14 @@ pub const GRAIN_OVER_REFERENCE: f64 = 1.25;
 /// brightness step on a frame with no grains make a false class with a valley of 0.41–0.82.
 pub const CLEAR_VALLEY: f64 = 0.25;
 
+/// Frames whose candidates a run pools for its automatic `minmass` (the first ones read).
+pub const POOLED_FRAMES: usize = 8;
+
 /// What the automatic `minmass` saw and chose (written to `track.toml` as `[minmass_evidence]`).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct MinmassEvidence {
+    /// Frames whose candidates were pooled.
+    pub frames_pooled: usize,
     /// Candidates with positive mass.
     pub candidates: usize,
     /// The chosen cut, input counts (features need `mass > cut`).
@@ -92,11 +103,31 @@ pub fn reference_mass(prep: &Prepared, diameter: f64) -> f64 {
     ms.sqrt() / prep.scale * Mask::new((diameter / 2.0).floor() as i64).len() as f64
 }
 
-/// The automatic `minmass` of a run, chosen on `frame` with the locate parameters `p` (its
+/// The automatic `minmass` chosen on one `frame` with the locate parameters `p` (its
 /// `minmass` unused), with the evidence.
 pub fn choose_minmass(frame: &Frame, p: &LocateParams) -> MinmassEvidence {
-    let (c, prep) = candidates(frame, p);
-    minmass_evidence(&c.mass, Some(reference_mass(&prep, p.diameter)))
+    choose_minmass_pooled(&[frame], p).0
+}
+
+/// The automatic `minmass` chosen on the candidates of `frames` pooled (a run passes its first
+/// [`POOLED_FRAMES`]), with the evidence and the pooled candidate masses (what the histogram
+/// shows). The frames are prepared in parallel; the pooled masses keep the frames' order.
+pub fn choose_minmass_pooled(frames: &[&Frame], p: &LocateParams) -> (MinmassEvidence, Vec<f64>) {
+    use rayon::prelude::*;
+    let per: Vec<(Vec<f64>, f64)> = frames
+        .par_iter()
+        .map(|f| {
+            let (c, prep) = candidates(f, p);
+            (c.mass, reference_mass(&prep, p.diameter))
+        })
+        .collect();
+    let masses: Vec<f64> = per.iter().flat_map(|(m, _)| m.iter().copied()).collect();
+    let mut refs: Vec<f64> = per.iter().map(|&(_, r)| r).collect();
+    refs.sort_by(f64::total_cmp);
+    let reference = (!refs.is_empty()).then(|| refs[refs.len() / 2]);
+    let mut ev = minmass_evidence(&masses, reference);
+    ev.frames_pooled = frames.len();
+    (ev, masses)
 }
 
 /// The automatic `minmass` from candidate masses and the [`reference_mass`] (`None`: a
