@@ -7,7 +7,7 @@ at the default contacts, and the 10-deep lab point, against the grid and its lin
 DIR (default: this file's folder) holds `sweep.csv` and `fit.json` of the grid (`sweep.toml`)
 and the `sweep.csv` of each check's sweep folder, copied as `seeds.csv` (`seeds.toml`),
 `fine.csv` (`fine.toml`), `lab10.csv` (`lab10.toml`) and, if there, `seeds-b.csv`
-(`seeds-b.toml`): `kinkseg sweep gather DIR` writes them. Plain Python 3 (no numpy). Prints the tables of docs/sweeps.md ("Checks") and writes
+(`seeds-b.toml`) and `drive92.csv` (`drive92.toml`): `kinkseg sweep gather DIR` writes them. Plain Python 3 (no numpy). Prints the tables of docs/sweeps.md ("Checks") and writes
 `checks.csv`.
 
 - Seeds: the widths of p002 at seeds 1-4 (seed 1 is the grid's), their mean, standard deviation
@@ -22,9 +22,12 @@ and the `sweep.csv` of each check's sweep folder, copied as `seeds.csv` (`seeds.
 - Fine: the default-contact run of p002 against the coarse seeds' mean, in units of the
   combined error (the seeds' SD as the coarse realisation error, the fine run's block error
   scaled by k as its own).
+- A plane, width = a V_max + b + c (a_max - 5.1 g), with the pooled errors: whether the widths
+  depend on a_max at one V_max, and by how much.
 - Lab point: the 10-deep point's width in sigma against the 16-24 sigma band (its block error
   with the seeds' relative SD added in quadrature), and the line's width at the lab's V_max
-  (0.087 m/s).
+  (0.087 m/s); the 8-deep box at the same drive (`drive92.csv`, if there) against the plane and
+  against the 10-deep point (depth or drive).
 """
 import csv
 import json
@@ -68,6 +71,31 @@ def line_fit(x, y, s):
     b = (sxx * sy - sx * sxy) / det
     chi2 = sum(wi * (yi - a * xi - b) ** 2 for wi, xi, yi in zip(w, x, y))
     return a, b, sw / det, sxx / det, -sx / det, chi2
+
+
+def plane_fit(x, g, y, s):
+    """Weighted least squares y = a x + b + c (g - 5.1): (a, b, c, covariance rows, chi2)."""
+    cols = [x, [1.0] * len(x), [gi - 5.1 for gi in g]]
+    w = [1.0 / (si * si) for si in s]
+    n = [[sum(wi * p * q for wi, p, q in zip(w, cols[i], cols[j])) for j in range(3)]
+         for i in range(3)]
+    rhs = [sum(wi * p * yi for wi, p, yi in zip(w, cols[i], y)) for i in range(3)]
+    # Invert the 3 x 3 normal matrix by Gauss-Jordan elimination.
+    m = [row[:] + [1.0 if i == j else 0.0 for j in range(3)] for i, row in enumerate(n)]
+    for c in range(3):
+        piv = max(range(c, 3), key=lambda r: abs(m[r][c]))
+        m[c], m[piv] = m[piv], m[c]
+        d = m[c][c]
+        m[c] = [v / d for v in m[c]]
+        for r in range(3):
+            if r != c:
+                f = m[r][c]
+                m[r] = [vr - f * vc for vr, vc in zip(m[r], m[c])]
+    cov = [row[3:] for row in m]
+    coef = [sum(cov[i][j] * rhs[j] for j in range(3)) for i in range(3)]
+    chi2 = sum(wi * (yi - coef[0] * p - coef[1] - coef[2] * q) ** 2
+               for wi, yi, p, q in zip(w, y, cols[0], cols[2]))
+    return coef, cov, chi2
 
 
 def main():
@@ -162,6 +190,29 @@ def main():
                             f"{b:.6g} m, chi2/dof {chi2 / dof:.3g} ({dof} dof), median "
                             f"relative error {rel:.3g}"})
 
+    # The width against V_max and a_max together (the grid's widths differ by a_max at one
+    # V_max): a plane, with the last scale's errors; its a_max term says by how much.
+    g = [num(r, "a_max_g") for r in used]
+    scale = scales[-1][1]
+    s = [math.sqrt((scale * e) ** 2 + SIGMA_M ** 2 / 12) for e in err]
+    (pa, pb, pc), cov, chi2p = plane_fit(x, g, y, s)
+    dofp = len(x) - 3
+    print(f"\nplane with {scales[-1][0]}: width = ({pa * 1e3:.1f} ± {math.sqrt(cov[0][0]) * 1e3:.1f})"
+          f" mm/(m/s) · V_max + ({pb * 1e3:.2f} ± {math.sqrt(cov[1][1]) * 1e3:.2f}) mm + "
+          f"({pc * 1e3:.2f} ± {math.sqrt(cov[2][2]) * 1e3:.2f}) mm/g · (a_max - 5.1 g), "
+          f"χ²/dof = {chi2p / dofp:.2f} ({dofp} dof); the a_max term "
+          f"{pc / math.sqrt(cov[2][2]):+.1f} errors from 0, {0.1 * pc / SIGMA_M:+.2f} σ per 0.1 g")
+    out.append({"check": "plane", "name": scales[-1][0], "seed": "", "status": "",
+                "note": f"width = a V_max + b + c (a_max - 5.1 g): a {pa:.6g} s, b {pb:.6g} m, "
+                        f"c {pc:.6g} m/g (± {math.sqrt(cov[2][2]):.3g}), chi2/dof "
+                        f"{chi2p / dofp:.3g} ({dofp} dof)"})
+
+    def plane_at(v, a_max):
+        vec = [v, 1.0, a_max - 5.1]
+        val = pa * v + pb + pc * (a_max - 5.1)
+        var = sum(vec[i] * cov[i][j] * vec[j] for i in range(3) for j in range(3))
+        return val, math.sqrt(var)
+
     for r in fine:
         w, e = num(r, "zone_width_m"), num(r, "zone_width_err_m")
         z = (w - mean) / math.sqrt(sd ** 2 + (k * e) ** 2)
@@ -182,6 +233,23 @@ def main():
               f"drift {num(r, 'kink_drift_zone_widths'):.2f} zones; the band: 16-24 σ, "
               f"{(w - 24 * SIGMA_M) / tot:+.1f} errors from its top")
         out.append(run_row("lab10", r, "1"))
+        lab_w, lab_tot = w, tot
+        # The 8-deep box at the same drive (`drive92.toml`), if run: depth against drive.
+        d92 = os.path.join(here, "drive92.csv")
+        for q in rows(d92) if os.path.exists(d92) else []:
+            w8, e8 = num(q, "zone_width_m"), num(q, "zone_width_err_m")
+            tot8 = math.hypot(scale * e8, SIGMA_M / math.sqrt(12))
+            pw, pe = plane_at(num(q, "v_max_m_s"), num(q, "a_max_g"))
+            print(f"\n8-deep at the lab point's drive ({q['name']}, {q['status']}): "
+                  f"{w8 / SIGMA_M:.1f} ± {tot8 / SIGMA_M:.1f} σ (block error × {scale:.1f}), "
+                  f"contrast {num(q, 'zone_contrast'):.1f}, drift "
+                  f"{num(q, 'kink_drift_zone_widths'):.2f} zones; the plane predicts "
+                  f"{pw / SIGMA_M:.1f} ± {pe / SIGMA_M:.1f} σ there ({(w8 - pw) / math.hypot(tot8, pe):+.1f}"
+                  f" combined errors); 10 deep minus 8 deep: {(lab_w - w8) / SIGMA_M:+.1f} ± "
+                  f"{math.hypot(lab_tot, tot8) / SIGMA_M:.1f} σ")
+            out.append(run_row("drive92", q, "1",
+                               f"the plane predicts {pw:.6g} ± {pe:.3g} m; 10 deep - 8 deep "
+                               f"{lab_w - w8:.6g} ± {math.hypot(lab_tot, tot8):.3g} m"))
 
     with open(os.path.join(here, "checks.csv"), "w", newline="") as f:
         keys = ["check", "name", "seed", "status", "zone_width_m", "zone_width_err_m",

@@ -26,51 +26,60 @@ pub struct Noise {
 }
 
 /// trackpy's `measure_noise`: `None` when fewer than two background pixels exist.
+///
+/// The dilation by the disk is the union of its rows' segments of half-width ⌊√(r² − dy²)⌋, so
+/// a pixel is signal when some row within r of it (dy) has a positive pixel within that
+/// half-width: per row, the horizontal distance from each pixel to the row's nearest positive
+/// pixel ([`row_distances`]), then per output row one pass over x for each dy, compared in
+/// lanes (it was a third of a whole `kinkseg track` run as a scan per pixel). The background's
+/// sums run over y, then x, as before: the same numbers.
 pub fn measure_noise(prep: &Prepared, radius: i64) -> Option<Noise> {
     let (w, h) = (prep.width, prep.height);
-    let positive: Vec<bool> = match &prep.detect {
-        Some((det, bw, bh)) => (0..w * h)
-            .map(|i| det[(i / w / 2).min(bh - 1) * bw + (i % w / 2).min(bw - 1)] > 0.0)
-            .collect(),
-        None => prep.image.iter().map(|&v| v > 0.0).collect(),
-    };
-    let r = radius.max(0) as usize;
-    // Per row, the horizontal distance from each pixel to the nearest positive pixel of that row
-    // (usize::MAX where the row has none): the disk is the union of the rows' segments of
-    // half-width ⌊√(r² − dy²)⌋, so a pixel is dilated when some row dy within r has a positive
-    // pixel within that half-width.
-    let mut near = vec![usize::MAX; w * h];
-    for y in 0..h {
-        let row = &mut near[y * w..(y + 1) * w];
-        let mut last: Option<usize> = None;
-        for (x, d) in row.iter_mut().enumerate() {
-            if positive[y * w + x] {
-                last = Some(x);
-            }
-            if let Some(l) = last {
-                *d = x - l;
-            }
-        }
-        let mut next: Option<usize> = None;
-        for x in (0..w).rev() {
-            if positive[y * w + x] {
-                next = Some(x);
-            }
-            if let Some(n) = next {
-                row[x] = row[x].min(n - x);
-            }
-        }
+    if w == 0 || h == 0 {
+        return None;
     }
-    let half: Vec<usize> = (0..=r)
-        .map(|dy| (((r * r - dy * dy) as f64).sqrt()).floor() as usize)
-        .collect();
+    let r = radius.max(0) as usize;
+    // Distances past r never count: clamped to r + 1, they fit a byte (16 lanes a register)
+    // for r < 255, and wider masks keep 32-bit distances.
+    if r < 255 {
+        let near: Vec<u8> = row_distances(prep, r as u32 + 1)
+            .into_iter()
+            .map(|d| d as u8)
+            .collect();
+        background_moments(prep, &near, r, |dy| {
+            (((r * r - dy * dy) as f64).sqrt()).floor() as u8
+        })
+    } else {
+        let near = row_distances(prep, u32::MAX);
+        background_moments(prep, &near, r, |dy| {
+            (((r * r - dy * dy) as f64).sqrt()).floor() as u32
+        })
+    }
+}
+
+/// The black level and noise over the pixels that no row within `r` reaches: a pixel of row y
+/// is signal when `near` of row y ± dy is at most `half(dy)` (module docs).
+fn background_moments<T: Copy + PartialOrd>(
+    prep: &Prepared,
+    near: &[T],
+    r: usize,
+    half: impl Fn(usize) -> T,
+) -> Option<Noise> {
+    let (w, h) = (prep.width, prep.height);
+    let half: Vec<T> = (0..=r).map(half).collect();
     let (mut n, mut sum, mut sum2) = (0usize, 0.0f64, 0.0f64);
+    let mut signal = vec![0u8; w];
     for y in 0..h {
-        for x in 0..w {
-            let dilated = (y.saturating_sub(r)..=(y + r).min(h - 1))
-                .any(|yy| near[yy * w + x] <= half[yy.abs_diff(y)]);
-            if !dilated {
-                let v = prep.raw[y * w + x] as f64;
+        signal.fill(0);
+        for yy in y.saturating_sub(r)..=(y + r).min(h - 1) {
+            let lim = half[yy.abs_diff(y)];
+            for (s, &d) in signal.iter_mut().zip(&near[yy * w..(yy + 1) * w]) {
+                *s |= (d <= lim) as u8;
+            }
+        }
+        for (&s, &v) in signal.iter().zip(&prep.raw[y * w..(y + 1) * w]) {
+            if s == 0 {
+                let v = v as f64;
                 n += 1;
                 sum += v;
                 sum2 += v * v;
@@ -85,6 +94,49 @@ pub fn measure_noise(prep: &Prepared, radius: i64) -> Option<Noise> {
         black_level: mean,
         std: (sum2 / n as f64 - mean * mean).max(0.0).sqrt(),
     })
+}
+
+/// Per row, the horizontal distance (px) from each pixel to the nearest pixel of that row where
+/// the bandpassed image is positive, capped at `cap` (which also stands for a row with none);
+/// with 2 × 2 binned detection the full-resolution image is the binned one's nearest-neighbour
+/// upsampling (so its odd rows copy the even ones). Two running counts a row, forward and back,
+/// without branches.
+fn row_distances(prep: &Prepared, cap: u32) -> Vec<u32> {
+    let (w, h) = (prep.width, prep.height);
+    let mut near = vec![cap; w * h];
+    let mut positive = vec![false; w];
+    for y in 0..h {
+        // Binned detection: rows 2k and 2k + 1 upsample the same binned row.
+        if y % 2 == 1 && prep.detect.as_ref().is_some_and(|(_, _, bh)| y / 2 < *bh) {
+            near.copy_within((y - 1) * w..y * w, y * w);
+            continue;
+        }
+        match &prep.detect {
+            Some((det, bw, bh)) => {
+                let src = &det[(y / 2).min(bh - 1) * bw..][..*bw];
+                for (x, p) in positive.iter_mut().enumerate() {
+                    *p = src[(x / 2).min(bw - 1)] > 0.0;
+                }
+            }
+            None => {
+                for (p, &v) in positive.iter_mut().zip(&prep.image[y * w..(y + 1) * w]) {
+                    *p = v > 0.0;
+                }
+            }
+        }
+        let row = &mut near[y * w..(y + 1) * w];
+        let mut cur = cap;
+        for (d, &p) in row.iter_mut().zip(&positive) {
+            cur = if p { 0 } else { cur.saturating_add(1).min(cap) };
+            *d = cur;
+        }
+        cur = cap;
+        for (d, &p) in row.iter_mut().zip(&positive).rev() {
+            cur = if p { 0 } else { cur.saturating_add(1).min(cap) };
+            *d = (*d).min(cur);
+        }
+    }
+    near
 }
 
 /// trackpy's `_static_error` for one feature of `raw_mass` (raw counts in the mask), px; NaN
@@ -148,6 +200,86 @@ mod tests {
         let var = bg.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / bg.len() as f64;
         assert!((nz.black_level - mean).abs() < 1e-12);
         assert!((nz.std - var.sqrt()).abs() < 1e-12);
+    }
+
+    /// The scan per pixel that `measure_noise` replaced, kept as the reference.
+    fn measure_noise_per_pixel(prep: &Prepared, radius: i64) -> Option<Noise> {
+        let (w, h) = (prep.width, prep.height);
+        let positive: Vec<bool> = match &prep.detect {
+            Some((det, bw, bh)) => (0..w * h)
+                .map(|i| det[(i / w / 2).min(bh - 1) * bw + (i % w / 2).min(bw - 1)] > 0.0)
+                .collect(),
+            None => prep.image.iter().map(|&v| v > 0.0).collect(),
+        };
+        let r = radius.max(0) as usize;
+        let mut near = vec![usize::MAX; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                near[y * w + x] = (0..w)
+                    .filter(|&xx| positive[y * w + xx])
+                    .map(|xx| xx.abs_diff(x))
+                    .min()
+                    .unwrap_or(usize::MAX);
+            }
+        }
+        let half: Vec<usize> = (0..=r)
+            .map(|dy| (((r * r - dy * dy) as f64).sqrt()).floor() as usize)
+            .collect();
+        let (mut n, mut sum, mut sum2) = (0usize, 0.0f64, 0.0f64);
+        for y in 0..h {
+            for x in 0..w {
+                let dilated = (y.saturating_sub(r)..=(y + r).min(h - 1))
+                    .any(|yy| near[yy * w + x] <= half[yy.abs_diff(y)]);
+                if !dilated {
+                    let v = prep.raw[y * w + x] as f64;
+                    n += 1;
+                    sum += v;
+                    sum2 += v * v;
+                }
+            }
+        }
+        if n < 2 {
+            return None;
+        }
+        let mean = sum / n as f64;
+        Some(Noise {
+            black_level: mean,
+            std: (sum2 / n as f64 - mean * mean).max(0.0).sqrt(),
+        })
+    }
+
+    #[test]
+    fn the_row_passes_give_the_per_pixel_scans_numbers() {
+        // Sparse positive pixels on odd sizes, full and 2 × 2 binned detection, several radii:
+        // bit-identical black level and noise.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for &(w, h) in &[(37usize, 23usize), (64, 41), (5, 90)] {
+            let raw: Vec<f32> = (0..w * h).map(|_| (next() % 200) as f32).collect();
+            let image: Vec<f32> = (0..w * h)
+                .map(|_| if next() % 23 == 0 { 3.0 } else { 0.0 })
+                .collect();
+            let (bw, bh) = (w.div_ceil(2), h.div_ceil(2));
+            let det: Vec<f32> = (0..bw * bh)
+                .map(|_| if next() % 31 == 0 { 1.0 } else { -1.0 })
+                .collect();
+            for r in [0, 1, 3, 6, 254, 255] {
+                let full = prepared(w, h, raw.clone(), image.clone());
+                assert_eq!(measure_noise(&full, r), measure_noise_per_pixel(&full, r));
+                let mut binned = prepared(w, h, raw.clone(), Vec::new());
+                binned.detect = Some((det.clone(), bw, bh));
+                assert_eq!(
+                    measure_noise(&binned, r),
+                    measure_noise_per_pixel(&binned, r)
+                );
+                assert!(measure_noise(&full, r).is_some() || r > 0);
+            }
+        }
     }
 
     #[test]
