@@ -82,7 +82,12 @@ pub enum SweepAction {
         /// Multiply every point's block error by K in the fit and the plot (`sweep.csv` keeps
         /// the analysed errors): the measured ratio of the scatter between seeds to the block
         /// errors (docs/sweeps.md, "Checks"). Default 1.
-        #[arg(long, value_name = "K", default_value_t = 1.0, allow_negative_numbers = true)]
+        #[arg(
+            long,
+            value_name = "K",
+            default_value_t = 1.0,
+            allow_negative_numbers = true
+        )]
         error_scale: f64,
     },
     /// Run one point (simulate + analyze): what each local worker and each Slurm task runs.
