@@ -22,10 +22,14 @@ and the `sweep.csv` of each check's sweep folder, copied as `seeds.csv` (`seeds.
 - Fine: the default-contact run of p002 against the coarse seeds' mean, in units of the
   combined error (the seeds' SD as the coarse realisation error, the fine run's block error
   scaled by k as its own).
-- A plane, width = a V_max + b + c (a_max - 5.1 g), with the pooled errors: whether the widths
-  depend on a_max at one V_max, and by how much.
+- The realisation floor: the seeds' scatter beyond the block errors as a fraction c of the
+  width (c^2 = (SD^2 - block^2) / width^2), pooled over the same points; the error model
+  block ⊕ c·width is the third way of scaling the errors (it follows the measured k: large where
+  block errors are small).
+- A plane, width = a V_max + b + c (a_max - 5.1 g), with the pooled k and with the floor:
+  whether the widths depend on a_max at one V_max, and by how much.
 - Lab point: the 10-deep point's width in sigma against the 16-24 sigma band (its block error
-  with the seeds' relative SD added in quadrature), and the line's width at the lab's V_max
+  with the floor added in quadrature), and the line's width at the lab's V_max
   (0.087 m/s); the 8-deep box at the same drive (`drive92.csv`, if there) against the plane and
   against the 10-deep point (depth or drive).
 """
@@ -137,6 +141,9 @@ def main():
     # seeds' scatter to its block errors, pooled over the points with p002's (by degrees of
     # freedom, n - 1 a point) into the k used for the line.
     ratios = [(len(widths) - 1, k)]
+    # The realisation floor: the scatter between seeds beyond the block errors, relative to the
+    # width, c^2 = (SD^2 - block^2) / width^2, per point (dof, c^2).
+    floors = [(len(widths) - 1, max(sd * sd - block * block, 0.0) / (mean * mean))]
     extra = os.path.join(here, "seeds-b.csv")
     if os.path.exists(extra):
         print("\n## More points at seed 2 (seeds-b), against the grid's seed 1")
@@ -153,6 +160,8 @@ def main():
             sd_i = abs(w1 - w2) / math.sqrt(2)
             k_i = sd_i / statistics.fmean([e1, e2])
             ratios.append((1, k_i))
+            wm, em = statistics.fmean([w1, w2]), statistics.fmean([e1, e2])
+            floors.append((1, max(sd_i * sd_i - em * em, 0.0) / (wm * wm)))
             print(f"| {key} | {w1 / SIGMA_M:.1f} | {w2 / SIGMA_M:.1f} | {e1 / SIGMA_M:.2f}, "
                   f"{e2 / SIGMA_M:.2f} | {sd_i / SIGMA_M:.2f} | {k_i:.1f} |")
             out.append(run_row("seed", r, "2",
@@ -169,12 +178,25 @@ def main():
     else:
         scales = [(f"block errors × k = {k:.1f}", k)]
 
+    c_pool = math.sqrt(sum(n * c2 for n, c2 in floors) / sum(n for n, _ in floors))
+    print(f"\nrealisation floor c per point: "
+          f"{', '.join(f'{100 * math.sqrt(c2):.1f} %' for _, c2 in floors)}; pooled "
+          f"c = {100 * c_pool:.1f} % of the width, added to the block error in quadrature")
+    out.append({"check": "floor", "name": "pooled", "seed": "", "status": "",
+                "note": f"c per point {[round(math.sqrt(c2), 4) for _, c2 in floors]}, pooled "
+                        f"{c_pool:.4g}"})
+    # Error models: (label, total error of a point from its block error e and width w).
+    models = [("block errors (as gathered)", lambda e, w: e)]
+    models += [(label, lambda e, w, kk=kk: kk * e) for label, kk in scales]
+    floor_label = f"block errors ⊕ {100 * c_pool:.1f} % of the width"
+    models.append((floor_label, lambda e, w: math.hypot(e, c_pool * w)))
+
     used = [r for r in grid if r["name"] in fit["points_used"]]
     x = [num(r, "v_max_m_s") for r in used]
     y = [num(r, "zone_width_m") for r in used]
     err = [num(r, "zone_width_err_m") for r in used]
-    for label, scale in [("block errors (as gathered)", 1.0)] + scales:
-        s = [math.sqrt((scale * e) ** 2 + SIGMA_M ** 2 / 12) for e in err]
+    for label, total in models:
+        s = [math.sqrt(total(e, w) ** 2 + SIGMA_M ** 2 / 12) for e, w in zip(err, y)]
         a, b, va, vb, cab, chi2 = line_fit(x, y, s)
         dof = len(x) - 2
         rel = statistics.median(si / yi for si, yi in zip(s, y))
@@ -193,19 +215,21 @@ def main():
     # The width against V_max and a_max together (the grid's widths differ by a_max at one
     # V_max): a plane, with the last scale's errors; its a_max term says by how much.
     g = [num(r, "a_max_g") for r in used]
-    scale = scales[-1][1]
-    s = [math.sqrt((scale * e) ** 2 + SIGMA_M ** 2 / 12) for e in err]
-    (pa, pb, pc), cov, chi2p = plane_fit(x, g, y, s)
-    dofp = len(x) - 3
-    print(f"\nplane with {scales[-1][0]}: width = ({pa * 1e3:.1f} ± {math.sqrt(cov[0][0]) * 1e3:.1f})"
-          f" mm/(m/s) · V_max + ({pb * 1e3:.2f} ± {math.sqrt(cov[1][1]) * 1e3:.2f}) mm + "
-          f"({pc * 1e3:.2f} ± {math.sqrt(cov[2][2]) * 1e3:.2f}) mm/g · (a_max - 5.1 g), "
-          f"χ²/dof = {chi2p / dofp:.2f} ({dofp} dof); the a_max term "
-          f"{pc / math.sqrt(cov[2][2]):+.1f} errors from 0, {0.1 * pc / SIGMA_M:+.2f} σ per 0.1 g")
-    out.append({"check": "plane", "name": scales[-1][0], "seed": "", "status": "",
-                "note": f"width = a V_max + b + c (a_max - 5.1 g): a {pa:.6g} s, b {pb:.6g} m, "
-                        f"c {pc:.6g} m/g (± {math.sqrt(cov[2][2]):.3g}), chi2/dof "
-                        f"{chi2p / dofp:.3g} ({dofp} dof)"})
+    for label, total in models[-2:]:
+        s = [math.sqrt(total(e, w) ** 2 + SIGMA_M ** 2 / 12) for e, w in zip(err, y)]
+        (pa, pb, pc), cov, chi2p = plane_fit(x, g, y, s)
+        dofp = len(x) - 3
+        print(f"\nplane with {label}: width = ({pa * 1e3:.1f} ± "
+              f"{math.sqrt(cov[0][0]) * 1e3:.1f}) mm/(m/s) · V_max + ({pb * 1e3:.2f} ± "
+              f"{math.sqrt(cov[1][1]) * 1e3:.2f}) mm + ({pc * 1e3:.2f} ± "
+              f"{math.sqrt(cov[2][2]) * 1e3:.2f}) mm/g · (a_max - 5.1 g), "
+              f"χ²/dof = {chi2p / dofp:.2f} ({dofp} dof); the a_max term "
+              f"{pc / math.sqrt(cov[2][2]):+.1f} errors from 0, {0.1 * pc / SIGMA_M:+.2f} σ per 0.1 g")
+        out.append({"check": "plane", "name": label, "seed": "", "status": "",
+                    "note": f"width = a V_max + b + c (a_max - 5.1 g): a {pa:.6g} s, b {pb:.6g} "
+                            f"m, c {pc:.6g} m/g (± {math.sqrt(cov[2][2]):.3g}), chi2/dof "
+                            f"{chi2p / dofp:.3g} ({dofp} dof)"})
+    # (The last plane, with the floor, predicts the points at the lab's drive below.)
 
     def plane_at(v, a_max):
         vec = [v, 1.0, a_max - 5.1]
@@ -223,12 +247,12 @@ def main():
         out.append(run_row("fine", r, "1"))
     for r in lab:
         w, e = num(r, "zone_width_m"), num(r, "zone_width_err_m")
-        # Its block error is already large (low contrast): the seeds' relative scatter is added
-        # in quadrature rather than scaling it by k.
-        tot = math.hypot(e, w * sd / mean)
+        # Its block error is already large (low contrast): the realisation floor is added in
+        # quadrature rather than scaling it by k (the floor model fits the three measured k).
+        tot = math.hypot(e, c_pool * w)
         print(f"\n10-deep lab point ({r['name']}, {r['status']}, V_max "
               f"{num(r, 'v_max_m_s'):.4f} m/s): {w * 1e3:.3f} ± {e * 1e3:.3f} mm = "
-              f"{w / SIGMA_M:.1f} ± {e / SIGMA_M:.1f} σ (blocks; with the seeds' relative SD "
+              f"{w / SIGMA_M:.1f} ± {e / SIGMA_M:.1f} σ (blocks; with the floor "
               f"in quadrature ± {tot / SIGMA_M:.1f} σ), contrast {num(r, 'zone_contrast'):.1f}, "
               f"drift {num(r, 'kink_drift_zone_widths'):.2f} zones; the band: 16-24 σ, "
               f"{(w - 24 * SIGMA_M) / tot:+.1f} errors from its top")
@@ -238,10 +262,10 @@ def main():
         d92 = os.path.join(here, "drive92.csv")
         for q in rows(d92) if os.path.exists(d92) else []:
             w8, e8 = num(q, "zone_width_m"), num(q, "zone_width_err_m")
-            tot8 = math.hypot(scale * e8, SIGMA_M / math.sqrt(12))
+            tot8 = math.hypot(e8, c_pool * w8)
             pw, pe = plane_at(num(q, "v_max_m_s"), num(q, "a_max_g"))
             print(f"\n8-deep at the lab point's drive ({q['name']}, {q['status']}): "
-                  f"{w8 / SIGMA_M:.1f} ± {tot8 / SIGMA_M:.1f} σ (block error × {scale:.1f}), "
+                  f"{w8 / SIGMA_M:.1f} ± {tot8 / SIGMA_M:.1f} σ (block error ⊕ the floor), "
                   f"contrast {num(q, 'zone_contrast'):.1f}, drift "
                   f"{num(q, 'kink_drift_zone_widths'):.2f} zones; the plane predicts "
                   f"{pw / SIGMA_M:.1f} ± {pe / SIGMA_M:.1f} σ there ({(w8 - pw) / math.hypot(tot8, pe):+.1f}"
