@@ -227,6 +227,14 @@ fn sweep_runs_locally_resumes_and_gathers() {
         ),
         nums(before)
     );
+    // Gathered again from its own output under the same name, a row says where it came from
+    // once.
+    std::fs::write(dir.join("earlier.csv"), read(&sw.join("sweep.csv"))).unwrap();
+    let g = kinkseg(&dir, &["sweep", "gather", "sw", "--with", "earlier.csv"]);
+    assert!(g.status.success(), "{}", text(&g));
+    let again = read(&sw.join("sweep.csv"));
+    let row0 = again.lines().find(|l| l.contains(names[0])).unwrap();
+    assert_eq!(row0.matches("(from earlier.csv)").count(), 1, "{row0}");
     let csv_before = read(&sw.join("sweep.csv"));
     for bad in ["0", "-1", "nan"] {
         let g = kinkseg(&dir, &["sweep", "gather", "sw", "--error-scale", bad]);

@@ -258,10 +258,15 @@ pub fn run_with(
     let sweep = load_dir(dir)?;
     let mut earlier = Earlier::new();
     for w in with {
+        // A row gathered again from the same file says where it came from once.
+        let from = format!("(from {})", w.display());
         for (k, v) in read_earlier(w, &sweep)? {
-            earlier
-                .entry(k)
-                .or_insert((v.0, format!("{} (from {})", v.1, w.display()), v.2, v.3));
+            let note = if v.1.ends_with(&from) {
+                v.1
+            } else {
+                format!("{} {from}", v.1)
+            };
+            earlier.entry(k).or_insert((v.0, note, v.2, v.3));
         }
     }
     let rows: Vec<Row> = (0..sweep.points.len())
