@@ -619,11 +619,15 @@ fn fig4_plot(
                     colour.stroke_width(2)
                 }
             };
+            // plotters fills a triangle marker whatever the style and a cross is lines either
+            // way, so an unresolved point of any a_max is a hollow ring in its colour.
             let marker =
-                move |x: f64, y: f64, st: ShapeStyle| -> DynElement<BitMapBackend, (f64, f64)> {
-                    match k % 3 {
-                        0 => Circle::new((x, y), 5, st).into_dyn(),
-                        1 => TriangleMarker::new((x, y), 6, st).into_dyn(),
+                move |x: f64, y: f64, resolved: bool| -> DynElement<BitMapBackend, (f64, f64)> {
+                    let st = style(resolved);
+                    match (k % 3, resolved) {
+                        (_, false) => Circle::new((x, y), 7, st).into_dyn(),
+                        (0, true) => Circle::new((x, y), 5, st).into_dyn(),
+                        (1, true) => TriangleMarker::new((x, y), 6, st).into_dyn(),
                         _ => Cross::new((x, y), 5, st.stroke_width(2)).into_dyn(),
                     }
                 };
@@ -631,7 +635,7 @@ fn fig4_plot(
                 shown
                     .iter()
                     .filter(|p| group(p.a_max_g) == k)
-                    .map(|p| marker(p.v_max_m_s, p.width_m * 1e3, style(p.resolved))),
+                    .map(|p| marker(p.v_max_m_s, p.width_m * 1e3, p.resolved)),
             )
             .map_err(|e| anyhow!("{e}"))?
             .label(format!("a_max = {a} g"))
