@@ -282,7 +282,7 @@ pub fn resolve_pooled(frames: &[&Frame], o: &LocateOptions) -> Result<Resolved> 
             None
         }
         None => {
-            let (ev, _) = choose_minmass_pooled(frames, &p);
+            let ev = choose_minmass_pooled(frames, &p);
             p.minmass = ev.cut;
             Some(ev)
         }
@@ -296,16 +296,20 @@ pub fn resolve_pooled(frames: &[&Frame], o: &LocateOptions) -> Result<Resolved> 
 /// sees the grains across the edges whole, as locate will.
 pub fn resolve_run(pool: &[&Frame], cfg: &TrackConfig) -> Result<Resolved> {
     let tile_period = cfg.link.period_y.filter(|_| cfg.tile_y);
-    let (p, de, ma, ia, ev) = resolve_pooled(pool, &cfg.locate)?;
     if !tiles(pool[0].height, tile_period) {
-        return Ok((p, de, ma, ia, ev));
+        return resolve_pooled(pool, &cfg.locate);
     }
+    // Invert and the diameter on the frame as given (the minmass held, not chosen twice), then
+    // the minmass on the frames wrapped.
+    let mut first = cfg.locate.clone();
+    first.minmass.get_or_insert(0.0);
+    let (p, de, _, ia, _) = resolve_pooled(&pool[..1], &first)?;
     let mut o = cfg.locate.clone();
     o.diameter = Some(p.diameter);
     o.invert = if p.invert { Invert::Yes } else { Invert::No };
     let pad = pad_rows(&p);
     let w: Vec<Frame> = pool.iter().map(|f| wrapped(f, pad)).collect();
-    let (p, _, _, _, ev) = resolve_pooled(&w.iter().collect::<Vec<_>>(), &o)?;
+    let (p, _, ma, _, ev) = resolve_pooled(&w.iter().collect::<Vec<_>>(), &o)?;
     Ok((p, de, ma, ia, ev))
 }
 

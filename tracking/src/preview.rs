@@ -85,13 +85,16 @@ pub fn preview(
         });
     }
     let (params, de, ma, ia, evidence) = resolve_run(&pool, cfg)?;
-    // As a run sees them: frames that tile in y wrapped (the choice's masses and locate).
+    // As a run sees them: frames that tile in y wrapped (the choice's masses and locate). The
+    // automatic choice kept its masses; a given --minmass has none, so they are found here.
     let tile_period = cfg.link.period_y.filter(|_| cfg.tile_y);
-    let masses = if tiles(pool[0].height, tile_period) {
-        let w: Vec<Frame> = pool.iter().map(|f| wrapped(f, pad_rows(&params))).collect();
-        choose_minmass_pooled(&w.iter().collect::<Vec<_>>(), &params).1
-    } else {
-        choose_minmass_pooled(&pool, &params).1
+    let masses = match &evidence {
+        Some(ev) => ev.masses.clone(),
+        None if tiles(pool[0].height, tile_period) => {
+            let w: Vec<Frame> = pool.iter().map(|f| wrapped(f, pad_rows(&params))).collect();
+            choose_minmass_pooled(&w.iter().collect::<Vec<_>>(), &params).masses
+        }
+        None => choose_minmass_pooled(&pool, &params).masses,
     };
     let pooled_frames = pool.iter().map(|f| f.number).collect();
     let kp = &cfg.kinks;

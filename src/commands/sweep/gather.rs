@@ -10,7 +10,8 @@
 //! measured ratio of the scatter between seeds to the block errors: four blocks of one run
 //! understate a realisation's error, docs/sweeps.md), recorded in `fit.json` as `error_scale`
 //! and drawn in the plot's error bars, while `sweep.csv` keeps the analysed errors. A point's
-//! relative error is s_i / width_i; `fit.json` gives their median (the second test
+//! relative error is s_i / width_i; `fit.json` gives their median (the upper one of an even
+//! count; the second test
 //! beside χ²/dof). `*_err_scaled` multiply the standard errors by √max(1, χ²/dof) for when the
 //! scatter exceeds the error bars. Points that are missing, not finished or failed are listed
 //! in `sweep.csv` (with their status) and in `fit.json`, never silently dropped. A point whose
@@ -374,18 +375,8 @@ pub fn run_with(
         }
     }
     let fit = weighted_line(&x, &y, &s);
-    let median_relative_error = {
-        let mut rel: Vec<f64> = s.iter().zip(&y).map(|(si, yi)| si / yi).collect();
-        rel.sort_by(f64::total_cmp);
-        let n = rel.len();
-        (n > 0).then(|| {
-            if n % 2 == 1 {
-                rel[n / 2]
-            } else {
-                0.5 * (rel[n / 2 - 1] + rel[n / 2])
-            }
-        })
-    };
+    let rel: Vec<f64> = s.iter().zip(&y).map(|(si, yi)| si / yi).collect();
+    let median_relative_error = (!rel.is_empty()).then(|| crate::analysis::stats::median(&rel));
     let scale = fit.map(|f| {
         if f.dof > 0 {
             (f.chi2 / f.dof as f64).max(1.0).sqrt()

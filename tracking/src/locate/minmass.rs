@@ -82,6 +82,10 @@ pub struct MinmassEvidence {
     pub histogram_edges: Vec<f64>,
     /// …and candidates per bin.
     pub histogram_counts: Vec<usize>,
+    /// The pooled candidates' masses, input counts (what the preview's histogram draws; not
+    /// written to `track.toml`).
+    #[serde(skip)]
+    pub masses: Vec<f64>,
 }
 
 fn quartile_range(sorted: &[f64]) -> f64 {
@@ -106,13 +110,13 @@ pub fn reference_mass(prep: &Prepared, diameter: f64) -> f64 {
 /// The automatic `minmass` chosen on one `frame` with the locate parameters `p` (its
 /// `minmass` unused), with the evidence.
 pub fn choose_minmass(frame: &Frame, p: &LocateParams) -> MinmassEvidence {
-    choose_minmass_pooled(&[frame], p).0
+    choose_minmass_pooled(&[frame], p)
 }
 
 /// The automatic `minmass` chosen on the candidates of `frames` pooled (a run passes its first
-/// [`POOLED_FRAMES`]), with the evidence and the pooled candidate masses (what the histogram
-/// shows). The frames are prepared in parallel; the pooled masses keep the frames' order.
-pub fn choose_minmass_pooled(frames: &[&Frame], p: &LocateParams) -> (MinmassEvidence, Vec<f64>) {
+/// [`POOLED_FRAMES`]), with the evidence, which keeps the pooled masses (in the frames' order).
+/// The frames are prepared in parallel.
+pub fn choose_minmass_pooled(frames: &[&Frame], p: &LocateParams) -> MinmassEvidence {
     use rayon::prelude::*;
     let per: Vec<(Vec<f64>, f64)> = frames
         .par_iter()
@@ -127,7 +131,8 @@ pub fn choose_minmass_pooled(frames: &[&Frame], p: &LocateParams) -> (MinmassEvi
     let reference = (!refs.is_empty()).then(|| refs[refs.len() / 2]);
     let mut ev = minmass_evidence(&masses, reference);
     ev.frames_pooled = frames.len();
-    (ev, masses)
+    ev.masses = masses;
+    ev
 }
 
 /// The automatic `minmass` from candidate masses and the [`reference_mass`] (`None`: a

@@ -42,15 +42,12 @@ pub fn measure_noise(prep: &Prepared, radius: i64) -> Option<Noise> {
     // Distances past r never count: clamped to r + 1, they fit a byte (16 lanes a register)
     // for r < 255, and wider masks keep 32-bit distances.
     if r < 255 {
-        let near: Vec<u8> = row_distances(prep, r as u32 + 1)
-            .into_iter()
-            .map(|d| d as u8)
-            .collect();
+        let near = row_distances(prep, r as u32 + 1, |d| d as u8);
         background_moments(prep, &near, r, |dy| {
             (((r * r - dy * dy) as f64).sqrt()).floor() as u8
         })
     } else {
-        let near = row_distances(prep, u32::MAX);
+        let near = row_distances(prep, u32::MAX, |d| d);
         background_moments(prep, &near, r, |dy| {
             (((r * r - dy * dy) as f64).sqrt()).floor() as u32
         })
@@ -100,10 +97,11 @@ fn background_moments<T: Copy + PartialOrd>(
 /// the bandpassed image is positive, capped at `cap` (which also stands for a row with none);
 /// with 2 × 2 binned detection the full-resolution image is the binned one's nearest-neighbour
 /// upsampling (so its odd rows copy the even ones). Two running counts a row, forward and back,
-/// without branches.
-fn row_distances(prep: &Prepared, cap: u32) -> Vec<u32> {
+/// without branches; `lane` stores a count (at most `cap`) in the caller's lane type, keeping
+/// its order.
+fn row_distances<T: Copy + Ord>(prep: &Prepared, cap: u32, lane: impl Fn(u32) -> T) -> Vec<T> {
     let (w, h) = (prep.width, prep.height);
-    let mut near = vec![cap; w * h];
+    let mut near = vec![lane(cap); w * h];
     let mut positive = vec![false; w];
     for y in 0..h {
         // Binned detection: rows 2k and 2k + 1 upsample the same binned row.
@@ -128,12 +126,12 @@ fn row_distances(prep: &Prepared, cap: u32) -> Vec<u32> {
         let mut cur = cap;
         for (d, &p) in row.iter_mut().zip(&positive) {
             cur = if p { 0 } else { cur.saturating_add(1).min(cap) };
-            *d = cur;
+            *d = lane(cur);
         }
         cur = cap;
         for (d, &p) in row.iter_mut().zip(&positive).rev() {
             cur = if p { 0 } else { cur.saturating_add(1).min(cap) };
-            *d = (*d).min(cur);
+            *d = (*d).min(lane(cur));
         }
     }
     near
