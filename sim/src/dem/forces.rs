@@ -25,6 +25,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use wide::f64x2;
 
 use super::contact::{ContactForce, ContactGeometry, Material, PairCoeffs, contact_force};
 use super::neighbor::{ContactHistory, ListKind, NeighborList};
@@ -389,10 +390,15 @@ pub(crate) fn pair_rows(
     rf.fill(Vector3::zeros());
     rn.fill(Vector3::zeros());
     let ly = env.ly;
-    // shift·Ly by table (index: the shift's two low bits; −1, 0, 1 ↦ 3, 0, 1; a list holds
-    // nothing else, a checkpoint is checked for it): the same values as the kernel's
-    // `shift as f64 * ly`, without an int-to-float conversion (3 % of the step).
-    let image = [0.0, ly, 0.0, -ly];
+    // shift·Ly by table, as the y lane of an (x, y) pair (index: the shift's two low bits;
+    // −1, 0, 1 ↦ 3, 0, 1; a list holds nothing else, a checkpoint is checked for it): the
+    // same values as the kernel's `shift as f64 * ly`, without an int-to-float conversion.
+    let image = [
+        f64x2::ZERO,
+        f64x2::new([0.0, ly]),
+        f64x2::ZERO,
+        f64x2::new([0.0, -ly]),
+    ];
     let mut m = MaxOverlap::default();
     let mut keep = [0u32; PRE];
     let mut e0 = 0;
@@ -404,16 +410,10 @@ pub(crate) fn pair_rows(
             .zip(&js[e0..e1])
             .zip(shift[e0..e1].iter().zip(&a[e0..e1]));
         for (e, ((&i, &j), (&s, &was))) in (e0..e1).zip(entries) {
-            let (bi, bj) = (&bodies[i as usize], &bodies[j as usize]);
-            let d = Vector3::new(
-                bi.pos.x - bj.pos.x,
-                (bi.pos.y - bj.pos.y) - image[(s as u8 & 3) as usize],
-                bi.pos.z - bj.pos.z,
+            let near = touching_lanes(
+                (&bodies[i as usize], &bodies[j as usize]),
+                image[(s as u8 & 3) as usize],
             );
-            let sum = bi.radius + bj.radius;
-            // The kernel's test (`!(r² >= sum²)`: a NaN goes on to the kernel, as there).
-            #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            let near = !(d.norm_squared() >= sum * sum);
             keep[n & (PRE - 1)] = e as u32;
             n += (was | near) as usize;
         }
@@ -442,6 +442,31 @@ pub(crate) fn pair_rows(
         e0 = e1;
     }
     m
+}
+
+/// The kernel's distance test (`!(r² >= (a_i + a_j)²)`, so a NaN goes on to the kernel, as
+/// there) in two SSE2 lanes: (x, y) and (z, a) of each body are one 16-byte load each (the
+/// body's first 32 bytes), `image` is (0, shift·Ly). The same operations on the same values as
+/// [`pair_interaction`]'s scalar test, so the same answer for every input: dx = x_i − x_j − 0,
+/// dy = y_i − y_j − shift·Ly, dz = z_i + (−z_j), a_i + a_j, and r² = (dx² + dy²) + dz² in
+/// nalgebra's order. Loads were the limit of the scalar test (eight 8-byte loads of the two
+/// bodies, against four here).
+#[inline(always)]
+fn touching_lanes((bi, bj): (&Body, &Body), image: f64x2) -> bool {
+    let lanes = |b: &Body| {
+        (
+            f64x2::new([b.pos.x, b.pos.y]),
+            f64x2::new([b.pos.z, b.radius]),
+        )
+    };
+    let ((xy_i, za_i), (xy_j, za_j)) = (lanes(bi), lanes(bj));
+    let dxy = (xy_i - xy_j) - image;
+    let dza = za_i + za_j * f64x2::new([-1.0, 1.0]);
+    let [dx2, dy2] = (dxy * dxy).to_array();
+    let [dz2, sum2] = (dza * dza).to_array();
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let near = !((dx2 + dy2) + dz2 >= sum2);
+    near
 }
 
 /// Entries per pass of [`pair_rows`] (its compacted index list lives on the stack).

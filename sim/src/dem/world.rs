@@ -192,6 +192,44 @@ impl StageTimes {
     }
 }
 
+/// The serial step reads the clock on one step in `TIMED_EVERY` (and around every rebuild,
+/// which is rare and long), and scales the sampled stages by it: read at each of a step's nine
+/// stage boundaries, the clock (the vDSO's, whose reads also drain the pipeline) held 2.7 % of
+/// the samples of a `bench-layer` run on one thread (`perf record`, 2026-12-25, 2-core EPYC VM).
+const TIMED_EVERY: u64 = 16;
+
+/// Laps of one step's stages, read only when the step is `sampled` (otherwise every lap is 0).
+struct StageClock {
+    sampled: bool,
+    last: Option<Instant>,
+}
+
+impl StageClock {
+    fn new(sampled: bool) -> Self {
+        StageClock {
+            sampled,
+            last: sampled.then(Instant::now),
+        }
+    }
+
+    /// Seconds since the last lap (or the start), 0 on a step not sampled.
+    fn lap(&mut self) -> f64 {
+        let Some(t) = self.last else { return 0.0 };
+        let now = Instant::now();
+        self.last = Some(now);
+        (now - t).as_secs_f64()
+    }
+
+    /// The factor that turns this step's laps into an estimate over the steps not sampled.
+    fn scale(&self) -> f64 {
+        if self.sampled {
+            TIMED_EVERY as f64
+        } else {
+            0.0
+        }
+    }
+}
+
 impl std::ops::AddAssign for StageTimes {
     fn add_assign(&mut self, o: Self) {
         self.kick_drift += o.kick_drift;
@@ -344,7 +382,7 @@ impl World {
         w.partner.reset(w.neighbors.len(), w.particles.len());
         // At the start the velocities are exact: the dashpots' prediction is the velocity.
         integrate::bodies_at_rest(&w.particles, &w.table, &mut w.bodies);
-        let _ = w.forces(false, true);
+        let _ = w.forces(false, false, true);
         w.lookahead = None;
         w.timings = StageTimes::default();
         // A start already past the overlap limit would stop at the first step with the advice
@@ -395,8 +433,8 @@ impl World {
     /// Stages 4 and 5: pair forces, then gather + walls + gravity (+ the closing half kick
     /// when `kick`; the half-list scheme then also does the next step's kick and drift and
     /// sets the look-ahead); returns their durations and the first non-finite value.
-    fn forces(&mut self, kick: bool, copies: bool) -> (f64, f64, Option<NonFiniteAt>) {
-        let t0 = Instant::now();
+    fn forces(&mut self, timed: bool, kick: bool, copies: bool) -> (f64, f64, Option<NonFiniteAt>) {
+        let mut clock = StageClock::new(timed);
         let env = self.config.env(&self.coeffs, &self.table, self.plate_now);
         let p = &mut self.particles;
         let dt = self.config.dt;
@@ -408,7 +446,7 @@ impl World {
                     &env,
                     (&self.partner, (&mut p.force, &mut p.torque)),
                 );
-                let t1 = Instant::now();
+                let t1 = clock.lap();
                 let closing = if kick {
                     Closing::KickDrift {
                         dt,
@@ -439,7 +477,7 @@ impl World {
                 (m1, t1, m2, bad)
             }
             ForceScheme::Gather => {
-                let t1 = Instant::now();
+                let t1 = clock.lap();
                 let mut force = std::mem::take(&mut p.force);
                 let mut torque = std::mem::take(&mut p.torque);
                 let m2 = gather_full(
@@ -465,8 +503,7 @@ impl World {
         let m = max_overlap(m1, m2);
         self.overlap_now = m;
         self.overlap_max = self.overlap_max.max(m.overlap);
-        let t2 = Instant::now();
-        ((t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64(), bad)
+        (t1, clock.lap(), bad)
     }
 
     /// One time step of dt. The stages, in order (each timed into [`World::timings`]):
@@ -495,7 +532,7 @@ impl World {
     /// stretch of [`World::run_steps`].
     fn step_inner(&mut self, copies: bool) -> Result<(), DemError> {
         let dt = self.config.dt;
-        let t0 = Instant::now();
+        let mut clock = StageClock::new(self.steps % TIMED_EVERY == 0);
         let ahead = self.usable_lookahead();
         self.lookahead = None;
         let disp = match ahead {
@@ -508,11 +545,13 @@ impl World {
                 &mut self.bodies,
             ),
         };
-        let t1 = Instant::now();
+        let kick_drift = clock.lap();
         self.steps += 1;
         (self.time, self.plate_now) = plate_stage(&self.plate, self.time, dt);
-        let t2 = Instant::now();
+        let plate = clock.lap();
+        let mut rebuilt = 0.0;
         if exceeds_skin(&self.neighbors, &disp) {
+            let t = Instant::now();
             if ahead.is_some() {
                 // The drifted positions are in the bodies only: the list is built from them.
                 for (x, b) in self.particles.pos.iter_mut().zip(&self.bodies) {
@@ -526,22 +565,24 @@ impl World {
             for (b, x) in self.bodies.iter_mut().zip(&self.particles.pos) {
                 b.pos = *x;
             }
+            rebuilt = t.elapsed().as_secs_f64();
         }
-        let t3 = Instant::now();
-        let (s4, s5, bad) = self.forces(true, copies);
-        let t4 = Instant::now();
+        let skin_test = (clock.lap() - rebuilt).max(0.0);
+        let (pairs, gather_walls, bad) = self.forces(clock.sampled, true, copies);
+        clock.lap();
         let result = self.guard(bad);
         if result.is_err() {
             self.lookahead = None;
         }
-        let t5 = Instant::now();
+        let guards = clock.lap();
+        let k = clock.scale();
         self.timings += StageTimes {
-            kick_drift: (t1 - t0).as_secs_f64(),
-            plate: (t2 - t1).as_secs_f64(),
-            neighbours: (t3 - t2).as_secs_f64(),
-            pairs: s4,
-            gather_walls: s5,
-            guards: (t5 - t4).as_secs_f64(),
+            kick_drift: k * kick_drift,
+            plate: k * plate,
+            neighbours: k * skin_test + rebuilt,
+            pairs: k * pairs,
+            gather_walls: k * gather_walls,
+            guards: k * guards,
             steps: 1,
         };
         result
