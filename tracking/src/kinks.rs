@@ -103,12 +103,30 @@ pub struct KinkParams {
 
 impl KinkParams {
     /// Periods of profiles used before and after the frame's own: (back, ahead). The crossing
-    /// method uses the last M − 1; the ramp method a window centred on the frame.
+    /// method uses the last M − 1; the ramp method a window centred on the frame: M/2 periods
+    /// either side (M + 1 profiles for an even M, the two ends at half weight, see
+    /// [`KinkParams::end_weight`]), so that the window's centre is the frame's own time.
     pub fn window(&self) -> (usize, usize) {
         let m = self.periods.max(2);
         match self.method {
             KinkMethod::Crossing => (m - 1, 0),
-            KinkMethod::Ramp | KinkMethod::Auto => (m - 1 - m / 2, m / 2),
+            KinkMethod::Ramp | KinkMethod::Auto => (m / 2, m / 2),
+        }
+    }
+
+    /// The weight of the profile `j` periods from the frame's own in the demodulation. The
+    /// centred window of an even M holds M + 1 profiles whose two ends (j = ±M/2, the same
+    /// parity) weigh ½ each, so the signs still cancel what the domains share and the weights
+    /// sum to M. With M profiles (M periods back and ahead as before, −(M/2 − 1)…M/2) the
+    /// window's centre sat half a period after the frame: on the demo's moving kink (16
+    /// periods, one frame a period) the lines led the truth by 0.52 frames × the kink's speed.
+    pub fn end_weight(&self, j: i64) -> f32 {
+        let m = self.periods.max(2) as i64;
+        let centred = matches!(self.method, KinkMethod::Ramp | KinkMethod::Auto);
+        if centred && m % 2 == 0 && j.abs() == m / 2 {
+            0.5
+        } else {
+            1.0
         }
     }
 }
@@ -172,14 +190,26 @@ impl Profile {
     /// (j signed: earlier or later; only its parity matters), with the sign of the frame's own
     /// (j = 0), or of the first given when it is missing.
     pub fn demodulate_at(profiles: &[(i64, &Profile)]) -> Option<Profile> {
-        let (j0, first) = *profiles.iter().find(|q| q.0 == 0).or(profiles.first())?;
+        let weighted: Vec<(i64, f32, &Profile)> =
+            profiles.iter().map(|&(j, p)| (j, 1.0, p)).collect();
+        Self::demodulate_weighted(&weighted)
+    }
+    /// [`Profile::demodulate_at`] with a weight per profile: Σ_j (−1)^j w_j P_j / Σ_j w_j.
+    pub fn demodulate_weighted(profiles: &[(i64, f32, &Profile)]) -> Option<Profile> {
+        let (j0, w0, first) = *profiles.iter().find(|q| q.0 == 0).or(profiles.first())?;
         let mut p = first.clone();
-        let m = profiles.len() as f32;
-        for &(j, q) in profiles {
+        if w0 != 1.0 {
+            for a in &mut p.v {
+                *a *= w0;
+            }
+        }
+        let mut m = w0;
+        for &(j, w, q) in profiles {
             if j == j0 {
                 continue;
             }
-            let sign = if (j - j0) % 2 == 0 { 1.0 } else { -1.0 };
+            m += w;
+            let sign = if (j - j0) % 2 == 0 { w } else { -w };
             for (a, b) in p.v.iter_mut().zip(&q.v) {
                 *a += sign * b;
             }

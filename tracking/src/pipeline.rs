@@ -523,13 +523,13 @@ impl KinkWindow {
             let used = if n == 0 {
                 Some(own.clone())
             } else {
-                let set: Vec<(i64, &Profile)> = (-(back as i64)..=ahead as i64)
+                let set: Vec<(i64, f32, &Profile)> = (-(back as i64)..=ahead as i64)
                     .filter_map(|j| {
                         let s = k as i64 + j * n as i64;
                         (s >= 0)
                             .then_some(s as usize)
                             .and_then(|s| self.get(s))
-                            .map(|p| (j, p))
+                            .map(|p| (j, kp.end_weight(j), p))
                     })
                     .collect();
                 // The crossing method wants its M periods; the ramp method takes what the
@@ -538,7 +538,7 @@ impl KinkWindow {
                 if (full && set.len() < back + 1) || set.len() < 2 {
                     None
                 } else {
-                    Profile::demodulate_at(&set)
+                    Profile::demodulate_weighted(&set)
                 }
             };
             if let Some(used) = used {

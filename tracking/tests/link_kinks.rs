@@ -156,3 +156,61 @@ fn period_difference_finds_a_kink_of_swapping_domains() {
         "a kink missed in one frame keeps its id"
     );
 }
+
+/// The ramp method's centred window puts a moving kink at the frame's own time: profiles of a
+/// step moving 3 px a period whose two domains swap every period, over a fixed texture,
+/// demodulated over 16 periods as the pipeline forms them (17 profiles, the ends at half
+/// weight). By symmetry the demodulated step sits where the kink is at the frame itself; the
+/// 16 profiles of before (−7…+8) put it half a period's travel (1.5 px) ahead.
+#[test]
+fn the_centred_window_has_no_lead_on_a_moving_kink() {
+    use kinkseg_tracking::kinks::{KinkMethod, Profile};
+    let (x0, speed, cols) = (100.5, 3.0, 200usize);
+    let texture = |c: usize| 0.3 * ((c as f64) * 0.37).sin();
+    let at = |j: i64| Profile {
+        rows: 1,
+        cols,
+        v: (0..cols)
+            .map(|c| {
+                let domain = if (c as f64) < x0 + speed * j as f64 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                let swap = if j % 2 == 0 { 1.0 } else { -1.0 };
+                (swap * domain + texture(c)) as f32
+            })
+            .collect(),
+        block_x: 1,
+        block_y: 1,
+    };
+    // The demodulated step's mean position, px: Σ (1 − v)/2 over the columns counts those on
+    // the left domain's side (a sharp step at x0 = n + ½ gives n + 1), less ½; a staircase of
+    // steps gives the mean of their positions.
+    let crossing = |p: &Profile| p.v.iter().map(|&v| (1.0 - v as f64) / 2.0).sum::<f64>() - 0.5;
+    let kp = KinkParams {
+        method: KinkMethod::Ramp,
+        period_frames: 1,
+        periods: 16,
+        ..KinkParams::default()
+    };
+    let (back, ahead) = kp.window();
+    assert_eq!((back, ahead), (8, 8));
+    let profiles: Vec<(i64, Profile)> = (-8..=8).map(|j| (j, at(j))).collect();
+    let centred: Vec<(i64, f32, &Profile)> = profiles
+        .iter()
+        .map(|(j, p)| (*j, kp.end_weight(*j), p))
+        .collect();
+    let x = crossing(&Profile::demodulate_weighted(&centred).unwrap());
+    assert!(
+        (x - x0).abs() < 0.01,
+        "centred window: kink at {x:.3}, truth {x0}"
+    );
+    let before: Vec<(i64, &Profile)> = profiles[1..].iter().map(|(j, p)| (*j, p)).collect();
+    let x_before = crossing(&Profile::demodulate_at(&before).unwrap());
+    assert!(
+        (x_before - (x0 + 0.5 * speed)).abs() < 0.01,
+        "the old window's lead: kink at {x_before:.2}, expected about {}",
+        x0 + 0.5 * speed
+    );
+}

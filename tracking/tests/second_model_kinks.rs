@@ -127,9 +127,9 @@ fn f2_cases() -> [(&'static str, Model); 3] {
 }
 
 /// The profiles (grains left in) of `truth`'s frames demodulated over `kp.periods` periods
-/// centred on each frame that has a full window, as `kinkseg track --kink-period 1` forms them
-/// for the ramp and the automatic method (whatever `kp.method`): (frame, the window's mean
-/// time in frames, profile).
+/// centred on each frame that has a full window (M + 1 profiles, the ends at half weight), as
+/// `kinkseg track --kink-period 1` forms them for the ramp and the automatic method (whatever
+/// `kp.method`): (frame, the window's mean time in frames, profile).
 fn demodulated(
     m: &Model,
     truth: &[support::model::Truth],
@@ -146,11 +146,11 @@ fn demodulated(
         .collect();
     (back..truth.len() - ahead)
         .map(|t| {
-            let set: Vec<(i64, &Profile)> = (-(back as i64)..=ahead as i64)
-                .map(|j| (j, &profiles[(t as i64 + j) as usize]))
+            let set: Vec<(i64, f32, &Profile)> = (-(back as i64)..=ahead as i64)
+                .map(|j| (j, centred.end_weight(j), &profiles[(t as i64 + j) as usize]))
                 .collect();
             let mid = t as f64 + 0.5 * (ahead as f64 - back as f64);
-            (t, mid, Profile::demodulate_at(&set).unwrap())
+            (t, mid, Profile::demodulate_weighted(&set).unwrap())
         })
         .collect()
 }
@@ -204,9 +204,11 @@ fn f2_score(m: &Model, frames: usize, method: KinkMethod) -> (usize, usize, f64,
     (found, full, rms(sq, n), rms(sq_free, n_free))
 }
 
-/// Measured (2026-12-24, 24 frames, 17 with a full window, a kink in all 17): RMS over all
-/// rows / where no grain covers the line: sparse 1.32 / 1.33, noisy 1.27 / 1.26, rafts 2.18 /
-/// 1.85 px (a raft on the line, which does not alternate, pulls the ramp). The bound, 2 px where
+/// Measured (2026-12-25, 24 frames, 16 with a full window of 9 profiles, a kink in all 16):
+/// RMS over all rows / where no grain covers the line: sparse 1.32 / 1.33, noisy 1.20 / 1.21,
+/// rafts 1.61 / 1.47 px (a raft on the line, which does not alternate, pulls the ramp); with
+/// the 8 profiles of before (2026-12-24, 17 full windows): 1.32 / 1.33, 1.27 / 1.26, 2.18 /
+/// 1.85 px. The bound, 2 px where
 /// no grain covers the line, is the default method's on single frames above. With the straight
 /// lines the method gave before its lines could curve: 5.43 px on the sparse case.
 #[test]
@@ -224,8 +226,9 @@ fn ramp_kinks_on_the_second_model_f2_layer() {
 /// `--kink-method auto` on the model's f/2 layer (a sharp step blurred by the optics): the
 /// crossing method is chosen in every frame, by the median strip ramp width (printed) under
 /// the 24 px limit, and its lines are those of the crossing method on the same window.
-/// Measured 2026-12-24 on the sparse case, the same centred window and unmasked profiles:
-/// crossing RMS where no grain covers the line 0.94 px, the ramp's 1.33 px.
+/// Measured 2026-12-25 on the sparse case, the same centred window (9 profiles, the ends at
+/// half weight) and unmasked profiles: crossing RMS 0.48 px (0.94 px with the 8 profiles of
+/// before), the ramp's 1.33 px where no grain covers the line.
 #[test]
 fn auto_chooses_crossings_on_the_second_models_sharp_f2_step() {
     for (name, m) in f2_cases().into_iter().take(2) {
