@@ -117,9 +117,9 @@ impl KinkParams {
     /// The weight of the profile `j` periods from the frame's own in the demodulation. The
     /// centred window of an even M holds M + 1 profiles whose two ends (j = ±M/2, the same
     /// parity) weigh ½ each, so the signs still cancel what the domains share and the weights
-    /// sum to M. With M profiles (M periods back and ahead as before, −(M/2 − 1)…M/2) the
-    /// window's centre sat half a period after the frame: on the demo's moving kink (16
-    /// periods, one frame a period) the lines led the truth by 0.52 frames × the kink's speed.
+    /// sum to M. With the M profiles of before (j = −(M/2 − 1)…M/2) the window's centre sat
+    /// half a period after the frame: on the demo's moving kink (16 periods, one frame a
+    /// period) the lines led the truth by 0.52 frames × the kink's speed.
     pub fn end_weight(&self, j: i64) -> f32 {
         let m = self.periods.max(2) as i64;
         let centred = matches!(self.method, KinkMethod::Ramp | KinkMethod::Auto);

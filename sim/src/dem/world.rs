@@ -153,7 +153,9 @@ pub(crate) fn guards(
 }
 
 /// Wall-clock seconds spent in each stage of a step since the last reset, by name. The serial
-/// step fills every stage; a parallel region fills `plate`, `pairs` and `gather_walls` (its
+/// step fills every stage, as an estimate: it times one step in `TIMED_EVERY` and scales it
+/// (the rebuilds are timed in full), so a stretch of fewer than 16 steps is estimated from its
+/// first. A parallel region fills `plate`, `pairs` and `gather_walls` from every step (its
 /// kick, drift and guards run inside those phases).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StageTimes {
