@@ -7,15 +7,20 @@ at the default contacts, and the 10-deep lab point, against the grid and its lin
 DIR (default: this file's folder) holds `sweep.csv` and `fit.json` of the grid (`sweep.toml`)
 and the `sweep.csv` of each check's sweep folder, copied as `seeds.csv` (`seeds.toml`),
 `fine.csv` (`fine.toml`), `lab10.csv` (`lab10.toml`) and, if there, `seeds-b.csv`
-(`seeds-b.toml`) and `drive92.csv` (`drive92.toml`): `kinkseg sweep gather DIR` writes them. Plain Python 3 (no numpy). Prints the tables of docs/sweeps.md ("Checks") and writes
+(`seeds-b.toml`), `seeds-c.csv` (`seeds-c.toml`), `long400.csv` (`long400.toml`) and
+`drive92.csv` (`drive92.toml`): `kinkseg sweep gather DIR` writes them. Plain Python 3 (no numpy). Prints the tables of docs/sweeps.md ("Checks") and writes
 `checks.csv`.
 
 - Seeds: the widths of p002 at seeds 1-4 (seed 1 is the grid's), their mean, standard deviation
   (n - 1) and standard error, against each run's own error from 4 time blocks. The ratio
   k = SD / (median block error) says how far the block errors understate the scatter between
   realisations at this point.
-- More points at a second seed (`seeds-b.csv`): each one's k from its two seeds, and k pooled
-  with p002's by degrees of freedom.
+- More points at other seeds (`seeds-b.csv`: seed 2, `seeds-c.csv`: seeds 3 and 4): each
+  one's k from its seeds (SD with n - 1, over the median block error), and k pooled with
+  p002's by degrees of freedom.
+- Long blocks (`long400.csv`): p002 run for 400 T, so that each of the 4 time blocks is longer
+  than its roll circuit: its block error against the seeds' SD, the issue's second way of
+  measuring the realisation error at one point.
 - The grid's line refitted with every point's error multiplied by k (p002's, and the pooled
   one; a ratio measured at a few points applied to all: an assumption, stated), with the weights of `sweep gather`
   (1 / (err^2 + sigma^2 / 12)): chi^2/dof and the median relative error, the issue's two tests.
@@ -137,6 +142,21 @@ def main():
                 "note": f"mean and SE of the resolved seeds; SD {sd:.6g} m, median block "
                         f"error {block:.6g} m, k = {k:.3g}"})
 
+    # Long blocks (`long400.toml`, optional): the same point over 400 T, 4 blocks of ~98 T each.
+    long = os.path.join(here, "long400.csv")
+    if os.path.exists(long):
+        r = rows(long)[0]
+        w, e = num(r, "zone_width_m"), num(r, "zone_width_err_m")
+        print(f"\np002 over 400 T ({r['status']}): {w * 1e3:.3f} ± {e * 1e3:.3f} mm "
+              f"({w / SIGMA_M:.1f} ± {e / SIGMA_M:.2f} σ) from 4 blocks of "
+              f"{num(r, 'block_periods'):.0f} T (roll circuit "
+              f"{num(r, 'roll_circulation_periods'):.0f} T), contrast {num(r, 'zone_contrast'):.1f}, "
+              f"drift {num(r, 'kink_drift_zone_widths'):.2f} zones; the seeds' SD {sd * 1e3:.3f} mm "
+              f"is {sd / e:.1f} × this block error; its width is "
+              f"{(w - mean) / math.hypot(se, e):+.1f} combined errors from the seeds' mean")
+        out.append(run_row("long400", r, "1", f"4 blocks of {num(r, 'block_periods'):.4g} T; "
+                           f"seeds' SD / this block error = {sd / e:.3g}"))
+
     # More points at a second seed (`seeds-b.toml`, optional): each point's ratio of the two
     # seeds' scatter to its block errors, pooled over the points with p002's (by degrees of
     # freedom, n - 1 a point) into the k used for the line.
@@ -144,28 +164,38 @@ def main():
     # The realisation floor: the scatter between seeds beyond the block errors, relative to the
     # width, c^2 = (SD^2 - block^2) / width^2, per point (dof, c^2).
     floors = [(len(widths) - 1, max(sd * sd - block * block, 0.0) / (mean * mean))]
-    extra = os.path.join(here, "seeds-b.csv")
-    if os.path.exists(extra):
-        print("\n## More points at seed 2 (seeds-b), against the grid's seed 1")
-        print("| point | seed 1 (σ) | seed 2 (σ) | block errors (σ) | SD (σ) | k |")
+    extras = [f for f in ("seeds-b.csv", "seeds-c.csv") if os.path.exists(os.path.join(here, f))]
+    if extras:
+        by_point = {}
+        for f in extras:
+            for r in rows(os.path.join(here, f)):
+                key = r["name"].split("_seed")[0].split("_", 1)[1]
+                seed = r["name"].split("_seed")[1] if "_seed" in r["name"] else "?"
+                by_point.setdefault(key, []).append((seed, r))
+        print(f"\n## More points at other seeds ({', '.join(extras)}), with the grid's seed 1")
+        print("| point | seeds | widths (σ) | block errors (σ) | SD (σ) | k |")
         print("|---|---|---|---|---|---|")
-        for r in rows(extra):
-            key = r["name"].split("_seed")[0].split("_", 1)[1]
+        for key, more in by_point.items():
             g = next(x for x in grid if x["name"].split("_", 1)[1] == key)
-            if r["status"] != "ok" or g["status"] != "ok":
-                print(f"| {key} | {g['status']} | {r['status']} | | | |")
+            okr = [(sd_, r) for sd_, r in [("1", g)] + sorted(more, key=lambda t: t[0])
+                   if r["status"] == "ok"]
+            if len(okr) < 2:
+                print(f"| {key} | {len(okr)} resolved | | | | |")
                 continue
-            w1, w2 = num(g, "zone_width_m"), num(r, "zone_width_m")
-            e1, e2 = num(g, "zone_width_err_m"), num(r, "zone_width_err_m")
-            sd_i = abs(w1 - w2) / math.sqrt(2)
-            k_i = sd_i / statistics.fmean([e1, e2])
-            ratios.append((1, k_i))
-            wm, em = statistics.fmean([w1, w2]), statistics.fmean([e1, e2])
-            floors.append((1, max(sd_i * sd_i - em * em, 0.0) / (wm * wm)))
-            print(f"| {key} | {w1 / SIGMA_M:.1f} | {w2 / SIGMA_M:.1f} | {e1 / SIGMA_M:.2f}, "
-                  f"{e2 / SIGMA_M:.2f} | {sd_i / SIGMA_M:.2f} | {k_i:.1f} |")
-            out.append(run_row("seed", r, "2",
-                               f"with the grid's seed 1: SD {sd_i:.6g} m, k = {k_i:.3g}"))
+            ws = [num(r, "zone_width_m") for _, r in okr]
+            es = [num(r, "zone_width_err_m") for _, r in okr]
+            sd_i, em = statistics.stdev(ws), statistics.median(es)
+            k_i = sd_i / em
+            ratios.append((len(ws) - 1, k_i))
+            floors.append((len(ws) - 1, max(sd_i * sd_i - em * em, 0.0)
+                           / statistics.fmean(ws) ** 2))
+            print(f"| {key} | {', '.join(sd_ for sd_, _ in okr)} | "
+                  f"{', '.join(f'{w / SIGMA_M:.1f}' for w in ws)} | "
+                  f"{', '.join(f'{e / SIGMA_M:.2f}' for e in es)} | {sd_i / SIGMA_M:.2f} "
+                  f"| {k_i:.1f} |")
+            for sd_, r in more:
+                out.append(run_row("seed", r, sd_, f"with the grid's seed 1 and the other "
+                                   f"seeds: SD {sd_i:.6g} m, k = {k_i:.3g}"))
         dof = sum(n for n, _ in ratios)
         k_pool = math.sqrt(sum(n * kk * kk for n, kk in ratios) / dof)
         print(f"\nk per point: {', '.join(f'{kk:.1f}' for _, kk in ratios)}; pooled "
